@@ -1,0 +1,52 @@
+"""The ``morl`` command line.
+
+Each subcommand lives beside the code it drives: a module listed in ``COMMAND_MODULES`` exposes
+``register(subparsers)``, which adds its subparsers and sets ``func`` (a callable taking the parsed
+arguments and returning an exit status).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+COMMAND_MODULES: tuple[str, ...] = (
+    "morl.train",  # train
+    "morl.evaluate",  # eval, render
+    "morl.envs.rollout",  # rollout
+    "morl.study",  # study
+    "morl.pareto",  # pareto
+    "morl.plots",  # plot
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser from every module that provides commands."""
+    parser = argparse.ArgumentParser(prog="morl", description=__doc__.splitlines()[0])
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module_name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as error:
+            # A module still being written must not break the other commands.
+            if error.name == module_name:
+                continue
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``morl`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 2
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
