@@ -1,0 +1,41 @@
+"""Environments of morl: the pymunk multi-objective lunar lander, registered with Gymnasium.
+
+Importing this package registers ``morl/MOLunarLander-v0`` (``Discrete(4)`` actions) and
+``morl/MOLunarLanderContinuous-v0`` (``Box(-1, 1, (2,))`` actions), each limited to 1000 steps.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from morl.envs.lunar_lander import OBJECTIVES, InvalidActionError, MOLunarLander
+
+__all__ = [
+    "DISCRETE_ID",
+    "CONTINUOUS_ID",
+    "OBJECTIVES",
+    "InvalidActionError",
+    "MOLunarLander",
+]
+
+DISCRETE_ID = "morl/MOLunarLander-v0"
+CONTINUOUS_ID = "morl/MOLunarLanderContinuous-v0"
+MAX_EPISODE_STEPS = 1000
+# Gymnasium's "solved" score, on the return scalarized with Gymnasium's weights (1, 0, 1, 1).
+REWARD_THRESHOLD = 200.0
+
+
+def _register() -> None:
+    for env_id, continuous in ((DISCRETE_ID, False), (CONTINUOUS_ID, True)):
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point="morl.envs.lunar_lander:MOLunarLander",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            reward_threshold=REWARD_THRESHOLD,
+            kwargs={"continuous": continuous},
+        )
+
+
+_register()

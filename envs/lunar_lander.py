@@ -1,0 +1,613 @@
+"""A multi-objective lunar lander simulated with pymunk.
+
+The dynamics, observation and action semantics are those of Gymnasium's LunarLander-v3 (Box2D),
+ported to pymunk 7. The reward is a vector of four objectives:
+
+====  ==========  ==========================================================================
+ idx  name        per step
+====  ==========  ==========================================================================
+  0   landing     +100 on the step that ends the episode at rest, -100 on a crash or on
+                  leaving the screen, else 0
+  1   leg_first   +1 on the first step at which only the left leg (-x side) touches the
+                  ground, -1 if only the right leg touches first, 0 otherwise; once per episode
+  2   shaping     change of Gymnasium's potential
+                  -100*dist - 100*speed - 100*|angle| + 10 per leg in contact
+  3   fuel        -(0.3 * main throttle + 0.03 * side throttle)
+====  ==========  ==========================================================================
+
+Weights (1, 0, 1, 1) give Gymnasium's scalar reward, except on the final step, where Gymnasium
+replaces the whole reward by +-100; ``info["gymnasium_reward"]`` carries that scalar.
+
+Integration order. Box2D updates velocities (forces, gravity, joints, contacts) and then moves
+the bodies; pymunk moves the bodies first and then updates velocities. Over a run of steps the
+two sequences are the same, shifted by half a step: after a pymunk step the velocities equal
+Box2D's, and the positions equal Box2D's one step earlier. So engine impulses are applied as
+forces for one step (they then act in the velocity update, as in Box2D), and the observation
+reports the pose that pymunk's next position update produces, which is Box2D's pose. Contacts,
+joints and the initial push then see the same states in the same order as in Box2D.
+
+Observation index 6 is the leg on the +x side (the right leg) and index 7 the left leg, the order
+of Gymnasium's ``legs`` list.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+from pymunk._chipmunk_cffi import lib as _cp
+
+from morl.envs import constants as C
+from morl.envs.terrain import Terrain, generate_terrain
+
+OBJECTIVES: tuple[str, ...] = ("landing", "leg_first", "shaping", "fuel")
+
+# Box2D runs 180 velocity iterations per step; pymunk's default of 10 leaves the leg hinges soft
+# enough that the body sags onto the ground. This count keeps hinges and contacts stiff.
+SOLVER_ITERATIONS = 60
+# Fraction of a joint's or contact's position error left after one second. Box2D corrects
+# position errors with dedicated position iterations every step; these biases make pymunk
+# correct a comparable share per step.
+JOINT_ERROR_BIAS = 1e-6
+CONTACT_ERROR_BIAS = 1e-6
+
+# Box2D accumulates a body's sleep time in float32 steps of DT; this is the number of resting
+# steps after which it reaches TIME_TO_SLEEP and Gymnasium's episode ends.
+_REST_STEPS = 0
+_rest_time = np.float32(0.0)
+while _rest_time < np.float32(C.TIME_TO_SLEEP):
+    _rest_time = np.float32(_rest_time + np.float32(C.DT))
+    _REST_STEPS += 1
+REST_STEPS = _REST_STEPS
+del _rest_time, _REST_STEPS
+
+_LINEAR_SLEEP_SQ = C.LINEAR_SLEEP_TOLERANCE**2
+_ANGULAR_SLEEP_SQ = C.ANGULAR_SLEEP_TOLERANCE**2
+_GRAVITY_MIN, _GRAVITY_MAX = -12.0, 0.0
+_DISPERSION_BLOCK = 2048  # engine dispersion draws made at once (two per step)
+
+# Collision types and categories: the lander and its legs collide with the ground only.
+_GROUND, _BODY, _LEG_RIGHT, _LEG_LEFT = 1, 2, 3, 4
+_GROUND_FILTER = pymunk.ShapeFilter(categories=0b001)
+_LANDER_FILTER = pymunk.ShapeFilter(categories=0b010, mask=0b001)
+
+_OBS_LOW = np.array(
+    [-2.5, -2.5, -10.0, -10.0, -2 * math.pi, -10.0, -0.0, -0.0], dtype=np.float32
+)
+_OBS_HIGH = np.array([2.5, 2.5, 10.0, 10.0, 2 * math.pi, 10.0, 1.0, 1.0], dtype=np.float32)
+# Clip limits for the six continuous components, as Python floats for the hot path.
+_CLIP = tuple((float(lo), float(hi)) for lo, hi in zip(_OBS_LOW[:6], _OBS_HIGH[:6], strict=True))
+
+
+def _potential_bounds() -> tuple[float, float]:
+    """Lowest and highest value of the shaping potential over the (clipped) observation box."""
+    lowest = (
+        -100.0 * math.hypot(_CLIP[0][1], _CLIP[1][1])
+        - 100.0 * math.hypot(_CLIP[2][1], _CLIP[3][1])
+        - 100.0 * _CLIP[4][1]
+    )
+    return lowest, 20.0
+
+
+_POTENTIAL_LOW, _POTENTIAL_HIGH = _potential_bounds()
+SHAPING_BOUND = float(math.ceil(_POTENTIAL_HIGH - _POTENTIAL_LOW))
+FUEL_BOUND = 0.3 + 0.03  # both engines at full throttle (continuous actions)
+
+
+def _mass_properties(make_shape: Any, density: float) -> tuple[float, float, tuple[float, float]]:
+    """Mass, moment about the centre of mass, and centre of mass of a sharp-cornered shape.
+
+    Box2D's skin radius adds nothing to a body's mass, so mass comes from the bare polygon.
+    """
+    body = pymunk.Body()
+    shape = make_shape(body)
+    shape.density = density
+    space = pymunk.Space()
+    space.add(body, shape)  # pymunk accumulates a body's mass while its shapes are in a space
+    return body.mass, body.moment, tuple(body.center_of_gravity)
+
+
+_LANDER_VERTICES = tuple((x / C.SCALE, y / C.SCALE) for x, y in C.LANDER_POLY)
+_LEG_SIZE = (2 * C.LEG_W / C.SCALE, 2 * C.LEG_H / C.SCALE)
+LANDER_MASS, _LANDER_BOX2D_MOMENT, LANDER_COG = _mass_properties(
+    lambda body: pymunk.Poly(body, _LANDER_VERTICES), C.LANDER_DENSITY
+)
+LEG_MASS, _LEG_BOX2D_MOMENT, _ = _mass_properties(
+    lambda body: pymunk.Poly.create_box(body, _LEG_SIZE), C.LEG_DENSITY
+)
+# A leg is 70 times lighter than the body it carries, and pymunk's iterative solver converges
+# slowly through such a light link between a heavy body and the ground: the lander keeps
+# bouncing on its legs and never comes to rest. Raising the legs' own moment of inertia fixes
+# the conditioning; the body's moment is lowered by the same amount, so the rigid lander (legs
+# at their stops, as in flight) keeps Box2D's total moment of inertia.
+LEG_MOMENT_FACTOR = 30.0
+LEG_MOMENT = _LEG_BOX2D_MOMENT * LEG_MOMENT_FACTOR
+LANDER_MOMENT = _LANDER_BOX2D_MOMENT - 2.0 * (LEG_MOMENT - _LEG_BOX2D_MOMENT)
+
+
+class InvalidActionError(gym.error.InvalidAction, ValueError):
+    """An action that lies outside the lander's action space."""
+
+
+class _World:
+    """One episode's pymunk space: terrain, lander body, two legs, and their contact counters.
+
+    A fresh world per episode keeps episodes independent (no warm-start impulses or cached
+    contacts carry over), which is what makes seeded episodes bit-identical.
+    """
+
+    def __init__(self, terrain: Terrain, gravity: float) -> None:
+        space = pymunk.Space()
+        space.iterations = SOLVER_ITERATIONS
+        space.gravity = (0.0, gravity)
+        space.collision_slop = C.LINEAR_SLOP
+        space.collision_bias = CONTACT_ERROR_BIAS
+        self.space = space
+
+        ground = space.static_body
+        floor = pymunk.Segment(ground, (0.0, 0.0), (C.VIEWPORT_W_M, 0.0), C.SKIN_RADIUS)
+        floor.friction = math.sqrt(C.FLOOR_FRICTION)
+        shapes: list[pymunk.Shape] = [floor]
+        for start, end in terrain.segments:
+            segment = pymunk.Segment(ground, start, end, C.SKIN_RADIUS)
+            segment.friction = math.sqrt(C.TERRAIN_FRICTION)
+            shapes.append(segment)
+        for shape in shapes:
+            shape.collision_type = _GROUND
+            shape.filter = _GROUND_FILTER
+        space.add(*shapes)
+
+        start_x, start_y = C.VIEWPORT_W_M / 2.0, C.VIEWPORT_H_M
+        lander = pymunk.Body(LANDER_MASS, LANDER_MOMENT)
+        lander.center_of_gravity = LANDER_COG
+        lander.position = (start_x, start_y)
+        hull = pymunk.Poly(lander, _LANDER_VERTICES, radius=C.SKIN_RADIUS)
+        hull.friction = math.sqrt(C.LANDER_FRICTION)
+        hull.collision_type = _BODY
+        hull.filter = _LANDER_FILTER
+        space.add(lander, hull)
+        self.lander = lander
+
+        # legs[0] is the +x (right) leg, legs[1] the -x (left) leg, as in Gymnasium.
+        self.legs: list[pymunk.Body] = []
+        for side, collision_type in ((-1, _LEG_RIGHT), (+1, _LEG_LEFT)):
+            low, high = C.LEG_LIMITS_RIGHT if side == -1 else (-C.LEG_LIMITS_RIGHT[1], -C.LEG_LIMITS_RIGHT[0])
+            rest_angle = low if side == -1 else high  # where the motor holds the leg in flight
+            anchor = (side * C.LEG_AWAY / C.SCALE, C.LEG_DOWN / C.SCALE)  # in the leg's frame
+            leg = pymunk.Body(LEG_MASS, LEG_MOMENT)
+            leg.angle = rest_angle
+            leg.position = pymunk.Vec2d(start_x, start_y) - pymunk.Vec2d(*anchor).rotated(rest_angle)
+            foot = pymunk.Poly.create_box(leg, _LEG_SIZE, radius=C.SKIN_RADIUS)
+            foot.friction = math.sqrt(C.LEG_FRICTION)
+            foot.collision_type = collision_type
+            foot.filter = _LANDER_FILTER
+            # The hinge joins the body's centre to the point (+-20, 18) px of the leg.
+            hinge = pymunk.PivotJoint(lander, leg, (0.0, 0.0), anchor)
+            limit = pymunk.RotaryLimitJoint(lander, leg, low, high)
+            # pymunk's motor drives (w_leg - w_body) to -rate; Box2D's drives it to +speed.
+            motor = pymunk.SimpleMotor(lander, leg, side * C.LEG_MOTOR_SPEED * -1.0)
+            motor.max_force = C.LEG_SPRING_TORQUE
+            for joint in (hinge, limit):
+                joint.error_bias = JOINT_ERROR_BIAS
+            space.add(leg, foot, hinge, limit, motor)
+            self.legs.append(leg)
+
+        # Contacts are counted per leg: a leg can touch two terrain segments at once.
+        self.leg_contacts = [0, 0]
+        self.crashed = False
+        space.on_collision(_BODY, _GROUND, begin=self._on_crash)
+        for index, collision_type in enumerate((_LEG_RIGHT, _LEG_LEFT)):
+            space.on_collision(
+                collision_type,
+                _GROUND,
+                begin=self._on_leg_begin,
+                separate=self._on_leg_separate,
+                data=index,
+            )
+        # Raw chipmunk handles for the per-step hot path (pymunk's properties build Vec2d objects).
+        self.lander_ptr = lander._body
+        self.leg_ptrs = (self.legs[0]._body, self.legs[1]._body)
+
+    def _on_crash(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        self.crashed = True
+
+    def _on_leg_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: int) -> None:
+        self.leg_contacts[data] += 1
+
+    def _on_leg_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: int) -> None:
+        self.leg_contacts[data] -= 1
+
+
+class MOLunarLander(gym.Env):
+    """Gymnasium's LunarLander-v3 on pymunk, with a 4-objective reward vector.
+
+    Args:
+        render_mode: ``None``, ``"rgb_array"`` (600 x 400 x 3 uint8 frames) or ``"human"``.
+        continuous: ``Box(-1, 1, (2,))`` actions (main, lateral) instead of ``Discrete(4)``.
+        gravity: in m/s^2, strictly between -12 and 0.
+        enable_wind: apply Gymnasium's wind and turbulence while no leg touches the ground.
+        wind_power: largest wind force (recommended 0 to 20).
+        turbulence_power: largest turbulence torque (recommended 0 to 2).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": C.FPS}
+    objectives: tuple[str, ...] = OBJECTIVES
+    reward_dim: int = len(OBJECTIVES)
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        continuous: bool = False,
+        gravity: float = C.GRAVITY,
+        enable_wind: bool = False,
+        wind_power: float = 15.0,
+        turbulence_power: float = 1.5,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode={render_mode!r} is not supported; "
+                f"allowed: None, {', '.join(map(repr, self.metadata['render_modes']))}"
+            )
+        if not _GRAVITY_MIN < gravity < _GRAVITY_MAX:
+            raise ValueError(
+                f"gravity={gravity!r} is out of range; it must lie strictly between "
+                f"{_GRAVITY_MIN} and {_GRAVITY_MAX} m/s^2"
+            )
+        if not 0.0 <= wind_power <= 20.0:
+            gym.logger.warn(f"wind_power={wind_power!r}: the recommended range is 0 to 20")
+        if not 0.0 <= turbulence_power <= 2.0:
+            gym.logger.warn(
+                f"turbulence_power={turbulence_power!r}: the recommended range is 0 to 2"
+            )
+        self.render_mode = render_mode
+        self.continuous = bool(continuous)
+        self.gravity = float(gravity)
+        self.enable_wind = bool(enable_wind)
+        self.wind_power = float(wind_power)
+        self.turbulence_power = float(turbulence_power)
+
+        self.observation_space = spaces.Box(_OBS_LOW, _OBS_HIGH, dtype=np.float32)
+        if self.continuous:
+            # (main, lateral): main < 0 is off, 0..1 maps to 50%..100% throttle; lateral in
+            # (-0.5, 0.5) is off, beyond it the left (< -0.5) or right (> 0.5) engine fires at
+            # 50%..100%.
+            self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        else:
+            # 0 noop, 1 left engine, 2 main engine, 3 right engine.
+            self.action_space = spaces.Discrete(4)
+        self.reward_space = spaces.Box(
+            low=np.array([-100.0, -1.0, -SHAPING_BOUND, -FUEL_BOUND], dtype=np.float32),
+            high=np.array([100.0, 1.0, SHAPING_BOUND, 0.0], dtype=np.float32),
+            dtype=np.float32,
+        )
+
+        self._world: _World | None = None
+        self.terrain: Terrain | None = None
+        self._renderer: Any = None
+        self._dispersion: list[float] = []
+        self._dispersion_index = 0
+        if render_mode is not None:
+            from morl.envs.rendering import LanderRenderer
+
+            self._renderer = LanderRenderer()
+
+    # ------------------------------------------------------------------ episode
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode over fresh terrain with a random push; return (obs, info)."""
+        super().reset(seed=seed)
+        rng = self.np_random
+        # The draws follow Gymnasium's order: terrain, push, wind phases, then engine dispersion.
+        self.terrain = generate_terrain(rng)
+        self._world = _World(self.terrain, self.gravity)
+        push = (
+            rng.uniform(-C.INITIAL_RANDOM, C.INITIAL_RANDOM),
+            rng.uniform(-C.INITIAL_RANDOM, C.INITIAL_RANDOM),
+        )
+        self._wind_index = self._torque_index = 0
+        if self.enable_wind:
+            self._wind_index = int(rng.integers(-9999, 9999))
+            self._torque_index = int(rng.integers(-9999, 9999))
+        self._dispersion = []
+        self._dispersion_index = 0
+
+        lander = self._world.lander
+        # Gymnasium applies the push as a force at the centre of mass during its first step.
+        lander.force = push
+        position = lander.position
+        self._x, self._y, self._angle = position.x, position.y, lander.angle
+        self._prev_potential: float | None = None
+        self._leg_first_given = False
+        self._first_leg = ""
+        self._rest_steps = 0
+        self._contact = (False, False)
+        if self._renderer is not None:
+            self._renderer.reset()
+        # Like Gymnasium, the first observation is that of one no-op step.
+        observation, _, _, _, info = self._advance(0.0, 0.0, 0)
+        if self.render_mode == "human":
+            self.render()
+        return observation, info
+
+    def step(
+        self, action: Any
+    ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
+        """Fire the engines the action asks for, advance 1/50 s, return the 5-tuple."""
+        if self._world is None:
+            raise gym.error.ResetNeeded(
+                "MOLunarLander.step() was called before reset(); call env.reset() first"
+            )
+        main, side, direction = self._throttles(action)
+        result = self._advance(main, side, direction)
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def _throttles(self, action: Any) -> tuple[float, float, int]:
+        """Validate an action and turn it into (main throttle, side throttle, side direction)."""
+        if self.continuous:
+            try:
+                values = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                values = None
+            if values is None or values.shape != (2,):
+                raise InvalidActionError(
+                    f"action {action!r} is not in the action space {self.action_space}: "
+                    "expected 2 floats (main, lateral) in [-1, 1]"
+                )
+            main_cmd, lateral = float(values[0]), float(values[1])
+            if not (-1.0 <= main_cmd <= 1.0 and -1.0 <= lateral <= 1.0):
+                reason = "contains NaN" if math.isnan(main_cmd + lateral) else "is outside [-1, 1]"
+                raise InvalidActionError(
+                    f"action {action!r} {reason}; it must lie in the action space "
+                    f"{self.action_space}"
+                )
+            main = (main_cmd + 1.0) * 0.5 if main_cmd > 0.0 else 0.0
+            if lateral > 0.5:
+                return main, lateral, 1
+            if lateral < -0.5:
+                return main, -lateral, -1
+            return main, 0.0, 0
+        if type(action) is not int:
+            if isinstance(action, (np.integer, np.ndarray)) and np.ndim(action) == 0 and (
+                np.issubdtype(np.asarray(action).dtype, np.integer)
+            ):
+                action = int(action)
+            else:
+                raise InvalidActionError(
+                    f"action {action!r} ({type(action).__name__}) is not in the action space "
+                    f"{self.action_space}: expected an integer 0 (noop), 1 (left engine), "
+                    "2 (main engine) or 3 (right engine)"
+                )
+        if action == 0:
+            return 0.0, 0.0, 0
+        if action == 2:
+            return 1.0, 0.0, 0
+        if action == 1 or action == 3:
+            return 0.0, 1.0, action - 2
+        raise InvalidActionError(
+            f"action {action!r} is not in the action space {self.action_space}: "
+            "expected 0 (noop), 1 (left engine), 2 (main engine) or 3 (right engine)"
+        )
+
+    def _next_dispersion(self) -> tuple[float, float]:
+        """Two uniform draws in [-1, 1), as Gymnasium makes every step, drawn in blocks."""
+        index = self._dispersion_index
+        if index + 2 > len(self._dispersion):
+            # Block draws consume the generator exactly as scalar draws would.
+            self._dispersion = self.np_random.uniform(-1.0, 1.0, size=_DISPERSION_BLOCK).tolist()
+            index = 0
+        self._dispersion_index = index + 2
+        return self._dispersion[index], self._dispersion[index + 1]
+
+    def _advance(
+        self, main: float, side: float, direction: int
+    ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
+        world = self._world
+        assert world is not None
+
+        # Engines, wind and turbulence become one force and torque on the lander for this step
+        # (an impulse J is a force J / dt); see the module notes on the integration order.
+        force_x = force_y = torque = 0.0
+        if self.enable_wind and not (self._contact[0] or self._contact[1]):
+            wind = math.tanh(
+                math.sin(0.02 * self._wind_index) + math.sin(math.pi * 0.01 * self._wind_index)
+            )
+            turbulence = math.tanh(
+                math.sin(0.02 * self._torque_index)
+                + math.sin(math.pi * 0.01 * self._torque_index)
+            )
+            self._wind_index += 1
+            self._torque_index += 1
+            force_x = wind * self.wind_power
+            torque = turbulence * self.turbulence_power
+
+        d0, d1 = self._next_dispersion()
+        d0 /= C.SCALE
+        d1 /= C.SCALE
+        x, y, angle = self._x, self._y, self._angle
+        tip_x, tip_y = math.sin(angle), math.cos(angle)
+        side_x, side_y = -tip_y, tip_x
+        # The centre of mass, relative to the body's origin, for the engines' lever arms.
+        com_x = -tip_x * LANDER_COG[1]
+        com_y = tip_y * LANDER_COG[1]
+        flames = self._renderer is not None
+        if main > 0.0:
+            reach = C.MAIN_ENGINE_Y_LOCATION / C.SCALE + 2.0 * d0
+            ox = tip_x * reach + side_x * d1
+            oy = -tip_y * reach - side_y * d1
+            power = C.MAIN_ENGINE_POWER * main / C.DT
+            fx, fy = -ox * power, -oy * power
+            force_x += fx
+            force_y += fy
+            torque += (ox - com_x) * fy - (oy - com_y) * fx
+            if flames:
+                self._renderer.emit(x + ox, y + oy, -fx * C.DT, -fy * C.DT, main, main=True)
+        if side > 0.0:
+            reach = 3.0 * d1 + direction * C.SIDE_ENGINE_AWAY / C.SCALE
+            ox = tip_x * d0 + side_x * reach
+            oy = -tip_y * d0 - side_y * reach
+            arm_x = ox - tip_x * C.SIDE_ENGINE_X_OFFSET / C.SCALE
+            arm_y = oy + tip_y * C.SIDE_ENGINE_HEIGHT / C.SCALE
+            power = C.SIDE_ENGINE_POWER * side / C.DT
+            fx, fy = -ox * power, -oy * power
+            force_x += fx
+            force_y += fy
+            torque += (arm_x - com_x) * fy - (arm_y - com_y) * fx
+            if flames:
+                self._renderer.emit(x + arm_x, y + arm_y, -fx * C.DT, -fy * C.DT, side, main=False)
+        lander_ptr = world.lander_ptr
+        if force_x or force_y:
+            _cp.cpBodySetForce(lander_ptr, (force_x, force_y))
+        if torque:
+            _cp.cpBodySetTorque(lander_ptr, torque)
+
+        world.space.step(C.DT)
+
+        position = _cp.cpBodyGetPosition(lander_ptr)
+        velocity = _cp.cpBodyGetVelocity(lander_ptr)
+        vx, vy = velocity.x, velocity.y
+        spin = _cp.cpBodyGetAngularVelocity(lander_ptr)
+        # pymunk's state lags Box2D's by one position update (see the module notes): Box2D's
+        # body is where pymunk's next position update will put it.
+        old_angle = _cp.cpBodyGetAngle(lander_ptr)
+        angle = old_angle + spin * C.DT
+        cog = LANDER_COG[1]
+        x = position.x + vx * C.DT + cog * (math.sin(angle) - math.sin(old_angle))
+        y = position.y + vy * C.DT - cog * (math.cos(angle) - math.cos(old_angle))
+        self._x, self._y, self._angle = x, y, angle
+
+        # Box2D's sleep test over every body of the lander; it ends the episode "at rest".
+        resting = vx * vx + vy * vy <= _LINEAR_SLEEP_SQ and spin * spin <= _ANGULAR_SLEEP_SQ
+        if resting:
+            for leg_ptr in world.leg_ptrs:
+                leg_velocity = _cp.cpBodyGetVelocity(leg_ptr)
+                leg_spin = _cp.cpBodyGetAngularVelocity(leg_ptr)
+                if (
+                    leg_velocity.x * leg_velocity.x + leg_velocity.y * leg_velocity.y
+                    > _LINEAR_SLEEP_SQ
+                    or leg_spin * leg_spin > _ANGULAR_SLEEP_SQ
+                ):
+                    resting = False
+                    break
+        self._rest_steps = self._rest_steps + 1 if resting else 0
+
+        terrain = self.terrain
+        state = [
+            (x - C.OBS_X_SCALE) / C.OBS_X_SCALE,
+            (y - (terrain.pad_y + C.LEG_DOWN / C.SCALE)) / C.OBS_Y_SCALE,
+            vx * C.OBS_VX_SCALE,
+            vy * C.OBS_VY_SCALE,
+            angle,
+            spin * C.OBS_W_SCALE,
+        ]
+        off_screen = abs(state[0]) >= 1.0
+        # States beyond the observation box occur only once the lander is lost; clipping keeps
+        # observations and the shaping reward inside their spaces.
+        for i in range(6):
+            low, high = _CLIP[i]
+            if state[i] < low:
+                state[i] = low
+            elif state[i] > high:
+                state[i] = high
+        right_contact = world.leg_contacts[0] > 0
+        left_contact = world.leg_contacts[1] > 0
+        self._contact = (right_contact, left_contact)
+        legs_down = right_contact + left_contact
+
+        potential = (
+            -100.0 * math.sqrt(state[0] * state[0] + state[1] * state[1])
+            - 100.0 * math.sqrt(state[2] * state[2] + state[3] * state[3])
+            - 100.0 * abs(state[4])
+            + 10.0 * legs_down
+        )
+        shaping = 0.0 if self._prev_potential is None else potential - self._prev_potential
+        self._prev_potential = potential
+        fuel = -(0.30 * main + 0.03 * side)
+
+        leg_first = 0.0
+        if legs_down and not self._leg_first_given:
+            self._leg_first_given = True
+            if legs_down == 2:
+                self._first_leg = "both"
+            elif left_contact:
+                self._first_leg, leg_first = "left", 1.0
+            else:
+                self._first_leg, leg_first = "right", -1.0
+
+        terminated = False
+        landing = 0.0
+        gymnasium_reward = shaping + fuel
+        if world.crashed or off_screen:
+            terminated, landing, gymnasium_reward = True, -100.0, -100.0
+        if self._rest_steps >= REST_STEPS:  # Gymnasium lets "at rest" win over a crash
+            terminated, landing, gymnasium_reward = True, 100.0, 100.0
+
+        state.append(float(right_contact))
+        state.append(float(left_contact))
+        observation = np.array(state, dtype=np.float32)
+        reward = np.array((landing, leg_first, shaping, fuel), dtype=np.float32)
+        info = {
+            "main_throttle": main,
+            "side_throttle": side,
+            "legs_in_contact": legs_down,
+            "left_leg_contact": left_contact,
+            "right_leg_contact": right_contact,
+            "first_leg": self._first_leg,
+            "gymnasium_reward": gymnasium_reward,
+        }
+        return observation, reward, terminated, False, info
+
+    # ---------------------------------------------------------------- rendering
+    def render(self) -> np.ndarray | None:
+        """Draw the current frame: an RGB array for "rgb_array"; a window update for "human"."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() was called without a render_mode; make the env with "
+                'render_mode="rgb_array" or "human"'
+            )
+            return None
+        if self._world is None:
+            raise gym.error.ResetNeeded("render() needs an episode; call env.reset() first")
+        if self._renderer is None:
+            from morl.envs.rendering import LanderRenderer
+
+            self._renderer = LanderRenderer()
+        frame = self._renderer.draw(self)
+        if self.render_mode == "human":
+            self._renderer.show(frame, fps=self.metadata["render_fps"])
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Release the display window, if one was opened."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -------------------------------------------------------------- inspection
+    @property
+    def lander(self) -> pymunk.Body:
+        """The lander's main body (for inspection and hand-built situations)."""
+        if self._world is None:
+            raise gym.error.ResetNeeded("the lander exists once env.reset() has been called")
+        return self._world.lander
+
+    @property
+    def legs(self) -> tuple[pymunk.Body, pymunk.Body]:
+        """The (right, left) legs, in the observation's order."""
+        if self._world is None:
+            raise gym.error.ResetNeeded("the legs exist once env.reset() has been called")
+        return self._world.legs[0], self._world.legs[1]
+
+    @property
+    def space(self) -> pymunk.Space:
+        """The episode's pymunk space."""
+        if self._world is None:
+            raise gym.error.ResetNeeded("the space exists once env.reset() has been called")
+        return self._world.space

@@ -1,0 +1,73 @@
+"""Gymnasium wrappers that turn a vector-reward env into one any single-objective library can use."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from morl.scalarizers import Scalarizer, from_config
+
+__all__ = ["ScalarizedReward"]
+
+
+def _env_attr(env: gym.Env, name: str) -> Any:
+    try:
+        return env.get_wrapper_attr(name)
+    except AttributeError:
+        return None
+
+
+class ScalarizedReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Replace the vector reward ``r[d]`` of ``env`` by the scalar ``u(r)`` of ``scalarizer``.
+
+    ``step`` returns ``float(scalarizer.utility(r))`` as the reward and puts a copy of ``r`` into
+    ``info["vector_reward"]``. With a linear scalarizer, ``u(r) = r @ w``, so returns are the
+    scalarized vector returns; a nonlinear utility (Chebyshev) is applied per step.
+
+    Args:
+        env: an env whose ``step`` returns a reward vector of shape ``(d,)``; where it has
+            ``reward_space``/``reward_dim`` and ``objectives`` (MO-Gymnasium's conventions), they
+            are checked against the scalarizer.
+        scalarizer: a ``Scalarizer`` with a utility, a config ``{"name", "params"}`` or a spec
+            string such as ``"thesis"`` or ``"linear:[1,0,1,1]"``.
+
+    Raises:
+        ValueError: the scalarizer has no utility (lexicographic orderings only rank actions), or
+            its objectives do not match the env's.
+
+    Example:
+        >>> env = ScalarizedReward(gymnasium.make("morl/MOLunarLander-v0"), "gymnasium")
+    """
+
+    def __init__(self, env: gym.Env, scalarizer: Scalarizer | Mapping[str, Any] | str) -> None:
+        resolved = from_config(scalarizer)
+        # The config, not the object, is recorded: the env's spec stays JSON-able and re-makeable.
+        gym.utils.RecordConstructorArgs.__init__(self, scalarizer=resolved.to_config())
+        gym.Wrapper.__init__(self, env)
+        if not resolved.has_utility:
+            raise ValueError(
+                f"scalarizer={resolved.name!r} ranks actions but has no utility, so it cannot "
+                "make a scalar reward; allowed: scalarizers with a utility (linear, gymnasium, "
+                "thesis, chebyshev, ...); use a lexicographic one through an agent's vector mode"
+            )
+        reward_space = _env_attr(env, "reward_space")
+        reward_dim = _env_attr(env, "reward_dim")
+        if reward_dim is None and reward_space is not None and len(reward_space.shape) == 1:
+            reward_dim = reward_space.shape[0]
+        if reward_dim is not None:
+            resolved.check_compatible(int(reward_dim), _env_attr(env, "objectives"))
+        self.scalarizer = resolved
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step ``env``; the reward is ``u(r)`` and ``info["vector_reward"]`` holds ``r``."""
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        vector = np.array(reward, copy=True)  # the env may reuse its reward buffer
+        if vector.shape != (self.scalarizer.num_objectives,):
+            raise ValueError(
+                f"the env returned a reward of shape {vector.shape}; scalarizer "
+                f"{self.scalarizer.name!r} expects ({self.scalarizer.num_objectives},)"
+            )
+        info["vector_reward"] = vector
+        return observation, float(self.scalarizer.utility(vector)), terminated, truncated, info

@@ -1,0 +1,224 @@
+"""Every hyperparameter of the DQN-family learner, documented, with overrides by name."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+EPSILON_SCHEDULES = ("exponential", "linear")
+LOSSES = ("huber", "mse")
+PRIORITY_METRICS = ("auto", "scalarized", "utility", "norm")
+
+
+class UnknownHyperparameterError(KeyError):
+    """An override names no hyperparameter; the message lists the valid names."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+def _doc(text: str, **kwargs: Any) -> Any:
+    """A dataclass field whose documentation travels in its metadata (shown by ``describe``)."""
+    return field(metadata={"doc": text}, **kwargs)
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Hyperparameters of the off-policy learner; the defaults are the thesis's lander settings."""
+
+    hidden_sizes: tuple[int, ...] = _doc(
+        "Widths of the hidden layers of the Q-network MLP.", default=(64, 64, 32)
+    )
+    leaky_relu_slope: float = _doc("Negative slope of the leaky ReLU activations.", default=0.01)
+    dueling: bool = _doc(
+        "Dueling head: Q = V + A - mean(A), with separate value and advantage outputs.",
+        default=False,
+    )
+    learning_rate: float = _doc("Adam learning rate.", default=1e-3)
+    adam_eps: float = _doc("Adam epsilon (numerical floor of the denominator).", default=1e-8)
+    gamma: float = _doc("Discount factor.", default=0.99)
+    batch_size: int = _doc("Transitions per gradient step.", default=64)
+    buffer_size: int | None = _doc(
+        "Replay capacity in transitions; None means the run's length in steps.", default=None
+    )
+    learning_starts: int = _doc(
+        "Transitions collected before the first gradient step.", default=100
+    )
+    train_every: int = _doc(
+        "Environment transitions per gradient step (with several envs, counted over all).",
+        default=4,
+    )
+    gradient_steps: int = _doc("Gradient steps each time training is due.", default=1)
+    use_target_network: bool = _doc(
+        "Bootstrap from a separate target network; False bootstraps from the online network "
+        "itself (the BasicDQN of the thesis).",
+        default=True,
+    )
+    target_update_every: int = _doc(
+        "Environment transitions between target-network updates.", default=100
+    )
+    tau: float = _doc(
+        "Target update rate: 1.0 copies the online weights (hard update); below 1 blends them in "
+        "(soft/Polyak update, target <- tau*online + (1-tau)*target).",
+        default=1.0,
+    )
+    double_q: bool = _doc(
+        "Double Q-learning: the online network picks the next action, the target network "
+        "values it.",
+        default=False,
+    )
+    n_step: int = _doc("Length of the multi-step return (1 = one-step TD).", default=1)
+    loss: str = _doc(f"TD loss, one of {LOSSES} (Huber with delta 1).", default="huber")
+    max_grad_norm: float | None = _doc(
+        "Clip the gradient's global L2 norm to this value; None disables clipping.", default=None
+    )
+    epsilon_start: float = _doc("Exploration rate at the first step.", default=1.0)
+    epsilon_end: float = _doc("Final exploration rate.", default=0.01)
+    epsilon_decay_steps: int = _doc(
+        "Transitions over which epsilon goes from start to end.", default=3000
+    )
+    epsilon_schedule: str = _doc(
+        f"Epsilon decay, one of {EPSILON_SCHEDULES}: exponential multiplies by a constant factor "
+        "each step so that it reaches the end value at epsilon_decay_steps; linear interpolates.",
+        default="exponential",
+    )
+    prioritized: bool = _doc(
+        "Proportional prioritized replay (sum tree); new transitions get the maximum priority.",
+        default=False,
+    )
+    priority_alpha: float = _doc("PER exponent: sampling probability ~ priority**alpha.", default=0.6)
+    priority_beta_start: float = _doc(
+        "PER importance-sampling exponent at the start; annealed linearly to 1 at the run's end.",
+        default=0.4,
+    )
+    priority_eps: float = _doc(
+        "Added to |TD error| so that no transition has zero priority.", default=1e-6
+    )
+    priority_metric: str = _doc(
+        f"Priority in vector mode, one of {PRIORITY_METRICS}. 'scalarized': |w . delta| "
+        "(linear scalarizers only; equals the scalar-mode TD error). 'utility': |u(target) - "
+        "u(Q(s,a))| (scalarizers with a utility). 'norm': the L2 norm of the vector TD error. "
+        "'auto': scalarized for a linear scalarizer, else norm, because a non-linear utility "
+        "difference can vanish while some objective's error is still large.",
+        default="auto",
+    )
+    vector_mode: bool | None = _doc(
+        "True: vector Q (A x d outputs, the scalarizer's best picks actions). False: scalar Q on "
+        "linearly scalarized rewards. None: scalar for linear scalarizers, vector otherwise.",
+        default=None,
+    )
+    torch_threads: int = _doc(
+        "torch.set_num_threads for the run; small nets are fastest on one thread.", default=1
+    )
+
+    def __post_init__(self) -> None:
+        problems = []
+
+        def need(ok: bool, name: str, allowed: str) -> None:
+            if not ok:
+                problems.append(f"{name}={getattr(self, name)!r} (allowed: {allowed})")
+
+        need(len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes),
+             "hidden_sizes", "a non-empty list of positive ints")
+        need(math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0, "gamma", "0 <= gamma <= 1")
+        need(self.batch_size >= 1, "batch_size", ">= 1")
+        need(self.buffer_size is None or self.buffer_size >= 1, "buffer_size", "None or >= 1")
+        need(self.learning_starts >= 0, "learning_starts", ">= 0")
+        need(self.train_every >= 1, "train_every", ">= 1")
+        need(self.gradient_steps >= 1, "gradient_steps", ">= 1")
+        need(self.target_update_every >= 1, "target_update_every", ">= 1")
+        need(0.0 < self.tau <= 1.0, "tau", "0 < tau <= 1")
+        need(self.n_step >= 1, "n_step", ">= 1")
+        need(self.loss in LOSSES, "loss", str(LOSSES))
+        need(self.max_grad_norm is None or self.max_grad_norm > 0, "max_grad_norm", "None or > 0")
+        need(0.0 <= self.epsilon_end <= 1.0, "epsilon_end", "0..1")
+        need(0.0 <= self.epsilon_start <= 1.0, "epsilon_start", "0..1")
+        need(self.epsilon_decay_steps >= 1, "epsilon_decay_steps", ">= 1")
+        need(self.epsilon_schedule in EPSILON_SCHEDULES, "epsilon_schedule", str(EPSILON_SCHEDULES))
+        need(self.priority_alpha >= 0, "priority_alpha", ">= 0")
+        need(0.0 <= self.priority_beta_start <= 1.0, "priority_beta_start", "0..1")
+        need(self.priority_eps > 0, "priority_eps", "> 0")
+        need(self.priority_metric in PRIORITY_METRICS, "priority_metric", str(PRIORITY_METRICS))
+        need(self.torch_threads >= 1, "torch_threads", ">= 1")
+        if problems:
+            raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Names of every hyperparameter, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        """Each hyperparameter's documentation, by name."""
+        return {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
+
+    def with_overrides(self, overrides: dict[str, Any]) -> AgentConfig:
+        """A copy with ``overrides`` applied; strings (from the CLI) are parsed as JSON values."""
+        unknown = sorted(set(overrides) - set(self.names()))
+        if unknown:
+            raise UnknownHyperparameterError(
+                f"unknown agent hyperparameter(s) {unknown}; valid names: {', '.join(self.names())}"
+            )
+        kinds = {f.name: str(f.type) for f in dataclasses.fields(self)}
+        values = {name: _coerce(name, raw, kinds[name]) for name, raw in overrides.items()}
+        return dataclasses.replace(self, **values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict of every hyperparameter."""
+        out = dataclasses.asdict(self)
+        out["hidden_sizes"] = list(self.hidden_sizes)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> AgentConfig:
+        """Inverse of ``to_dict`` (unknown keys are an error that lists the valid names)."""
+        return cls().with_overrides(data)
+
+
+def _coerce(name: str, raw: Any, kind: str) -> Any:
+    """Parse and type-check one override; ``kind`` is the field's annotation, e.g. ``int | None``."""
+    value = raw
+    if isinstance(raw, str) and not kind.startswith("str"):
+        text = raw.strip()
+        if text.lower() in ("none", "null"):
+            value = None
+        elif text.lower() in ("true", "false"):
+            value = text.lower() == "true"
+        elif text.lower() in ("nan", "inf", "-inf", "+inf"):
+            value = float(text)
+        else:
+            try:
+                value = json.loads(text)
+            except json.JSONDecodeError as error:
+                raise ValueError(f"cannot parse value {raw!r} for hyperparameter {name}") from error
+    if value is None:
+        if "None" not in kind:
+            raise ValueError(f"{name}=None is not allowed (expected {kind})")
+        return None
+    if kind.startswith("tuple"):
+        if not isinstance(value, list | tuple) or not all(
+            isinstance(v, int) and not isinstance(v, bool) for v in value
+        ):
+            raise ValueError(f"{name}={raw!r}: expected a list of ints, e.g. [64,64,32]")
+        return tuple(int(v) for v in value)
+    if kind.startswith("bool"):
+        if not isinstance(value, bool):
+            raise ValueError(f"{name}={raw!r}: expected true or false")
+        return value
+    if kind.startswith("int"):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ValueError(f"{name}={raw!r}: expected an integer")
+        return value
+    if kind.startswith("float"):
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise ValueError(f"{name}={raw!r}: expected a number")
+        return float(value)
+    if not isinstance(value, str):
+        raise ValueError(f"{name}={raw!r}: expected a string")
+    return value

@@ -1,0 +1,393 @@
+"""The one off-policy learner of the DQN family; every variant is a combination of its options.
+
+Options (see ``AgentConfig``): target network (hard or soft), double Q, dueling head, n-step
+returns, proportional prioritized replay, Huber or MSE loss, gradient clipping, and
+epsilon-greedy exploration with exponential or linear decay.
+
+Scalar mode learns Q(s, a) of the linearly scalarized reward; vector mode learns Q(s, a) in
+R^d, one value per objective, and lets the scalarizer's ``best`` choose greedy and bootstrap
+actions, which is what non-linear scalarizers (Chebyshev, lexicographic) need.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from morl.agents.config import AgentConfig
+from morl.agents.networks import NumpyQ, QNetwork
+from morl.agents.nstep import NStepAccumulator
+from morl.agents.prioritized import PrioritizedReplayBuffer
+from morl.agents.replay import Batch, ReplayBuffer
+
+
+class NonFiniteLossError(RuntimeError):
+    """The TD loss became NaN or infinite; the weights were left as they were before that step."""
+
+    def __init__(self, step: int, update: int, value: float) -> None:
+        self.step = step
+        self.update = update
+        self.value = value
+        super().__init__(
+            f"non-finite TD loss ({value}) at environment step {step} (gradient step {update}); "
+            "the weights were not updated with it. Lower learning_rate, set max_grad_norm, or "
+            "check the rewards for NaN/inf."
+        )
+
+
+def epsilon_at(config: AgentConfig, step: int) -> float:
+    """Exploration rate after ``step`` environment transitions."""
+    start, end, horizon = config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps
+    fraction = min(1.0, step / horizon)
+    if config.epsilon_schedule == "linear" or start == 0.0 or end == 0.0:
+        # A geometric decay cannot start or end at 0; fall back to linear there.
+        return start + (end - start) * fraction
+    return start * (end / start) ** fraction
+
+
+class OffPolicyLearner:
+    """DQN-family agent: acting, storing transitions, and learning from replay.
+
+    Observations are batched over ``num_envs`` environments: ``act`` takes [n, *obs_shape] and
+    ``observe`` takes the matching [n, ...] arrays of one vector step.
+    """
+
+    def __init__(
+        self,
+        config: AgentConfig,
+        obs_shape: tuple[int, ...],
+        num_actions: int,
+        reward_dim: int,
+        scalarizer: Any,
+        *,
+        total_steps: int,
+        num_envs: int = 1,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        self.config = config
+        self.obs_shape = tuple(int(s) for s in obs_shape)
+        self.num_actions = int(num_actions)
+        self.reward_dim = int(reward_dim)
+        self.scalarizer = scalarizer
+        self.total_steps = int(total_steps)
+        self.num_envs = int(num_envs)
+        self.seed = int(seed)
+        self.device = torch.device(device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
+        scalarizer_d = getattr(scalarizer, "num_objectives", None)
+        if scalarizer_d is not None and int(scalarizer_d) != self.reward_dim:
+            raise ValueError(
+                f"scalarizer {getattr(scalarizer, 'name', scalarizer)!r} has {scalarizer_d} "
+                f"objectives but the environment's reward has {self.reward_dim}"
+            )
+        is_linear = bool(getattr(scalarizer, "is_linear", False))
+        self.vector_mode = (not is_linear) if config.vector_mode is None else config.vector_mode
+        if not self.vector_mode and not is_linear:
+            raise ValueError(
+                f"scalar mode (vector_mode=false) needs a linear scalarizer; "
+                f"{getattr(scalarizer, 'name', scalarizer)!r} is not linear: use vector_mode=true"
+            )
+        if self.vector_mode and config.priority_metric == "scalarized" and not is_linear:
+            raise ValueError("priority_metric='scalarized' needs a linear scalarizer")
+        if len(self.obs_shape) != 1:
+            raise ValueError(f"the MLP Q-network needs flat observations, got shape {obs_shape}")
+
+        torch.set_num_threads(config.torch_threads)
+        generator = torch.Generator().manual_seed(self.seed)
+        self.online = QNetwork(
+            self.obs_shape[0],
+            self.num_actions,
+            self.reward_dim if self.vector_mode else None,
+            config.hidden_sizes,
+            config.leaky_relu_slope,
+            config.dueling,
+            generator=generator,
+        ).to(self.device)
+        self.target = copy.deepcopy(self.online) if config.use_target_network else None
+        if self.target is not None:
+            self.target.requires_grad_(False)
+        # The fused kernel updates all parameters in one call: a third of the per-update cost
+        # of the per-tensor loop for a net this small.
+        self.optimizer = torch.optim.Adam(
+            self.online.parameters(), lr=config.learning_rate, eps=config.adam_eps, fused=True
+        )
+        self.rng = np.random.default_rng(self.seed)
+
+        capacity = config.buffer_size or max(self.total_steps, config.batch_size)
+        if config.prioritized:
+            self.replay: ReplayBuffer = PrioritizedReplayBuffer(
+                capacity,
+                self.obs_shape,
+                self.reward_dim,
+                config.batch_size,
+                alpha=config.priority_alpha,
+                eps=config.priority_eps,
+            )
+        else:
+            self.replay = ReplayBuffer(capacity, self.obs_shape, self.reward_dim, config.batch_size)
+        self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
+
+        self.steps = 0  # environment transitions seen
+        self.updates = 0  # gradient steps taken
+        self.last_loss = float("nan")
+        self.weights = None
+        if is_linear:
+            self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
+        self._bind_batch_tensors()
+        self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
+        self._all_actions = np.arange(self.num_actions)
+
+    # ---------------------------------------------------------------- tensors bound to the batch
+    def _bind_batch_tensors(self) -> None:
+        """Tensors that alias the replay's preallocated batch arrays (copied once on CUDA)."""
+        batch = self.replay.batch
+        host = {
+            "obs": torch.from_numpy(batch.obs),
+            "actions": torch.from_numpy(batch.actions),
+            "rewards": torch.from_numpy(batch.rewards),
+            "next_obs": torch.from_numpy(batch.next_obs),
+            "discounts": torch.from_numpy(batch.discounts),
+            "weights": torch.from_numpy(batch.weights),
+        }
+        self._host_batch = host
+        if self.device.type == "cpu":
+            self._batch = host
+        else:
+            self._batch = {k: torch.empty_like(v, device=self.device) for k, v in host.items()}
+        actions = self._batch["actions"]
+        if self.vector_mode:
+            self._action_index = actions.view(-1, 1, 1).expand(-1, 1, self.reward_dim)
+        else:
+            self._action_index = actions.view(-1, 1)
+        if self.weights is not None:
+            self._weights_t = torch.as_tensor(self.weights, device=self.device)
+        self._arange_batch = torch.arange(self.config.batch_size, device=self.device)
+
+    def _load_batch(self, batch: Batch) -> None:
+        if self.device.type != "cpu":
+            for key, host in self._host_batch.items():
+                self._batch[key].copy_(host, non_blocking=True)
+
+    # ------------------------------------------------------------------------------- acting
+    @property
+    def epsilon(self) -> float:
+        """Current exploration rate."""
+        return epsilon_at(self.config, self.steps)
+
+    @property
+    def beta(self) -> float:
+        """Current importance-sampling exponent of prioritized replay (annealed to 1)."""
+        start = self.config.priority_beta_start
+        return start + (1.0 - start) * min(1.0, self.steps / max(1, self.total_steps))
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Online Q-values for a batch of observations: [n, A] or [n, A, d]."""
+        if self.numpy_q is not None:
+            return self.numpy_q(obs)
+        with torch.inference_mode():
+            tensor = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+            return self.online(tensor).cpu().numpy()
+
+    def greedy_actions(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy actions [n] for observations [n, *obs_shape]."""
+        q = self.q_values(obs)
+        if self.vector_mode:
+            return np.asarray(self.scalarizer.best(q), dtype=np.int64)
+        return q.argmax(axis=1)
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Epsilon-greedy actions [n] for observations [n, *obs_shape]."""
+        epsilon = self.epsilon if explore else 0.0
+        n = obs.shape[0]
+        if n == 1:
+            if epsilon > 0.0 and self.rng.random() < epsilon:
+                return self.rng.integers(self.num_actions, size=1)
+            return self.greedy_actions(obs)
+        explore_mask = self.rng.random(n) < epsilon
+        random_actions = self.rng.integers(self.num_actions, size=n)
+        if explore_mask.all():
+            return random_actions
+        return np.where(explore_mask, random_actions, self.greedy_actions(obs))
+
+    def policy(self) -> Callable[[np.ndarray], int]:
+        """Greedy policy for one (unbatched) observation, for evaluation and rendering."""
+
+        def act_greedily(obs: np.ndarray) -> int:
+            return int(self.greedy_actions(np.asarray(obs, dtype=np.float32)[None])[0])
+
+        return act_greedily
+
+    # ----------------------------------------------------------------------------- learning
+    def observe(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+    ) -> None:
+        """Store one vector step and learn when due.
+
+        ``next_obs`` must be each episode's real last observation where it ended (not the reset
+        observation of the next episode), and ``terminated``/``truncated`` keep their gymnasium
+        meaning: a truncated transition is bootstrapped, a terminated one is not.
+        """
+        push = self.nstep.push
+        for i in range(obs.shape[0]):
+            push(i, obs[i], actions[i], rewards[i], next_obs[i], terminated[i], truncated[i])
+        before = self.steps
+        self.steps = after = before + obs.shape[0]
+        config = self.config
+        if after >= config.learning_starts and len(self.replay) >= config.batch_size:
+            due = after // config.train_every - before // config.train_every
+            for _ in range(due * config.gradient_steps):
+                self.train_step()
+        if self.target is not None:
+            period = config.target_update_every
+            if after // period != before // period:
+                self.update_target()
+
+    @torch.no_grad()
+    def update_target(self) -> None:
+        """Copy (tau = 1) or blend (tau < 1) the online weights into the target network."""
+        if self.target is None:
+            return
+        target_params = list(self.target.parameters())
+        online_params = list(self.online.parameters())
+        if self.config.tau >= 1.0:
+            torch._foreach_copy_(target_params, online_params)
+        else:
+            torch._foreach_lerp_(target_params, online_params, self.config.tau)
+
+    def _bootstrap_network(self) -> QNetwork:
+        return self.target if self.target is not None else self.online
+
+    @torch.no_grad()
+    def _targets(self) -> torch.Tensor:
+        """TD targets of the bound batch: [B] in scalar mode, [B, d] in vector mode."""
+        b = self._batch
+        next_obs = b["next_obs"]
+        bootstrap = self._bootstrap_network()
+        next_q = bootstrap(next_obs)
+        if self.config.double_q and self.target is not None:
+            selector = self.online(next_obs)
+        else:
+            selector = next_q
+        if self.vector_mode:
+            from morl import torch_scalarize
+
+            next_actions = torch_scalarize.best(self.scalarizer, selector)
+            next_value = next_q[self._arange_batch, next_actions]
+            return b["rewards"] + b["discounts"].unsqueeze(1) * next_value
+        next_actions = selector.argmax(dim=1, keepdim=True)
+        next_value = next_q.gather(1, next_actions).squeeze(1)
+        rewards = b["rewards"] @ self._weights_t
+        return rewards + b["discounts"] * next_value
+
+    def td_targets(self, batch: Batch) -> np.ndarray:
+        """TD targets for a given batch (copied into the learner's batch buffers first)."""
+        own = self.replay.batch
+        for name in ("indices", "obs", "actions", "rewards", "next_obs", "discounts", "weights"):
+            getattr(own, name)[:] = getattr(batch, name)
+        self._load_batch(own)
+        return self._targets().cpu().numpy()
+
+    def _priorities(self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor):
+        if not self.vector_mode:
+            return td_error.abs()
+        metric = self.config.priority_metric
+        if metric == "auto":
+            metric = "scalarized" if self.weights is not None else "norm"
+        if metric == "scalarized":
+            return (td_error @ self._weights_t).abs()
+        if metric == "utility":
+            from morl import torch_scalarize
+
+            return (
+                torch_scalarize.utility(self.scalarizer, targets)
+                - torch_scalarize.utility(self.scalarizer, q_taken)
+            ).abs()
+        return td_error.norm(dim=1)
+
+    def train_step(self) -> float:
+        """One gradient step on a replayed minibatch; returns the loss."""
+        config = self.config
+        batch = self.replay.sample(self.rng, self.beta)
+        self._load_batch(batch)
+        targets = self._targets()
+        q = self.online(self._batch["obs"])
+        q_taken = q.gather(1, self._action_index).squeeze(1)
+        loss_fn = F.smooth_l1_loss if config.loss == "huber" else F.mse_loss
+        if config.prioritized:
+            elementwise = loss_fn(q_taken, targets, reduction="none")
+            if self.vector_mode:
+                elementwise = elementwise.mean(dim=1)
+            loss = (self._batch["weights"] * elementwise).mean()
+        else:
+            loss = loss_fn(q_taken, targets)
+        value = float(loss.detach())
+        if not math.isfinite(value):
+            raise NonFiniteLossError(self.steps, self.updates, value)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if config.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(self.online.parameters(), config.max_grad_norm)
+        self.optimizer.step()
+        self.updates += 1
+        self.last_loss = value
+        if config.prioritized:
+            with torch.no_grad():
+                q_detached = q_taken.detach()
+                priorities = self._priorities(targets - q_detached, q_detached, targets)
+            self.replay.update_priorities(batch.indices, priorities.cpu().numpy())
+        return value
+
+    # --------------------------------------------------------------------------- checkpoints
+    def state_dict(self, include_replay: bool = False) -> dict[str, Any]:
+        """Everything needed to act and to continue training (replay only when asked)."""
+        to_config = getattr(self.scalarizer, "to_config", None)
+        state = {
+            "format": 1,
+            "config": self.config.to_dict(),
+            "obs_shape": list(self.obs_shape),
+            "num_actions": self.num_actions,
+            "reward_dim": self.reward_dim,
+            "scalarizer": to_config() if to_config is not None else None,
+            "vector_mode": self.vector_mode,
+            "total_steps": self.total_steps,
+            "num_envs": self.num_envs,
+            "seed": self.seed,
+            "steps": self.steps,
+            "updates": self.updates,
+            "epsilon": self.epsilon,
+            "rng": self.rng.bit_generator.state,
+            "online": {k: v.detach().cpu().clone() for k, v in self.online.state_dict().items()},
+            "target": None
+            if self.target is None
+            else {k: v.detach().cpu().clone() for k, v in self.target.state_dict().items()},
+            # A copy: the live state dict aliases the optimiser's moment tensors.
+            "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+            "replay": self.replay.state_dict() if include_replay else None,
+        }
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore weights, optimiser, counters and random state (and replay, when saved)."""
+        self.online.load_state_dict(state["online"])
+        if self.target is not None and state.get("target") is not None:
+            self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.steps = int(state["steps"])
+        self.updates = int(state["updates"])
+        self.rng.bit_generator.state = state["rng"]
+        if state.get("replay") is not None:
+            self.replay.load_state_dict(state["replay"])

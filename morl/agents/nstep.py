@@ -1,0 +1,67 @@
+"""Multi-step returns: turns each environment's one-step transitions into n-step ones."""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+# (obs, action, reward vector, bootstrap obs, discount) -> None
+TransitionSink = Callable[[np.ndarray, int, np.ndarray, np.ndarray, float], object]
+
+
+class NStepAccumulator:
+    """Per-environment sliding window over the last ``n`` steps.
+
+    A transition leaves the window as (s_t, a_t, sum_k gamma^k r_{t+k}, s_{t+m}, discount) with
+    m <= n steps. The discount is gamma^m when s_{t+m} may be bootstrapped (a live state, or
+    the last state of a truncated episode) and 0 when the episode terminated inside the window:
+    truncation is a time limit, not an end of the task, so its value still counts.
+    """
+
+    def __init__(self, n: int, gamma: float, num_envs: int, sink: TransitionSink) -> None:
+        if n < 1:
+            raise ValueError(f"n_step must be >= 1, got {n}")
+        self.n = int(n)
+        self.gamma = float(gamma)
+        self.sink = sink
+        self.windows: list[deque] = [deque() for _ in range(num_envs)]
+        self.powers = self.gamma ** np.arange(self.n + 1)
+
+    def push(
+        self,
+        env_index: int,
+        obs: np.ndarray,
+        action: int,
+        reward: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: bool,
+        truncated: bool,
+    ) -> None:
+        """Add one step of environment ``env_index``; emits what became complete."""
+        if self.n == 1:
+            # The common case needs no window (and no copies).
+            self.sink(obs, action, reward, next_obs, 0.0 if terminated else self.gamma)
+            return
+        window = self.windows[env_index]
+        window.append((np.array(obs, copy=True), int(action), np.array(reward, dtype=np.float64)))
+        if terminated or truncated:
+            while window:
+                self._emit(window, next_obs, terminated)
+        elif len(window) == self.n:
+            self._emit(window, next_obs, False)
+
+    def _emit(self, window: deque, last_obs: np.ndarray, terminated: bool) -> None:
+        steps = len(window)
+        total = np.zeros_like(window[0][2])
+        for k, (_, _, reward) in enumerate(window):
+            total += self.powers[k] * reward
+        first_obs, first_action, _ = window.popleft()
+        discount = 0.0 if terminated else float(self.powers[steps])
+        self.sink(first_obs, first_action, total.astype(np.float32), last_obs, discount)
+
+    def reset(self) -> None:
+        """Drop partial windows (e.g. when the environment is reset from outside)."""
+        for window in self.windows:
+            window.clear()

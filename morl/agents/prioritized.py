@@ -1,0 +1,91 @@
+"""Proportional prioritized replay (Schaul et al., 2016) on a sum tree."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from morl.agents.replay import Batch, ReplayBuffer
+from morl.agents.sum_tree import SumTree
+
+
+class PrioritizedReplayBuffer(ReplayBuffer):
+    """Samples transition i with probability p_i**alpha / sum_k p_k**alpha.
+
+    New transitions enter at the largest priority seen so far, so each is replayed at least
+    about once. Importance-sampling weights (N * P(i))**-beta are divided by their maximum in
+    the batch, which keeps the step size bounded by the unweighted one.
+    """
+
+    def __init__(
+        self,
+        capacity: int,
+        obs_shape: tuple[int, ...],
+        reward_dim: int,
+        batch_size: int,
+        alpha: float = 0.6,
+        eps: float = 1e-6,
+        obs_dtype: np.dtype | type = np.float32,
+    ) -> None:
+        super().__init__(capacity, obs_shape, reward_dim, batch_size, obs_dtype)
+        self.alpha = float(alpha)
+        self.eps = float(eps)
+        self.tree = SumTree(self.capacity)
+        self.max_priority = 1.0  # in |TD| units, before the alpha exponent
+        # New slots wait here and enter the tree in one vectorised update before the next sample.
+        self._pending = np.zeros(self.capacity, dtype=np.int64)
+        self._num_pending = 0
+
+    def add(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: np.ndarray,
+        next_obs: np.ndarray,
+        discount: float,
+    ) -> int:
+        slot = super().add(obs, action, reward, next_obs, discount)
+        if self._num_pending < self.capacity:
+            self._pending[self._num_pending] = slot
+            self._num_pending += 1
+        else:  # more adds than slots since the last sample: flush, then queue.
+            self._flush()
+            self._pending[0] = slot
+            self._num_pending = 1
+        return slot
+
+    def _flush(self) -> None:
+        if self._num_pending:
+            slots = self._pending[: self._num_pending]
+            self.tree.update(slots, np.full(slots.shape, self.max_priority**self.alpha))
+            self._num_pending = 0
+
+    def sample(self, rng: np.random.Generator, beta: float = 1.0) -> Batch:
+        """A proportional minibatch with importance weights for exponent ``beta``."""
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        self._flush()
+        indices = self.tree.sample(self.batch_size, rng)
+        batch = self._gather(indices)
+        probabilities = self.tree.get(indices) / self.tree.total
+        weights = (self.size * probabilities) ** (-beta)
+        batch.weights[:] = weights / weights.max()
+        return batch
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
+        """Set the priorities of sampled transitions from their absolute TD errors."""
+        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)) + self.eps
+        self.max_priority = max(self.max_priority, float(priorities.max()))
+        self.tree.update(indices, priorities**self.alpha)
+
+    def state_dict(self) -> dict:
+        self._flush()
+        state = super().state_dict()
+        state["priorities"] = self.tree.get(np.arange(self.size)).copy()
+        state["max_priority"] = self.max_priority
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.tree.update(np.arange(int(state["size"])), state["priorities"])
+        self.max_priority = float(state["max_priority"])
+        self._num_pending = 0

@@ -1,0 +1,140 @@
+"""Uniform experience replay in preallocated numpy arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Batch:
+    """A sampled minibatch. The arrays are reused by the next ``sample`` call: copy to keep.
+
+    ``discounts`` is the bootstrap factor of each transition: gamma**k for a k-step return that
+    ends in a live or truncated state, 0 for one that ends in a terminal state.
+    """
+
+    indices: np.ndarray  # int64 [B]
+    obs: np.ndarray  # [B, *obs_shape]
+    actions: np.ndarray  # int64 [B]
+    rewards: np.ndarray  # float32 [B, d] (vector rewards, summed discounted over the k steps)
+    next_obs: np.ndarray  # [B, *obs_shape]
+    discounts: np.ndarray  # float32 [B]
+    weights: np.ndarray  # float32 [B] importance-sampling weights (ones for uniform replay)
+
+
+class ReplayBuffer:
+    """Ring buffer of transitions (obs, action, vector reward, next obs, discount).
+
+    Everything is allocated once; ``sample`` gathers into preallocated batch arrays, so the
+    training loop allocates nothing per step.
+    """
+
+    def __init__(
+        self,
+        capacity: int,
+        obs_shape: tuple[int, ...],
+        reward_dim: int,
+        batch_size: int,
+        obs_dtype: np.dtype | type = np.float32,
+    ) -> None:
+        if capacity < 1:
+            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+        self.capacity = int(capacity)
+        self.batch_size = int(batch_size)
+        self.obs_shape = tuple(obs_shape)
+        self.reward_dim = int(reward_dim)
+        self.obs = np.zeros((self.capacity, *self.obs_shape), dtype=obs_dtype)
+        self.next_obs = np.zeros_like(self.obs)
+        self.actions = np.zeros(self.capacity, dtype=np.int64)
+        self.rewards = np.zeros((self.capacity, self.reward_dim), dtype=np.float32)
+        self.discounts = np.zeros(self.capacity, dtype=np.float32)
+        self.position = 0
+        self.size = 0
+        self.batch = Batch(
+            indices=np.zeros(self.batch_size, dtype=np.int64),
+            obs=np.zeros((self.batch_size, *self.obs_shape), dtype=obs_dtype),
+            actions=np.zeros(self.batch_size, dtype=np.int64),
+            rewards=np.zeros((self.batch_size, self.reward_dim), dtype=np.float32),
+            next_obs=np.zeros((self.batch_size, *self.obs_shape), dtype=obs_dtype),
+            discounts=np.zeros(self.batch_size, dtype=np.float32),
+            weights=np.ones(self.batch_size, dtype=np.float32),
+        )
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: np.ndarray,
+        next_obs: np.ndarray,
+        discount: float,
+    ) -> int:
+        """Store one transition, overwriting the oldest when full; returns its slot."""
+        slot = self.position
+        self.obs[slot] = obs
+        self.actions[slot] = action
+        self.rewards[slot] = reward
+        self.next_obs[slot] = next_obs
+        self.discounts[slot] = discount
+        self.position = slot + 1 if slot + 1 < self.capacity else 0
+        if self.size < self.capacity:
+            self.size += 1
+        return slot
+
+    def sample_indices(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform indices over the stored transitions (with replacement)."""
+        return rng.integers(0, self.size, size=self.batch_size)
+
+    def sample(self, rng: np.random.Generator, beta: float = 1.0) -> Batch:
+        """A uniform minibatch (``beta`` is accepted for interface parity with prioritized replay)."""
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        return self._gather(self.sample_indices(rng))
+
+    def _gather(self, indices: np.ndarray) -> Batch:
+        batch = self.batch
+        batch.indices[:] = indices
+        np.take(self.obs, indices, axis=0, out=batch.obs)
+        np.take(self.actions, indices, out=batch.actions)
+        np.take(self.rewards, indices, axis=0, out=batch.rewards)
+        np.take(self.next_obs, indices, axis=0, out=batch.next_obs)
+        np.take(self.discounts, indices, out=batch.discounts)
+        return batch
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
+        """Uniform replay has no priorities; prioritized replay overrides this."""
+
+    def state_dict(self) -> dict:
+        """Arrays and cursor, for checkpoints that keep the replay."""
+        n = self.size
+        return {
+            "capacity": self.capacity,
+            "position": self.position,
+            "size": n,
+            "obs": self.obs[:n].copy(),
+            "next_obs": self.next_obs[:n].copy(),
+            "actions": self.actions[:n].copy(),
+            "rewards": self.rewards[:n].copy(),
+            "discounts": self.discounts[:n].copy(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what ``state_dict`` saved (the capacity must match)."""
+        if int(state["capacity"]) != self.capacity:
+            raise ValueError(
+                f"replay capacity mismatch: checkpoint {state['capacity']}, buffer {self.capacity}"
+            )
+        n = int(state["size"])
+        self.obs[:n] = state["obs"]
+        self.next_obs[:n] = state["next_obs"]
+        self.actions[:n] = state["actions"]
+        self.rewards[:n] = state["rewards"]
+        self.discounts[:n] = state["discounts"]
+        self.size = n
+        self.position = int(state["position"])

@@ -1,0 +1,126 @@
+"""Policy evaluation (vector returns per episode), and the ``morl eval`` / ``morl render`` commands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def evaluate_policy(
+    env_id: str,
+    env_kwargs: dict[str, Any] | None,
+    policy: Callable[[np.ndarray], Any] | None,
+    episodes: int,
+    seed: int,
+) -> np.ndarray:
+    """Vector returns [episodes, d] of ``policy`` on a fresh env; episode k is reset with seed+k.
+
+    ``policy`` maps one observation to an action; None plays uniform random actions (drawn
+    from the action space seeded with ``seed``), the usual reference point.
+    """
+    from morl.envs.adapters import make_env
+
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    env = make_env(env_id, **(env_kwargs or {}))
+    try:
+        if policy is None:
+            env.action_space.seed(seed)
+        returns = np.zeros((episodes, env.reward_dim), dtype=np.float64)
+        for k in range(episodes):
+            obs, _ = env.reset(seed=seed + k)
+            done = False
+            while not done:
+                action = env.action_space.sample() if policy is None else policy(obs)
+                obs, reward, terminated, truncated, _ = env.step(action)
+                returns[k] += reward
+                done = terminated or truncated
+        return returns
+    finally:
+        env.close()
+
+
+def _load(checkpoint: str, device: str):
+    from morl.agents.checkpoint import load_learner
+    from morl.train import TrainConfig
+
+    learner, metadata = load_learner(checkpoint, device=device)
+    config = TrainConfig.from_dict(metadata["train_config"])
+    return learner, config, tuple(metadata["objectives"])
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``eval`` and ``render`` subcommands."""
+    eval_parser = subparsers.add_parser(
+        "eval",
+        help="evaluate a checkpoint greedily",
+        description="Run the greedy policy of a checkpoint; print mean and std per objective.",
+    )
+    eval_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
+    eval_parser.add_argument("--episodes", type=int, default=10)
+    eval_parser.add_argument("--seed", type=int, default=None, help="default: the run's eval seed")
+    eval_parser.add_argument("--device", default="cpu")
+    eval_parser.set_defaults(func=_eval_command)
+
+    render_parser = subparsers.add_parser(
+        "render",
+        help="write an animation of a checkpoint's greedy policy",
+        description="Record one greedy episode as a GIF or MP4 (by the --out suffix).",
+    )
+    render_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
+    render_parser.add_argument("--out", default="lander.gif")
+    render_parser.add_argument("--seed", type=int, default=0)
+    render_parser.add_argument("--max-steps", type=int, default=1000)
+    render_parser.add_argument("--device", default="cpu")
+    render_parser.set_defaults(func=_render_command)
+
+
+def _eval_command(args: argparse.Namespace) -> int:
+    from morl.train import EVAL_SEED_OFFSET, _utility
+
+    try:
+        learner, config, objectives = _load(args.checkpoint, args.device)
+        seed = config.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
+        returns = evaluate_policy(
+            config.env_id, config.env_kwargs, learner.policy(), args.episodes, seed
+        )
+    except (FileNotFoundError, ValueError, KeyError) as error:
+        print(f"morl eval: {error}", file=sys.stderr)
+        return 2
+    print(f"{config.env_id}, agent {config.agent}, {args.episodes} episodes, seed {seed}")
+    width = max(len(name) for name in (*objectives, "utility"))
+    for name, mean, std in zip(objectives, returns.mean(0), returns.std(0), strict=True):
+        print(f"{name:<{width}}  mean {mean:10.3f}  std {std:9.3f}")
+    utilities = np.array([_utility(learner.scalarizer, row) for row in returns])
+    if not np.isnan(utilities).all():
+        print(f"{'utility':<{width}}  mean {utilities.mean():10.3f}  std {utilities.std():9.3f}")
+    return 0
+
+
+def _render_command(args: argparse.Namespace) -> int:
+    from morl.envs.adapters import make_env
+
+    try:
+        learner, config, objectives = _load(args.checkpoint, args.device)
+        from morl.envs import video
+
+        env = make_env(config.env_id, **{**config.env_kwargs, "render_mode": "rgb_array"})
+        try:
+            vector_return = video.record_episode(
+                env, learner.policy(), Path(args.out), seed=args.seed, max_steps=args.max_steps
+            )
+        finally:
+            env.close()
+    except (FileNotFoundError, ValueError, KeyError, ImportError) as error:
+        print(f"morl render: {error}", file=sys.stderr)
+        return 2
+    returns = ", ".join(
+        f"{n} {v:.2f}" for n, v in zip(objectives, np.asarray(vector_return), strict=True)
+    )
+    print(f"wrote {args.out} (return: {returns})")
+    return 0

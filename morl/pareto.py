@@ -1,0 +1,359 @@
+"""Pareto analysis of objective vectors and of study results. Every objective is maximised.
+
+On plain arrays, for any project::
+
+    from morl.pareto import non_dominated, hypervolume, expected_utility
+    points = [[1, 3], [2, 2], [3, 1], [1, 1]]
+    non_dominated(points)                      # -> array([0, 1, 2])
+    hypervolume(points, ref=[0, 0])            # -> 6.0
+    expected_utility(points, [[1, 0], [0, 1]]) # -> 3.0
+
+On a study's results folder (``morl pareto RESULTS``): :func:`analyse` writes ``summary.parquet``
+(one row per run, plus a random-policy row per env), ``pareto.csv`` (the non-dominated runs per
+agent and overall) and ``indicators.csv`` (hypervolume, expected utility, cardinality).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike
+
+RANDOM_AGENT = "random"
+OVERALL = "overall"
+SOLVED_WINDOW = 100
+
+
+def _as_points(points: ArrayLike, name: str = "points") -> np.ndarray:
+    array = np.asarray(points, dtype=np.float64)
+    if array.ndim == 1 and array.size == 0:
+        array = array.reshape(0, 0)
+    if array.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array [n, d], got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite; found NaN or inf")
+    return array
+
+
+def non_dominated(points: ArrayLike) -> np.ndarray:
+    """Indices (ascending) of the points no other point dominates, under maximisation.
+
+    ``a`` dominates ``b`` when ``a >= b`` in every objective and ``a > b`` in one. Equal points
+    do not dominate each other, so duplicates on the front are all kept. Uses pymoo's
+    non-dominated sorting.
+    """
+    array = _as_points(points)
+    if len(array) == 0:
+        return np.zeros(0, dtype=np.int64)
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    front = NonDominatedSorting().do(-array, only_non_dominated_front=True)
+    return np.sort(np.asarray(front, dtype=np.int64))
+
+
+def hypervolume(points: ArrayLike, ref: ArrayLike) -> float:
+    """The volume dominated by ``points`` and dominating the reference point ``ref`` (maximised).
+
+    ``HV = Lebesgue measure of the union over p of [ref, p]``. Points not strictly better than
+    ``ref`` in every objective add nothing. Uses pymoo's HV indicator.
+    """
+    array = _as_points(points)
+    reference = np.asarray(ref, dtype=np.float64)
+    if reference.ndim != 1 or not np.all(np.isfinite(reference)):
+        raise ValueError(f"ref must be a finite 1-D vector, got {ref!r}")
+    if len(array) and array.shape[1] != len(reference):
+        raise ValueError(
+            f"ref has {len(reference)} values but the points have {array.shape[1]} objectives"
+        )
+    inside = array[np.all(array > reference, axis=1)]
+    if len(inside) == 0:
+        return 0.0
+    from pymoo.indicators.hv import HV
+
+    return float(HV(ref_point=-reference)(-inside))
+
+
+def expected_utility(points: ArrayLike, weights: ArrayLike) -> float:
+    """Mean over the weight vectors of the best linear utility a point offers.
+
+    ``EU = mean_w max_p w . p`` (Zintgraf et al., 2015): how well the set serves a user whose
+    weights are drawn from ``weights``, e.g. an even simplex grid.
+    """
+    array = _as_points(points)
+    w = _as_points(weights, "weights")
+    if len(array) == 0:
+        raise ValueError("expected utility needs at least one point")
+    if w.shape[1] != array.shape[1]:
+        raise ValueError(
+            f"weights have {w.shape[1]} objectives but the points have {array.shape[1]}"
+        )
+    return float(np.mean(np.max(w @ array.T, axis=1)))
+
+
+# ---- study results ----------------------------------------------------------------------------
+
+
+@dataclass
+class Analysis:
+    """The tables of one study's analysis, and the settings they came from."""
+
+    root: Path
+    summary: pd.DataFrame
+    front: pd.DataFrame
+    indicators: pd.DataFrame
+    objectives: tuple[str, ...]  # the Pareto objectives
+    reference: tuple[float, ...]
+    all_objectives: tuple[str, ...]
+
+
+def mean_column(objective: str) -> str:
+    """The summary column of an objective's final mean return."""
+    return f"mean_{objective}"
+
+
+def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
+    """Summarise a study's results folder, find its fronts and indicators, and write them."""
+    from morl.io import atomic_write_bytes, atomic_write_text
+    from morl.study.expand import expand
+    from morl.study.layout import ResultsLayout
+    from morl.study.validate import load_study
+
+    layout = ResultsLayout(root)
+    if not layout.study_file.is_file():
+        raise FileNotFoundError(f"{layout.root} is not a study's results folder (no study.yaml)")
+    loaded = load_study(layout.study_file)
+    runs = expand(loaded)
+    summary = summarize(layout, loaded, runs, random_episodes)
+    objectives = tuple(loaded.pareto_objectives)
+    reference = tuple(loaded.study.pareto.reference)
+    front = pareto_front(summary, objectives)
+    weights = _utility_weights(len(objectives), loaded.study.pareto.utility_partitions)
+    table = indicators(summary, objectives, reference, weights)
+    atomic_write_bytes(layout.summary, summary.to_parquet(index=False))
+    atomic_write_text(layout.pareto, front.to_csv(index=False))
+    atomic_write_text(layout.indicators, table.to_csv(index=False))
+    all_objectives = tuple(dict.fromkeys(o for env in loaded.envs for o in env.objectives))
+    return Analysis(layout.root, summary, front, table, objectives, reference, all_objectives)
+
+
+def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:
+    from morl import scalarizers
+
+    return np.asarray(scalarizers.simplex_grid(num_objectives, partitions), dtype=np.float64)
+
+
+def summarize(layout: Any, loaded: Any, runs: list[Any], random_episodes: int | None = None
+              ) -> pd.DataFrame:
+    """One row per run of the study (done, failed or not run) and a random row per env."""
+    rows = [_run_row(layout, loaded, run) for run in runs]
+    episodes = random_episodes or loaded.study.evaluation.episodes
+    for env in loaded.envs:
+        rows.append(_random_row(env, episodes))
+    frame = pd.DataFrame(rows)
+    return frame
+
+
+def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
+    env = next(e for e in loaded.envs if e.env_id == run.env_id and e.kwargs == run.config["env_kwargs"])
+    row: dict[str, Any] = {
+        "run_id": run.run_id,
+        "status": "not run",
+        "env_id": run.env_id,
+        "agent": run.agent,
+        "scalarizer": run.scalarizer_label,
+        "scalarizer_config": json.dumps(run.config["scalarizer"], sort_keys=True),
+        "seed": run.seed,
+        "steps": run.config["steps"],
+        "num_envs": run.config["num_envs"],
+        "overrides": json.dumps(run.config["overrides"], sort_keys=True),
+        "utility_mean": math.nan,
+        "utility_std": math.nan,
+        "wall_seconds": math.nan,
+        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
+        "solved_step": math.nan,
+        "solved_episode": math.nan,
+        "error": None,
+    }
+    for objective in env.objectives:
+        row[mean_column(objective)] = math.nan
+        row[f"std_{objective}"] = math.nan
+    directory = layout.run_dir(run.run_id)
+    if layout.is_done(run.run_id):
+        row["status"] = "done"
+        final = json.loads((directory / "final_evaluation.json").read_text())
+        for objective, mean, std in zip(final["objectives"], final["mean"], final["std"],
+                                        strict=True):
+            row[mean_column(objective)] = float(mean)
+            row[f"std_{objective}"] = float(std)
+        row["utility_mean"] = _float(final.get("utility_mean"))
+        row["utility_std"] = _float(final.get("utility_std"))
+        done = json.loads((directory / "done.json").read_text())
+        row["wall_seconds"] = float(done.get("wall_seconds", math.nan))
+        if env.reward_threshold is not None:
+            episodes = pd.read_csv(directory / "episodes.csv")
+            step, episode = steps_to_threshold(episodes, env.objectives, env.reward_threshold)
+            row["solved_step"], row["solved_episode"] = step, episode
+    elif layout.error_of(run.run_id).is_file():
+        row["status"] = "failed"
+        row["error"] = json.loads(layout.error_of(run.run_id).read_text()).get("error")
+    return row
+
+
+def _float(value: Any) -> float:
+    return math.nan if value is None else float(value)
+
+
+def threshold_score(episodes: pd.DataFrame, objectives: tuple[str, ...]) -> pd.Series | None:
+    """Each episode's return on the scale of the env's solved threshold, or None if unknown.
+
+    A one-objective env's return is its own scale; the lander's threshold (200) is on
+    Gymnasium's scalar reward, the ``gymnasium`` weighting of its objectives.
+    """
+    if len(objectives) == 1:
+        return episodes[f"return_{objectives[0]}"].astype(float)
+    from morl import scalarizers
+
+    preset = scalarizers.get("gymnasium")
+    if preset.objectives is None or tuple(preset.objectives) != tuple(objectives):
+        return None
+    returns = episodes[[f"return_{name}" for name in objectives]].to_numpy(dtype=np.float64)
+    return pd.Series(preset.utility(returns), index=episodes.index)
+
+
+def steps_to_threshold(
+    episodes: pd.DataFrame, objectives: tuple[str, ...], threshold: float,
+    window: int = SOLVED_WINDOW,
+) -> tuple[float, float]:
+    """Env steps and episodes until the mean over the last ``window`` episodes reaches ``threshold``.
+
+    The mean needs ``window`` full episodes (as the thesis measures "solved"). NaN when the run
+    never got there.
+    """
+    score = threshold_score(episodes, objectives)
+    if score is None or len(score) < window:
+        return math.nan, math.nan
+    moving = score.rolling(window, min_periods=window).mean()
+    reached = np.flatnonzero(moving.to_numpy() >= threshold)
+    if len(reached) == 0:
+        return math.nan, math.nan
+    first = int(reached[0])
+    return float(episodes["step"].iloc[first]), float(first + 1)
+
+
+def _random_row(env: Any, episodes: int) -> dict[str, Any]:
+    from morl.evaluate import evaluate_policy
+
+    returns = np.asarray(evaluate_policy(env.env_id, env.kwargs, None, episodes, 0))
+    row: dict[str, Any] = {
+        "run_id": f"random:{env.env_id}",
+        "status": "reference",
+        "env_id": env.env_id,
+        "agent": RANDOM_AGENT,
+        "scalarizer": "-",
+        "scalarizer_config": "null",
+        "seed": 0,
+        "steps": 0,
+        "num_envs": 1,
+        "overrides": "{}",
+        "utility_mean": math.nan,
+        "utility_std": math.nan,
+        "wall_seconds": math.nan,
+        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
+        "solved_step": math.nan,
+        "solved_episode": math.nan,
+        "error": None,
+    }
+    for index, objective in enumerate(env.objectives):
+        row[mean_column(objective)] = float(returns[:, index].mean())
+        row[f"std_{objective}"] = float(returns[:, index].std())
+    return row
+
+
+def _finished(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    done = summary[summary["status"] == "done"]
+    columns = [mean_column(o) for o in objectives]
+    return done.dropna(subset=columns)
+
+
+def _scopes(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
+    scopes = []
+    for env_id, env_rows in frame.groupby("env_id", sort=True):
+        scopes.append((str(env_id), OVERALL, env_rows))
+        for agent, agent_rows in env_rows.groupby("agent", sort=True):
+            scopes.append((str(env_id), str(agent), agent_rows))
+    return scopes
+
+
+def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """The non-dominated finished runs, per env: over all agents (scope ``overall``) and per agent."""
+    columns = [mean_column(o) for o in objectives]
+    keep = ["run_id", "agent", "scalarizer", "seed", *columns]
+    parts = []
+    for env_id, scope, rows in _scopes(_finished(summary, objectives)):
+        front = rows.iloc[non_dominated(rows[columns].to_numpy())]
+        part = front[keep].copy()
+        part.insert(0, "scope", scope)
+        part.insert(0, "env_id", env_id)
+        parts.append(part)
+    if not parts:
+        return pd.DataFrame(columns=["env_id", "scope", *keep])
+    return pd.concat(parts, ignore_index=True)
+
+
+def indicators(
+    summary: pd.DataFrame, objectives: tuple[str, ...], reference: tuple[float, ...],
+    weights: np.ndarray,
+) -> pd.DataFrame:
+    """Hypervolume, expected utility and cardinality of each env's runs, overall and per agent."""
+    columns = [mean_column(o) for o in objectives]
+    rows = []
+    for env_id, scope, frame in _scopes(_finished(summary, objectives)):
+        points = frame[columns].to_numpy()
+        rows.append({
+            "env_id": env_id,
+            "scope": scope,
+            "runs": len(points),
+            "cardinality": len(non_dominated(points)),
+            "hypervolume": hypervolume(points, reference),
+            "expected_utility": expected_utility(points, weights),
+        })
+    return pd.DataFrame(
+        rows, columns=["env_id", "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
+    )
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``pareto`` subcommand."""
+    parser = subparsers.add_parser(
+        "pareto", help="summary, Pareto front and indicators of a study's results",
+        description="Write summary.parquet, pareto.csv and indicators.csv into a study's "
+        "results folder and print the front and the indicators.",
+    )
+    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
+    parser.set_defaults(func=_pareto_command)
+
+
+def _pareto_command(args: argparse.Namespace) -> int:
+    from morl.study.errors import StudyValidationError
+
+    try:
+        analysis = analyse(args.results)
+    except (FileNotFoundError, StudyValidationError) as error:
+        print(f"morl pareto: {error}")
+        return 2
+    with pd.option_context("display.width", 160, "display.max_columns", 20):
+        print(f"Pareto front ({', '.join(analysis.objectives)}; maximised):")
+        print(analysis.front.to_string(index=False))
+        print(f"\nIndicators (hypervolume reference {list(analysis.reference)}):")
+        print(analysis.indicators.to_string(index=False))
+    failed = int((analysis.summary["status"] == "failed").sum())
+    if failed:
+        print(f"\n{failed} run(s) failed; see their error.json")
+    return 0

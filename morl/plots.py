@@ -1,0 +1,301 @@
+"""Figures of a study: learning curves, the Pareto front, objective pairs, returns per scalarizer.
+
+Each ``plot_*`` function takes plain data frames (so other projects can call it on their own
+results) and writes one PNG of a fixed size (:data:`FIGURE_SIZES` inches at :data:`DPI`).
+:func:`plot_results` draws all of them for a study's results folder and writes ``report.md``.
+``morl plot RESULTS`` is the command line for it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display is needed or wanted
+
+import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import seaborn as sns  # noqa: E402
+
+from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, mean_column  # noqa: E402
+
+DPI = 100
+FIGURE_SIZES: dict[str, tuple[float, float]] = {
+    "learning_curves": (12.0, 8.0),
+    "pareto_front": (9.0, 7.0),
+    "objective_pairs": (10.0, 10.0),
+    "final_returns": (12.0, 8.0),
+}
+BOOTSTRAP_SEED = 0
+BOOTSTRAP_SAMPLES = 1000
+CURVE_BINS = 20
+
+
+def _save(figure: plt.Figure, name: str, path: Path) -> Path:
+    figure.set_size_inches(*FIGURE_SIZES[name])
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    figure.savefig(tmp, dpi=DPI)
+    plt.close(figure)
+    tmp.replace(path)  # atomic, like every other results file
+    return path
+
+
+def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
+    """Curves of ``value`` over ``step`` per scalarizer, a panel per metric and agent.
+
+    ``curves`` is long-form: columns agent, scalarizer, seed, step, metric, value (one value per
+    run and step). The bands are 95% confidence intervals over seeds from a seeded bootstrap.
+    """
+    sns.set_theme(style="whitegrid")
+    grid = sns.relplot(
+        data=curves, x="step", y="value", hue="scalarizer", row="metric", col="agent",
+        kind="line", errorbar=("ci", 95), n_boot=BOOTSTRAP_SAMPLES, seed=BOOTSTRAP_SEED,
+        facet_kws={"sharey": "row", "margin_titles": True},
+    )
+    grid.set_axis_labels("env steps", "")
+    grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=1.0)
+    return _save(grid.figure, "learning_curves", Path(path))
+
+
+def plot_pareto_front(
+    summary: pd.DataFrame, front: pd.DataFrame, x: str, y: str, path: str | Path,
+    reference: Sequence[float] | None = None,
+) -> Path:
+    """Final mean returns of objectives ``x`` and ``y``, one point per run, front drawn.
+
+    Points are coloured by agent and shaped by scalarizer; the overall front is a staircase
+    with each of its points labelled ``agent / scalarizer``. A random policy is a grey cross.
+    """
+    sns.set_theme(style="whitegrid")
+    envs = sorted(summary["env_id"].unique())
+    figure, axes = plt.subplots(1, len(envs), squeeze=False)
+    columns = [mean_column(x), mean_column(y)]
+    for axis, env_id in zip(axes[0], envs, strict=True):
+        rows = summary[(summary["env_id"] == env_id)].dropna(subset=columns)
+        runs = rows[rows["status"] == "done"]
+        if len(runs):
+            sns.scatterplot(data=runs, x=columns[0], y=columns[1], hue="agent",
+                            style="scalarizer", s=70, ax=axis)
+        randoms = rows[rows["agent"] == RANDOM_AGENT]
+        if len(randoms):
+            axis.scatter(randoms[columns[0]], randoms[columns[1]], marker="X", s=90,
+                         color="grey", label="random policy", zorder=3)
+        env_front = front[(front["env_id"] == env_id) & (front["scope"] == OVERALL)]
+        if len(env_front):
+            points = env_front[columns].to_numpy()
+            order = np.argsort(-points[:, 0], kind="stable")
+            stairs_x, stairs_y = _staircase(points[order])
+            axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="Pareto front")
+            for (_, row), (px, py) in zip(env_front.iterrows(), points, strict=True):
+                axis.annotate(f"{row['agent']} / {row['scalarizer']}", (px, py), fontsize=7,
+                              xytext=(4, 4), textcoords="offset points")
+        if reference is not None:
+            axis.scatter([reference[0]], [reference[1]], marker="+", s=80, color="red",
+                         label="HV reference")
+        axis.set_title(env_id)
+        axis.set_xlabel(f"{x} (final mean return)")
+        axis.set_ylabel(f"{y} (final mean return)")
+        axis.legend(fontsize=7, loc="best")
+    return _save(figure, "pareto_front", Path(path))
+
+
+def _staircase(points: np.ndarray) -> tuple[list[float], list[float]]:
+    # Sorted by x descending, the front of a maximisation rises in y; join it by steps.
+    xs, ys = [float(points[0, 0])], [float(points[0, 1])]
+    for px, py in points[1:]:
+        xs += [float(px), float(px)]
+        ys += [ys[-1], float(py)]
+    return xs, ys
+
+
+def plot_objective_pairs(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path
+                         ) -> Path:
+    """Every pair of objectives' final mean returns, one point per run, coloured by agent."""
+    sns.set_theme(style="whitegrid")
+    columns = [mean_column(o) for o in objectives]
+    rows = summary[summary["status"].isin(["done", "reference"])].dropna(subset=columns)
+    renamed = rows[[*columns, "agent"]].rename(columns=dict(zip(columns, objectives, strict=True)))
+    grid = sns.pairplot(renamed, vars=list(objectives), hue="agent", corner=False,
+                        diag_kind="hist" if len(renamed) < 3 else "auto")
+    grid.figure.suptitle("Final mean returns, all objectives", y=1.0)
+    return _save(grid.figure, "objective_pairs", Path(path))
+
+
+def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path) -> Path:
+    """Final mean return of each objective per scalarizer and agent (bars: mean, 95% CI)."""
+    sns.set_theme(style="whitegrid")
+    done = summary[summary["status"] == "done"]
+    long = done.melt(
+        id_vars=["agent", "scalarizer", "seed"], value_vars=[mean_column(o) for o in objectives],
+        var_name="objective", value_name="final mean return",
+    )
+    long["objective"] = long["objective"].str.removeprefix("mean_")
+    grid = sns.catplot(
+        data=long, x="scalarizer", y="final mean return", hue="agent", col="objective",
+        col_wrap=min(2, len(objectives)), kind="bar", sharey=False, errorbar=("ci", 95),
+        n_boot=BOOTSTRAP_SAMPLES, seed=BOOTSTRAP_SEED,
+    )
+    for axis in grid.axes.flat:
+        axis.tick_params(axis="x", labelrotation=30, labelsize=7)
+    grid.figure.suptitle("Final returns per scalarizer (mean over seeds, 95% CI)", y=1.0)
+    return _save(grid.figure, "final_returns", Path(path))
+
+
+def learning_curve_frame(root: str | Path, summary: pd.DataFrame, metrics: Sequence[str]
+                         ) -> pd.DataFrame:
+    """Long-form learning curves of a study's finished runs, for :func:`plot_learning_curves`.
+
+    Uses the greedy evaluations; a run evaluated only at its end falls back to its training
+    episodes, averaged in :data:`CURVE_BINS` bins of steps. ``metrics`` are ``utility`` and
+    objective names.
+    """
+    from morl.study.layout import ResultsLayout
+
+    layout = ResultsLayout(root)
+    parts = []
+    for _, run in summary[summary["status"] == "done"].iterrows():
+        directory = layout.run_dir(run["run_id"])
+        log = pd.read_csv(directory / "evaluations.csv")
+        if log["step"].nunique() < 2:
+            log = pd.read_csv(directory / "episodes.csv")
+            edges = np.linspace(0, max(float(run["steps"]), 1.0), CURVE_BINS + 1)
+            log["step"] = edges[np.clip(np.searchsorted(edges, log["step"], side="left"),
+                                        1, CURVE_BINS)]
+        columns = {m: ("utility" if m == "utility" else f"return_{m}") for m in metrics}
+        present = {m: c for m, c in columns.items() if c in log.columns}
+        per_step = log.groupby("step", as_index=False)[list(present.values())].mean()
+        long = per_step.melt(id_vars="step", var_name="column", value_name="value")
+        long["metric"] = long["column"].map({c: m for m, c in present.items()})
+        long["agent"], long["scalarizer"], long["seed"] = run["agent"], run["scalarizer"], run["seed"]
+        parts.append(long.drop(columns="column"))
+    if not parts:
+        return pd.DataFrame(columns=["step", "value", "metric", "agent", "scalarizer", "seed"])
+    return pd.concat(parts, ignore_index=True)
+
+
+def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
+    """A pipe table of ``frame`` with numbers to ``digits`` significant digits."""
+
+    def cell(value: Any) -> str:
+        if isinstance(value, float | np.floating):
+            return "" if math.isnan(value) else f"{value:.{digits}g}"
+        return str(value).replace("|", "\\|")
+
+    header = "| " + " | ".join(map(str, frame.columns)) + " |"
+    rule = "|" + "|".join(" --- " for _ in frame.columns) + "|"
+    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(index=False)]
+    return "\n".join([header, rule, *body])
+
+
+def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Path]:
+    """Draw every figure of a study's results into ``figures/`` and write ``report.md``."""
+    from morl.io import atomic_write_text
+    from morl.pareto import analyse
+
+    analysis = analysis or analyse(root)
+    root = Path(root)
+    figures = root / "figures"
+    summary, objectives = analysis.summary, analysis.objectives
+    written = []
+    done = summary[summary["status"] == "done"]
+    if len(done):
+        curves = learning_curve_frame(root, summary, ["utility", *objectives])
+        written.append(plot_learning_curves(curves, figures / "learning_curves.png"))
+        if len(objectives) >= 2:
+            written.append(plot_pareto_front(summary, analysis.front, objectives[0],
+                                             objectives[1], figures / "pareto_front.png",
+                                             analysis.reference[:2]))
+        written.append(plot_objective_pairs(summary, analysis.all_objectives,
+                                            figures / "objective_pairs.png"))
+        written.append(plot_final_returns(summary, analysis.all_objectives,
+                                          figures / "final_returns.png"))
+    atomic_write_text(root / "report.md", _report(analysis, written))
+    return written
+
+
+_TITLES = {
+    "learning_curves": "Learning curves",
+    "pareto_front": "Pareto front",
+    "objective_pairs": "All objectives, pairwise",
+    "final_returns": "Final returns per scalarizer",
+}
+
+
+def _report(analysis: Analysis, figures: list[Path]) -> str:
+    summary = analysis.summary
+    name = analysis.root.name
+    runs = summary[summary["agent"] != RANDOM_AGENT]
+    counts = runs["status"].value_counts().to_dict()
+    lines = [
+        f"# Study `{name}`",
+        "",
+        f"{len(runs)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) + ".",
+        f"Pareto objectives: {', '.join(analysis.objectives)} (maximised); hypervolume "
+        f"reference point {list(analysis.reference)}.",
+        "",
+        "## Indicators",
+        "",
+        markdown_table(analysis.indicators) if len(analysis.indicators) else "No finished runs.",
+        "",
+        "## Pareto front",
+        "",
+        markdown_table(analysis.front) if len(analysis.front) else "No finished runs.",
+        "",
+    ]
+    for path in figures:
+        lines += [f"## {_TITLES[path.stem]}", "", f"![{_TITLES[path.stem]}](figures/{path.name})",
+                  ""]
+    columns = ["run_id", "status", "env_id", "agent", "scalarizer", "seed",
+               *[mean_column(o) for o in analysis.all_objectives if mean_column(o) in summary],
+               "utility_mean", "solved_step", "wall_seconds"]
+    lines += ["## Runs", "", markdown_table(summary[columns]), ""]
+    failed = summary[summary["status"] == "failed"]
+    if len(failed):
+        lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
+    return "\n".join(lines)
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``plot`` subcommand."""
+    parser = subparsers.add_parser(
+        "plot", help="figures and report.md of a study's results",
+        description="Draw learning curves, the Pareto front, objective pairs and final returns "
+        "into RESULTS/figures/, and write RESULTS/report.md.",
+    )
+    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
+    parser.set_defaults(func=_plot_command)
+
+
+def _plot_command(args: argparse.Namespace) -> int:
+    from morl.study.errors import StudyValidationError
+
+    try:
+        written = plot_results(args.results)
+    except (FileNotFoundError, StudyValidationError) as error:
+        print(f"morl plot: {error}")
+        return 2
+    for path in written:
+        print(path)
+    print(Path(args.results) / "report.md")
+    return 0
+
+
+__all__ = [
+    "DPI",
+    "FIGURE_SIZES",
+    "learning_curve_frame",
+    "markdown_table",
+    "plot_final_returns",
+    "plot_learning_curves",
+    "plot_objective_pairs",
+    "plot_pareto_front",
+    "plot_results",
+]

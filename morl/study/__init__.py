@@ -1,0 +1,55 @@
+"""Studies: a YAML file describes a grid of runs; ``morl study FILE`` runs it and analyses it.
+
+The pipeline is validate (:mod:`morl.study.validate`) -> expand (:mod:`morl.study.expand`) ->
+run on a backend (:mod:`morl.study.backends`), with the driver (:mod:`morl.study.runner`) writing
+``results/<study>/`` (:mod:`morl.study.layout`) -> Pareto analysis and plots.
+
+This module stays light: the command line imports it on every ``morl`` call.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``study`` subcommand."""
+    parser = subparsers.add_parser(
+        "study",
+        help="run a study file: validate, run every run (resuming), then analyse",
+        description="Validate a study file, run each of its runs that is not done yet, then write "
+        "summary.parquet, pareto.csv, figures and report.md into <output>/<name>/.",
+    )
+    parser.add_argument("file", help="the study's YAML file")
+    parser.add_argument("--dry-run", action="store_true", help="print the runs; run nothing")
+    parser.add_argument(
+        "--fresh", action="store_true",
+        help="start over: move existing results aside to <name>.<time> (nothing is deleted)",
+    )
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local process pool (default) or Ray tasks")
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address; without it a local Ray instance starts")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="runs at once (default: one per core)")
+    parser.add_argument("--no-analysis", action="store_true",
+                        help="skip the Pareto analysis and figures after the runs")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=_study_command)
+
+
+def _study_command(args: argparse.Namespace) -> int:
+    from morl.study.runner import run_study
+
+    if args.address is not None and args.backend != "ray":
+        print("morl study: --address needs --backend ray")
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print(f"morl study: --workers must be at least 1, got {args.workers}")
+        return 2
+    return run_study(
+        args.file, backend=args.backend, address=args.address, workers=args.workers,
+        fresh=args.fresh, dry_run=args.dry_run, analyse=not args.no_analysis,
+        progress=not args.no_progress,
+    )

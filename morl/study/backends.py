@@ -1,0 +1,231 @@
+"""Where runs execute: a local process pool, or Ray tasks on a local instance or a cluster.
+
+Both return each run's whole :class:`morl.train.RunResult` (logs, final evaluation, checkpoint
+bytes) to the driver, which alone writes files, so workers never need the results folder.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as futures
+import ctypes
+import multiprocessing
+import os
+import signal
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from morl.study.expand import RunSpec
+
+BACKENDS = ("local", "ray")
+
+
+@dataclass
+class RunOutcome:
+    """What comes back from one run: its result, or the error that stopped it."""
+
+    run_id: str
+    result: Any | None  # morl.train.RunResult
+    error: str | None = None
+    traceback: str | None = None
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run finished."""
+        return self.result is not None
+
+
+def execute_run(run_id: str, config: dict[str, Any]) -> RunOutcome:
+    """Train one run in this process and return its outcome; exceptions become failed outcomes."""
+    _one_thread()
+    start = time.perf_counter()
+    try:
+        from morl.train import TrainConfig, train
+
+        result = train(TrainConfig.from_dict(config), progress=False)
+    except Exception as error:  # noqa: BLE001 - a failed run is recorded, the study goes on
+        return RunOutcome(
+            run_id, None, f"{type(error).__name__}: {error}", traceback.format_exc(),
+            time.perf_counter() - start,
+        )
+    return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _one_thread() -> None:
+    # Small networks train fastest on one thread, and N workers on N cores must not oversubscribe.
+    for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[name] = "1"
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _init_local_worker() -> None:
+    # A worker outlives a killed driver otherwise, burning a core on results nobody will write.
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
+    except OSError:
+        pass
+    # Ctrl-C goes to the driver, which decides; workers must not print their own tracebacks.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _one_thread()
+
+
+class Backend(Protocol):
+    """Runs RunSpecs and hands back RunOutcomes as they finish."""
+
+    workers: int
+
+    @property
+    def running(self) -> int:
+        """How many runs are in flight."""
+
+    def submit(self, run: RunSpec) -> None:
+        """Start a run."""
+
+    def wait(self, timeout: float) -> list[RunOutcome]:
+        """The runs that finished within ``timeout`` seconds (possibly none)."""
+
+    def close(self, abort: bool = False) -> None:
+        """Stop the workers; ``abort`` kills runs in flight instead of waiting for them."""
+
+
+class LocalBackend:
+    """A pool of ``workers`` processes ('forkserver' start, one torch thread each)."""
+
+    def __init__(self, workers: int | None = None, max_retries: int = 1):
+        self.workers = workers or default_workers()
+        self.max_retries = max_retries
+        self._context = multiprocessing.get_context(
+            "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+        )
+        self._pool = self._new_pool()
+        self._in_flight: dict[futures.Future, tuple[RunSpec, int]] = {}
+        self._retries: list[tuple[RunSpec, int]] = []
+
+    def _new_pool(self) -> futures.ProcessPoolExecutor:
+        return futures.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=self._context, initializer=_init_local_worker
+        )
+
+    def submit(self, run: RunSpec, attempt: int = 0) -> None:
+        """Start a run in the pool."""
+        future = self._pool.submit(execute_run, run.run_id, run.config)
+        self._in_flight[future] = (run, attempt)
+
+    def wait(self, timeout: float) -> list[RunOutcome]:
+        """Finished runs; a worker that died is retried up to ``max_retries`` times."""
+        done, _ = futures.wait(
+            list(self._in_flight), timeout=timeout, return_when=futures.FIRST_COMPLETED
+        )
+        outcomes: list[RunOutcome] = []
+        broken = False
+        for future in done:
+            run, attempt = self._in_flight.pop(future)
+            try:
+                outcomes.append(future.result())
+            except futures.process.BrokenProcessPool as error:
+                broken = True
+                outcomes.extend(self._retry_or_fail(run, attempt, error))
+        if broken:
+            # Every run of a broken pool is lost with it; they start again in a new pool.
+            lost = list(self._in_flight.values())
+            self._in_flight.clear()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = self._new_pool()
+            for run, attempt in lost:
+                outcomes.extend(self._retry_or_fail(run, attempt, "its pool broke"))
+            for run, attempt in self._retries:
+                self.submit(run, attempt)
+            self._retries.clear()
+        return outcomes
+
+    def _retry_or_fail(self, run: RunSpec, attempt: int, error: object) -> list[RunOutcome]:
+        if attempt < self.max_retries:
+            self._retries.append((run, attempt + 1))
+            return []
+        return [RunOutcome(run.run_id, None, f"worker process died: {error}")]
+
+    @property
+    def running(self) -> int:
+        """How many runs are in the pool now."""
+        return len(self._in_flight)
+
+    def close(self, abort: bool = False) -> None:
+        """Stop the pool; ``abort`` kills the runs in flight instead of waiting for them."""
+        if abort:
+            # The executor has no public kill before Python 3.14; its processes are plain ones.
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.kill()
+        self._pool.shutdown(wait=not abort, cancel_futures=True)
+
+
+class RayBackend:
+    """Each run is a Ray task (num_cpus=1, retried when its worker dies)."""
+
+    def __init__(self, address: str | None = None, workers: int | None = None, max_retries: int = 3):
+        import ray
+
+        self._ray = ray
+        if address is None:
+            # No address starts a local instance with one CPU per worker.
+            self.workers = workers or default_workers()
+            ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
+                     ignore_reinit_error=True)
+        else:
+            ray.init(address=address, log_to_driver=False, ignore_reinit_error=True)
+            self.workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._task = ray.remote(num_cpus=1, max_retries=max_retries)(execute_run)
+        self._in_flight: dict[Any, RunSpec] = {}
+
+    def submit(self, run: RunSpec) -> None:
+        """Start a run as a Ray task."""
+        self._in_flight[self._task.remote(run.run_id, run.config)] = run
+
+    def wait(self, timeout: float) -> list[RunOutcome]:
+        """Runs whose tasks finished; a task that failed after its retries becomes a failure."""
+        if not self._in_flight:
+            return []
+        ready, _ = self._ray.wait(list(self._in_flight), num_returns=1, timeout=timeout)
+        outcomes = []
+        for ref in ready:
+            run = self._in_flight.pop(ref)
+            try:
+                outcomes.append(self._ray.get(ref))
+            except Exception as error:  # noqa: BLE001 - Ray wraps worker deaths in several types
+                outcomes.append(RunOutcome(run.run_id, None, f"{type(error).__name__}: {error}"))
+        return outcomes
+
+    @property
+    def running(self) -> int:
+        """How many runs are in flight now."""
+        return len(self._in_flight)
+
+    def close(self, abort: bool = False) -> None:
+        """Cancel unfinished tasks and disconnect (stopping a local instance)."""
+        for ref in self._in_flight:
+            self._ray.cancel(ref, force=True)
+        self._ray.shutdown()
+
+
+def make_backend(name: str, address: str | None = None, workers: int | None = None) -> Backend:
+    """The backend called ``name`` (one of BACKENDS)."""
+    if name == "local":
+        if address is not None:
+            raise ValueError("--address is for --backend ray; the local backend has no address")
+        return LocalBackend(workers)
+    if name == "ray":
+        return RayBackend(address, workers)
+    raise ValueError(f"unknown backend {name!r} (allowed: {', '.join(BACKENDS)})")

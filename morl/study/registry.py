@@ -1,0 +1,81 @@
+"""What exists to run: env ids, agent presets, hyperparameters, scalarizers.
+
+The study's validation asks these questions; the answers come from the parts that own them, so
+a plugin scalarizer or a newly registered env is accepted without touching the study code.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+
+@lru_cache(maxsize=1)
+def env_ids() -> tuple[str, ...]:
+    """Every env id registered with gymnasium, the morl envs included."""
+    import gymnasium
+
+    import morl.envs  # noqa: F401 - registers the morl envs
+
+    return tuple(sorted(gymnasium.envs.registry.keys()))
+
+
+def env_facts(env_id: str, kwargs: dict[str, Any]) -> tuple[tuple[str, ...], float | None]:
+    """The objective names and the solved threshold (spec reward_threshold) of an env."""
+    from morl.envs.adapters import make_env
+
+    env = make_env(env_id, **kwargs)
+    try:
+        objectives = tuple(str(name) for name in env.get_wrapper_attr("objectives"))
+        threshold = env.spec.reward_threshold if env.spec is not None else None
+    finally:
+        env.close()
+    return objectives, None if threshold is None else float(threshold)
+
+
+def agent_presets() -> tuple[str, ...]:
+    """The names of the agent presets."""
+    from morl.agents import PRESETS
+
+    return tuple(sorted(PRESETS))
+
+
+def agent_hyperparameters() -> tuple[str, ...]:
+    """Every hyperparameter an agent override may name."""
+    from morl.agents.config import AgentConfig
+
+    return AgentConfig.names()
+
+
+def agent_problem(preset: str, overrides: dict[str, Any]) -> str | None:
+    """Why ``overrides`` do not make a valid config of ``preset``, or None."""
+    from morl.agents import make_config
+
+    try:
+        make_config(preset, overrides)
+    except (KeyError, TypeError, ValueError) as error:
+        return str(error)
+    return None
+
+
+def scalarizer_names() -> tuple[str, ...]:
+    """Every registered scalarizer, plugins included."""
+    from morl import scalarizers
+
+    return tuple(sorted(scalarizers.available()))
+
+
+def scalarizer_problem(name: str, params: dict[str, Any], objectives: tuple[str, ...]) -> str | None:
+    """Why the scalarizer ``name(**params)`` does not fit an env with ``objectives``, or None."""
+    from morl import scalarizers
+
+    try:
+        scalarizer = scalarizers.get(name, **params)
+    except (TypeError, ValueError) as error:
+        return str(error)
+    if scalarizer.num_objectives != len(objectives):
+        return (
+            f"scalarizer {name!r} has {scalarizer.num_objectives} objectives, but the env has "
+            f"{len(objectives)} ({', '.join(objectives)})"
+        )
+    return None

@@ -1,0 +1,170 @@
+"""The study driver: validate, expand, run what is not done yet, record, then analyse.
+
+The driver alone writes the results folder. A run is written the moment it comes back, each file
+atomically and its done marker last, so killing the driver at any moment loses at most the runs
+still in flight; running the study again picks up where it stopped.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from tqdm.auto import tqdm
+
+from morl.study.backends import Backend, RunOutcome, default_workers, make_backend
+from morl.study.errors import StudyValidationError
+from morl.study.expand import RunSpec, expand
+from morl.study.layout import ResultsLayout, fresh_root
+from morl.study.validate import LoadedStudy, load_study
+
+
+def run_study(
+    path: str | Path,
+    *,
+    backend: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
+    fresh: bool = False,
+    dry_run: bool = False,
+    analyse: bool = True,
+    progress: bool = True,
+    out: TextIO | None = None,
+) -> int:
+    """Run the study file at ``path`` end to end; returns the exit status.
+
+    0: every run finished (and the analysis was written); 1: some runs failed (recorded in
+    their ``error.json``; the rest of the study and the analysis still went ahead);
+    2: the study file is invalid, and nothing was created.
+    """
+    out = out or sys.stdout
+    try:
+        loaded = load_study(path)
+    except StudyValidationError as error:
+        print(error.report(), file=sys.stderr)
+        return 2
+    runs = expand(loaded)
+    layout = ResultsLayout(Path(loaded.study.output) / loaded.study.name)
+    if dry_run:
+        print(format_run_table(runs, layout), file=out)
+        print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
+        return 0
+    if fresh:
+        moved = fresh_root(layout.root)
+        if moved is not None:
+            print(f"--fresh: previous results moved to {moved}", file=out)
+    with layout.lock():
+        layout.write_study(loaded.resolved())
+        failed = execute_runs(
+            loaded, runs, layout, backend=backend, address=address, workers=workers,
+            progress=progress, out=out,
+        )
+        if analyse:
+            analyse_results(layout.root, out)
+    done = sum(layout.is_done(run.run_id) for run in runs)
+    print(f"{loaded.study.name}: {done}/{len(runs)} runs done, {len(failed)} failed; "
+          f"results in {layout.root}", file=out)
+    for outcome in failed:
+        print(f"  failed {outcome.run_id}: {outcome.error} "
+              f"(see {layout.error_of(outcome.run_id)})", file=out)
+    return 1 if failed else 0
+
+
+def execute_runs(
+    loaded: LoadedStudy,
+    runs: Sequence[RunSpec],
+    layout: ResultsLayout,
+    *,
+    backend: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    out: TextIO | None = None,
+) -> list[RunOutcome]:
+    """Run every run without a done marker; return the outcomes of those that failed."""
+    out = out or sys.stdout
+    pending = deque(run for run in runs if not layout.is_done(run.run_id))
+    already = len(runs) - len(pending)
+    where = f"backend {backend}" + (f" at {address}" if address else "")
+    print(f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run "
+          f"({where}, {workers or default_workers()} workers)", file=out, flush=True)
+    if not pending:
+        return []
+    by_id = {run.run_id: run for run in runs}
+    failed: list[RunOutcome] = []
+    pool: Backend = make_backend(backend, address, workers)
+    bar = tqdm(total=len(runs), initial=already, unit="run", desc=loaded.study.name,
+               disable=not progress, dynamic_ncols=True, file=sys.stderr)
+    finished = already
+    try:
+        while pending or pool.running:
+            while pending and pool.running < pool.workers:
+                pool.submit(pending.popleft())
+            bar.set_postfix_str(f"done={finished - len(failed)} running={pool.running} "
+                                f"failed={len(failed)}", refresh=True)
+            for outcome in pool.wait(timeout=1.0):
+                run = by_id[outcome.run_id]
+                finished += 1
+                if outcome.ok:
+                    layout.record_success(run.run_id, outcome.result)
+                else:
+                    layout.record_failure(run.run_id, outcome.error or "unknown error",
+                                          outcome.traceback or "", run.config)
+                    failed.append(outcome)
+                line = _finished_line(run, outcome, finished, len(runs))
+                if progress:
+                    bar.write(line, file=out)
+                else:
+                    print(line, file=out, flush=True)
+                bar.update(1)
+    except BaseException:
+        bar.close()
+        pool.close(abort=True)
+        raise
+    bar.close()
+    pool.close()
+    return failed
+
+
+def _finished_line(run: RunSpec, outcome: RunOutcome, index: int, total: int) -> str:
+    head = (f"[{index}/{total}] {'done  ' if outcome.ok else 'FAILED'} {run.run_id}  {run.agent}  "
+            f"{run.scalarizer_label}  seed={run.seed}")
+    if not outcome.ok:
+        return f"{head}  {outcome.error}"
+    final = outcome.result.final_evaluation
+    means = "  ".join(
+        f"{name}={mean:.4g}" for name, mean in zip(final["objectives"], final["mean"], strict=True)
+    )
+    return f"{head}  {means}  utility={final['utility_mean']:.4g}  ({outcome.seconds:.0f} s)"
+
+
+def format_run_table(runs: Sequence[RunSpec], layout: ResultsLayout) -> str:
+    """The expanded runs as a plain-text table, with each run's status in ``layout``."""
+    rows = [("#", "run id", "env", "agent", "scalarizer", "seed", "steps", "status")]
+    for number, run in enumerate(runs, start=1):
+        if layout.is_done(run.run_id):
+            status = "done"
+        elif layout.error_of(run.run_id).is_file():
+            status = "failed"
+        else:
+            status = "to run"
+        rows.append((str(number), run.run_id, run.env_id, run.agent, run.scalarizer_label,
+                     str(run.seed), str(run.config["steps"]), status))
+    widths = [max(len(row[column]) for row in rows) for column in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+             for row in rows]
+    lines.insert(1, "  ".join("-" * width for width in widths))
+    return "\n".join(lines)
+
+
+def analyse_results(root: Path, out: TextIO) -> None:
+    """Write summary.parquet, pareto.csv, indicators.csv, the figures and report.md."""
+    from morl import pareto, plots
+
+    analysis = pareto.analyse(root)
+    plots.plot_results(root, analysis)
+    print(f"analysis: {root / 'summary.parquet'}, {root / 'pareto.csv'}, "
+          f"{root / 'figures'}/, {root / 'report.md'}", file=out)

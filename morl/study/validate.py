@@ -1,0 +1,285 @@
+"""Load a study file and check all of it before anything runs.
+
+Two passes: the schema (types, keys, required fields), then the meaning: that every env, agent
+and scalarizer exists, that weights fit the envs' objectives, and that the Pareto objectives and
+reference point agree. Either pass reports all of its problems at once, with lines.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from morl.study import registry
+from morl.study.errors import (
+    Location,
+    StudyIssue,
+    StudyValidationError,
+    compose_yaml,
+    raise_issues,
+    suggest,
+    unknown_name,
+)
+from morl.study.schema import ScalarizerSpec, Study, describe, issues_from_pydantic
+
+
+@dataclass(frozen=True)
+class EnvInfo:
+    """What the study needs to know of one env: its objectives and its solved threshold."""
+
+    env_id: str
+    kwargs: dict[str, Any]
+    objectives: tuple[str, ...]
+    reward_threshold: float | None
+
+
+@dataclass(frozen=True)
+class LoadedStudy:
+    """A validated study, the facts of its envs, and its Pareto objectives resolved."""
+
+    study: Study
+    envs: tuple[EnvInfo, ...]
+    pareto_objectives: tuple[str, ...]
+    weights: tuple[tuple[tuple[float, ...], ...] | None, ...]  # per scalarizer: sweep points
+
+    def resolved(self) -> dict[str, Any]:
+        """The study with every default filled in, as written to ``results/<name>/study.yaml``."""
+        data = self.study.model_dump(mode="json", by_alias=True, exclude_none=True)
+        pareto = data["pareto"]
+        data["pareto"] = {"objectives": list(self.pareto_objectives), **pareto}
+        return data
+
+
+def load_study(path: str | Path) -> LoadedStudy:
+    """Read, parse and validate the study file at ``path``; raise StudyValidationError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise StudyValidationError(str(path), [StudyIssue((), f"cannot read: {error}")], [None])
+    return load_study_text(text, source=str(path))
+
+
+def load_study_text(text: str, source: str = "<study>") -> LoadedStudy:
+    """Validate a study given as YAML text; ``source`` names it in messages."""
+    try:
+        root = compose_yaml(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        problem = getattr(error, "problem", None) or str(error)
+        raise StudyValidationError(source, [StudyIssue((), f"not valid YAML: {problem}")], [line])
+    if not isinstance(data, dict):
+        raise StudyValidationError(
+            source,
+            [StudyIssue((), f"a study file is a mapping of keys, got {describe(data)}")],
+            [1 if root is not None else None],
+        )
+    try:
+        study = Study.model_validate(data)
+    except ValidationError as error:
+        raise_issues(source, root, issues_from_pydantic(error))
+        raise  # unreachable: pydantic never raises without errors
+    issues: list[StudyIssue] = []
+    loaded = _check_meaning(study, issues)
+    raise_issues(source, root, issues)
+    assert loaded is not None
+    return loaded
+
+
+def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None:
+    envs = [_check_env(index, spec.id, spec.kwargs, issues) for index, spec in enumerate(study.envs)]
+    presets = registry.agent_presets()
+    hyperparameters = registry.agent_hyperparameters()
+    for index, agent in enumerate(study.agents):
+        if agent.preset not in presets:
+            issues.append(StudyIssue(("agents", index, "preset"),
+                                     unknown_name("agent preset", agent.preset, presets)))
+        unknown = [key for key in agent.overrides if key not in hyperparameters]
+        for key in unknown:
+            issues.append(StudyIssue(("agents", index, "overrides", key),
+                                     unknown_name("hyperparameter", key, hyperparameters)))
+        if agent.preset in presets and not unknown:
+            problem = registry.agent_problem(agent.preset, agent.overrides)
+            if problem is not None:
+                issues.append(StudyIssue(("agents", index, "overrides"), problem))
+    known_envs = [env for env in envs if env is not None]
+    weights = tuple(
+        _check_scalarizer(index, spec, known_envs, issues)
+        for index, spec in enumerate(study.scalarizers)
+    )
+    pareto_objectives = _check_pareto(study, known_envs, issues)
+    if issues:
+        return None
+    return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights)
+
+
+def _check_env(
+    index: int, env_id: str, kwargs: dict[str, Any], issues: list[StudyIssue]
+) -> EnvInfo | None:
+    ids = registry.env_ids()
+    if env_id not in ids:
+        morl_ids = [name for name in ids if name.startswith("morl/")]
+        issues.append(StudyIssue(
+            ("envs", index, "id"),
+            f"unknown env {env_id!r}{suggest(env_id, ids)} (allowed: any registered gymnasium "
+            f"id, e.g. {', '.join(morl_ids + ['CartPole-v1'])})",
+        ))
+        return None
+    try:
+        objectives, threshold = registry.env_facts(env_id, kwargs)
+    except Exception as error:  # noqa: BLE001 - any failure to build the env is the user's to see
+        issues.append(StudyIssue(("envs", index, "kwargs"),
+                                 f"cannot make {env_id} with these kwargs: {error}"))
+        return None
+    return EnvInfo(env_id, dict(kwargs), objectives, threshold)
+
+
+def _check_scalarizer(
+    index: int, spec: ScalarizerSpec, envs: list[EnvInfo], issues: list[StudyIssue]
+) -> tuple[tuple[float, ...], ...] | None:
+    where: Location = ("scalarizers", index)
+    names = registry.scalarizer_names()
+    if spec.name not in names:
+        issues.append(StudyIssue((*where, "name"), unknown_name("scalarizer", spec.name, names)))
+        return None
+    if not envs:
+        return None  # the envs have errors of their own; weights cannot be checked against them
+    sweep_points = None
+    dims = sorted({len(env.objectives) for env in envs})
+    if spec.sweep is not None:
+        if len(dims) != 1:
+            issues.append(StudyIssue((*where, "sweep"), "a weight sweep needs envs with the same "
+                                     f"number of objectives; these have {dims}"))
+            return None
+        sweep_points = _sweep_points(spec, envs[0].objectives, (*where, "sweep"), issues)
+        if sweep_points is None:
+            return None
+        candidates = [((*where, "sweep"), {**spec.params, "weights": list(w)})
+                      for w in sweep_points]
+    else:
+        candidates = [((*where, "params"), dict(spec.params))]
+    for location, params in candidates:
+        if "weights" in params and not _check_weights(
+            params["weights"], (*location, "weights") if location[-1] == "params" else location,
+            envs, issues,
+        ):
+            return None
+        for env in envs:
+            problem = registry.scalarizer_problem(spec.name, params, env.objectives)
+            if problem is not None:
+                issues.append(StudyIssue(location, problem))
+                return None
+    return sweep_points
+
+
+def _check_weights(
+    weights: Any, location: Location, envs: list[EnvInfo], issues: list[StudyIssue]
+) -> bool:
+    if not isinstance(weights, list) or not all(
+        isinstance(w, (int, float)) and not isinstance(w, bool) for w in weights
+    ):
+        issues.append(StudyIssue(location, f"weights must be a list of numbers, got "
+                                 f"{describe(weights)}"))
+        return False
+    for position, weight in enumerate(weights):
+        if not math.isfinite(weight) or weight < 0:
+            issues.append(StudyIssue(location, f"weight {position} is {weight}; weights must be "
+                                     "finite and non-negative"))
+            return False
+    if sum(weights) <= 0:
+        issues.append(StudyIssue(location, "the weights sum to 0; at least one must be positive"))
+        return False
+    for env in envs:
+        if len(weights) != len(env.objectives):
+            issues.append(StudyIssue(
+                location,
+                f"{len(weights)} weight{'s' if len(weights) != 1 else ''} given, but "
+                f"{env.env_id} has {len(env.objectives)} objective"
+                f"{'s' if len(env.objectives) != 1 else ''} ({', '.join(env.objectives)})",
+            ))
+            return False
+    return True
+
+
+def _sweep_points(
+    spec: ScalarizerSpec, objectives: tuple[str, ...], where: Location, issues: list[StudyIssue]
+) -> tuple[tuple[float, ...], ...] | None:
+    from morl import scalarizers
+
+    sweep = spec.sweep
+    assert sweep is not None
+    dim = len(objectives)
+    if sweep.simplex is not None:
+        points = scalarizers.simplex_grid(dim, sweep.simplex.partitions)
+    elif sweep.dirichlet is not None:
+        d = sweep.dirichlet
+        points = scalarizers.dirichlet_weights(dim, d.n, seed=d.seed, alpha=d.alpha)
+    elif sweep.axis is not None:
+        axis = sweep.axis.axis
+        if isinstance(axis, str):
+            if axis not in objectives:
+                issues.append(StudyIssue((*where, "axis", "axis"),
+                                         unknown_name("objective", axis, objectives)))
+                return None
+            axis = objectives.index(axis)
+        elif not 0 <= axis < dim:
+            issues.append(StudyIssue((*where, "axis", "axis"), f"axis {axis} is out of range; "
+                                     f"allowed: 0..{dim - 1} or one of {', '.join(objectives)}"))
+            return None
+        if len(sweep.axis.base) != dim:
+            issues.append(StudyIssue((*where, "axis", "base"), f"{len(sweep.axis.base)} weights "
+                                     f"given, but the envs have {dim} objectives "
+                                     f"({', '.join(objectives)})"))
+            return None
+        points = scalarizers.axis_sweep(sweep.axis.base, axis, sweep.axis.values)
+    else:
+        points = sweep.explicit
+        for row, weights in enumerate(points or []):
+            if not _check_weights(list(weights), (*where, "list", row), [], issues):
+                return None
+            if len(weights) != dim:
+                issues.append(StudyIssue((*where, "list", row), f"{len(weights)} weights given, "
+                                         f"but the envs have {dim} objectives "
+                                         f"({', '.join(objectives)})"))
+                return None
+    return tuple(tuple(float(w) for w in row) for row in points)
+
+
+def _check_pareto(
+    study: Study, envs: list[EnvInfo], issues: list[StudyIssue]
+) -> tuple[str, ...]:
+    pareto = study.pareto
+    if not envs:
+        return ()
+    if pareto.objectives is None:
+        sets = {env.objectives for env in envs}
+        if len(sets) != 1:
+            issues.append(StudyIssue(("pareto",), "the envs have different objectives; list the "
+                                     "ones to compare in pareto.objectives"))
+            return ()
+        objectives = envs[0].objectives
+    else:
+        objectives = tuple(pareto.objectives)
+        for position, name in enumerate(objectives):
+            for env in envs:
+                if name not in env.objectives:
+                    issues.append(StudyIssue(
+                        ("pareto", "objectives", position),
+                        unknown_name(f"objective of {env.env_id}", name, env.objectives),
+                    ))
+                    break
+    if len(pareto.reference) != len(objectives):
+        issues.append(StudyIssue(
+            ("pareto", "reference"),
+            f"{len(pareto.reference)} value{'s' if len(pareto.reference) != 1 else ''} given, but "
+            f"there {'are' if len(objectives) != 1 else 'is'} {len(objectives)} Pareto "
+            f"objective{'s' if len(objectives) != 1 else ''} ({', '.join(objectives)})",
+        ))
+    return objectives

@@ -1,0 +1,194 @@
+import numpy as np
+import pytest
+import torch
+
+from morl import scalarizers
+from morl.agents import (
+    AgentConfig,
+    NonFiniteLossError,
+    OffPolicyLearner,
+    UnknownHyperparameterError,
+    UnknownPresetError,
+    epsilon_at,
+    make_config,
+)
+from morl.agents.checkpoint import checkpoint_bytes, load_learner
+from morl.agents.replay import Batch
+
+OBS, ACTIONS, D = 5, 3, 3
+WEIGHTS = [0.5, 2.0, 1.0]
+
+
+def learner(scalarizer=None, total_steps=1000, **overrides):
+    scalarizer = scalarizer or scalarizers.get("linear", weights=WEIGHTS)
+    overrides.setdefault("learning_starts", 10)
+    overrides.setdefault("batch_size", 16)
+    config = AgentConfig().with_overrides(overrides)
+    return OffPolicyLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, seed=3)
+
+
+def random_batch(size=16, seed=0):
+    rng = np.random.default_rng(seed)
+    return Batch(
+        indices=np.arange(size),
+        obs=rng.standard_normal((size, OBS)).astype(np.float32),
+        actions=rng.integers(0, ACTIONS, size),
+        rewards=rng.standard_normal((size, D)).astype(np.float32),
+        next_obs=rng.standard_normal((size, OBS)).astype(np.float32),
+        discounts=rng.choice([0.0, 0.99, 0.99**3], size).astype(np.float32),
+        weights=np.ones(size, np.float32),
+    )
+
+
+@torch.no_grad()
+def project(vector_net, scalar_net, weights):
+    """Set scalar_net to w . vector_net (the last layer is linear, so Q_s = w . Q_v exactly)."""
+    w = torch.tensor(weights, dtype=torch.float32)
+    scalar_net.trunk.load_state_dict(vector_net.trunk.state_dict())
+    head_w = vector_net.head.weight.view(ACTIONS, D, -1)
+    scalar_net.head.weight.copy_(torch.einsum("adh,d->ah", head_w, w))
+    scalar_net.head.bias.copy_(vector_net.head.bias.view(ACTIONS, D) @ w)
+    if vector_net.value_head is not None:
+        scalar_net.value_head.weight.copy_(w @ vector_net.value_head.weight)
+        scalar_net.value_head.bias.copy_(vector_net.value_head.bias @ w)
+
+
+@pytest.mark.parametrize("double_q", [False, True])
+@pytest.mark.parametrize("dueling", [False, True])
+def test_vector_targets_dotted_with_weights_equal_scalar_targets(double_q, dueling):
+    vector = learner(vector_mode=True, double_q=double_q, dueling=dueling)
+    scalar = learner(vector_mode=False, double_q=double_q, dueling=dueling)
+    # A target network unlike the online one, so that double Q's action choice matters.
+    torch.manual_seed(0)
+    with torch.no_grad():
+        for p in vector.target.parameters():
+            p.add_(torch.randn_like(p) * 0.5)
+    project(vector.online, scalar.online, WEIGHTS)
+    project(vector.target, scalar.target, WEIGHTS)
+    batch = random_batch()
+    vector_targets = vector.td_targets(batch)
+    scalar_targets = scalar.td_targets(batch)
+    assert vector_targets.shape == (16, D) and scalar_targets.shape == (16,)
+    # float32 arithmetic in both: agreement to a few ulps of the largest targets (~100).
+    np.testing.assert_allclose(vector_targets @ np.array(WEIGHTS), scalar_targets, rtol=1e-6, atol=1e-4)
+    # Terminal transitions (discount 0) are just the reward.
+    terminal = batch.discounts == 0
+    np.testing.assert_allclose(vector_targets[terminal], batch.rewards[terminal], atol=1e-6)
+
+
+def test_targets_by_hand_for_a_basic_dqn():
+    agent = learner(vector_mode=False, use_target_network=False)
+    assert agent.target is None
+    batch = random_batch()
+    q_next = agent.q_values(batch.next_obs)
+    expected = batch.rewards @ np.array(WEIGHTS) + batch.discounts * q_next.max(axis=1)
+    np.testing.assert_allclose(agent.td_targets(batch), expected, rtol=1e-5, atol=1e-5)
+
+
+def test_epsilon_schedules():
+    config = AgentConfig()
+    assert epsilon_at(config, 0) == 1.0
+    assert epsilon_at(config, 1500) == pytest.approx(0.1)  # geometric: sqrt(1 * 0.01)
+    assert epsilon_at(config, 3000) == pytest.approx(0.01)
+    assert epsilon_at(config, 10_000) == pytest.approx(0.01)
+    linear = config.with_overrides({"epsilon_schedule": "linear"})
+    assert epsilon_at(linear, 1500) == pytest.approx(0.505)
+    assert epsilon_at(linear, 3000) == pytest.approx(0.01)
+
+
+def test_target_updates_hard_and_soft():
+    hard = learner(target_update_every=5)
+    soft = learner(target_update_every=1, tau=0.1)
+    for agent in (hard, soft):
+        with torch.no_grad():
+            for p in agent.online.parameters():
+                p.add_(1.0)
+    before = [p.clone() for p in soft.target.parameters()]
+    soft.update_target()
+    for b, t, o in zip(before, soft.target.parameters(), soft.online.parameters(), strict=True):
+        torch.testing.assert_close(t, 0.9 * b + 0.1 * o)
+    obs = np.zeros((1, OBS), np.float32)
+    reward = np.zeros((1, D), np.float32)
+    no = np.zeros(1, bool)
+    for _ in range(4):
+        hard.observe(obs, np.zeros(1, np.int64), reward, obs, no, no)
+    assert not torch.equal(hard.target.head.bias, hard.online.head.bias)
+    hard.observe(obs, np.zeros(1, np.int64), reward, obs, no, no)  # the 5th transition
+    assert torch.equal(hard.target.head.bias, hard.online.head.bias)
+
+
+def feed(agent, steps, seed=0):
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        obs = rng.standard_normal((1, OBS)).astype(np.float32)
+        action = agent.act(obs)
+        reward = rng.standard_normal((1, D)).astype(np.float32)
+        done = np.array([rng.random() < 0.05])
+        agent.observe(obs, action, reward, rng.standard_normal((1, OBS)).astype(np.float32),
+                      done, np.zeros(1, bool))
+
+
+@pytest.mark.parametrize(
+    "name,params,metric",
+    [
+        ("chebyshev", {"weights": [0.2, 0.5, 0.3], "reference": [2.0, 2.0, 2.0]}, "auto"),
+        ("chebyshev", {"weights": [0.2, 0.5, 0.3], "reference": [2.0, 2.0, 2.0]}, "utility"),
+        ("lexicographic", {"order": [1, 0, 2], "thresholds": [0.0, None, None]}, "norm"),
+        ("linear", {"weights": WEIGHTS}, "scalarized"),
+    ],
+)
+def test_vector_mode_trains_with_prioritized_replay(name, params, metric):
+    scalarizer = scalarizers.get(name, **params)
+    agent = learner(scalarizer, prioritized=True, priority_metric=metric, n_step=2,
+                    vector_mode=True, learning_starts=20)
+    assert agent.vector_mode
+    feed(agent, 120)
+    assert agent.updates == (120 - 20) // 4 + 1  # at transitions 20, 24, ..., 120
+    assert np.isfinite(agent.last_loss)
+    priorities = agent.replay.tree.get(np.arange(len(agent.replay)))
+    assert (priorities > 0).all() and len(set(np.round(priorities, 8))) > 1
+
+
+def test_non_linear_scalarizer_refuses_scalar_mode():
+    cheb = scalarizers.get("chebyshev", weights=[0.2, 0.5, 0.3], reference=[1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="linear scalarizer"):
+        learner(cheb, vector_mode=False)
+
+
+def test_checkpoint_round_trip_continues_identically():
+    agent = learner(prioritized=True, dueling=True, double_q=True)
+    feed(agent, 200)
+    clone, metadata = load_learner({"agent": agent.state_dict(include_replay=True),
+                                    "metadata": {"note": 1}})
+    assert metadata == {"note": 1}
+    assert clone.steps == agent.steps and clone.updates == agent.updates
+    assert clone.epsilon == agent.epsilon
+    obs = np.random.default_rng(5).standard_normal((4, OBS)).astype(np.float32)
+    np.testing.assert_array_equal(clone.q_values(obs), agent.q_values(obs))
+    assert clone.train_step() == agent.train_step()
+    np.testing.assert_array_equal(clone.q_values(obs), agent.q_values(obs))
+    # The bytes form loads too (weights only by default).
+    again, _ = load_learner(checkpoint_bytes(agent))
+    np.testing.assert_array_equal(again.q_values(obs), agent.q_values(obs))
+    assert len(again.replay) == 0
+
+
+def test_non_finite_loss_names_the_step_and_keeps_the_weights():
+    agent = learner(learning_rate=1e30, learning_starts=16)
+    with pytest.raises(NonFiniteLossError, match=r"environment step \d+") as info:
+        feed(agent, 400)
+    assert info.value.step >= 16
+    assert all(torch.isfinite(p).all() for p in agent.online.parameters())
+
+
+def test_config_errors_name_what_is_allowed():
+    with pytest.raises(UnknownHyperparameterError, match="valid names: .*learning_rate"):
+        make_config("dqn", {"lr": 0.1})
+    with pytest.raises(UnknownPresetError, match="available: basic_dqn, dqn"):
+        make_config("rainbow")
+    with pytest.raises(ValueError, match="gamma"):
+        make_config("dqn", {"gamma": "1.5"})
+    config = make_config("pdqn", {"n_step": "3", "max_grad_norm": "10", "buffer_size": "none"})
+    assert config.prioritized and config.n_step == 3 and config.max_grad_norm == 10.0
+    assert set(AgentConfig.describe()) == set(AgentConfig.names())
+    assert make_config("basic_dqn").use_target_network is False

@@ -1,0 +1,396 @@
+"""Behaviour of the built-in scalarizers, the registry, configs, specs and weight generators."""
+
+from __future__ import annotations
+
+import doctest
+import json
+import subprocess
+import sys
+from math import comb
+
+import numpy as np
+import pytest
+from morl.scalarizers import (
+    Chebyshev,
+    Lexicographic,
+    Linear,
+    NoUtilityError,
+    UnknownScalarizerError,
+)
+
+from morl import scalarizers
+
+LANDER = ("landing", "leg_first", "shaping", "fuel")
+
+
+# -- import hygiene --------------------------------------------------------------------------
+def test_import_pulls_in_neither_torch_gymnasium_nor_pymunk(tmp_path):
+    # A fresh interpreter, outside the working tree, using the installed package.
+    code = """
+import json, sys
+import numpy as np
+import morl.scalarizers as s
+loaded_on_import = sorted(m for m in ("torch", "gymnasium", "pymunk", "pymoo") if m in sys.modules)
+s.get("thesis").best(np.zeros((2, 3, 4)))
+s.parse("lexicographic:[1,0]").best(np.zeros((3, 2)))
+s.available()
+s.simplex_grid(3, 4)
+s.dirichlet_weights(3, 2, seed=0)
+after_use = sorted(m for m in ("torch", "gymnasium", "pymunk") if m in sys.modules)
+print(json.dumps([loaded_on_import, after_use]))
+"""
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
+    )
+    loaded_on_import, after_use = json.loads(result.stdout.strip().splitlines()[-1])
+    assert loaded_on_import == []  # pymoo is imported only by simplex_grid
+    assert after_use == []
+
+
+def test_docstring_examples_run():
+    for module in (
+        scalarizers,
+        scalarizers.linear,
+        scalarizers.chebyshev,
+    ):
+        failed, attempted = doctest.testmod(module)
+        assert attempted > 0 and failed == 0, module.__name__
+
+
+def test_every_public_name_has_a_docstring():
+    for name in scalarizers.__all__:
+        value = getattr(scalarizers, name)
+        if isinstance(value, (str, tuple)):
+            continue
+        assert (value.__doc__ or "").strip(), name
+
+
+# -- linear and presets ------------------------------------------------------------------------
+def test_linear_utility_and_best_on_batches():
+    scalarizer = Linear([1, 0, 2])
+    v = np.array([[1.0, 5.0, 2.0], [0.0, 0.0, -1.0]])
+    np.testing.assert_array_equal(scalarizer.utility(v), [5.0, -2.0])
+    assert scalarizer.utility([1, 1, 1]) == 3.0
+    q = np.array([[[1, 0, 0], [0, 9, 0], [0, 0, 1]], [[0, 0, 0], [0, 0, 0], [-1, 0, 0]]])
+    best = scalarizer.best(q)
+    assert best.shape == (2,) and best.dtype == np.int64
+    np.testing.assert_array_equal(best, [2, 0])  # row 2: actions 0 and 1 tie -> lowest index
+    assert scalarizer.best(q[0]) == 2
+    deep = np.zeros((2, 3, 5, 3))
+    deep[1, 2, 4] = 1.0
+    assert scalarizer.best(deep).shape == (2, 3)
+    assert scalarizer.best(deep)[1, 2] == 4
+
+
+def test_presets_carry_lander_objectives_and_weights():
+    gym_preset, thesis = scalarizers.get("gymnasium"), scalarizers.get("thesis")
+    assert gym_preset.objectives == LANDER and thesis.objectives == LANDER
+    np.testing.assert_array_equal(gym_preset.weights, [1, 0, 1, 1])
+    np.testing.assert_array_equal(thesis.weights, [5, 50, 1, 1])
+    assert gym_preset.is_linear and thesis.is_linear
+    assert gym_preset.name == "gymnasium" and thesis.name == "thesis"
+    assert thesis.to_config() == {"name": "thesis", "params": {}}
+    assert scalarizers.from_config(thesis.to_config()) == thesis
+    # A crash that touched right leg first: -100 landing, -1 leg_first.
+    assert thesis.utility(np.array([-100.0, -1.0, 3.0, -0.5])) == -500 - 50 + 3 - 0.5
+
+
+def test_weights_are_read_only():
+    scalarizer = Linear([1, 2])
+    with pytest.raises(ValueError):
+        scalarizer.weights[0] = 5.0
+
+
+def test_nan_ranks_below_every_number():
+    q = np.array([[np.nan, 0.0], [-1e300, 0.0]])
+    assert Linear([1, 0]).best(q) == 1
+    assert Chebyshev([1, 1], [0, 0]).best(q) == 1
+    assert Lexicographic([0, 1]).best(q) == 1
+
+
+# -- chebyshev ---------------------------------------------------------------------------------
+def test_chebyshev_utility_formula():
+    scalarizer = Chebyshev([1, 2], reference=[10, 10])
+    v = np.array([[4.0, 9.0], [7.0, 7.0], [10.0, 10.0]])
+    np.testing.assert_array_equal(scalarizer.utility(v), [-6.0, -6.0, 0.0])
+    assert scalarizer.best(v) == 2
+    assert scalarizer.weights is None and not scalarizer.is_linear
+    np.testing.assert_array_equal(scalarizer.chebyshev_weights, [1, 2])
+
+
+def test_chebyshev_picks_a_non_convex_point_a_weighted_sum_cannot():
+    # (0.45, 0.45) lies below the line between (1, 0) and (0, 1): no weights make it best
+    # linearly, while Chebyshev with equal weights and a utopian reference prefers it.
+    q = np.array([[1.0, 0.0], [0.45, 0.45], [0.0, 1.0]])
+    assert Chebyshev([1, 1], reference=[1, 1]).best(q) == 1
+    for w in scalarizers.simplex_grid(2, 20):
+        if w.min() > 0:
+            assert Linear(w).best(q) != 1
+
+
+# -- lexicographic -----------------------------------------------------------------------------
+def test_lexicographic_worked_example_of_the_docstring():
+    tlo = Lexicographic(order=[0, 1], thresholds={0: 10})
+    assert tlo.best(np.array([[12, 1], [15, 0], [8, 9]])) == 0
+    assert Lexicographic(order=[0, 1]).best(np.array([[12, 1], [15, 0], [8, 9]])) == 1
+    assert tlo.best(np.array([[12, 1], [15, 1], [8, 9]])) == 1  # raw tie-break on objective 0
+    assert tlo.best(np.array([[12, 1], [12, 1]])) == 0  # full tie -> lowest index
+
+
+def test_lexicographic_with_names_and_order():
+    tlo = Lexicographic(
+        order=["fuel", "landing", "shaping", "leg_first"],
+        thresholds={"fuel": -1.0, "landing": 0.0},
+        objectives=LANDER,
+    )
+    assert tlo.order == (3, 0, 2, 1)
+    assert tlo.thresholds == {0: 0.0, 3: -1.0}
+    q = np.array(
+        [
+            [100.0, 0.0, 0.0, -5.0],  # misses the fuel threshold
+            [-100.0, 0.0, 50.0, -0.5],  # meets fuel, misses landing
+            [0.0, 1.0, -3.0, -0.9],  # meets both, shaping -3
+            [0.0, 0.0, -2.0, -0.8],  # meets both, shaping -2 -> best
+        ]
+    )
+    assert tlo.best(q) == 3
+    assert tlo.to_config()["params"]["order"] == ["fuel", "landing", "shaping", "leg_first"]
+    assert tlo.to_config()["params"]["thresholds"] == {"landing": 0.0, "fuel": -1.0}
+
+
+def test_lexicographic_has_no_utility():
+    tlo = Lexicographic([0, 1])
+    assert not tlo.has_utility
+    assert scalarizers.get("linear", weights=[1, 1]).has_utility
+    with pytest.raises(NoUtilityError, match="no utility"):
+        tlo.utility(np.zeros(2))
+
+
+def test_lexicographic_thresholds_as_list():
+    by_list = Lexicographic([2, 0, 1], thresholds=[1.0, None, 3.0])
+    assert by_list.thresholds == {0: 1.0, 2: 3.0}
+    assert by_list == Lexicographic([2, 0, 1], thresholds={"0": 1.0, 2: 3.0})
+
+
+# -- errors ------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("make", "fragments"),
+    [
+        (lambda: Linear([1, 2, 3], objectives=LANDER), ["objectives", "4 names", "expected 3"]),
+        (lambda: Chebyshev([1, 1], reference=[0, 0, 0]), ["reference", "[0, 0, 0]", "expected 2"]),
+        (lambda: Linear([1, -0.5, 1]), ["weights", "[1, -0.5, 1]", ">= 0"]),
+        (lambda: Linear([1, float("nan")]), ["weights", "nan", "NaN"]),
+        (lambda: Linear([0, 0, 0]), ["weights", "[0, 0, 0]", "positive sum"]),
+        (lambda: Linear([]), ["weights", "[]", "non-empty"]),
+        (lambda: Linear("1,0"), ["weights", "'1,0'", "list of numbers"]),
+        (lambda: Chebyshev([1, 1], [0, float("inf")]), ["reference", "inf", "finite"]),
+        (
+            lambda: Lexicographic([0, 1], thresholds={"speed": 1}, objectives=["a", "b"]),
+            ["thresholds['speed']", "not an objective", "a, b"],
+        ),
+        (lambda: Lexicographic([0, 1], thresholds={5: 1}), ["thresholds[5]", "index 5", "0..1"]),
+        (lambda: Lexicographic([0, 1], thresholds={1: 1}), ["thresholds[1]", "last", "allowed: 0"]),
+        (
+            lambda: Lexicographic([0, 1], thresholds={0: float("nan")}),
+            ["thresholds[0]", "nan", "number"],
+        ),
+        (lambda: Lexicographic([0, 0, 1]), ["order", "[0, 0, 1]", "permutation", "exactly once"]),
+        (lambda: Lexicographic([0, 2]), ["order", "index 2", "0..1"]),
+        (lambda: Lexicographic([]), ["order", "[]", "every objective"]),
+        (lambda: Lexicographic(["b", "a"]), ["order", "'b'", "no objective names"]),
+        (lambda: scalarizers.get("linear"), ["'linear'", "weights", "needs"]),
+        (lambda: scalarizers.get("linear", wieghts=[1]), ["wieghts", "weights, objectives"]),
+        (lambda: scalarizers.get("thesis", weights=[1]), ["'thesis'", "weights", "none"]),
+        (lambda: scalarizers.simplex_grid(3, 0), ["partitions=0", ">= 1"]),
+        (lambda: scalarizers.simplex_grid(0, 3), ["num_objectives=0", ">= 1"]),
+        (lambda: scalarizers.dirichlet_weights(3, 4, 0, alpha=0.0), ["alpha=0.0", "> 0"]),
+        (lambda: scalarizers.dirichlet_weights(3, 4, 0, alpha=[1, 2]), ["alpha", "expected 3"]),
+        (lambda: scalarizers.axis_sweep([1, 1], 2, [0, 1]), ["axis=2", "0..1"]),
+        (lambda: scalarizers.axis_sweep([1, 1], 0, [-1]), ["values=[-1]", ">= 0"]),
+        (lambda: scalarizers.axis_sweep([0, 1], 1, [1, 0]), ["values[1]", "positive sum"]),
+    ],
+)
+def test_bad_parameters_raise_value_errors_that_say_what_is_allowed(make, fragments):
+    with pytest.raises(ValueError) as info:
+        make()
+    for fragment in fragments:
+        assert fragment in str(info.value), (fragment, str(info.value))
+
+
+def test_bad_shapes_are_reported():
+    with pytest.raises(ValueError, match=r"shape \(3, 2\).*length 4 \(landing, leg_first"):
+        scalarizers.get("thesis").utility(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match=r"q has shape \(4,\).*\[\.\.\., A, 4\]"):
+        scalarizers.get("thesis").best(np.zeros(4))
+    with pytest.raises(ValueError, match="at least one action"):
+        Lexicographic([0, 1]).best(np.zeros((3, 0, 2)))
+
+
+def test_unknown_name_lists_the_available_and_suggests_the_closest():
+    with pytest.raises(UnknownScalarizerError) as info:
+        scalarizers.get("chebychev", weights=[1], reference=[0])
+    message = str(info.value)
+    assert "'chebychev'" in message and "did you mean 'chebyshev'" in message
+    for name in ("chebyshev", "gymnasium", "lexicographic", "linear", "thesis"):
+        assert name in message
+    assert isinstance(info.value, ValueError) and isinstance(info.value, LookupError)
+    with pytest.raises(UnknownScalarizerError, match="available: chebyshev"):
+        scalarizers.parse("zzz")
+
+
+def test_check_compatible():
+    thesis = scalarizers.get("thesis")
+    thesis.check_compatible(4, LANDER)
+    with pytest.raises(ValueError, match="takes 4 objectives.*has 3"):
+        thesis.check_compatible(3)
+    with pytest.raises(ValueError, match="names and their order must match"):
+        thesis.check_compatible(4, ("fuel", "shaping", "leg_first", "landing"))
+
+
+# -- registry, configs and specs -----------------------------------------------------------------
+def test_available_lists_every_builtin_with_its_parameters():
+    listing = scalarizers.available()
+    assert {"linear", "chebyshev", "lexicographic", "gymnasium", "thesis"} <= set(listing)
+    assert listing["linear"]["params"] == {
+        "weights": {"required": True},
+        "objectives": {"required": False, "default": None},
+    }
+    assert set(listing["chebyshev"]["params"]) == {"weights", "reference", "objectives"}
+    assert set(listing["lexicographic"]["params"]) == {"order", "thresholds", "objectives"}
+    assert listing["thesis"]["params"] == {}
+    assert "max_i" in listing["chebyshev"]["summary"]
+    json.dumps(listing)  # JSON-able, for `morl` listings
+
+
+@pytest.mark.parametrize(
+    "scalarizer",
+    [
+        Linear([1, 0, 1, 1]),
+        Linear([0.5, 2], objectives=["speed", "safety"]),
+        scalarizers.get("gymnasium"),
+        Chebyshev([1, 2, 3], reference=[1.5, 0, -2]),
+        Lexicographic([2, 0, 1]),
+        Lexicographic([1, 0], thresholds={1: 0.25}, objectives=["a", "b"]),
+    ],
+    ids=repr,
+)
+def test_configs_round_trip_through_json(scalarizer):
+    config = json.loads(json.dumps(scalarizer.to_config()))
+    rebuilt = scalarizers.from_config(config)
+    assert rebuilt == scalarizer and hash(rebuilt) == hash(scalarizer)
+    assert rebuilt.objectives == scalarizer.objectives
+    assert scalarizers.get(config["name"], **config["params"]) == scalarizer
+
+
+def test_equality_is_by_config():
+    assert Linear([1, 2]) == Linear([1.0, 2.0])
+    assert Linear([1, 2]) != Linear([2, 1])
+    assert Linear([1, 0, 1, 1], LANDER) != scalarizers.get("gymnasium")  # a preset is its name
+    assert Linear([1, 1]) != Chebyshev([1, 1], [0, 0])
+    assert len({Linear([1, 2]), Linear([1, 2]), Linear([2, 1])}) == 2
+
+
+def test_from_config_errors_and_shortcuts():
+    assert scalarizers.from_config("thesis") == scalarizers.get("thesis")
+    thesis = scalarizers.get("thesis")
+    assert scalarizers.from_config(thesis) is thesis
+    assert scalarizers.from_config({"name": "linear", "params": {"weights": [1]}}) == Linear([1])
+    with pytest.raises(ValueError, match="unknown key 'weights'; allowed keys: name, params"):
+        scalarizers.from_config({"name": "linear", "weights": [1]})
+    with pytest.raises(ValueError, match='no "name"'):
+        scalarizers.from_config({"params": {}})
+    with pytest.raises(ValueError, match="expected a mapping"):
+        scalarizers.from_config(["linear"])
+
+
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [
+        ("thesis", scalarizers.get("thesis")),
+        (" linear:[1,0,1,1] ", Linear([1, 0, 1, 1])),
+        ("linear:weights=[1,0,1,1]", Linear([1, 0, 1, 1])),
+        ('linear:weights=[1, 2]; objectives=["a;b", "c=d"]', Linear([1, 2], ["a;b", "c=d"])),
+        ("chebyshev:[1,1];reference=[0,-1]", Chebyshev([1, 1], [0, -1])),
+        ("lexicographic:[1,0]", Lexicographic([1, 0])),
+        ('lexicographic:order=[1,0];thresholds={"1":0.5}', Lexicographic([1, 0], {1: 0.5})),
+        ("lexicographic:thresholds=[0.5,null];order=[0,1]", Lexicographic([0, 1], [0.5, None])),
+    ],
+)
+def test_parse_cli_specs(spec, expected):
+    assert scalarizers.parse(spec) == expected
+
+
+@pytest.mark.parametrize(
+    ("spec", "fragment"),
+    [
+        ("linear:weights=1,0", "expected ';' between parameters"),
+        ("linear:weights", "not key=value"),
+        ("linear:weights=[1,0", "is not JSON"),
+        ("lexicographic:order=[0,1];thresholds=fuel", "'thresholds'"),
+        ("linear:weights=[1];weights=[2]", "'weights' twice"),
+        ("thesis:[1]", "takes no parameters"),
+        (":[1]", "has no name"),
+    ],
+)
+def test_parse_errors_say_what_is_wrong(spec, fragment):
+    with pytest.raises(ValueError) as info:
+        scalarizers.parse(spec)
+    assert fragment in str(info.value)
+    assert repr(spec.strip()) in str(info.value) or spec == ":[1]"
+
+
+def test_register_in_process():
+    scalarizers.register("double_weights", lambda weights: Linear(2 * np.asarray(weights)))
+    try:
+        assert scalarizers.get("double_weights", weights=[1, 2]) == Linear([2, 4])
+        assert scalarizers.available()["double_weights"]["source"] == "registered"
+        with pytest.raises(ValueError, match="registered already"):
+            scalarizers.register("double_weights", Linear)
+        with pytest.raises(ValueError, match="built-in"):
+            scalarizers.register("linear", Linear)
+    finally:
+        scalarizers.unregister("double_weights")
+    with pytest.raises(UnknownScalarizerError):
+        scalarizers.get("double_weights", weights=[1])
+
+
+# -- weight generators -------------------------------------------------------------------------
+@pytest.mark.parametrize(("d", "p"), [(1, 3), (2, 4), (3, 2), (4, 5)])
+def test_simplex_grid_is_the_even_grid(d, p):
+    grid = scalarizers.simplex_grid(d, p)
+    assert grid.shape == (comb(p + d - 1, d - 1), d)
+    assert np.all(grid >= 0)
+    np.testing.assert_array_equal(grid.sum(axis=1), 1.0)
+    steps = grid * p
+    np.testing.assert_array_equal(steps, np.round(steps))  # every entry is k / p
+    assert len({tuple(row) for row in grid}) == len(grid)  # no duplicates, so all points
+
+
+def test_dirichlet_weights_are_seeded_and_on_the_simplex():
+    a = scalarizers.dirichlet_weights(4, 50, seed=7)
+    b = scalarizers.dirichlet_weights(4, 50, seed=7)
+    c = scalarizers.dirichlet_weights(4, 50, seed=8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert a.shape == (50, 4) and np.all(a >= 0)
+    np.testing.assert_allclose(a.sum(axis=1), 1.0)
+    peaked = scalarizers.dirichlet_weights(3, 2000, seed=0, alpha=[50.0, 50.0, 100.0])
+    np.testing.assert_allclose(peaked.mean(axis=0), [0.25, 0.25, 0.5], atol=0.01)
+
+
+def test_axis_sweep_varies_one_component():
+    grid = scalarizers.axis_sweep([5, 50, 1, 1], 1, [0, 25, 100])
+    np.testing.assert_array_equal(grid, [[5, 0, 1, 1], [5, 25, 1, 1], [5, 100, 1, 1]])
+    for row in grid:
+        Linear(row)  # every row is valid weights
+
+
+def test_a_parameter_called_name_reaches_the_factory():
+    scalarizers.register("labelled", lambda name, weights: Linear(weights, objectives=[name]))
+    try:
+        labelled = scalarizers.from_config(
+            {"name": "labelled", "params": {"name": "x", "weights": [1]}}
+        )
+        assert labelled == Linear([1], objectives=["x"])
+    finally:
+        scalarizers.unregister("labelled")

@@ -1,0 +1,183 @@
+"""Broken study files: every message, word for word, and nothing written to disk."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from morl.agents import PRESETS
+from morl.agents.config import AgentConfig
+from morl.cli import main
+from morl.study.errors import line_of, suggest
+from morl.study.validate import load_study_text
+
+VALID = """\
+name: checked
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+    overrides: {learning_rate: 0.0005}
+scalarizers:
+  - name: gymnasium
+  - name: linear
+    params:
+      weights: [1, 0, 1, 1]
+  - name: linear
+    sweep:
+      axis: {base: [5, 0, 1, 1], axis: leg_first, values: [0, 50]}
+seeds: [0, 1]
+steps: 2000
+evaluation: {every: 1000, episodes: 2}
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-200, -2]
+"""
+
+
+def _check(tmp_path: Path, capsys, text: str) -> str:
+    """Run `morl study` on ``text``; return stderr after checking it failed and wrote nothing."""
+    output = tmp_path / "results"
+    study = tmp_path / "study.yaml"
+    study.write_text(text.replace("{output}", str(output)))
+    assert main(["study", str(study), "--no-progress"]) == 2
+    assert not output.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.yaml"]
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    return captured.err.replace(str(study), "study.yaml")
+
+
+def test_valid_file_loads_and_resolves(tmp_path):
+    loaded = load_study_text(VALID.replace("{output}", str(tmp_path / "results")))
+    assert loaded.pareto_objectives == ("landing", "leg_first")
+    assert loaded.weights == (None, None, ((5.0, 0.0, 1.0, 1.0), (5.0, 50.0, 1.0, 1.0)))
+    assert loaded.envs[0].objectives == ("landing", "leg_first", "shaping", "fuel")
+    assert loaded.envs[0].reward_threshold == 200.0
+    resolved = loaded.resolved()
+    assert resolved["num_envs"] == 1 and resolved["device"] == "cpu"
+    assert resolved["pareto"]["objectives"] == ["landing", "leg_first"]
+    assert resolved["scalarizers"][2]["sweep"] == {
+        "axis": {"base": [5.0, 0.0, 1.0, 1.0], "axis": "leg_first", "values": [0.0, 50.0]}
+    }
+    assert not (tmp_path / "results").exists()
+
+
+def test_unknown_key_suggests_the_closest(tmp_path, capsys):
+    text = VALID.replace("seeds: [0, 1]", "seed: [0, 1]").replace("  - preset: dqn\n",
+                                                                  "  - presett: dqn\n")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 2 errors in the study file
+        study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: overrides, preset)
+        study.yaml:16: seed: unknown key 'seed'; did you mean 'seeds'? (allowed: agents, device, envs, evaluation, name, num_envs, output, pareto, scalarizers, seeds, steps)
+        """)
+
+
+def test_wrong_type(tmp_path, capsys):
+    text = VALID.replace("steps: 2000", "steps: 2k").replace("episodes: 2}", "episodes: true}")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 2 errors in the study file
+        study.yaml:17: steps: expected an integer, got '2k' (a string)
+        study.yaml:18: evaluation.episodes: expected an integer, got True (a boolean)
+        """)
+
+
+def test_bad_weights(tmp_path, capsys):
+    text = VALID.replace("weights: [1, 0, 1, 1]", "weights: [1, -1, 1, 1]").replace(
+        "base: [5, 0, 1, 1]", "base: [5, 0, 1]"
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 2 errors in the study file
+        study.yaml:12: scalarizers[1].params.weights: weight 1 is -1; weights must be finite and non-negative
+        study.yaml:15: scalarizers[2].sweep.axis.base: 3 weights given, but the envs have 4 objectives (landing, leg_first, shaping, fuel)
+        """)
+
+
+def test_weights_of_the_wrong_length_and_zero_sum(tmp_path, capsys):
+    text = VALID.replace("weights: [1, 0, 1, 1]", "weights: [1, 0, 1]").replace(
+        "  - name: gymnasium\n", "  - name: linear\n    params: {weights: [0, 0, 0, 0]}\n"
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 2 errors in the study file
+        study.yaml:10: scalarizers[0].params.weights: the weights sum to 0; at least one must be positive
+        study.yaml:13: scalarizers[1].params.weights: 3 weights given, but morl/MOLunarLander-v0 has 4 objectives (landing, leg_first, shaping, fuel)
+        """)
+
+
+def test_missing_reference_point(tmp_path, capsys):
+    text = VALID.replace("  reference: [-200, -2]\n", "")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:19: pareto.reference: required key 'reference' is missing: the hypervolume reference point, one number per Pareto objective
+        """)
+
+
+def test_reference_point_of_the_wrong_length(tmp_path, capsys):
+    text = VALID.replace("reference: [-200, -2]", "reference: [-200]")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:21: pareto.reference: 1 value given, but there are 2 Pareto objectives (landing, leg_first)
+        """)
+
+
+def test_unknown_names_suggest_the_closest(tmp_path, capsys):
+    text = (VALID.replace("id: morl/MOLunarLander-v0", "id: CartPol-v1")
+            .replace("preset: dqn", "preset: pdqm")
+            .replace("learning_rate:", "learning_rat:")
+            .replace("name: gymnasium", "name: thesys"))
+    presets = ", ".join(sorted(PRESETS))
+    err = _check(tmp_path, capsys, text)
+    assert err.splitlines()[:4] == [
+        "study.yaml: 4 errors in the study file",
+        "study.yaml:4: envs[0].id: unknown env 'CartPol-v1'; did you mean 'CartPole-v1'? "
+        "(allowed: any registered gymnasium id, e.g. morl/MOLunarLander-v0, "
+        "morl/MOLunarLanderContinuous-v0, CartPole-v1)",
+        f"study.yaml:6: agents[0].preset: unknown agent preset 'pdqm'; did you mean 'pdqn'? "
+        f"(allowed: {presets})",
+        "study.yaml:7: agents[0].overrides.learning_rat: unknown hyperparameter 'learning_rat'; "
+        f"did you mean 'learning_rate'? (allowed: {', '.join(sorted(AgentConfig.names()))})",
+    ]
+    assert err.splitlines()[4].startswith(
+        "study.yaml:9: scalarizers[0].name: unknown scalarizer 'thesys'; did you mean 'thesis'? "
+        "(allowed: chebyshev, gymnasium, lexicographic, linear, thesis"
+    )
+
+
+def test_invalid_yaml_names_its_line(tmp_path, capsys):
+    text = VALID.replace("seeds: [0, 1]", "seeds: [0, 1")
+    err = _check(tmp_path, capsys, text)
+    assert err.startswith("study.yaml: 1 error in the study file\nstudy.yaml:17: not valid YAML:")
+
+
+def test_sweep_needs_exactly_one_generator(tmp_path, capsys):
+    text = VALID.replace(
+        "      axis: {base: [5, 0, 1, 1], axis: leg_first, values: [0, 50]}",
+        "      simplex: {partitions: 2}\n      list: [[1, 0, 0, 0]]",
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:14: scalarizers[2].sweep: a sweep needs exactly one of simplex, dirichlet, axis, list (found: simplex, list)
+        """)
+
+
+def test_line_of_maps_paths_to_lines():
+    from morl.study.errors import compose_yaml
+
+    root = compose_yaml("a: 1\nb:\n  - x: 2\n  - y:\n      z: 3\n")
+    assert line_of(root, ("a",)) == 1
+    assert line_of(root, ("b", 1, "y", "z")) == 5
+    assert line_of(root, ("b", 0, "missing")) == 3
+    assert suggest("presett", ["preset", "overrides"]) == "; did you mean 'preset'?"
+    assert suggest("zzz", ["preset"]) == ""
+
+
+@pytest.mark.parametrize("flag", ["--dry-run", ""])
+def test_nothing_is_written_for_an_invalid_file_even_with_flags(tmp_path, capsys, flag):
+    study = tmp_path / "study.yaml"
+    study.write_text(VALID.replace("{output}", str(tmp_path / "results")).replace("steps: 2000", "steps: 0"))
+    assert main(["study", str(study), *([flag] if flag else [])]) == 2
+    assert not (tmp_path / "results").exists()
+    assert "steps: must be greater than 0, got 0 (an integer)" in capsys.readouterr().err

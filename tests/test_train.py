@@ -1,0 +1,134 @@
+import json
+
+import numpy as np
+import pytest
+
+from morl.agents import NonFiniteLossError
+from morl.cli import main
+from morl.evaluate import evaluate_policy
+from morl.train import TrainConfig, train
+
+SHORT = {"learning_starts": 64, "epsilon_decay_steps": 500}
+
+
+def short_run(**kwargs):
+    defaults = dict(env_id="CartPole-v1", steps=1500, seed=7, overrides=SHORT, eval_every=0,
+                    eval_episodes=2)
+    defaults.update(kwargs)
+    return train(TrainConfig(**defaults), progress=False)
+
+
+@pytest.mark.parametrize("num_envs", [1, 3])
+def test_same_seed_gives_identical_logs(num_envs):
+    first = short_run(num_envs=num_envs, agent="pdqn")
+    second = short_run(num_envs=num_envs, agent="pdqn")
+    assert len(first.episodes) > 10
+    assert first.episodes == second.episodes
+    assert first.final_evaluation == second.final_evaluation
+    other = short_run(num_envs=num_envs, agent="pdqn", seed=8)
+    assert other.episodes != first.episodes
+
+
+def test_episode_log_matches_the_steps():
+    result = short_run(steps=1200)
+    steps = [e["step"] for e in result.episodes]
+    assert steps == sorted(steps) and steps[-1] <= 1200
+    assert sum(e["length"] for e in result.episodes) == steps[-1]
+    # CartPole pays 1 per step: the return equals the length, and the utility the return.
+    assert all(e["return_reward"] == e["length"] == e["utility"] for e in result.episodes)
+
+
+def test_vector_collection_stores_true_final_states():
+    from morl.agents import OffPolicyLearner, make_config
+    from morl.train import _Envs, resolve_scalarizer
+
+    envs = _Envs("CartPole-v1", {}, 4, seed=0)
+    scalarizer = resolve_scalarizer(None, 1, ("reward",))
+    config = make_config("dqn", {"learning_starts": 10**9})
+    agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=4)
+    for _ in range(400):
+        actions = agent.act(envs.obs)
+        envs.step(actions)
+        agent.observe(envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated,
+                      envs.truncated)
+        envs.advance()
+    replay = agent.replay
+    n = len(replay)
+    assert n == 1600
+    terminal = replay.discounts[:n] == 0
+    assert terminal.sum() > 20
+    x, theta = replay.next_obs[:n, 0], replay.next_obs[:n, 2]
+    failed = (np.abs(x) > 2.4) | (np.abs(theta) > 12 * 2 * np.pi / 360)
+    # A terminated transition ends in a failed state (never the next episode's reset state),
+    # and no other transition does.
+    np.testing.assert_array_equal(terminal, failed)
+    envs.close()
+
+
+def test_short_cartpole_run_learns():
+    overrides = {"target_update_every": 1000, "learning_starts": 1000,
+                 "epsilon_decay_steps": 5000, "hidden_sizes": [128, 128], "train_every": 2}
+    result = train(
+        TrainConfig(env_id="CartPole-v1", steps=20_000, seed=1, overrides=overrides,
+                    eval_every=0, eval_episodes=10),
+        progress=False,
+    )
+    random_returns = evaluate_policy("CartPole-v1", {}, None, 20, seed=0)
+    random_mean = random_returns.mean()
+    assert 15 < random_mean < 30
+    assert result.final_evaluation["utility_mean"] > 5 * random_mean
+
+
+def test_cli_train_eval_and_outputs(tmp_path, capsys):
+    out = tmp_path / "run"
+    status = main(["train", "--env", "CartPole-v1", "--agent", "double_dqn", "--scalarizer",
+                   "linear:[1]", "--steps", "600", "--seed", "3", "--out", str(out),
+                   "--set", "learning_starts=50", "--set", "n_step=3", "--eval-every", "300",
+                   "--eval-episodes", "2", "--no-progress"])
+    assert status == 0
+    for name in ("config.json", "episodes.csv", "evaluations.csv", "final_evaluation.json",
+                 "checkpoint.pt"):
+        assert (out / name).is_file(), name
+    config = json.loads((out / "config.json").read_text())
+    assert config["overrides"] == {"learning_starts": "50", "n_step": "3"}
+    header = (out / "episodes.csv").read_text().splitlines()[0]
+    assert header == "step,episode,length,utility,return_reward"
+    evaluations = (out / "evaluations.csv").read_text().splitlines()
+    assert len(evaluations) == 1 + 2 * 2  # evaluations at 300 and 600, two episodes each
+    final = json.loads((out / "final_evaluation.json").read_text())
+    assert final["objectives"] == ["reward"] and len(final["returns"]) == 2
+
+    capsys.readouterr()
+    assert main(["eval", str(out / "checkpoint.pt"), "--episodes", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert "reward" in printed and "mean" in printed and "std" in printed
+
+    assert main(["train", "--env", "CartPole-v1", "--steps", "10", "--set", "lr=1",
+                 "--no-progress"]) == 2
+    assert "valid names" in capsys.readouterr().err
+
+
+def test_nan_loss_stops_with_the_step_and_keeps_the_last_checkpoint(tmp_path, capsys):
+    with pytest.raises(NonFiniteLossError, match=r"at environment step \d+"):
+        short_run(overrides={"learning_rate": "nan", "learning_starts": 64})
+    out = tmp_path / "nan"
+    status = main(["train", "--env", "CartPole-v1", "--steps", "3000", "--out", str(out),
+                   "--set", "learning_rate=1e25", "--set", "learning_starts=64",
+                   "--checkpoint-every", "64", "--no-progress"])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "non-finite TD loss" in err and "environment step" in err
+    assert (out / "checkpoint.pt").is_file() and "last good checkpoint" in err
+    assert main(["eval", str(out), "--episodes", "1"]) == 0
+
+
+def test_vector_mode_on_a_multi_objective_env():
+    mo_gymnasium = pytest.importorskip("mo_gymnasium")
+    assert mo_gymnasium
+    cheb = {"name": "chebyshev", "params": {"weights": [0.5, 0.25, 0.25],
+                                            "reference": [0.0, 0.0, 0.0]}}
+    result = short_run(env_id="mo-mountaincar-v0", scalarizer=cheb, steps=800,
+                       env_kwargs={"max_episode_steps": 200})
+    assert result.objectives == ("objective_0", "objective_1", "objective_2")
+    assert len(result.episodes) == 4
+    assert np.isfinite(result.final_evaluation["utility_mean"])
