@@ -86,11 +86,24 @@ def load_study_text(text: str, source: str = "<study>") -> LoadedStudy:
     except ValidationError as error:
         raise_issues(source, root, issues_from_pydantic(error))
         raise  # unreachable: pydantic never raises without errors
-    issues: list[StudyIssue] = []
+    issues: list[StudyIssue] = list(_non_finite(data, ()))
+    if issues:
+        raise_issues(source, root, issues)
     loaded = _check_meaning(study, issues)
     raise_issues(source, root, issues)
     assert loaded is not None
     return loaded
+
+
+def _non_finite(value: Any, location: Location) -> list[StudyIssue]:
+    # Every run's config is stored as JSON, which has no NaN or infinity.
+    if isinstance(value, float) and not math.isfinite(value):
+        return [StudyIssue(location, f"{value} is not allowed; numbers must be finite")]
+    if isinstance(value, dict):
+        return [i for key, item in value.items() for i in _non_finite(item, (*location, key))]
+    if isinstance(value, list):
+        return [i for index, item in enumerate(value) for i in _non_finite(item, (*location, index))]
+    return []
 
 
 def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None:
