@@ -7,7 +7,6 @@ Importing this package registers ``morl/MOLunarLander-v0`` (``Discrete(4)`` acti
 from __future__ import annotations
 
 import gymnasium
-
 from morl.envs.lunar_lander import OBJECTIVES, InvalidActionError, MOLunarLander
 
 __all__ = [

@@ -25,9 +25,13 @@ class VectorRewardEnv(gym.Wrapper):
         if reward_space is None:
             self.reward_dim = 1
             self.objectives: tuple[str, ...] = ("reward",)
-            low, high = env.unwrapped.reward_range if hasattr(base, "reward_range") else (
-                -np.inf,
-                np.inf,
+            low, high = (
+                env.unwrapped.reward_range
+                if hasattr(base, "reward_range")
+                else (
+                    -np.inf,
+                    np.inf,
+                )
             )
             self.reward_space = gym.spaces.Box(
                 np.float32(low), np.float32(high), shape=(1,), dtype=np.float32

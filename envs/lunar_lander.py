@@ -39,16 +39,23 @@ import gymnasium as gym
 import numpy as np
 import pymunk
 from gymnasium import spaces
-from pymunk._chipmunk_cffi import lib as _cp
-
 from morl.envs import constants as C
 from morl.envs.terrain import Terrain, generate_terrain
+from pymunk._chipmunk_cffi import lib as _cp
 
 OBJECTIVES: tuple[str, ...] = ("landing", "leg_first", "shaping", "fuel")
 
 # Box2D runs 180 velocity iterations per step; pymunk's default of 10 leaves the leg hinges soft
-# enough that the body sags onto the ground. This count keeps hinges and contacts stiff.
-SOLVER_ITERATIONS = 60
+# enough that the body sags onto the ground, and the lander never comes to rest. This count keeps
+# hinges and contacts stiff while the lander is near the ground.
+SOLVER_ITERATIONS = 40
+# In free flight the legs hang at their stops and no contact needs solving; fewer iterations
+# give the same motion there (see benchmarks/lander_fidelity.py) at a lower cost.
+FLIGHT_SOLVER_ITERATIONS = 10
+# Clearance (m) below which the full count is used: the lander's lowest point lies at most
+# _LANDER_REACH below its origin, plus a margin for a step of fast descent.
+_LANDER_REACH = 1.2
+_NEAR_GROUND_MARGIN = 0.5
 # Fraction of a joint's or contact's position error left after one second. Box2D corrects
 # position errors with dedicated position iterations every step; these biases make pymunk
 # correct a comparable share per step.
@@ -65,22 +72,36 @@ while _rest_time < np.float32(C.TIME_TO_SLEEP):
 REST_STEPS = _REST_STEPS
 del _rest_time, _REST_STEPS
 
+_DT = C.DT
+_MAIN_REACH = C.MAIN_ENGINE_Y_LOCATION / C.SCALE
+_SIDE_AWAY = C.SIDE_ENGINE_AWAY / C.SCALE
+_SIDE_X_OFFSET = C.SIDE_ENGINE_X_OFFSET / C.SCALE
+_SIDE_HEIGHT = C.SIDE_ENGINE_HEIGHT / C.SCALE
+_MAIN_FORCE = C.MAIN_ENGINE_POWER / C.DT  # per unit throttle and metre of nozzle offset
+_SIDE_FORCE = C.SIDE_ENGINE_POWER / C.DT
+_OBS_X_SCALE, _OBS_Y_SCALE = C.OBS_X_SCALE, C.OBS_Y_SCALE
+_OBS_VX_SCALE, _OBS_VY_SCALE, _OBS_W_SCALE = C.OBS_VX_SCALE, C.OBS_VY_SCALE, C.OBS_W_SCALE
 _LINEAR_SLEEP_SQ = C.LINEAR_SLEEP_TOLERANCE**2
 _ANGULAR_SLEEP_SQ = C.ANGULAR_SLEEP_TOLERANCE**2
 _GRAVITY_MIN, _GRAVITY_MAX = -12.0, 0.0
-_DISPERSION_BLOCK = 2048  # engine dispersion draws made at once (two per step)
+_DISPERSION_BLOCK = 256  # engine dispersion draws made at once (two per step)
+# (main throttle, side throttle, side direction) of the discrete actions.
+_DISCRETE_THROTTLES = ((0.0, 0.0, 0), (0.0, 1.0, -1), (1.0, 0.0, 0), (0.0, 1.0, 1))
 
 # Collision types and categories: the lander and its legs collide with the ground only.
 _GROUND, _BODY, _LEG_RIGHT, _LEG_LEFT = 1, 2, 3, 4
 _GROUND_FILTER = pymunk.ShapeFilter(categories=0b001)
 _LANDER_FILTER = pymunk.ShapeFilter(categories=0b010, mask=0b001)
 
-_OBS_LOW = np.array(
-    [-2.5, -2.5, -10.0, -10.0, -2 * math.pi, -10.0, -0.0, -0.0], dtype=np.float32
-)
+_OBS_LOW = np.array([-2.5, -2.5, -10.0, -10.0, -2 * math.pi, -10.0, -0.0, -0.0], dtype=np.float32)
 _OBS_HIGH = np.array([2.5, 2.5, 10.0, 10.0, 2 * math.pi, 10.0, 1.0, 1.0], dtype=np.float32)
 # Clip limits for the six continuous components, as Python floats for the hot path.
 _CLIP = tuple((float(lo), float(hi)) for lo, hi in zip(_OBS_LOW[:6], _OBS_HIGH[:6], strict=True))
+_ANGLE_LIMIT = _CLIP[4][1]  # 2 pi, rounded to float32 like the space's bound
+assert _CLIP[:4] == ((-2.5, 2.5), (-2.5, 2.5), (-10.0, 10.0), (-10.0, 10.0)) and _CLIP[5] == (
+    -10.0,
+    10.0,
+)
 
 
 def _potential_bounds() -> tuple[float, float]:
@@ -175,12 +196,18 @@ class _World:
         # legs[0] is the +x (right) leg, legs[1] the -x (left) leg, as in Gymnasium.
         self.legs: list[pymunk.Body] = []
         for side, collision_type in ((-1, _LEG_RIGHT), (+1, _LEG_LEFT)):
-            low, high = C.LEG_LIMITS_RIGHT if side == -1 else (-C.LEG_LIMITS_RIGHT[1], -C.LEG_LIMITS_RIGHT[0])
+            low, high = (
+                C.LEG_LIMITS_RIGHT
+                if side == -1
+                else (-C.LEG_LIMITS_RIGHT[1], -C.LEG_LIMITS_RIGHT[0])
+            )
             rest_angle = low if side == -1 else high  # where the motor holds the leg in flight
             anchor = (side * C.LEG_AWAY / C.SCALE, C.LEG_DOWN / C.SCALE)  # in the leg's frame
             leg = pymunk.Body(LEG_MASS, LEG_MOMENT)
             leg.angle = rest_angle
-            leg.position = pymunk.Vec2d(start_x, start_y) - pymunk.Vec2d(*anchor).rotated(rest_angle)
+            leg.position = pymunk.Vec2d(start_x, start_y) - pymunk.Vec2d(*anchor).rotated(
+                rest_angle
+            )
             foot = pymunk.Poly.create_box(leg, _LEG_SIZE, radius=C.SKIN_RADIUS)
             foot.friction = math.sqrt(C.LEG_FRICTION)
             foot.collision_type = collision_type
@@ -211,6 +238,19 @@ class _World:
         # Raw chipmunk handles for the per-step hot path (pymunk's properties build Vec2d objects).
         self.lander_ptr = lander._body
         self.leg_ptrs = (self.legs[0]._body, self.legs[1]._body)
+        self.space_ptr = space._space
+        self.checked = False
+        self.iterations = SOLVER_ITERATIONS
+        # Per terrain segment, the height of the lander's origin below which part of it may
+        # reach the ground while it is over that segment (the lander spans less than a chunk
+        # either side, so the neighbouring segments suffice).
+        heights = terrain.y.tolist()
+        self.chunk_width = float(terrain.x[1] - terrain.x[0])
+        self.near_ground_y = [
+            max(heights[max(i - 1, 0) : i + 3]) + _LANDER_REACH + _NEAR_GROUND_MARGIN
+            for i in range(len(heights) - 1)
+        ]
+        self.obs_y_offset = terrain.pad_y + C.LEG_DOWN / C.SCALE
 
     def _on_crash(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         self.crashed = True
@@ -321,6 +361,7 @@ class MOLunarLander(gym.Env):
         lander.force = push
         position = lander.position
         self._x, self._y, self._angle = position.x, position.y, lander.angle
+        self._vy = 0.0
         self._prev_potential: float | None = None
         self._leg_first_given = False
         self._first_leg = ""
@@ -334,9 +375,7 @@ class MOLunarLander(gym.Env):
             self.render()
         return observation, info
 
-    def step(
-        self, action: Any
-    ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
         """Fire the engines the action asks for, advance 1/50 s, return the 5-tuple."""
         if self._world is None:
             raise gym.error.ResetNeeded(
@@ -373,9 +412,13 @@ class MOLunarLander(gym.Env):
             if lateral < -0.5:
                 return main, -lateral, -1
             return main, 0.0, 0
+        if type(action) is int and 0 <= action < 4:
+            return _DISCRETE_THROTTLES[action]
         if type(action) is not int:
-            if isinstance(action, (np.integer, np.ndarray)) and np.ndim(action) == 0 and (
-                np.issubdtype(np.asarray(action).dtype, np.integer)
+            if isinstance(action, np.integer) or (
+                isinstance(action, np.ndarray)
+                and action.ndim == 0
+                and np.issubdtype(action.dtype, np.integer)
             ):
                 action = int(action)
             else:
@@ -395,15 +438,16 @@ class MOLunarLander(gym.Env):
             "expected 0 (noop), 1 (left engine), 2 (main engine) or 3 (right engine)"
         )
 
-    def _next_dispersion(self) -> tuple[float, float]:
-        """Two uniform draws in [-1, 1), as Gymnasium makes every step, drawn in blocks."""
-        index = self._dispersion_index
-        if index + 2 > len(self._dispersion):
-            # Block draws consume the generator exactly as scalar draws would.
-            self._dispersion = self.np_random.uniform(-1.0, 1.0, size=_DISPERSION_BLOCK).tolist()
-            index = 0
-        self._dispersion_index = index + 2
-        return self._dispersion[index], self._dispersion[index + 1]
+    def _refill_dispersion(self) -> list[float]:
+        """Draw the next block of engine dispersions, already divided by SCALE.
+
+        Gymnasium draws two uniforms in [-1, 1) every step; block draws consume the generator
+        exactly as those scalar draws would, and give the same values.
+        """
+        block = self.np_random.uniform(-1.0, 1.0, size=_DISPERSION_BLOCK) / C.SCALE
+        self._dispersion = block.tolist()
+        self._dispersion_index = 0
+        return self._dispersion
 
     def _advance(
         self, main: float, side: float, direction: int
@@ -419,17 +463,18 @@ class MOLunarLander(gym.Env):
                 math.sin(0.02 * self._wind_index) + math.sin(math.pi * 0.01 * self._wind_index)
             )
             turbulence = math.tanh(
-                math.sin(0.02 * self._torque_index)
-                + math.sin(math.pi * 0.01 * self._torque_index)
+                math.sin(0.02 * self._torque_index) + math.sin(math.pi * 0.01 * self._torque_index)
             )
             self._wind_index += 1
             self._torque_index += 1
             force_x = wind * self.wind_power
             torque = turbulence * self.turbulence_power
 
-        d0, d1 = self._next_dispersion()
-        d0 /= C.SCALE
-        d1 /= C.SCALE
+        dispersion, index = self._dispersion, self._dispersion_index
+        if index >= len(dispersion):
+            dispersion, index = self._refill_dispersion(), 0
+        d0, d1 = dispersion[index], dispersion[index + 1]
+        self._dispersion_index = index + 2
         x, y, angle = self._x, self._y, self._angle
         tip_x, tip_y = math.sin(angle), math.cos(angle)
         side_x, side_y = -tip_y, tip_x
@@ -438,10 +483,10 @@ class MOLunarLander(gym.Env):
         com_y = tip_y * LANDER_COG[1]
         flames = self._renderer is not None
         if main > 0.0:
-            reach = C.MAIN_ENGINE_Y_LOCATION / C.SCALE + 2.0 * d0
+            reach = _MAIN_REACH + 2.0 * d0
             ox = tip_x * reach + side_x * d1
             oy = -tip_y * reach - side_y * d1
-            power = C.MAIN_ENGINE_POWER * main / C.DT
+            power = _MAIN_FORCE * main
             fx, fy = -ox * power, -oy * power
             force_x += fx
             force_y += fy
@@ -449,12 +494,12 @@ class MOLunarLander(gym.Env):
             if flames:
                 self._renderer.emit(x + ox, y + oy, -fx * C.DT, -fy * C.DT, main, main=True)
         if side > 0.0:
-            reach = 3.0 * d1 + direction * C.SIDE_ENGINE_AWAY / C.SCALE
+            reach = 3.0 * d1 + direction * _SIDE_AWAY
             ox = tip_x * d0 + side_x * reach
             oy = -tip_y * d0 - side_y * reach
-            arm_x = ox - tip_x * C.SIDE_ENGINE_X_OFFSET / C.SCALE
-            arm_y = oy + tip_y * C.SIDE_ENGINE_HEIGHT / C.SCALE
-            power = C.SIDE_ENGINE_POWER * side / C.DT
+            arm_x = ox - tip_x * _SIDE_X_OFFSET
+            arm_y = oy + tip_y * _SIDE_HEIGHT
+            power = _SIDE_FORCE * side
             fx, fy = -ox * power, -oy * power
             force_x += fx
             force_y += fy
@@ -467,20 +512,24 @@ class MOLunarLander(gym.Env):
         if torque:
             _cp.cpBodySetTorque(lander_ptr, torque)
 
-        world.space.step(C.DT)
+        # Full solver iterations near the ground (or on it), fewer in free flight.
+        segment = min(max(int(x / world.chunk_width), 0), C.CHUNKS - 2)
+        near_ground = y + self._vy * _DT <= world.near_ground_y[segment]
+        iterations = SOLVER_ITERATIONS if near_ground else FLIGHT_SOLVER_ITERATIONS
+        if iterations != world.iterations:
+            _cp.cpSpaceSetIterations(world.space_ptr, iterations)
+            world.iterations = iterations
 
-        position = _cp.cpBodyGetPosition(lander_ptr)
-        velocity = _cp.cpBodyGetVelocity(lander_ptr)
-        vx, vy = velocity.x, velocity.y
-        spin = _cp.cpBodyGetAngularVelocity(lander_ptr)
-        # pymunk's state lags Box2D's by one position update (see the module notes): Box2D's
-        # body is where pymunk's next position update will put it.
-        old_angle = _cp.cpBodyGetAngle(lander_ptr)
-        angle = old_angle + spin * C.DT
-        cog = LANDER_COG[1]
-        x = position.x + vx * C.DT + cog * (math.sin(angle) - math.sin(old_angle))
-        y = position.y + vy * C.DT - cog * (math.cos(angle) - math.cos(old_angle))
-        self._x, self._y, self._angle = x, y, angle
+        if world.checked:
+            # pymunk's Space.step wrapper costs as much as the simulation itself; our collision
+            # callbacks never change the space, which is all the wrapper guards against.
+            _cp.cpSpaceStep(world.space_ptr, _DT)
+        else:
+            world.space.step(C.DT)  # the first step validates the new bodies' masses
+            world.checked = True
+
+        vx, vy, spin = self._update_pose(lander_ptr)
+        x, y, angle = self._x, self._y, self._angle
 
         # Box2D's sleep test over every body of the lander; it ends the episode "at rest".
         resting = vx * vx + vy * vy <= _LINEAR_SLEEP_SQ and spin * spin <= _ANGULAR_SLEEP_SQ
@@ -497,24 +546,28 @@ class MOLunarLander(gym.Env):
                     break
         self._rest_steps = self._rest_steps + 1 if resting else 0
 
-        terrain = self.terrain
         state = [
-            (x - C.OBS_X_SCALE) / C.OBS_X_SCALE,
-            (y - (terrain.pad_y + C.LEG_DOWN / C.SCALE)) / C.OBS_Y_SCALE,
-            vx * C.OBS_VX_SCALE,
-            vy * C.OBS_VY_SCALE,
+            (x - _OBS_X_SCALE) / _OBS_X_SCALE,
+            (y - world.obs_y_offset) / _OBS_Y_SCALE,
+            vx * _OBS_VX_SCALE,
+            vy * _OBS_VY_SCALE,
             angle,
-            spin * C.OBS_W_SCALE,
+            spin * _OBS_W_SCALE,
         ]
         off_screen = abs(state[0]) >= 1.0
         # States beyond the observation box occur only once the lander is lost; clipping keeps
         # observations and the shaping reward inside their spaces.
-        for i in range(6):
-            low, high = _CLIP[i]
-            if state[i] < low:
-                state[i] = low
-            elif state[i] > high:
-                state[i] = high
+        if not (
+            -2.5 <= state[1] <= 2.5
+            and -10.0 <= state[2] <= 10.0
+            and -10.0 <= state[3] <= 10.0
+            and _ANGLE_LIMIT >= state[4] >= -_ANGLE_LIMIT
+            and -10.0 <= state[5] <= 10.0
+            and -2.5 <= state[0] <= 2.5
+        ):
+            state = [
+                min(max(value, low), high) for value, (low, high) in zip(state, _CLIP, strict=True)
+            ]
         right_contact = world.leg_contacts[0] > 0
         left_contact = world.leg_contacts[1] > 0
         self._contact = (right_contact, left_contact)
@@ -562,6 +615,68 @@ class MOLunarLander(gym.Env):
             "gymnasium_reward": gymnasium_reward,
         }
         return observation, reward, terminated, False, info
+
+    def _update_pose(self, lander_ptr: Any) -> tuple[float, float, float]:
+        """Cache Box2D's pose of the lander; return its (vx, vy, angular velocity).
+
+        pymunk's state lags Box2D's by one position update (see the module notes): Box2D's body
+        is where pymunk's next position update will put it.
+        """
+        position = _cp.cpBodyGetPosition(lander_ptr)
+        velocity = _cp.cpBodyGetVelocity(lander_ptr)
+        vx, vy = velocity.x, velocity.y
+        spin = _cp.cpBodyGetAngularVelocity(lander_ptr)
+        old_angle = _cp.cpBodyGetAngle(lander_ptr)
+        angle = old_angle + spin * C.DT
+        cog = LANDER_COG[1]
+        self._x = position.x + vx * C.DT + cog * (math.sin(angle) - math.sin(old_angle))
+        self._y = position.y + vy * C.DT - cog * (math.cos(angle) - math.cos(old_angle))
+        self._angle = angle
+        self._vy = vy
+        return vx, vy, spin
+
+    def place_lander(
+        self,
+        x: float,
+        y: float,
+        angle: float = 0.0,
+        velocity: tuple[float, float] = (0.0, 0.0),
+        angular_velocity: float = 0.0,
+    ) -> None:
+        """Move the lander, legs and all as one rigid piece, to a pose in metres.
+
+        For hand-built situations and custom start states: ``(x, y)`` is the body's origin in
+        world metres (the pad spans ``terrain.pad_x1`` to ``pad_x2`` at ``terrain.pad_y``),
+        ``angle`` in radians, ``velocity`` in m/s. The legs keep their hinge angles. The next
+        step's shaping reward is 0, as after a reset.
+        """
+        if self._world is None:
+            raise gym.error.ResetNeeded("place_lander() needs an episode; call env.reset() first")
+        values = (x, y, angle, *velocity, angular_velocity)
+        if len(velocity) != 2 or not all(math.isfinite(float(v)) for v in values):
+            raise ValueError(
+                f"place_lander needs finite x, y, angle, a 2-vector velocity and "
+                f"angular_velocity, got x={x!r}, y={y!r}, angle={angle!r}, "
+                f"velocity={velocity!r}, angular_velocity={angular_velocity!r}"
+            )
+        world = self._world
+        lander = world.lander
+        origin, turn = lander.position, angle - lander.angle
+        target = pymunk.Vec2d(x, y)
+        for body in (lander, *world.legs):
+            body.position = target + (body.position - origin).rotated(turn)
+            body.angle = body.angle + turn
+            # Velocities are rigid-body velocities about the lander's centre of mass.
+            com = lander.local_to_world(LANDER_COG)
+            offset = body.local_to_world(body.center_of_gravity) - com
+            body.velocity = pymunk.Vec2d(*velocity) + offset.perpendicular() * angular_velocity
+            body.angular_velocity = angular_velocity
+            world.space.reindex_shapes_for_body(body)
+        # Box2D's pose is the pose pymunk's next position update produces (see the notes).
+        lander_ptr = world.lander_ptr
+        self._update_pose(lander_ptr)
+        self._prev_potential = None
+        self._rest_steps = 0
 
     # ---------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:

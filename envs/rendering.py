@@ -11,7 +11,6 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
 from morl.envs import constants as C
 
 if TYPE_CHECKING:
@@ -26,7 +25,10 @@ FLAG = (204, 204, 0)
 FLAG_POLE_PX = 50
 
 _PARTICLE_DECAY = 0.15  # life lost per frame
-_PARTICLE_MASS = {True: 3.5 * math.pi * (2 / C.SCALE) ** 2, False: 0.7 * math.pi * (2 / C.SCALE) ** 2}
+_PARTICLE_MASS = {
+    True: 3.5 * math.pi * (2 / C.SCALE) ** 2,
+    False: 0.7 * math.pi * (2 / C.SCALE) ** 2,
+}
 
 
 def _to_pixels(points: np.ndarray) -> np.ndarray:
@@ -37,7 +39,9 @@ def _to_pixels(points: np.ndarray) -> np.ndarray:
     return pixels
 
 
-def fill_convex_polygon(image: np.ndarray, vertices: np.ndarray, color: tuple[int, int, int]) -> None:
+def fill_convex_polygon(
+    image: np.ndarray, vertices: np.ndarray, color: tuple[int, int, int]
+) -> None:
     """Fill a convex polygon given in pixel coordinates (either winding) into ``image``."""
     height, width = image.shape[:2]
     x0 = max(int(np.floor(vertices[:, 0].min())), 0)
@@ -114,7 +118,9 @@ class LanderRenderer:
         """Forget the flames of the previous episode."""
         self._particles.clear()
 
-    def emit(self, x: float, y: float, impulse_x: float, impulse_y: float, throttle: float, main: bool) -> None:
+    def emit(
+        self, x: float, y: float, impulse_x: float, impulse_y: float, throttle: float, main: bool
+    ) -> None:
         """Add a flame particle thrown out by an engine impulse at (x, y)."""
         mass = _PARTICLE_MASS[main]
         self._particles.append([x, y, impulse_x / mass, impulse_y / mass, throttle])

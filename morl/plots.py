@@ -37,9 +37,12 @@ BOOTSTRAP_SAMPLES = 1000
 CURVE_BINS = 20
 
 
-def _save(figure: plt.Figure, name: str, path: Path) -> Path:
+def _save(figure: plt.Figure, name: str, path: Path, legend_width: float = 0.0) -> Path:
     figure.set_size_inches(*FIGURE_SIZES[name])
     figure.tight_layout()
+    if legend_width:
+        # A grid's legend sits outside the axes on the right; keep that strip free for it.
+        figure.subplots_adjust(right=1.0 - legend_width)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
     figure.savefig(tmp, dpi=DPI)
@@ -61,8 +64,9 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
         facet_kws={"sharey": "row", "margin_titles": True},
     )
     grid.set_axis_labels("env steps", "")
+    grid.set_titles(row_template="{row_name}", col_template="agent {col_name}")
     grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=1.0)
-    return _save(grid.figure, "learning_curves", Path(path))
+    return _save(grid.figure, "learning_curves", Path(path), _legend_width(curves["scalarizer"]))
 
 
 def plot_pareto_front(
@@ -107,6 +111,12 @@ def plot_pareto_front(
     return _save(figure, "pareto_front", Path(path))
 
 
+def _legend_width(labels: pd.Series) -> float:
+    # About 0.08 in of width per character of the longest label, at 12 in of figure width.
+    longest = max((len(str(label)) for label in labels.unique()), default=0)
+    return min(0.4, 0.07 + 0.0075 * longest)
+
+
 def _staircase(points: np.ndarray) -> tuple[list[float], list[float]]:
     # Sorted by x descending, the front of a maximisation rises in y; join it by steps.
     xs, ys = [float(points[0, 0])], [float(points[0, 1])]
@@ -118,15 +128,18 @@ def _staircase(points: np.ndarray) -> tuple[list[float], list[float]]:
 
 def plot_objective_pairs(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path
                          ) -> Path:
-    """Every pair of objectives' final mean returns, one point per run, coloured by agent."""
+    """Every pair of objectives' final mean returns, one point per run (and random policy)."""
     sns.set_theme(style="whitegrid")
     columns = [mean_column(o) for o in objectives]
     rows = summary[summary["status"].isin(["done", "reference"])].dropna(subset=columns)
-    renamed = rows[[*columns, "agent"]].rename(columns=dict(zip(columns, objectives, strict=True)))
-    grid = sns.pairplot(renamed, vars=list(objectives), hue="agent", corner=False,
+    # With one agent, colour by scalarizer: that is then what varies between the runs.
+    agents = rows.loc[rows["agent"] != RANDOM_AGENT, "agent"].nunique()
+    hue = "agent" if agents > 1 else "scalarizer"
+    renamed = rows[[*columns, hue]].rename(columns=dict(zip(columns, objectives, strict=True)))
+    grid = sns.pairplot(renamed, vars=list(objectives), hue=hue, corner=False,
                         diag_kind="hist" if len(renamed) < 3 else "auto")
     grid.figure.suptitle("Final mean returns, all objectives", y=1.0)
-    return _save(grid.figure, "objective_pairs", Path(path))
+    return _save(grid.figure, "objective_pairs", Path(path), _legend_width(renamed[hue]))
 
 
 def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path) -> Path:
@@ -143,10 +156,11 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
         col_wrap=min(2, len(objectives)), kind="bar", sharey=False, errorbar=("ci", 95),
         n_boot=BOOTSTRAP_SAMPLES, seed=BOOTSTRAP_SEED,
     )
+    grid.set_titles("{col_name}")
     for axis in grid.axes.flat:
         axis.tick_params(axis="x", labelrotation=30, labelsize=7)
     grid.figure.suptitle("Final returns per scalarizer (mean over seeds, 95% CI)", y=1.0)
-    return _save(grid.figure, "final_returns", Path(path))
+    return _save(grid.figure, "final_returns", Path(path), _legend_width(long["agent"]))
 
 
 def learning_curve_frame(root: str | Path, summary: pd.DataFrame, metrics: Sequence[str]

@@ -95,16 +95,21 @@ class RunResult:
                 "wall_seconds": self.wall_seconds,
             },
         )
-        atomic_write_text(out / "episodes.csv", _csv_text(self.episodes, self._columns(False)))
         atomic_write_text(
-            out / "evaluations.csv", _csv_text(self.evaluations, self._columns(True))
+            out / "episodes.csv", _csv_text(self.episodes, _columns(self.objectives, False))
+        )
+        atomic_write_text(
+            out / "evaluations.csv", _csv_text(self.evaluations, _columns(self.objectives, True))
         )
         atomic_write_json(out / "final_evaluation.json", self.final_evaluation)
         atomic_write_bytes(out / "checkpoint.pt", self.checkpoint)
 
-    def _columns(self, evaluation: bool) -> list[str]:
-        head = ["step", "episode", "utility"] if evaluation else ["step", "episode", "length", "utility"]
-        return head + [f"return_{name}" for name in self.objectives]
+
+def _columns(objectives: tuple[str, ...], evaluation: bool) -> list[str]:
+    head = (
+        ["step", "episode", "utility"] if evaluation else ["step", "episode", "length", "utility"]
+    )
+    return head + [f"return_{name}" for name in objectives]
 
 
 def _csv_text(rows: list[dict], columns: list[str]) -> str:
@@ -298,7 +303,10 @@ def train(
                         "utility": utility,
                     }
                     record.update(
-                        {f"return_{n}": float(v) for n, v in zip(objectives, returns[i], strict=True)}
+                        {
+                            f"return_{n}": float(v)
+                            for n, v in zip(objectives, returns[i], strict=True)
+                        }
                     )
                     episodes.append(record)
                     recent_utility.append(utility)
@@ -324,6 +332,13 @@ def train(
         bar.update(learner.steps - shown)
     except KeyboardInterrupt:
         write_checkpoint()
+        if out_path is not None:  # the logs so far, beside the checkpoint
+            atomic_write_text(
+                out_path / "episodes.csv", _csv_text(episodes, _columns(objectives, False))
+            )
+            atomic_write_text(
+                out_path / "evaluations.csv", _csv_text(evaluations, _columns(objectives, True))
+            )
         raise
     finally:
         bar.close()
@@ -388,8 +403,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Train one agent; writes logs, evaluations and checkpoints to --out.",
     )
     parser.add_argument("--env", required=True, help="gymnasium id, e.g. morl/MOLunarLander-v0")
-    parser.add_argument("--agent", default="dqn", help="preset: basic_dqn, dqn, double_dqn, "
-                        "dueling_dqn, pdqn, n_step_dqn")
+    parser.add_argument(
+        "--agent",
+        default="dqn",
+        help="preset: basic_dqn, dqn, double_dqn, dueling_dqn, pdqn, n_step_dqn",
+    )
     parser.add_argument(
         "--scalarizer",
         default=None,
@@ -456,7 +474,9 @@ def _train_command(args: argparse.Namespace) -> int:
         for name, mean, std in zip(final["objectives"], final["mean"], final["std"], strict=True)
     )
     utility = final["utility_mean"]
-    utility_text = "" if math.isnan(utility) else f"; utility {utility:.2f} ± {final['utility_std']:.2f}"
+    utility_text = (
+        "" if math.isnan(utility) else f"; utility {utility:.2f} ± {final['utility_std']:.2f}"
+    )
     print(f"final evaluation ({config.eval_episodes} episodes): {summary}{utility_text}")
     if args.out:
         print(f"wrote {args.out}")

@@ -70,7 +70,9 @@ def test_vector_targets_dotted_with_weights_equal_scalar_targets(double_q, dueli
     scalar_targets = scalar.td_targets(batch)
     assert vector_targets.shape == (16, D) and scalar_targets.shape == (16,)
     # float32 arithmetic in both: agreement to a few ulps of the largest targets (~100).
-    np.testing.assert_allclose(vector_targets @ np.array(WEIGHTS), scalar_targets, rtol=1e-6, atol=1e-4)
+    np.testing.assert_allclose(
+        vector_targets @ np.array(WEIGHTS), scalar_targets, rtol=1e-6, atol=1e-4
+    )
     # Terminal transitions (discount 0) are just the reward.
     terminal = batch.discounts == 0
     np.testing.assert_allclose(vector_targets[terminal], batch.rewards[terminal], atol=1e-6)
@@ -124,8 +126,14 @@ def feed(agent, steps, seed=0):
         action = agent.act(obs)
         reward = rng.standard_normal((1, D)).astype(np.float32)
         done = np.array([rng.random() < 0.05])
-        agent.observe(obs, action, reward, rng.standard_normal((1, OBS)).astype(np.float32),
-                      done, np.zeros(1, bool))
+        agent.observe(
+            obs,
+            action,
+            reward,
+            rng.standard_normal((1, OBS)).astype(np.float32),
+            done,
+            np.zeros(1, bool),
+        )
 
 
 @pytest.mark.parametrize(
@@ -139,8 +147,14 @@ def feed(agent, steps, seed=0):
 )
 def test_vector_mode_trains_with_prioritized_replay(name, params, metric):
     scalarizer = scalarizers.get(name, **params)
-    agent = learner(scalarizer, prioritized=True, priority_metric=metric, n_step=2,
-                    vector_mode=True, learning_starts=20)
+    agent = learner(
+        scalarizer,
+        prioritized=True,
+        priority_metric=metric,
+        n_step=2,
+        vector_mode=True,
+        learning_starts=20,
+    )
     assert agent.vector_mode
     feed(agent, 120)
     assert agent.updates == (120 - 20) // 4 + 1  # at transitions 20, 24, ..., 120
@@ -158,8 +172,9 @@ def test_non_linear_scalarizer_refuses_scalar_mode():
 def test_checkpoint_round_trip_continues_identically():
     agent = learner(prioritized=True, dueling=True, double_q=True)
     feed(agent, 200)
-    clone, metadata = load_learner({"agent": agent.state_dict(include_replay=True),
-                                    "metadata": {"note": 1}})
+    clone, metadata = load_learner(
+        {"agent": agent.state_dict(include_replay=True), "metadata": {"note": 1}}
+    )
     assert metadata == {"note": 1}
     assert clone.steps == agent.steps and clone.updates == agent.updates
     assert clone.epsilon == agent.epsilon
@@ -186,9 +201,49 @@ def test_config_errors_name_what_is_allowed():
         make_config("dqn", {"lr": 0.1})
     with pytest.raises(UnknownPresetError, match="available: basic_dqn, dqn"):
         make_config("rainbow")
+    with pytest.raises(ValueError, match="learning_rate=nan"):
+        make_config("dqn", {"learning_rate": "nan"})
     with pytest.raises(ValueError, match="gamma"):
         make_config("dqn", {"gamma": "1.5"})
     config = make_config("pdqn", {"n_step": "3", "max_grad_norm": "10", "buffer_size": "none"})
     assert config.prioritized and config.n_step == 3 and config.max_grad_norm == 10.0
     assert set(AgentConfig.describe()) == set(AgentConfig.names())
     assert make_config("basic_dqn").use_target_network is False
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"vector_mode": True, "dueling": True, "double_q": True},
+        {"loss": "mse", "max_grad_norm": 0.5, "use_target_network": False},
+        {"prioritized": True, "vector_mode": True, "priority_metric": "norm"},
+        {"prioritized": True, "dueling": True, "tau": 0.3, "target_update_every": 1},
+    ],
+)
+def test_numpy_backend_matches_torch_autograd_and_adam(options):
+    """The hand-written gradient step takes the same steps as torch's autograd and Adam."""
+    agents = [learner(backend=b, **options) for b in ("torch", "numpy")]
+    for agent in agents:
+        feed(agent, 60, seed=4)  # same data and same seed: the same batches are drawn
+    reference, fast = agents
+    assert reference.updates == fast.updates > 5
+    for p_ref, p_fast in zip(reference.online.parameters(), fast.online.parameters(), strict=True):
+        torch.testing.assert_close(p_fast, p_ref, rtol=2e-4, atol=2e-6)
+    assert fast.last_loss == pytest.approx(reference.last_loss, rel=1e-4)
+    if reference.target is not None:
+        for p_ref, p_fast in zip(
+            reference.target.parameters(), fast.target.parameters(), strict=True
+        ):
+            torch.testing.assert_close(p_fast, p_ref, rtol=2e-4, atol=2e-6)
+    if options.get("prioritized"):
+        n = len(reference.replay)
+        np.testing.assert_allclose(
+            fast.replay.tree.get(np.arange(n)), reference.replay.tree.get(np.arange(n)), rtol=1e-3
+        )
+    # Checkpoints cross between the backends.
+    crossed = learner(backend="torch", **options)
+    crossed.load_state_dict(fast.state_dict(include_replay=True))
+    obs = np.random.default_rng(1).standard_normal((3, OBS)).astype(np.float32)
+    np.testing.assert_array_equal(crossed.q_values(obs), fast.q_values(obs))
+    assert crossed.train_step() == pytest.approx(fast.train_step(), rel=1e-4)

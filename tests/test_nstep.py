@@ -9,8 +9,15 @@ class Sink:
         self.rows = []
 
     def __call__(self, obs, action, reward, next_obs, discount):
-        self.rows.append((float(obs[0]), int(action), np.array(reward, dtype=np.float64),
-                          float(next_obs[0]), float(discount)))
+        self.rows.append(
+            (
+                float(obs[0]),
+                int(action),
+                np.array(reward, dtype=np.float64),
+                float(next_obs[0]),
+                float(discount),
+            )
+        )
 
 
 def run(n, gamma, rewards, end=None, num_envs=1, env_index=0, sink=None, acc=None):
@@ -19,9 +26,15 @@ def run(n, gamma, rewards, end=None, num_envs=1, env_index=0, sink=None, acc=Non
     acc = acc or NStepAccumulator(n, gamma, num_envs, sink)
     for t, r in enumerate(rewards):
         last = t == len(rewards) - 1
-        acc.push(env_index, np.array([t], np.float32), t, np.array([r], np.float32),
-                 np.array([t + 1], np.float32), last and end == "terminated",
-                 last and end == "truncated")
+        acc.push(
+            env_index,
+            np.array([t], np.float32),
+            t,
+            np.array([r], np.float32),
+            np.array([t + 1], np.float32),
+            last and end == "terminated",
+            last and end == "truncated",
+        )
     return sink, acc
 
 
@@ -66,9 +79,15 @@ def test_windows_are_per_environment_and_vector_rewards_sum_per_objective():
     acc = NStepAccumulator(2, 0.5, 2, sink)
     for t in range(3):
         for env in (0, 1):
-            acc.push(env, np.array([10 * env + t], np.float32), t,
-                     np.array([1.0, float(env + 1)], np.float32),
-                     np.array([10 * env + t + 1], np.float32), False, False)
+            acc.push(
+                env,
+                np.array([10 * env + t], np.float32),
+                t,
+                np.array([1.0, float(env + 1)], np.float32),
+                np.array([10 * env + t + 1], np.float32),
+                False,
+                False,
+            )
     rows = {r[0]: r for r in sink.rows}
     assert sorted(rows) == [0, 1, 10, 11]
     np.testing.assert_allclose(rows[0][2], [1.5, 1.5])

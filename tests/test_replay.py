@@ -7,8 +7,13 @@ from morl.agents.replay import ReplayBuffer
 
 def fill(buffer, count, start=0):
     for i in range(start, start + count):
-        buffer.add(np.full(3, i, np.float32), i % 4, np.array([i, -i], np.float32),
-                   np.full(3, i + 1, np.float32), 0.99)
+        buffer.add(
+            np.full(3, i, np.float32),
+            i % 4,
+            np.array([i, -i], np.float32),
+            np.full(3, i + 1, np.float32),
+            0.99,
+        )
 
 
 def test_ring_buffer_overwrites_oldest_and_samples_stored_rows():
@@ -50,8 +55,9 @@ def test_state_dict_round_trip():
 
 
 def test_prioritized_new_transitions_enter_at_max_priority():
-    buffer = PrioritizedReplayBuffer(capacity=8, obs_shape=(3,), reward_dim=2, batch_size=4,
-                                     alpha=1.0, eps=0.0)
+    buffer = PrioritizedReplayBuffer(
+        capacity=8, obs_shape=(3,), reward_dim=2, batch_size=4, alpha=1.0, eps=0.0
+    )
     fill(buffer, 4)
     buffer.sample(np.random.default_rng(0))  # flushes the new slots into the tree
     np.testing.assert_allclose(buffer.tree.get(np.arange(4)), 1.0)
@@ -63,8 +69,9 @@ def test_prioritized_new_transitions_enter_at_max_priority():
 
 def test_prioritized_probabilities_and_importance_weights():
     alpha, beta = 0.7, 0.4
-    buffer = PrioritizedReplayBuffer(capacity=4, obs_shape=(3,), reward_dim=2, batch_size=4000,
-                                     alpha=alpha, eps=1e-6)
+    buffer = PrioritizedReplayBuffer(
+        capacity=4, obs_shape=(3,), reward_dim=2, batch_size=4000, alpha=alpha, eps=1e-6
+    )
     fill(buffer, 4)
     td = np.array([1.0, 2.0, 4.0, 8.0])
     buffer.sample(np.random.default_rng(0))

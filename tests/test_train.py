@@ -12,8 +12,9 @@ SHORT = {"learning_starts": 64, "epsilon_decay_steps": 500}
 
 
 def short_run(**kwargs):
-    defaults = dict(env_id="CartPole-v1", steps=1500, seed=7, overrides=SHORT, eval_every=0,
-                    eval_episodes=2)
+    defaults = dict(
+        env_id="CartPole-v1", steps=1500, seed=7, overrides=SHORT, eval_every=0, eval_episodes=2
+    )
     defaults.update(kwargs)
     return train(TrainConfig(**defaults), progress=False)
 
@@ -49,8 +50,9 @@ def test_vector_collection_stores_true_final_states():
     for _ in range(400):
         actions = agent.act(envs.obs)
         envs.step(actions)
-        agent.observe(envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated,
-                      envs.truncated)
+        agent.observe(
+            envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
+        )
         envs.advance()
     replay = agent.replay
     n = len(replay)
@@ -66,11 +68,22 @@ def test_vector_collection_stores_true_final_states():
 
 
 def test_short_cartpole_run_learns():
-    overrides = {"target_update_every": 1000, "learning_starts": 1000,
-                 "epsilon_decay_steps": 5000, "hidden_sizes": [128, 128], "train_every": 2}
+    overrides = {
+        "target_update_every": 1000,
+        "learning_starts": 1000,
+        "epsilon_decay_steps": 5000,
+        "hidden_sizes": [128, 128],
+        "train_every": 2,
+    }
     result = train(
-        TrainConfig(env_id="CartPole-v1", steps=20_000, seed=1, overrides=overrides,
-                    eval_every=0, eval_episodes=10),
+        TrainConfig(
+            env_id="CartPole-v1",
+            steps=20_000,
+            seed=1,
+            overrides=overrides,
+            eval_every=0,
+            eval_episodes=10,
+        ),
         progress=False,
     )
     random_returns = evaluate_policy("CartPole-v1", {}, None, 20, seed=0)
@@ -81,13 +94,40 @@ def test_short_cartpole_run_learns():
 
 def test_cli_train_eval_and_outputs(tmp_path, capsys):
     out = tmp_path / "run"
-    status = main(["train", "--env", "CartPole-v1", "--agent", "double_dqn", "--scalarizer",
-                   "linear:[1]", "--steps", "600", "--seed", "3", "--out", str(out),
-                   "--set", "learning_starts=50", "--set", "n_step=3", "--eval-every", "300",
-                   "--eval-episodes", "2", "--no-progress"])
+    status = main(
+        [
+            "train",
+            "--env",
+            "CartPole-v1",
+            "--agent",
+            "double_dqn",
+            "--scalarizer",
+            "linear:[1]",
+            "--steps",
+            "600",
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--set",
+            "learning_starts=50",
+            "--set",
+            "n_step=3",
+            "--eval-every",
+            "300",
+            "--eval-episodes",
+            "2",
+            "--no-progress",
+        ]
+    )
     assert status == 0
-    for name in ("config.json", "episodes.csv", "evaluations.csv", "final_evaluation.json",
-                 "checkpoint.pt"):
+    for name in (
+        "config.json",
+        "episodes.csv",
+        "evaluations.csv",
+        "final_evaluation.json",
+        "checkpoint.pt",
+    ):
         assert (out / name).is_file(), name
     config = json.loads((out / "config.json").read_text())
     assert config["overrides"] == {"learning_starts": "50", "n_step": "3"}
@@ -103,18 +143,35 @@ def test_cli_train_eval_and_outputs(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "reward" in printed and "mean" in printed and "std" in printed
 
-    assert main(["train", "--env", "CartPole-v1", "--steps", "10", "--set", "lr=1",
-                 "--no-progress"]) == 2
+    assert (
+        main(["train", "--env", "CartPole-v1", "--steps", "10", "--set", "lr=1", "--no-progress"])
+        == 2
+    )
     assert "valid names" in capsys.readouterr().err
 
 
 def test_nan_loss_stops_with_the_step_and_keeps_the_last_checkpoint(tmp_path, capsys):
     with pytest.raises(NonFiniteLossError, match=r"at environment step \d+"):
-        short_run(overrides={"learning_rate": "nan", "learning_starts": 64})
+        short_run(overrides={"learning_rate": 1e25, "learning_starts": 64})
     out = tmp_path / "nan"
-    status = main(["train", "--env", "CartPole-v1", "--steps", "3000", "--out", str(out),
-                   "--set", "learning_rate=1e25", "--set", "learning_starts=64",
-                   "--checkpoint-every", "64", "--no-progress"])
+    status = main(
+        [
+            "train",
+            "--env",
+            "CartPole-v1",
+            "--steps",
+            "3000",
+            "--out",
+            str(out),
+            "--set",
+            "learning_rate=1e25",
+            "--set",
+            "learning_starts=64",
+            "--checkpoint-every",
+            "64",
+            "--no-progress",
+        ]
+    )
     assert status == 1
     err = capsys.readouterr().err
     assert "non-finite TD loss" in err and "environment step" in err
@@ -125,10 +182,46 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_last_checkpoint(tmp_path, ca
 def test_vector_mode_on_a_multi_objective_env():
     mo_gymnasium = pytest.importorskip("mo_gymnasium")
     assert mo_gymnasium
-    cheb = {"name": "chebyshev", "params": {"weights": [0.5, 0.25, 0.25],
-                                            "reference": [0.0, 0.0, 0.0]}}
-    result = short_run(env_id="mo-mountaincar-v0", scalarizer=cheb, steps=800,
-                       env_kwargs={"max_episode_steps": 200})
+    cheb = {
+        "name": "chebyshev",
+        "params": {"weights": [0.5, 0.25, 0.25], "reference": [0.0, 0.0, 0.0]},
+    }
+    result = short_run(
+        env_id="mo-mountaincar-v0",
+        scalarizer=cheb,
+        steps=800,
+        env_kwargs={"max_episode_steps": 200},
+    )
     assert result.objectives == ("objective_0", "objective_1", "objective_2")
     assert len(result.episodes) == 4
     assert np.isfinite(result.final_evaluation["utility_mean"])
+
+
+def test_ctrl_c_saves_a_checkpoint_and_the_logs(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "morl.cli", "train", "--env", "CartPole-v1", "--steps",
+               "100000000", "--out", str(out), "--eval-every", "0", "--checkpoint-every", "500",
+               "--no-progress"]
+    # A child of a non-interactive shell may inherit an ignored SIGINT; restore the default.
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "checkpoint.pt").exists():  # training is under way
+            assert process.poll() is None and time.monotonic() < deadline
+            time.sleep(0.2)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    assert "interrupted" in err
+    # episodes.csv is written only at the end of a run or by the interrupt handler.
+    assert (out / "episodes.csv").read_text().startswith("step,episode,length")
+    assert main(["eval", str(out), "--episodes", "1"]) == 0

@@ -11,6 +11,7 @@ from typing import Any
 EPSILON_SCHEDULES = ("exponential", "linear")
 LOSSES = ("huber", "mse")
 PRIORITY_METRICS = ("auto", "scalarized", "utility", "norm")
+BACKENDS = ("auto", "numpy", "torch")
 
 
 class UnknownHyperparameterError(KeyError):
@@ -89,7 +90,9 @@ class AgentConfig:
         "Proportional prioritized replay (sum tree); new transitions get the maximum priority.",
         default=False,
     )
-    priority_alpha: float = _doc("PER exponent: sampling probability ~ priority**alpha.", default=0.6)
+    priority_alpha: float = _doc(
+        "PER exponent: sampling probability ~ priority**alpha.", default=0.6
+    )
     priority_beta_start: float = _doc(
         "PER importance-sampling exponent at the start; annealed linearly to 1 at the run's end.",
         default=0.4,
@@ -110,6 +113,13 @@ class AgentConfig:
         "linearly scalarized rewards. None: scalar for linear scalarizers, vector otherwise.",
         default=None,
     )
+    backend: str = _doc(
+        f"Gradient-step implementation, one of {BACKENDS}. 'numpy': the forward/backward pass "
+        "and Adam in numpy on memory shared with the torch module (CPU only; several times "
+        "faster for small nets). 'torch': autograd and torch.optim.Adam (any device). 'auto': "
+        "numpy on the CPU, torch elsewhere.",
+        default="auto",
+    )
     torch_threads: int = _doc(
         "torch.set_num_threads for the run; small nets are fastest on one thread.", default=1
     )
@@ -121,8 +131,16 @@ class AgentConfig:
             if not ok:
                 problems.append(f"{name}={getattr(self, name)!r} (allowed: {allowed})")
 
-        need(len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes),
-             "hidden_sizes", "a non-empty list of positive ints")
+        need(
+            len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes),
+            "hidden_sizes",
+            "a non-empty list of positive ints",
+        )
+        need(
+            math.isfinite(self.learning_rate) and self.learning_rate > 0,
+            "learning_rate",
+            "a finite number > 0",
+        )
         need(math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0, "gamma", "0 <= gamma <= 1")
         need(self.batch_size >= 1, "batch_size", ">= 1")
         need(self.buffer_size is None or self.buffer_size >= 1, "buffer_size", "None or >= 1")
@@ -142,6 +160,7 @@ class AgentConfig:
         need(0.0 <= self.priority_beta_start <= 1.0, "priority_beta_start", "0..1")
         need(self.priority_eps > 0, "priority_eps", "> 0")
         need(self.priority_metric in PRIORITY_METRICS, "priority_metric", str(PRIORITY_METRICS))
+        need(self.backend in BACKENDS, "backend", str(BACKENDS))
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))

@@ -23,6 +23,7 @@ import torch.nn.functional as F
 from morl.agents.config import AgentConfig
 from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
 from morl.agents.prioritized import PrioritizedReplayBuffer
 from morl.agents.replay import Batch, ReplayBuffer
 
@@ -114,11 +115,32 @@ class OffPolicyLearner:
         self.target = copy.deepcopy(self.online) if config.use_target_network else None
         if self.target is not None:
             self.target.requires_grad_(False)
-        # The fused kernel updates all parameters in one call: a third of the per-update cost
-        # of the per-tensor loop for a net this small.
-        self.optimizer = torch.optim.Adam(
-            self.online.parameters(), lr=config.learning_rate, eps=config.adam_eps, fused=True
-        )
+        backend = config.backend
+        if backend == "auto":
+            backend = "numpy" if self.device.type == "cpu" else "torch"
+        if backend == "numpy" and self.device.type != "cpu":
+            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        self.backend = backend
+        self.optimizer: torch.optim.Optimizer | NumpyAdam
+        if backend == "numpy":
+            online_flat = FlatParameters(self.online)
+            self._online_math = QNetworkMath(self.online, online_flat)
+            self._target_flat = None
+            self._target_math = None
+            if self.target is not None:
+                self._target_flat = FlatParameters(self.target)
+                self._target_math = QNetworkMath(self.target, self._target_flat)
+            self._online_flat = online_flat
+            self.optimizer = NumpyAdam(online_flat, config.learning_rate, eps=config.adam_eps)
+        else:
+            # The fused kernel updates all parameters in one call: a third of the per-update
+            # cost of the per-tensor loop for a net this small.
+            self.optimizer = torch.optim.Adam(
+                self.online.parameters(),
+                lr=config.learning_rate,
+                eps=config.adam_eps,
+                fused=self.device.type in ("cpu", "cuda"),
+            )
         self.rng = np.random.default_rng(self.seed)
 
         capacity = config.buffer_size or max(self.total_steps, config.batch_size)
@@ -143,7 +165,7 @@ class OffPolicyLearner:
             self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
         self._bind_batch_tensors()
         self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
-        self._all_actions = np.arange(self.num_actions)
+        self._rows = np.arange(config.batch_size)
 
     # ---------------------------------------------------------------- tensors bound to the batch
     def _bind_batch_tensors(self) -> None:
@@ -261,6 +283,13 @@ class OffPolicyLearner:
         """Copy (tau = 1) or blend (tau < 1) the online weights into the target network."""
         if self.target is None:
             return
+        if self.backend == "numpy":
+            target, online = self._target_flat.values, self._online_flat.values
+            if self.config.tau >= 1.0:
+                np.copyto(target, online)
+            else:
+                target += np.float32(self.config.tau) * (online - target)
+            return
         target_params = list(self.target.parameters())
         online_params = list(self.online.parameters())
         if self.config.tau >= 1.0:
@@ -293,11 +322,28 @@ class OffPolicyLearner:
         rewards = b["rewards"] @ self._weights_t
         return rewards + b["discounts"] * next_value
 
+    def _numpy_targets(self, batch: Batch) -> np.ndarray:
+        """The same TD targets as ``_targets``, computed by the numpy backend."""
+        bootstrap = self._target_math if self._target_math is not None else self._online_math
+        next_q = bootstrap.forward(batch.next_obs)
+        if self.config.double_q and self._target_math is not None:
+            selector = self._online_math.forward(batch.next_obs)
+        else:
+            selector = next_q
+        if self.vector_mode:
+            next_actions = np.asarray(self.scalarizer.best(selector), dtype=np.int64)
+            next_value = next_q[self._rows, next_actions]
+            return batch.rewards + batch.discounts[:, None] * next_value
+        next_value = next_q[self._rows, selector.argmax(axis=1)]
+        return batch.rewards @ self.weights + batch.discounts * next_value
+
     def td_targets(self, batch: Batch) -> np.ndarray:
         """TD targets for a given batch (copied into the learner's batch buffers first)."""
         own = self.replay.batch
         for name in ("indices", "obs", "actions", "rewards", "next_obs", "discounts", "weights"):
             getattr(own, name)[:] = getattr(batch, name)
+        if self.backend == "numpy":
+            return self._numpy_targets(own)
         self._load_batch(own)
         return self._targets().cpu().numpy()
 
@@ -318,10 +364,62 @@ class OffPolicyLearner:
             ).abs()
         return td_error.norm(dim=1)
 
+    def _numpy_priorities(self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray):
+        if not self.vector_mode:
+            return np.abs(td_error)
+        metric = self.config.priority_metric
+        if metric == "auto":
+            metric = "scalarized" if self.weights is not None else "norm"
+        if metric == "scalarized":
+            return np.abs(td_error @ self.weights)
+        if metric == "utility":
+            utility = self.scalarizer.utility
+            return np.abs(np.asarray(utility(targets)) - np.asarray(utility(q_taken)))
+        return np.sqrt((td_error * td_error).sum(axis=1))
+
+    def _numpy_train_step(self, batch: Batch) -> float:
+        config = self.config
+        targets = self._numpy_targets(batch).astype(np.float32, copy=False)
+        cache: list = []
+        q = self._online_math.forward(batch.obs, cache)
+        rows, actions = self._rows, batch.actions
+        q_taken = q[rows, actions]
+        diff = q_taken - targets
+        if config.loss == "huber":
+            magnitude = np.abs(diff)
+            elementwise = np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5)
+            slope = np.clip(diff, -1.0, 1.0)
+        else:
+            elementwise = diff * diff
+            slope = 2.0 * diff
+        scale = np.float32(1.0 / diff.size)  # mean over the batch (and the objectives)
+        if config.prioritized:
+            weights = batch.weights if diff.ndim == 1 else batch.weights[:, None]
+            value = float((weights * elementwise).sum() * scale)
+            slope = slope * weights
+        else:
+            value = float(elementwise.sum() * scale)
+        if not math.isfinite(value):
+            raise NonFiniteLossError(self.steps, self.updates, value)
+        grad_q = np.zeros_like(q)
+        grad_q[rows, actions] = slope * scale
+        self._online_math.backward(cache, grad_q)
+        if config.max_grad_norm is not None:
+            self.optimizer.clip_grad_norm(config.max_grad_norm)
+        self.optimizer.step()
+        self.updates += 1
+        self.last_loss = value
+        if config.prioritized:
+            priorities = self._numpy_priorities(-diff, q_taken, targets)
+            self.replay.update_priorities(batch.indices, priorities)
+        return value
+
     def train_step(self) -> float:
         """One gradient step on a replayed minibatch; returns the loss."""
         config = self.config
         batch = self.replay.sample(self.rng, self.beta)
+        if self.backend == "numpy":
+            return self._numpy_train_step(batch)
         self._load_batch(batch)
         targets = self._targets()
         q = self.online(self._batch["obs"])
@@ -376,6 +474,7 @@ class OffPolicyLearner:
             else {k: v.detach().cpu().clone() for k, v in self.target.state_dict().items()},
             # A copy: the live state dict aliases the optimiser's moment tensors.
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+            "backend": self.backend,
             "replay": self.replay.state_dict() if include_replay else None,
         }
         return state

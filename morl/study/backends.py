@@ -103,14 +103,14 @@ class Backend(Protocol):
 
 
 class LocalBackend:
-    """A pool of ``workers`` processes ('forkserver' start, one torch thread each)."""
+    """A pool of ``workers`` spawned processes, one torch thread each."""
 
     def __init__(self, workers: int | None = None, max_retries: int = 1):
         self.workers = workers or default_workers()
         self.max_retries = max_retries
-        self._context = multiprocessing.get_context(
-            "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-        )
+        # spawn, not fork (torch and threads do not survive fork) nor forkserver (its workers
+        # are the server's children, so they would outlive a killed driver).
+        self._context = multiprocessing.get_context("spawn")
         self._pool = self._new_pool()
         self._in_flight: dict[futures.Future, tuple[RunSpec, int]] = {}
         self._retries: list[tuple[RunSpec, int]] = []

@@ -1,0 +1,131 @@
+"""Learning benchmarks: median over seeds of the greedy evaluation return, per case.
+
+Each case is one environment, agent preset, scalarizer and step budget. Both the best
+evaluation reached within the budget and the final one are reported (median of the seeds).
+
+    flock /tmp/morl-bench.lock .venv/bin/python benchmarks/learning.py cartpole --seeds 0 1 2
+    flock /tmp/morl-bench.lock .venv/bin/python benchmarks/learning.py --list
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+# Hyperparameters that differ from the thesis defaults are the published tuned settings of
+# rl-baselines3-zoo for these envs (network, learning rate, batch, buffer, update schedule,
+# exploration), expressed as morl overrides.
+ZOO_CARTPOLE = {
+    "hidden_sizes": [256, 256],
+    "learning_rate": 2.3e-3,
+    "batch_size": 64,
+    "buffer_size": 100_000,
+    "learning_starts": 1000,
+    "target_update_every": 10,
+    "train_every": 256,
+    "gradient_steps": 128,
+    "epsilon_schedule": "linear",
+    "epsilon_decay_steps": 8000,
+    "epsilon_end": 0.04,
+}
+ZOO_ACROBOT = {
+    "hidden_sizes": [256, 256],
+    "learning_rate": 6.3e-4,
+    "batch_size": 128,
+    "buffer_size": 50_000,
+    "learning_starts": 128,
+    "target_update_every": 250,
+    "train_every": 4,
+    "gradient_steps": 4,
+    "epsilon_schedule": "linear",
+    "epsilon_decay_steps": 12_000,
+    "epsilon_end": 0.1,
+}
+ZOO_MOUNTAINCAR = {
+    "hidden_sizes": [256, 256],
+    "learning_rate": 4e-3,
+    "batch_size": 128,
+    "buffer_size": 10_000,
+    "learning_starts": 1000,
+    "gamma": 0.98,
+    "target_update_every": 600,
+    "train_every": 16,
+    "gradient_steps": 8,
+    "epsilon_schedule": "linear",
+    "epsilon_decay_steps": 24_000,
+    "epsilon_end": 0.07,
+}
+
+CASES = {
+    # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
+    "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
+    "cartpole_thesis": ("CartPole-v1", "dqn", None, 50_000, {}, 5_000, 10, 475.0),
+    "lander_dqn": ("morl/MOLunarLander-v0", "dqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
+    "lander_pdqn": ("morl/MOLunarLander-v0", "pdqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
+    "acrobot": ("Acrobot-v1", "dqn", None, 100_000, ZOO_ACROBOT, 10_000, 10, None),
+    "acrobot_thesis": ("Acrobot-v1", "dqn", None, 100_000, {}, 10_000, 10, None),
+    "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
+    "mountaincar_thesis": ("MountainCar-v0", "dqn", None, 120_000, {}, 10_000, 10, None),
+}
+
+
+def run_case(name: str, seeds: list[int], progress: bool) -> dict:
+    from morl import scalarizers
+    from morl.train import TrainConfig, train
+
+    env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
+    per_seed = []
+    for seed in seeds:
+        config = TrainConfig(env_id=env_id, agent=agent, scalarizer=scalarizer, seed=seed,
+                             steps=steps, overrides=overrides, eval_every=eval_every,
+                             eval_episodes=eval_episodes)
+        start = time.perf_counter()
+        result = train(config, progress=progress)
+        by_step: dict[int, list[float]] = {}
+        for row in result.evaluations:
+            by_step.setdefault(row["step"], []).append(row["utility"])
+        curve = {step: statistics.fmean(values) for step, values in sorted(by_step.items())}
+        reached = [step for step, value in curve.items() if target is not None and value >= target]
+        per_seed.append({
+            "seed": seed,
+            "final": result.final_evaluation["utility_mean"],
+            "best": max(curve.values()),
+            "first_step_at_target": reached[0] if reached else None,
+            "curve": {str(k): round(v, 1) for k, v in curve.items()},
+            "seconds": round(time.perf_counter() - start, 1),
+        })
+        print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
+    return {
+        "case": name, "env": env_id, "agent": agent, "scalarizer": spec, "steps": steps,
+        "target": target, "seeds": seeds,
+        "median_final": statistics.median(r["final"] for r in per_seed),
+        "median_best": statistics.median(r["best"] for r in per_seed),
+        "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("cases", nargs="*", help=f"any of: {', '.join(CASES)}")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--list", action="store_true")
+    parser.add_argument("--progress", action="store_true")
+    args = parser.parse_args()
+    if args.list or not args.cases:
+        for name, case in CASES.items():
+            print(name, case[:4], case[4] or "thesis defaults")
+        return
+    for name in args.cases:
+        if name not in CASES:
+            raise SystemExit(f"unknown case {name!r}; cases: {', '.join(CASES)}")
+        print(json.dumps(run_case(name, args.seeds, args.progress)), flush=True)
+
+
+if __name__ == "__main__":
+    main()

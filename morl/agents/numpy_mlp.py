@@ -1,0 +1,209 @@
+"""The Q-network's training step in numpy, on memory shared with the torch module.
+
+For a 64-64-32 MLP on a batch of 64, torch spends most of a gradient step in per-operator
+dispatch and autograd bookkeeping; the same arithmetic in numpy takes a fraction of the time on
+a CPU. ``FlatParameters`` moves a module's parameters into one flat float32 array (the torch
+parameters become views of it, so checkpoints, ``state_dict`` and torch forwards keep working),
+``QNetworkMath`` runs the forward and backward pass of ``QNetwork`` by hand, and ``NumpyAdam``
+is torch's Adam (same formulas, same state layout) on the flat arrays.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from morl.agents.networks import QNetwork
+
+
+class FlatParameters:
+    """A module's parameters as views of one contiguous float32 array (``values``)."""
+
+    def __init__(self, module: nn.Module) -> None:
+        params = list(module.parameters())
+        if any(p.device.type != "cpu" or p.dtype != torch.float32 for p in params):
+            raise ValueError("FlatParameters needs float32 parameters on the CPU")
+        total = sum(p.numel() for p in params)
+        self.values = np.zeros(total, dtype=np.float32)
+        self.grads = np.zeros(total, dtype=np.float32)
+        self.value_views: list[np.ndarray] = []
+        self.grad_views: list[np.ndarray] = []
+        offset = 0
+        with torch.no_grad():
+            for p in params:
+                n = p.numel()
+                view = self.values[offset : offset + n].reshape(tuple(p.shape))
+                view[...] = p.detach().numpy()
+                p.data = torch.from_numpy(view)
+                self.value_views.append(view)
+                self.grad_views.append(self.grads[offset : offset + n].reshape(tuple(p.shape)))
+                offset += n
+
+
+class QNetworkMath:
+    """Forward and backward of a ``QNetwork`` whose parameters are ``FlatParameters``."""
+
+    def __init__(self, network: QNetwork, flat: FlatParameters) -> None:
+        self.network = network
+        self.flat = flat
+        views = iter(zip(flat.value_views, flat.grad_views, strict=True))
+        # Parameter order is the module's: trunk linears, head, value head (weight, bias each).
+        self.trunk = []
+        for module in network.trunk:
+            if isinstance(module, nn.Linear):
+                (w, gw), (b, gb) = next(views), next(views)
+                self.trunk.append((w, b, gw, gb))
+        (w, gw), (b, gb) = next(views), next(views)
+        self.head = (w, b, gw, gb)
+        self.value_head = None
+        if network.value_head is not None:
+            (w, gw), (b, gb) = next(views), next(views)
+            self.value_head = (w, b, gw, gb)
+        self.slope = np.float32(network.leaky_relu_slope)
+        self.num_actions = network.num_actions
+        self.m = network.values_per_action
+        self.vector = network.reward_dim is not None
+
+    def forward(self, obs: np.ndarray, cache: list | None = None) -> np.ndarray:
+        """Q-values [B, A] (scalar) or [B, A, d] (vector); fills ``cache`` for ``backward``."""
+        h = obs
+        for w, b, _, _ in self.trunk:
+            z = h @ w.T
+            z += b
+            if cache is not None:
+                cache.append((h, z))
+            h = np.maximum(z, self.slope * z)
+        features = h
+        if cache is not None:
+            cache.append(features)
+        w, b, _, _ = self.head
+        out = (features @ w.T + b).reshape(-1, self.num_actions, self.m)
+        if self.value_head is not None:
+            vw, vb, _, _ = self.value_head
+            value = features @ vw.T + vb
+            out = value[:, None, :] + out - out.mean(axis=1, keepdims=True)
+        return out if self.vector else out[:, :, 0]
+
+    def backward(self, cache: list, grad_q: np.ndarray) -> None:
+        """Write d loss / d parameters into the flat gradient, given d loss / d Q [B, A(, d)]."""
+        grad_q = grad_q.reshape(grad_q.shape[0], self.num_actions, self.m)
+        features = cache[-1]
+        grad_features = None
+        if self.value_head is not None:
+            vw, _, gvw, gvb = self.value_head
+            grad_value = grad_q.sum(axis=1)
+            np.matmul(grad_value.T, features, out=gvw)
+            gvb[...] = grad_value.sum(axis=0)
+            grad_features = grad_value @ vw
+            grad_q = grad_q - grad_q.mean(axis=1, keepdims=True)
+        grad_out = grad_q.reshape(grad_q.shape[0], -1)
+        w, _, gw, gb = self.head
+        np.matmul(grad_out.T, features, out=gw)
+        gb[...] = grad_out.sum(axis=0)
+        grad_h = grad_out @ w
+        if grad_features is not None:
+            grad_h += grad_features
+        for i in range(len(self.trunk) - 1, -1, -1):
+            w, _, gw, gb = self.trunk[i]
+            h_in, z = cache[i]
+            grad_z = np.where(z > 0, grad_h, self.slope * grad_h)
+            np.matmul(grad_z.T, h_in, out=gw)
+            gb[...] = grad_z.sum(axis=0)
+            if i > 0:
+                grad_h = grad_z @ w
+
+
+class NumpyAdam:
+    """torch.optim.Adam (no weight decay, no amsgrad) on flat arrays, with torch's state layout."""
+
+    def __init__(self, flat: FlatParameters, lr: float, betas=(0.9, 0.999), eps: float = 1e-8):
+        self.flat = flat
+        self.lr = float(lr)
+        self.beta1, self.beta2 = (float(b) for b in betas)
+        self.eps = float(eps)
+        self.step_count = 0
+        self.exp_avg = np.zeros_like(flat.values)
+        self.exp_avg_sq = np.zeros_like(flat.values)
+        self._scratch = np.zeros_like(flat.values)
+
+    def clip_grad_norm(self, max_norm: float) -> float:
+        """Scale the gradient to a global L2 norm of at most ``max_norm`` (torch's rule)."""
+        grads = self.flat.grads
+        norm = float(np.sqrt(np.dot(grads, grads)))
+        coefficient = max_norm / (norm + 1e-6)
+        if coefficient < 1.0:
+            grads *= np.float32(coefficient)
+        return norm
+
+    def step(self) -> None:
+        self.step_count += 1
+        g = self.flat.grads
+        m, v, scratch = self.exp_avg, self.exp_avg_sq, self._scratch
+        m += (g - m) * np.float32(1.0 - self.beta1)
+        v *= np.float32(self.beta2)
+        np.multiply(g, g, out=scratch)
+        scratch *= np.float32(1.0 - self.beta2)
+        v += scratch
+        bias_correction1 = 1.0 - self.beta1**self.step_count
+        bias_correction2_sqrt = np.sqrt(1.0 - self.beta2**self.step_count)
+        np.sqrt(v, out=scratch)
+        scratch /= np.float32(bias_correction2_sqrt)
+        scratch += np.float32(self.eps)
+        np.divide(m, scratch, out=scratch)
+        scratch *= np.float32(self.lr / bias_correction1)
+        self.flat.values -= scratch
+
+    def state_dict(self) -> dict[str, Any]:
+        """In torch.optim.Adam's format, so checkpoints load into either implementation."""
+        state = {}
+        offset = 0
+        for index, view in enumerate(self.flat.value_views):
+            n = view.size
+            state[index] = {
+                "step": torch.tensor(float(self.step_count)),
+                "exp_avg": torch.from_numpy(
+                    self.exp_avg[offset : offset + n].reshape(view.shape).copy()
+                ),
+                "exp_avg_sq": torch.from_numpy(
+                    self.exp_avg_sq[offset : offset + n].reshape(view.shape).copy()
+                ),
+            }
+            offset += n
+        group = {
+            "lr": self.lr,
+            "betas": (self.beta1, self.beta2),
+            "eps": self.eps,
+            "weight_decay": 0,
+            "amsgrad": False,
+            "maximize": False,
+            "foreach": None,
+            "capturable": False,
+            "differentiable": False,
+            "fused": None,
+            "decoupled_weight_decay": False,
+            "params": list(range(len(self.flat.value_views))),
+        }
+        return {"state": state, "param_groups": [group]}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        state = state_dict["state"]
+        offset = 0
+        steps = set()
+        for index, view in enumerate(self.flat.value_views):
+            n = view.size
+            entry = state.get(index)
+            if entry is None:
+                self.exp_avg[offset : offset + n] = 0.0
+                self.exp_avg_sq[offset : offset + n] = 0.0
+                steps.add(0)
+            else:
+                self.exp_avg[offset : offset + n] = entry["exp_avg"].reshape(-1).numpy()
+                self.exp_avg_sq[offset : offset + n] = entry["exp_avg_sq"].reshape(-1).numpy()
+                steps.add(int(float(entry["step"])))
+            offset += n
+        if len(steps) != 1:
+            raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
+        self.step_count = steps.pop()

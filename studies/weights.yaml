@@ -1,0 +1,33 @@
+# The thesis study: three DQN-family agents under Gymnasium's weighting and the thesis's
+# (5, 50, 1, 1), plus a linear sweep that moves weight from landing to leg-first, 3 seeds each.
+# 63 runs x 150k steps: about half an hour on a 2-core machine, less on a Ray cluster:
+#   morl study studies/weights.yaml [--backend ray --address auto]
+name: weights
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: basic_dqn
+  - preset: dqn
+  - preset: pdqn
+scalarizers:
+  - name: gymnasium
+  - name: thesis
+  # From all landing (10, 0) to all leg-first (0, 100); shaping and fuel keep weight 1 so that
+  # every run still gets Gymnasium's guidance towards the pad.
+  - name: linear
+    label: landing-to-leg
+    sweep:
+      list:
+        - [10, 0, 1, 1]
+        - [7.5, 25, 1, 1]
+        - [5, 50, 1, 1]
+        - [2.5, 75, 1, 1]
+        - [0, 100, 1, 1]
+seeds: [0, 1, 2]
+steps: 150000
+evaluation:
+  every: 10000
+  episodes: 10
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-150, -1.5]

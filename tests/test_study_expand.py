@@ -1,0 +1,93 @@
+"""Expansion of a study into runs: the grid, the sweeps, and ids that are stable hashes."""
+
+from __future__ import annotations
+
+import re
+
+from morl.cli import main
+from morl.study.expand import expand, run_id
+from morl.study.validate import load_study_text
+from morl.train import TrainConfig
+
+STUDY = """\
+name: grid
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+  - preset: pdqn
+    overrides: {batch_size: 32}
+scalarizers:
+  - name: thesis
+  - name: linear
+    sweep: {simplex: {partitions: 2}}
+  - name: linear
+    label: landing-vs-leg
+    sweep: {list: [[1, 0, 1, 1], [0.5, 0.5, 1, 1], [1, 0, 1, 1]]}
+  - name: chebyshev
+    params: {weights: [1, 1, 1, 1], reference: [100, 1, 100, 0]}
+seeds: [0, 7]
+steps: 3000
+evaluation: {every: 0, episodes: 4}
+num_envs: 2
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+
+def _load(tmp_path, text=STUDY):
+    return load_study_text(text.replace("{output}", str(tmp_path / "results")))
+
+
+def test_grid_size_order_and_configs(tmp_path):
+    runs = expand(_load(tmp_path))
+    # scalarizers: thesis (1) + simplex grid of 4 objectives, 2 partitions (10)
+    # + an explicit list with one repeat (2 distinct) + chebyshev (1) = 14; x 2 agents x 2 seeds.
+    assert len(runs) == 14 * 2 * 2
+    assert len({run.run_id for run in runs}) == len(runs)
+    first = runs[0]
+    assert (first.agent, first.scalarizer_label, first.seed) == ("dqn", "thesis", 0)
+    assert runs[1].seed == 7 and runs[1].scalarizer_label == "thesis"
+    assert first.config == {
+        "env_id": "morl/MOLunarLander-v0", "env_kwargs": {}, "agent": "dqn", "overrides": {},
+        "scalarizer": {"name": "thesis", "params": {}}, "seed": 0, "steps": 3000,
+        "eval_every": 0, "eval_episodes": 4, "num_envs": 2, "device": "cpu",
+    }
+    labels = list(dict.fromkeys(run.scalarizer_label for run in runs))
+    assert labels[:3] == ["thesis", "linear[0,0,0,1]", "linear[0,0,0.5,0.5]"]
+    assert labels[-3:] == ["landing-vs-leg[1,0,1,1]", "landing-vs-leg[0.5,0.5,1,1]",
+                           "chebyshev[1,1,1,1]"]
+    pdqn = [run for run in runs if run.agent == "pdqn"]
+    assert len(pdqn) == 28 and all(run.config["overrides"] == {"batch_size": 32} for run in pdqn)
+    for run in runs:
+        # Every config is a TrainConfig, and its id is the hash of exactly that config.
+        assert TrainConfig.from_dict(run.config).to_dict() == run.config
+        assert run.run_id == run_id(run.config)
+        assert re.fullmatch(r"[0-9a-f]{12}", run.run_id)
+
+
+def test_ids_are_stable_and_change_only_with_the_config(tmp_path):
+    runs = {(r.agent, r.scalarizer_label, r.seed): r.run_id for r in expand(_load(tmp_path))}
+    again = {(r.agent, r.scalarizer_label, r.seed): r.run_id for r in expand(_load(tmp_path))}
+    assert runs == again
+    # The output folder is not part of a run; the seed list only adds or removes runs.
+    moved = _load(tmp_path / "elsewhere", STUDY.replace("seeds: [0, 7]", "seeds: [7, 0, 9]"))
+    moved_ids = {(r.agent, r.scalarizer_label, r.seed): r.run_id for r in expand(moved)}
+    assert {k: v for k, v in moved_ids.items() if k[2] != 9} == runs
+    # A changed budget is a different run everywhere.
+    longer = _load(tmp_path, STUDY.replace("steps: 3000", "steps: 3001"))
+    assert not set(runs.values()) & {r.run_id for r in expand(longer)}
+
+
+def test_dry_run_prints_the_table_and_writes_nothing(tmp_path, capsys):
+    study = tmp_path / "grid.yaml"
+    study.write_text(STUDY.replace("{output}", str(tmp_path / "results")))
+    assert main(["study", str(study), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split() == ["#", "run", "id", "env", "agent", "scalarizer", "seed", "steps",
+                              "status"]
+    assert out[2].split()[2:] == ["morl/MOLunarLander-v0", "dqn", "thesis", "0", "3000",
+                                  "to", "run"]
+    assert len(out) == 2 + 56 + 1 and out[-1] == "56 runs; nothing was run (--dry-run)"
+    assert not (tmp_path / "results").exists()

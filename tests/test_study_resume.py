@@ -1,0 +1,139 @@
+"""A study killed with SIGKILL midway resumes: every run done once, finished files untouched."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from morl.cli import main
+from morl.study.layout import DONE_MARKER
+
+STUDY = """\
+name: resume
+output: {output}
+envs:
+  - id: CartPole-v1
+agents:
+  - preset: dqn
+scalarizers:
+  - name: linear
+    params: {{weights: [1]}}
+seeds: [0, 1, 2, 3]
+steps: {steps}
+evaluation: {{every: 500, episodes: 2}}
+pareto:
+  reference: [0]
+"""
+
+
+def _command(study: Path) -> list[str]:
+    return [sys.executable, "-m", "morl.cli", "study", str(study), "--no-progress",
+            "--workers", "2"]
+
+
+def _done(runs: Path) -> set[str]:
+    if not runs.is_dir():
+        return set()
+    return {d.name for d in runs.iterdir() if (d / DONE_MARKER).is_file()}
+
+
+def _children(pid: int) -> set[int]:
+    children = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            children.add(int(stat.parent.name))
+    return children
+
+
+def _alive(pids: set[int]) -> set[int]:
+    alive = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.add(pid)
+    return alive
+
+
+def _files(run: Path) -> dict[str, bytes]:
+    return {f.name: f.read_bytes() for f in sorted(run.iterdir()) if f.is_file()}
+
+
+def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_path):
+    output = tmp_path / "results"
+    study = tmp_path / "resume.yaml"
+    study.write_text(STUDY.format(output=output, steps=1500))
+    runs = output / "resume" / "runs"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+
+    first = subprocess.Popen(_command(study), cwd=tmp_path, env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not _done(runs) and first.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    workers = _children(first.pid)
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    # The workers die with their driver instead of training on for nobody.
+    deadline = time.monotonic() + 10
+    while _alive(workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert workers and not _alive(workers)
+    assert first.returncode == -signal.SIGKILL, first.stderr.read().decode()
+    done_before = _done(runs)
+    # Midway: some runs finished, some did not.
+    assert 1 <= len(done_before) < 4
+    kept = {run_id: _files(runs / run_id) for run_id in done_before}
+
+    second = subprocess.run(_command(study), cwd=tmp_path, env=env, capture_output=True,
+                            text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    assert (f"resume: 4 runs, {len(done_before)} already done, {4 - len(done_before)} to run"
+            in second.stdout)
+    finished_now = re.findall(r"^\[\d/4\] done +([0-9a-f]{12}) ", second.stdout, re.MULTILINE)
+    # Each run is done exactly once over both invocations.
+    assert len(finished_now) == len(set(finished_now)) == 4 - len(done_before)
+    assert set(finished_now).isdisjoint(done_before)
+    assert _done(runs) == done_before | set(finished_now)
+    assert len(_done(runs)) == 4
+    # Runs finished before the kill are byte for byte what they were (done.json included).
+    for run_id, files in kept.items():
+        assert _files(runs / run_id) == files
+    for run in runs.iterdir():
+        assert {"config.json", "episodes.csv", "evaluations.csv", "final_evaluation.json",
+                "checkpoint.pt", DONE_MARKER} <= {f.name for f in run.iterdir()}
+        assert not [f.name for f in run.iterdir() if f.name.endswith(".tmp")]
+
+    summary = pd.read_parquet(output / "resume" / "summary.parquet")
+    assert sorted(summary["status"]) == ["done"] * 4 + ["reference"]
+    assert set(summary.loc[summary["status"] == "done", "run_id"]) == _done(runs)
+    assert summary["mean_reward"].notna().all()
+    assert (output / "resume" / "report.md").is_file()
+
+    # A third run finds nothing to do and changes no run.
+    snapshot = {run_id: _files(runs / run_id) for run_id in _done(runs)}
+    assert main(["study", str(study), "--no-progress", "--no-analysis"]) == 0
+    assert {run_id: _files(runs / run_id) for run_id in _done(runs)} == snapshot
+
+    # A changed config gets new ids: nothing old would be overwritten.
+    changed = tmp_path / "changed.yaml"
+    changed.write_text(STUDY.format(output=output, steps=1600))
+    result = subprocess.run([*_command(changed), "--dry-run"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    planned = re.findall(r"^\d +([0-9a-f]{12}) .* to run$", result.stdout, re.MULTILINE)
+    assert len(planned) == 4 and set(planned).isdisjoint(snapshot)
+    assert {run_id: _files(runs / run_id) for run_id in _done(runs)} == snapshot
