@@ -65,6 +65,8 @@ CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
     "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
     "cartpole_thesis": ("CartPole-v1", "dqn", None, 50_000, {}, 5_000, 10, 475.0),
+    # Gymnasium's Box2D LunarLander-v3 (scalar reward), as a check of the agent apart from the port.
+    "gym_lander_dqn": ("LunarLander-v3", "dqn", None, 150_000, {}, 25_000, 5, 200.0),
     "lander_dqn": ("morl/MOLunarLander-v0", "dqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
     "lander_pdqn": ("morl/MOLunarLander-v0", "pdqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
     "acrobot": ("Acrobot-v1", "dqn", None, 100_000, ZOO_ACROBOT, 10_000, 10, None),
@@ -82,9 +84,16 @@ def run_case(name: str, seeds: list[int], progress: bool) -> dict:
     scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
     per_seed = []
     for seed in seeds:
-        config = TrainConfig(env_id=env_id, agent=agent, scalarizer=scalarizer, seed=seed,
-                             steps=steps, overrides=overrides, eval_every=eval_every,
-                             eval_episodes=eval_episodes)
+        config = TrainConfig(
+            env_id=env_id,
+            agent=agent,
+            scalarizer=scalarizer,
+            seed=seed,
+            steps=steps,
+            overrides=overrides,
+            eval_every=eval_every,
+            eval_episodes=eval_episodes,
+        )
         start = time.perf_counter()
         result = train(config, progress=progress)
         by_step: dict[int, list[float]] = {}
@@ -92,18 +101,25 @@ def run_case(name: str, seeds: list[int], progress: bool) -> dict:
             by_step.setdefault(row["step"], []).append(row["utility"])
         curve = {step: statistics.fmean(values) for step, values in sorted(by_step.items())}
         reached = [step for step, value in curve.items() if target is not None and value >= target]
-        per_seed.append({
-            "seed": seed,
-            "final": result.final_evaluation["utility_mean"],
-            "best": max(curve.values()),
-            "first_step_at_target": reached[0] if reached else None,
-            "curve": {str(k): round(v, 1) for k, v in curve.items()},
-            "seconds": round(time.perf_counter() - start, 1),
-        })
+        per_seed.append(
+            {
+                "seed": seed,
+                "final": result.final_evaluation["utility_mean"],
+                "best": max(curve.values()),
+                "first_step_at_target": reached[0] if reached else None,
+                "curve": {str(k): round(v, 1) for k, v in curve.items()},
+                "seconds": round(time.perf_counter() - start, 1),
+            }
+        )
         print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
     return {
-        "case": name, "env": env_id, "agent": agent, "scalarizer": spec, "steps": steps,
-        "target": target, "seeds": seeds,
+        "case": name,
+        "env": env_id,
+        "agent": agent,
+        "scalarizer": spec,
+        "steps": steps,
+        "target": target,
+        "seeds": seeds,
         "median_final": statistics.median(r["final"] for r in per_seed),
         "median_best": statistics.median(r["best"] for r in per_seed),
         "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),

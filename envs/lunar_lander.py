@@ -88,9 +88,10 @@ _DISPERSION_BLOCK = 256  # engine dispersion draws made at once (two per step)
 # (main throttle, side throttle, side direction) of the discrete actions.
 _DISCRETE_THROTTLES = ((0.0, 0.0, 0), (0.0, 1.0, -1), (1.0, 0.0, 0), (0.0, 1.0, 1))
 
-# Collision types and categories: the lander and its legs collide with the ground only.
-_GROUND, _BODY, _LEG_RIGHT, _LEG_LEFT = 1, 2, 3, 4
-_GROUND_FILTER = pymunk.ShapeFilter(categories=0b001)
+# Collision types and categories: the lander and its legs collide with the ground only. The
+# ground keeps pymunk's default type and filter (category bits all set), which saves two
+# attribute writes per terrain segment at every reset.
+_GROUND, _BODY, _LEG_RIGHT, _LEG_LEFT = 0, 2, 3, 4
 _LANDER_FILTER = pymunk.ShapeFilter(categories=0b010, mask=0b001)
 
 _OBS_LOW = np.array([-2.5, -2.5, -10.0, -10.0, -2 * math.pi, -10.0, -0.0, -0.0], dtype=np.float32)
@@ -148,6 +149,7 @@ LEG_MASS, _LEG_BOX2D_MOMENT, _ = _mass_properties(
 LEG_MOMENT_FACTOR = 30.0
 LEG_MOMENT = _LEG_BOX2D_MOMENT * LEG_MOMENT_FACTOR
 LANDER_MOMENT = _LANDER_BOX2D_MOMENT - 2.0 * (LEG_MOMENT - _LEG_BOX2D_MOMENT)
+assert 0.0 < LANDER_MASS < math.inf and 0.0 < LANDER_MOMENT and 0.0 < LEG_MASS and 0.0 < LEG_MOMENT
 
 
 class InvalidActionError(gym.error.InvalidAction, ValueError):
@@ -177,9 +179,6 @@ class _World:
             segment = pymunk.Segment(ground, start, end, C.SKIN_RADIUS)
             segment.friction = math.sqrt(C.TERRAIN_FRICTION)
             shapes.append(segment)
-        for shape in shapes:
-            shape.collision_type = _GROUND
-            shape.filter = _GROUND_FILTER
         space.add(*shapes)
 
         start_x, start_y = C.VIEWPORT_W_M / 2.0, C.VIEWPORT_H_M
@@ -239,7 +238,6 @@ class _World:
         self.lander_ptr = lander._body
         self.leg_ptrs = (self.legs[0]._body, self.legs[1]._body)
         self.space_ptr = space._space
-        self.checked = False
         self.iterations = SOLVER_ITERATIONS
         # Per terrain segment, the height of the lander's origin below which part of it may
         # reach the ground while it is over that segment (the lander spans less than a chunk
@@ -520,13 +518,10 @@ class MOLunarLander(gym.Env):
             _cp.cpSpaceSetIterations(world.space_ptr, iterations)
             world.iterations = iterations
 
-        if world.checked:
-            # pymunk's Space.step wrapper costs as much as the simulation itself; our collision
-            # callbacks never change the space, which is all the wrapper guards against.
-            _cp.cpSpaceStep(world.space_ptr, _DT)
-        else:
-            world.space.step(C.DT)  # the first step validates the new bodies' masses
-            world.checked = True
+        # pymunk's Space.step wrapper costs as much as the simulation itself. It validates new
+        # bodies' masses (ours are fixed constants) and guards against collision callbacks that
+        # change the space (ours never do), so the simulation is stepped directly.
+        _cp.cpSpaceStep(world.space_ptr, _DT)
 
         vx, vy, spin = self._update_pose(lander_ptr)
         x, y, angle = self._x, self._y, self._angle

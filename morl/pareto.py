@@ -20,11 +20,13 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 RANDOM_AGENT = "random"
 OVERALL = "overall"
@@ -149,9 +151,12 @@ def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:
     return np.asarray(scalarizers.simplex_grid(num_objectives, partitions), dtype=np.float64)
 
 
-def summarize(layout: Any, loaded: Any, runs: list[Any], random_episodes: int | None = None
-              ) -> pd.DataFrame:
+def summarize(
+    layout: Any, loaded: Any, runs: list[Any], random_episodes: int | None = None
+) -> pd.DataFrame:
     """One row per run of the study (done, failed or not run) and a random row per env."""
+    import pandas as pd
+
     rows = [_run_row(layout, loaded, run) for run in runs]
     episodes = random_episodes or loaded.study.evaluation.episodes
     for env in loaded.envs:
@@ -161,7 +166,11 @@ def summarize(layout: Any, loaded: Any, runs: list[Any], random_episodes: int | 
 
 
 def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
-    env = next(e for e in loaded.envs if e.env_id == run.env_id and e.kwargs == run.config["env_kwargs"])
+    import pandas as pd
+
+    env = next(
+        e for e in loaded.envs if e.env_id == run.env_id and e.kwargs == run.config["env_kwargs"]
+    )
     row: dict[str, Any] = {
         "run_id": run.run_id,
         "status": "not run",
@@ -173,6 +182,8 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
         "steps": run.config["steps"],
         "num_envs": run.config["num_envs"],
         "overrides": json.dumps(run.config["overrides"], sort_keys=True),
+        "env_kwargs": json.dumps(run.config["env_kwargs"], sort_keys=True),
+        "eval_episodes": run.config["eval_episodes"],
         "utility_mean": math.nan,
         "utility_std": math.nan,
         "wall_seconds": math.nan,
@@ -188,8 +199,9 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
     if layout.is_done(run.run_id):
         row["status"] = "done"
         final = json.loads((directory / "final_evaluation.json").read_text())
-        for objective, mean, std in zip(final["objectives"], final["mean"], final["std"],
-                                        strict=True):
+        for objective, mean, std in zip(
+            final["objectives"], final["mean"], final["std"], strict=True
+        ):
             row[mean_column(objective)] = float(mean)
             row[f"std_{objective}"] = float(std)
         row["utility_mean"] = _float(final.get("utility_mean"))
@@ -216,6 +228,8 @@ def threshold_score(episodes: pd.DataFrame, objectives: tuple[str, ...]) -> pd.S
     A one-objective env's return is its own scale; the lander's threshold (200) is on
     Gymnasium's scalar reward, the ``gymnasium`` weighting of its objectives.
     """
+    import pandas as pd
+
     if len(objectives) == 1:
         return episodes[f"return_{objectives[0]}"].astype(float)
     from morl import scalarizers
@@ -228,7 +242,9 @@ def threshold_score(episodes: pd.DataFrame, objectives: tuple[str, ...]) -> pd.S
 
 
 def steps_to_threshold(
-    episodes: pd.DataFrame, objectives: tuple[str, ...], threshold: float,
+    episodes: pd.DataFrame,
+    objectives: tuple[str, ...],
+    threshold: float,
     window: int = SOLVED_WINDOW,
 ) -> tuple[float, float]:
     """Env steps and episodes until the mean over the last ``window`` episodes reaches ``threshold``.
@@ -262,6 +278,8 @@ def _random_row(env: Any, episodes: int) -> dict[str, Any]:
         "steps": 0,
         "num_envs": 1,
         "overrides": "{}",
+        "env_kwargs": json.dumps(env.kwargs, sort_keys=True),
+        "eval_episodes": episodes,
         "utility_mean": math.nan,
         "utility_std": math.nan,
         "wall_seconds": math.nan,
@@ -293,6 +311,8 @@ def _scopes(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
 
 def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
     """The non-dominated finished runs, per env: over all agents (scope ``overall``) and per agent."""
+    import pandas as pd
+
     columns = [mean_column(o) for o in objectives]
     keep = ["run_id", "agent", "scalarizer", "seed", *columns]
     parts = []
@@ -308,22 +328,28 @@ def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataF
 
 
 def indicators(
-    summary: pd.DataFrame, objectives: tuple[str, ...], reference: tuple[float, ...],
+    summary: pd.DataFrame,
+    objectives: tuple[str, ...],
+    reference: tuple[float, ...],
     weights: np.ndarray,
 ) -> pd.DataFrame:
     """Hypervolume, expected utility and cardinality of each env's runs, overall and per agent."""
+    import pandas as pd
+
     columns = [mean_column(o) for o in objectives]
     rows = []
     for env_id, scope, frame in _scopes(_finished(summary, objectives)):
         points = frame[columns].to_numpy()
-        rows.append({
-            "env_id": env_id,
-            "scope": scope,
-            "runs": len(points),
-            "cardinality": len(non_dominated(points)),
-            "hypervolume": hypervolume(points, reference),
-            "expected_utility": expected_utility(points, weights),
-        })
+        rows.append(
+            {
+                "env_id": env_id,
+                "scope": scope,
+                "runs": len(points),
+                "cardinality": len(non_dominated(points)),
+                "hypervolume": hypervolume(points, reference),
+                "expected_utility": expected_utility(points, weights),
+            }
+        )
     return pd.DataFrame(
         rows, columns=["env_id", "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
     )
@@ -332,7 +358,8 @@ def indicators(
 def register(subparsers: Any) -> None:
     """Add the ``pareto`` subcommand."""
     parser = subparsers.add_parser(
-        "pareto", help="summary, Pareto front and indicators of a study's results",
+        "pareto",
+        help="summary, Pareto front and indicators of a study's results",
         description="Write summary.parquet, pareto.csv and indicators.csv into a study's "
         "results folder and print the front and the indicators.",
     )
@@ -341,6 +368,8 @@ def register(subparsers: Any) -> None:
 
 
 def _pareto_command(args: argparse.Namespace) -> int:
+    import pandas as pd
+
     from morl.study.errors import StudyValidationError
 
     try:

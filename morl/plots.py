@@ -12,18 +12,15 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # files only: no display is needed or wanted
+from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, mean_column
 
-import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import seaborn as sns  # noqa: E402
-
-from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, mean_column  # noqa: E402
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 DPI = 100
 FIGURE_SIZES: dict[str, tuple[float, float]] = {
@@ -37,7 +34,19 @@ BOOTSTRAP_SAMPLES = 1000
 CURVE_BINS = 20
 
 
-def _save(figure: plt.Figure, name: str, path: Path, legend_width: float = 0.0) -> Path:
+def _plotting() -> tuple[Any, Any, Any]:
+    """pyplot, seaborn and pandas, imported on first use: ``morl --help`` must stay quick."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only: no display is needed or wanted
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    import seaborn as sns
+
+    return plt, sns, pd
+
+
+def _save(figure: Figure, name: str, path: Path, legend_width: float = 0.0) -> Path:
     figure.set_size_inches(*FIGURE_SIZES[name])
     figure.tight_layout()
     if legend_width:
@@ -46,6 +55,7 @@ def _save(figure: plt.Figure, name: str, path: Path, legend_width: float = 0.0) 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
     figure.savefig(tmp, dpi=DPI)
+    plt, _, _ = _plotting()
     plt.close(figure)
     tmp.replace(path)  # atomic, like every other results file
     return path
@@ -57,10 +67,19 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     ``curves`` is long-form: columns agent, scalarizer, seed, step, metric, value (one value per
     run and step). The bands are 95% confidence intervals over seeds from a seeded bootstrap.
     """
+    _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     grid = sns.relplot(
-        data=curves, x="step", y="value", hue="scalarizer", row="metric", col="agent",
-        kind="line", errorbar=("ci", 95), n_boot=BOOTSTRAP_SAMPLES, seed=BOOTSTRAP_SEED,
+        data=curves,
+        x="step",
+        y="value",
+        hue="scalarizer",
+        row="metric",
+        col="agent",
+        kind="line",
+        errorbar=("ci", 95),
+        n_boot=BOOTSTRAP_SAMPLES,
+        seed=BOOTSTRAP_SEED,
         facet_kws={"sharey": "row", "margin_titles": True},
     )
     grid.set_axis_labels("env steps", "")
@@ -70,7 +89,11 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
 
 
 def plot_pareto_front(
-    summary: pd.DataFrame, front: pd.DataFrame, x: str, y: str, path: str | Path,
+    summary: pd.DataFrame,
+    front: pd.DataFrame,
+    x: str,
+    y: str,
+    path: str | Path,
     reference: Sequence[float] | None = None,
 ) -> Path:
     """Final mean returns of objectives ``x`` and ``y``, one point per run, front drawn.
@@ -78,6 +101,7 @@ def plot_pareto_front(
     Points are coloured by agent and shaped by scalarizer; the overall front is a staircase
     with each of its points labelled ``agent / scalarizer``. A random policy is a grey cross.
     """
+    plt, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     envs = sorted(summary["env_id"].unique())
     figure, axes = plt.subplots(1, len(envs), squeeze=False)
@@ -86,12 +110,26 @@ def plot_pareto_front(
         rows = summary[(summary["env_id"] == env_id)].dropna(subset=columns)
         runs = rows[rows["status"] == "done"]
         if len(runs):
-            sns.scatterplot(data=runs, x=columns[0], y=columns[1], hue="agent",
-                            style="scalarizer", s=70, ax=axis)
+            sns.scatterplot(
+                data=runs,
+                x=columns[0],
+                y=columns[1],
+                hue="agent",
+                style="scalarizer",
+                s=70,
+                ax=axis,
+            )
         randoms = rows[rows["agent"] == RANDOM_AGENT]
         if len(randoms):
-            axis.scatter(randoms[columns[0]], randoms[columns[1]], marker="X", s=90,
-                         color="grey", label="random policy", zorder=3)
+            axis.scatter(
+                randoms[columns[0]],
+                randoms[columns[1]],
+                marker="X",
+                s=90,
+                color="grey",
+                label="random policy",
+                zorder=3,
+            )
         env_front = front[(front["env_id"] == env_id) & (front["scope"] == OVERALL)]
         if len(env_front):
             points = env_front[columns].to_numpy()
@@ -99,11 +137,17 @@ def plot_pareto_front(
             stairs_x, stairs_y = _staircase(points[order])
             axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="Pareto front")
             for (_, row), (px, py) in zip(env_front.iterrows(), points, strict=True):
-                axis.annotate(f"{row['agent']} / {row['scalarizer']}", (px, py), fontsize=7,
-                              xytext=(4, 4), textcoords="offset points")
+                axis.annotate(
+                    f"{row['agent']} / {row['scalarizer']}",
+                    (px, py),
+                    fontsize=7,
+                    xytext=(4, 4),
+                    textcoords="offset points",
+                )
         if reference is not None:
-            axis.scatter([reference[0]], [reference[1]], marker="+", s=80, color="red",
-                         label="HV reference")
+            axis.scatter(
+                [reference[0]], [reference[1]], marker="+", s=80, color="red", label="HV reference"
+            )
         axis.set_title(env_id)
         axis.set_xlabel(f"{x} (final mean return)")
         axis.set_ylabel(f"{y} (final mean return)")
@@ -126,9 +170,11 @@ def _staircase(points: np.ndarray) -> tuple[list[float], list[float]]:
     return xs, ys
 
 
-def plot_objective_pairs(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path
-                         ) -> Path:
+def plot_objective_pairs(
+    summary: pd.DataFrame, objectives: Sequence[str], path: str | Path
+) -> Path:
     """Every pair of objectives' final mean returns, one point per run (and random policy)."""
+    _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     columns = [mean_column(o) for o in objectives]
     rows = summary[summary["status"].isin(["done", "reference"])].dropna(subset=columns)
@@ -136,25 +182,41 @@ def plot_objective_pairs(summary: pd.DataFrame, objectives: Sequence[str], path:
     agents = rows.loc[rows["agent"] != RANDOM_AGENT, "agent"].nunique()
     hue = "agent" if agents > 1 else "scalarizer"
     renamed = rows[[*columns, hue]].rename(columns=dict(zip(columns, objectives, strict=True)))
-    grid = sns.pairplot(renamed, vars=list(objectives), hue=hue, corner=False,
-                        diag_kind="hist" if len(renamed) < 3 else "auto")
+    grid = sns.pairplot(
+        renamed,
+        vars=list(objectives),
+        hue=hue,
+        corner=False,
+        diag_kind="hist" if len(renamed) < 3 else "auto",
+    )
     grid.figure.suptitle("Final mean returns, all objectives", y=1.0)
     return _save(grid.figure, "objective_pairs", Path(path), _legend_width(renamed[hue]))
 
 
 def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path) -> Path:
     """Final mean return of each objective per scalarizer and agent (bars: mean, 95% CI)."""
+    _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     done = summary[summary["status"] == "done"]
     long = done.melt(
-        id_vars=["agent", "scalarizer", "seed"], value_vars=[mean_column(o) for o in objectives],
-        var_name="objective", value_name="final mean return",
+        id_vars=["agent", "scalarizer", "seed"],
+        value_vars=[mean_column(o) for o in objectives],
+        var_name="objective",
+        value_name="final mean return",
     )
     long["objective"] = long["objective"].str.removeprefix("mean_")
     grid = sns.catplot(
-        data=long, x="scalarizer", y="final mean return", hue="agent", col="objective",
-        col_wrap=min(2, len(objectives)), kind="bar", sharey=False, errorbar=("ci", 95),
-        n_boot=BOOTSTRAP_SAMPLES, seed=BOOTSTRAP_SEED,
+        data=long,
+        x="scalarizer",
+        y="final mean return",
+        hue="agent",
+        col="objective",
+        col_wrap=min(2, len(objectives)),
+        kind="bar",
+        sharey=False,
+        errorbar=("ci", 95),
+        n_boot=BOOTSTRAP_SAMPLES,
+        seed=BOOTSTRAP_SEED,
     )
     grid.set_titles("{col_name}")
     for axis in grid.axes.flat:
@@ -163,14 +225,16 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
     return _save(grid.figure, "final_returns", Path(path), _legend_width(long["agent"]))
 
 
-def learning_curve_frame(root: str | Path, summary: pd.DataFrame, metrics: Sequence[str]
-                         ) -> pd.DataFrame:
+def learning_curve_frame(
+    root: str | Path, summary: pd.DataFrame, metrics: Sequence[str]
+) -> pd.DataFrame:
     """Long-form learning curves of a study's finished runs, for :func:`plot_learning_curves`.
 
     Uses the greedy evaluations; a run evaluated only at its end falls back to its training
     episodes, averaged in :data:`CURVE_BINS` bins of steps. ``metrics`` are ``utility`` and
     objective names.
     """
+    _, _, pd = _plotting()
     from morl.study.layout import ResultsLayout
 
     layout = ResultsLayout(root)
@@ -181,14 +245,19 @@ def learning_curve_frame(root: str | Path, summary: pd.DataFrame, metrics: Seque
         if log["step"].nunique() < 2:
             log = pd.read_csv(directory / "episodes.csv")
             edges = np.linspace(0, max(float(run["steps"]), 1.0), CURVE_BINS + 1)
-            log["step"] = edges[np.clip(np.searchsorted(edges, log["step"], side="left"),
-                                        1, CURVE_BINS)]
+            log["step"] = edges[
+                np.clip(np.searchsorted(edges, log["step"], side="left"), 1, CURVE_BINS)
+            ]
         columns = {m: ("utility" if m == "utility" else f"return_{m}") for m in metrics}
         present = {m: c for m, c in columns.items() if c in log.columns}
         per_step = log.groupby("step", as_index=False)[list(present.values())].mean()
         long = per_step.melt(id_vars="step", var_name="column", value_name="value")
         long["metric"] = long["column"].map({c: m for m, c in present.items()})
-        long["agent"], long["scalarizer"], long["seed"] = run["agent"], run["scalarizer"], run["seed"]
+        long["agent"], long["scalarizer"], long["seed"] = (
+            run["agent"],
+            run["scalarizer"],
+            run["seed"],
+        )
         parts.append(long.drop(columns="column"))
     if not parts:
         return pd.DataFrame(columns=["step", "value", "metric", "agent", "scalarizer", "seed"])
@@ -224,13 +293,22 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
         curves = learning_curve_frame(root, summary, ["utility", *objectives])
         written.append(plot_learning_curves(curves, figures / "learning_curves.png"))
         if len(objectives) >= 2:
-            written.append(plot_pareto_front(summary, analysis.front, objectives[0],
-                                             objectives[1], figures / "pareto_front.png",
-                                             analysis.reference[:2]))
-        written.append(plot_objective_pairs(summary, analysis.all_objectives,
-                                            figures / "objective_pairs.png"))
-        written.append(plot_final_returns(summary, analysis.all_objectives,
-                                          figures / "final_returns.png"))
+            written.append(
+                plot_pareto_front(
+                    summary,
+                    analysis.front,
+                    objectives[0],
+                    objectives[1],
+                    figures / "pareto_front.png",
+                    analysis.reference[:2],
+                )
+            )
+        written.append(
+            plot_objective_pairs(summary, analysis.all_objectives, figures / "objective_pairs.png")
+        )
+        written.append(
+            plot_final_returns(summary, analysis.all_objectives, figures / "final_returns.png")
+        )
     atomic_write_text(root / "report.md", _report(analysis, written))
     return written
 
@@ -265,11 +343,24 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         "",
     ]
     for path in figures:
-        lines += [f"## {_TITLES[path.stem]}", "", f"![{_TITLES[path.stem]}](figures/{path.name})",
-                  ""]
-    columns = ["run_id", "status", "env_id", "agent", "scalarizer", "seed",
-               *[mean_column(o) for o in analysis.all_objectives if mean_column(o) in summary],
-               "utility_mean", "solved_step", "wall_seconds"]
+        lines += [
+            f"## {_TITLES[path.stem]}",
+            "",
+            f"![{_TITLES[path.stem]}](figures/{path.name})",
+            "",
+        ]
+    columns = [
+        "run_id",
+        "status",
+        "env_id",
+        "agent",
+        "scalarizer",
+        "seed",
+        *[mean_column(o) for o in analysis.all_objectives if mean_column(o) in summary],
+        "utility_mean",
+        "solved_step",
+        "wall_seconds",
+    ]
     lines += ["## Runs", "", markdown_table(summary[columns]), ""]
     failed = summary[summary["status"] == "failed"]
     if len(failed):
@@ -280,7 +371,8 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
 def register(subparsers: Any) -> None:
     """Add the ``plot`` subcommand."""
     parser = subparsers.add_parser(
-        "plot", help="figures and report.md of a study's results",
+        "plot",
+        help="figures and report.md of a study's results",
         description="Draw learning curves, the Pareto front, objective pairs and final returns "
         "into RESULTS/figures/, and write RESULTS/report.md.",
     )

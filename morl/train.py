@@ -6,6 +6,7 @@ import argparse
 import csv
 import dataclasses
 import io
+import json
 import math
 import os
 import sys
@@ -84,17 +85,11 @@ class RunResult:
     wall_seconds: float
 
     def save(self, directory: str | os.PathLike[str]) -> None:
-        """Write config.json, episodes.csv, evaluations.csv, final_evaluation.json, checkpoint.pt."""
+        """Write config.json (``TrainConfig.to_dict``), episodes.csv, evaluations.csv,
+        final_evaluation.json, checkpoint.pt and run.json (objectives, wall seconds)."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(
-            out / "config.json",
-            {
-                **self.config.to_dict(),
-                "objectives": list(self.objectives),
-                "wall_seconds": self.wall_seconds,
-            },
-        )
+        atomic_write_json(out / "config.json", self.config.to_dict())
         atomic_write_text(
             out / "episodes.csv", _csv_text(self.episodes, _columns(self.objectives, False))
         )
@@ -103,6 +98,36 @@ class RunResult:
         )
         atomic_write_json(out / "final_evaluation.json", self.final_evaluation)
         atomic_write_bytes(out / "checkpoint.pt", self.checkpoint)
+        atomic_write_json(
+            out / "run.json",
+            {"objectives": list(self.objectives), "wall_seconds": self.wall_seconds},
+        )
+
+    @classmethod
+    def load(cls, directory: str | os.PathLike[str]) -> RunResult:
+        """Read back what ``save`` wrote (CSV numbers come back as int or float)."""
+        folder = Path(directory)
+        run = json.loads((folder / "run.json").read_text())
+        return cls(
+            config=TrainConfig.from_dict(json.loads((folder / "config.json").read_text())),
+            objectives=tuple(run["objectives"]),
+            episodes=_read_csv(folder / "episodes.csv"),
+            evaluations=_read_csv(folder / "evaluations.csv"),
+            final_evaluation=json.loads((folder / "final_evaluation.json").read_text()),
+            checkpoint=(folder / "checkpoint.pt").read_bytes(),
+            wall_seconds=float(run["wall_seconds"]),
+        )
+
+
+def _read_csv(path: Path) -> list[dict]:
+    rows = []
+    with path.open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            rows.append({k: int(v) if k in _INT_COLUMNS else float(v) for k, v in row.items()})
+    return rows
+
+
+_INT_COLUMNS = ("step", "episode", "length")
 
 
 def _columns(objectives: tuple[str, ...], evaluation: bool) -> list[str]:
@@ -384,7 +409,6 @@ def _parse_assignments(items: list[str] | None, flag: str) -> dict[str, str]:
 
 
 def _parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
-    import json
 
     parsed = {}
     for key, value in _parse_assignments(items, "--env-set").items():

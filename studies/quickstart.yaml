@@ -15,7 +15,7 @@ scalarizers:
     sweep:
       axis: {base: [5, 0, 1, 1], axis: leg_first, values: [0, 50, 200]}
 seeds: [0, 1, 2]
-steps: 100000
+steps: 80000
 evaluation:
   every: 20000
   episodes: 10

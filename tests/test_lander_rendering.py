@@ -104,3 +104,16 @@ def test_rollout_command_prints_objectives_and_writes_animation(tmp_path, capsys
     printed = capsys.readouterr().out
     for name in OBJECTIVES:
         assert name in printed
+
+
+def test_human_mode_opens_a_window_and_closes_it(monkeypatch):
+    pygame = pytest.importorskip("pygame")
+    # SDL's dummy video driver stands in for a display on headless machines.
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    env = MOLunarLander(render_mode="human")
+    env.reset(seed=0)
+    for _ in range(3):
+        assert env.step(2)[0].shape == (8,)
+    assert pygame.display.get_init() and pygame.display.get_surface().get_size() == (600, 400)
+    env.close()
+    assert not pygame.display.get_init()

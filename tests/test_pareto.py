@@ -74,8 +74,19 @@ def _summary() -> pd.DataFrame:
         ("random:env", "reference", "random", 10.0, 10.0),
     ]
     return pd.DataFrame(
-        [{"run_id": r, "status": s, "env_id": "env", "agent": a, "scalarizer": "linear",
-          "seed": 0, mean_column("x"): x, mean_column("y"): y} for r, s, a, x, y in rows]
+        [
+            {
+                "run_id": r,
+                "status": s,
+                "env_id": "env",
+                "agent": a,
+                "scalarizer": "linear",
+                "seed": 0,
+                mean_column("x"): x,
+                mean_column("y"): y,
+            }
+            for r, s, a, x, y in rows
+        ]
     )
 
 
@@ -99,8 +110,7 @@ def test_front_and_indicators_per_agent_and_overall():
 
 def test_steps_to_threshold_uses_a_full_100_episode_window():
     returns = [0.0] * 100 + [300.0] * 70
-    episodes = pd.DataFrame({"step": [10 * (i + 1) for i in range(170)],
-                             "return_reward": returns})
+    episodes = pd.DataFrame({"step": [10 * (i + 1) for i in range(170)], "return_reward": returns})
     # The window ending at episode i holds i - 99 returns of 300: 3 (i - 99) >= 200 from i = 166.
     assert steps_to_threshold(episodes, ("reward",), 200.0) == (1670.0, 167.0)
     never = steps_to_threshold(episodes.iloc[:160], ("reward",), 200.0)
@@ -111,11 +121,15 @@ def test_steps_to_threshold_on_the_lander_uses_the_gymnasium_weighting():
     objectives = ("landing", "leg_first", "shaping", "fuel")
     n = 100
     # landing + shaping + fuel = 100 + 150 - 40 = 210 >= 200; leg_first (weight 0) is ignored.
-    episodes = pd.DataFrame({
-        "step": np.arange(1, n + 1) * 300, "return_landing": [100.0] * n,
-        "return_leg_first": [-1000.0] * n, "return_shaping": [150.0] * n,
-        "return_fuel": [-40.0] * n,
-    })
+    episodes = pd.DataFrame(
+        {
+            "step": np.arange(1, n + 1) * 300,
+            "return_landing": [100.0] * n,
+            "return_leg_first": [-1000.0] * n,
+            "return_shaping": [150.0] * n,
+            "return_fuel": [-40.0] * n,
+        }
+    )
     assert steps_to_threshold(episodes, objectives, 200.0) == (30000.0, 100.0)
     episodes["return_fuel"] = -60.0
     assert all(math.isnan(v) for v in steps_to_threshold(episodes, objectives, 200.0))

@@ -20,15 +20,32 @@ def summary() -> pd.DataFrame:
     for agent in ("dqn", "pdqn"):
         for scalarizer in ("gymnasium", "thesis"):
             for seed in range(3):
-                rows.append({
-                    "run_id": f"{agent}-{scalarizer}-{seed}", "status": "done", "env_id": "env",
-                    "agent": agent, "scalarizer": scalarizer, "seed": seed, "steps": 1000,
-                    mean_column("landing"): rng.normal(0, 50),
-                    mean_column("leg_first"): rng.normal(0, 1),
-                })
-    rows.append({"run_id": "random:env", "status": "reference", "env_id": "env",
-                 "agent": "random", "scalarizer": "-", "seed": 0, "steps": 0,
-                 mean_column("landing"): -100.0, mean_column("leg_first"): 0.0})
+                rows.append(
+                    {
+                        "run_id": f"{agent}-{scalarizer}-{seed}",
+                        "status": "done",
+                        "env_id": "env",
+                        "agent": agent,
+                        "scalarizer": scalarizer,
+                        "seed": seed,
+                        "steps": 1000,
+                        mean_column("landing"): rng.normal(0, 50),
+                        mean_column("leg_first"): rng.normal(0, 1),
+                    }
+                )
+    rows.append(
+        {
+            "run_id": "random:env",
+            "status": "reference",
+            "env_id": "env",
+            "agent": "random",
+            "scalarizer": "-",
+            "seed": 0,
+            "steps": 0,
+            mean_column("landing"): -100.0,
+            mean_column("leg_first"): 0.0,
+        }
+    )
     return pd.DataFrame(rows)
 
 
@@ -48,9 +65,16 @@ def test_learning_curves(tmp_path, summary):
     for _, run in summary[summary["status"] == "done"].iterrows():
         for metric in ("utility", *OBJECTIVES):
             for step in steps:
-                rows.append({"agent": run["agent"], "scalarizer": run["scalarizer"],
-                             "seed": run["seed"], "step": step, "metric": metric,
-                             "value": step / 10 + run["seed"]})
+                rows.append(
+                    {
+                        "agent": run["agent"],
+                        "scalarizer": run["scalarizer"],
+                        "seed": run["seed"],
+                        "step": step,
+                        "metric": metric,
+                        "value": step / 10 + run["seed"],
+                    }
+                )
     path = plots.plot_learning_curves(pd.DataFrame(rows), tmp_path / "curves.png")
     _assert_png(path, "learning_curves")
 
@@ -58,16 +82,19 @@ def test_learning_curves(tmp_path, summary):
 def test_pareto_front_scatter(tmp_path, summary):
     front = pareto_front(summary, OBJECTIVES)
     assert set(front["scope"]) == {OVERALL, "dqn", "pdqn"}
-    path = plots.plot_pareto_front(summary, front, *OBJECTIVES, tmp_path / "front.png",
-                                   reference=(-200.0, -2.0))
+    path = plots.plot_pareto_front(
+        summary, front, *OBJECTIVES, tmp_path / "front.png", reference=(-200.0, -2.0)
+    )
     _assert_png(path, "pareto_front")
 
 
 def test_objective_pairs_and_final_returns(tmp_path, summary):
-    _assert_png(plots.plot_objective_pairs(summary, OBJECTIVES, tmp_path / "pairs.png"),
-                "objective_pairs")
-    _assert_png(plots.plot_final_returns(summary, OBJECTIVES, tmp_path / "final.png"),
-                "final_returns")
+    _assert_png(
+        plots.plot_objective_pairs(summary, OBJECTIVES, tmp_path / "pairs.png"), "objective_pairs"
+    )
+    _assert_png(
+        plots.plot_final_returns(summary, OBJECTIVES, tmp_path / "final.png"), "final_returns"
+    )
 
 
 def test_markdown_table():

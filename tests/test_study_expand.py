@@ -50,14 +50,25 @@ def test_grid_size_order_and_configs(tmp_path):
     assert (first.agent, first.scalarizer_label, first.seed) == ("dqn", "thesis", 0)
     assert runs[1].seed == 7 and runs[1].scalarizer_label == "thesis"
     assert first.config == {
-        "env_id": "morl/MOLunarLander-v0", "env_kwargs": {}, "agent": "dqn", "overrides": {},
-        "scalarizer": {"name": "thesis", "params": {}}, "seed": 0, "steps": 3000,
-        "eval_every": 0, "eval_episodes": 4, "num_envs": 2, "device": "cpu",
+        "env_id": "morl/MOLunarLander-v0",
+        "env_kwargs": {},
+        "agent": "dqn",
+        "overrides": {},
+        "scalarizer": {"name": "thesis", "params": {}},
+        "seed": 0,
+        "steps": 3000,
+        "eval_every": 0,
+        "eval_episodes": 4,
+        "num_envs": 2,
+        "device": "cpu",
     }
     labels = list(dict.fromkeys(run.scalarizer_label for run in runs))
     assert labels[:3] == ["thesis", "linear[0,0,0,1]", "linear[0,0,0.5,0.5]"]
-    assert labels[-3:] == ["landing-vs-leg[1,0,1,1]", "landing-vs-leg[0.5,0.5,1,1]",
-                           "chebyshev[1,1,1,1]"]
+    assert labels[-3:] == [
+        "landing-vs-leg[1,0,1,1]",
+        "landing-vs-leg[0.5,0.5,1,1]",
+        "chebyshev[1,1,1,1]",
+    ]
     pdqn = [run for run in runs if run.agent == "pdqn"]
     assert len(pdqn) == 28 and all(run.config["overrides"] == {"batch_size": 32} for run in pdqn)
     for run in runs:
@@ -85,9 +96,25 @@ def test_dry_run_prints_the_table_and_writes_nothing(tmp_path, capsys):
     study.write_text(STUDY.replace("{output}", str(tmp_path / "results")))
     assert main(["study", str(study), "--dry-run"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0].split() == ["#", "run", "id", "env", "agent", "scalarizer", "seed", "steps",
-                              "status"]
-    assert out[2].split()[2:] == ["morl/MOLunarLander-v0", "dqn", "thesis", "0", "3000",
-                                  "to", "run"]
+    assert out[0].split() == [
+        "#",
+        "run",
+        "id",
+        "env",
+        "agent",
+        "scalarizer",
+        "seed",
+        "steps",
+        "status",
+    ]
+    assert out[2].split()[2:] == [
+        "morl/MOLunarLander-v0",
+        "dqn",
+        "thesis",
+        "0",
+        "3000",
+        "to",
+        "run",
+    ]
     assert len(out) == 2 + 56 + 1 and out[-1] == "56 runs; nothing was run (--dry-run)"
     assert not (tmp_path / "results").exists()

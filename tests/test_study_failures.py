@@ -56,7 +56,8 @@ def test_failed_run_is_recorded_and_the_rest_goes_on(tmp_path, capsys):
     out = capsys.readouterr().out
     moved = [p for p in (tmp_path / "results").iterdir() if p.name.startswith("failing.")]
     assert len(moved) == 1 and f"previous results moved to {moved[0]}" in out
-    assert {p.relative_to(moved[0]): p.read_bytes()
-            for p in moved[0].rglob("*") if p.is_file()} == old_files
+    assert {
+        p.relative_to(moved[0]): p.read_bytes() for p in moved[0].rglob("*") if p.is_file()
+    } == old_files
     assert "failing: 2 runs, 0 already done, 2 to run" in out
     assert len(list(root.glob("runs/*/done.json"))) == 1

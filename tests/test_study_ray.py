@@ -37,10 +37,13 @@ def test_ray_backend_matches_local_backend(tmp_path, capsys):
         assert status == 0
         runs = tmp_path / backend / "backends" / "runs"
         results[backend] = {
-            run.name: (json.loads((run / "final_evaluation.json").read_text()),
-                       (run / "episodes.csv").read_bytes(),
-                       (run / "evaluations.csv").read_bytes())
-            for run in runs.iterdir() if (run / "done.json").is_file()
+            run.name: (
+                json.loads((run / "final_evaluation.json").read_text()),
+                (run / "episodes.csv").read_bytes(),
+                (run / "evaluations.csv").read_bytes(),
+            )
+            for run in runs.iterdir()
+            if (run / "done.json").is_file()
         }
     out = capsys.readouterr().out
     assert "backends: 2 runs, 0 already done, 2 to run (backend ray, 2 workers)" in out

@@ -34,8 +34,16 @@ pareto:
 
 
 def _command(study: Path) -> list[str]:
-    return [sys.executable, "-m", "morl.cli", "study", str(study), "--no-progress",
-            "--workers", "2"]
+    return [
+        sys.executable,
+        "-m",
+        "morl.cli",
+        "study",
+        str(study),
+        "--no-progress",
+        "--workers",
+        "2",
+    ]
 
 
 def _done(runs: Path) -> set[str]:
@@ -79,8 +87,9 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     runs = output / "resume" / "runs"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
-    first = subprocess.Popen(_command(study), cwd=tmp_path, env=env,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    first = subprocess.Popen(
+        _command(study), cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
     deadline = time.monotonic() + 120
     while not _done(runs) and first.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -98,11 +107,14 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     assert 1 <= len(done_before) < 4
     kept = {run_id: _files(runs / run_id) for run_id in done_before}
 
-    second = subprocess.run(_command(study), cwd=tmp_path, env=env, capture_output=True,
-                            text=True, timeout=300)
+    second = subprocess.run(
+        _command(study), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+    )
     assert second.returncode == 0, second.stderr
-    assert (f"resume: 4 runs, {len(done_before)} already done, {4 - len(done_before)} to run"
-            in second.stdout)
+    assert (
+        f"resume: 4 runs, {len(done_before)} already done, {4 - len(done_before)} to run"
+        in second.stdout
+    )
     finished_now = re.findall(r"^\[\d/4\] done +([0-9a-f]{12}) ", second.stdout, re.MULTILINE)
     # Each run is done exactly once over both invocations.
     assert len(finished_now) == len(set(finished_now)) == 4 - len(done_before)
@@ -113,8 +125,14 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     for run_id, files in kept.items():
         assert _files(runs / run_id) == files
     for run in runs.iterdir():
-        assert {"config.json", "episodes.csv", "evaluations.csv", "final_evaluation.json",
-                "checkpoint.pt", DONE_MARKER} <= {f.name for f in run.iterdir()}
+        assert {
+            "config.json",
+            "episodes.csv",
+            "evaluations.csv",
+            "final_evaluation.json",
+            "checkpoint.pt",
+            DONE_MARKER,
+        } <= {f.name for f in run.iterdir()}
         assert not [f.name for f in run.iterdir() if f.name.endswith(".tmp")]
 
     summary = pd.read_parquet(output / "resume" / "summary.parquet")
@@ -131,8 +149,14 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     # A changed config gets new ids: nothing old would be overwritten.
     changed = tmp_path / "changed.yaml"
     changed.write_text(STUDY.format(output=output, steps=1600))
-    result = subprocess.run([*_command(changed), "--dry-run"], cwd=tmp_path, env=env,
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [*_command(changed), "--dry-run"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     planned = re.findall(r"^\d +([0-9a-f]{12}) .* to run$", result.stdout, re.MULTILINE)
     assert len(planned) == 4 and set(planned).isdisjoint(snapshot)

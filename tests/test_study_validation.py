@@ -67,8 +67,9 @@ def test_valid_file_loads_and_resolves(tmp_path):
 
 
 def test_unknown_key_suggests_the_closest(tmp_path, capsys):
-    text = VALID.replace("seeds: [0, 1]", "seed: [0, 1]").replace("  - preset: dqn\n",
-                                                                  "  - presett: dqn\n")
+    text = VALID.replace("seeds: [0, 1]", "seed: [0, 1]").replace(
+        "  - preset: dqn\n", "  - presett: dqn\n"
+    )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 2 errors in the study file
         study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: overrides, preset)
@@ -124,10 +125,12 @@ def test_reference_point_of_the_wrong_length(tmp_path, capsys):
 
 
 def test_unknown_names_suggest_the_closest(tmp_path, capsys):
-    text = (VALID.replace("id: morl/MOLunarLander-v0", "id: CartPol-v1")
-            .replace("preset: dqn", "preset: pdqm")
-            .replace("learning_rate:", "learning_rat:")
-            .replace("name: gymnasium", "name: thesys"))
+    text = (
+        VALID.replace("id: morl/MOLunarLander-v0", "id: CartPol-v1")
+        .replace("preset: dqn", "preset: pdqm")
+        .replace("learning_rate:", "learning_rat:")
+        .replace("name: gymnasium", "name: thesys")
+    )
     presets = ", ".join(sorted(PRESETS))
     err = _check(tmp_path, capsys, text)
     assert err.splitlines()[:4] == [
@@ -177,7 +180,9 @@ def test_line_of_maps_paths_to_lines():
 @pytest.mark.parametrize("flag", ["--dry-run", ""])
 def test_nothing_is_written_for_an_invalid_file_even_with_flags(tmp_path, capsys, flag):
     study = tmp_path / "study.yaml"
-    study.write_text(VALID.replace("{output}", str(tmp_path / "results")).replace("steps: 2000", "steps: 0"))
+    study.write_text(
+        VALID.replace("{output}", str(tmp_path / "results")).replace("steps: 2000", "steps: 0")
+    )
     assert main(["study", str(study), *([flag] if flag else [])]) == 2
     assert not (tmp_path / "results").exists()
     assert "steps: must be greater than 0, got 0 (an integer)" in capsys.readouterr().err

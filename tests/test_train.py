@@ -6,7 +6,7 @@ import pytest
 from morl.agents import NonFiniteLossError
 from morl.cli import main
 from morl.evaluate import evaluate_policy
-from morl.train import TrainConfig, train
+from morl.train import RunResult, TrainConfig, train
 
 SHORT = {"learning_starts": 64, "epsilon_decay_steps": 500}
 
@@ -137,11 +137,19 @@ def test_cli_train_eval_and_outputs(tmp_path, capsys):
     assert len(evaluations) == 1 + 2 * 2  # evaluations at 300 and 600, two episodes each
     final = json.loads((out / "final_evaluation.json").read_text())
     assert final["objectives"] == ["reward"] and len(final["returns"]) == 2
+    loaded = RunResult.load(out)
+    assert loaded.config == TrainConfig.from_dict(config) and loaded.objectives == ("reward",)
+    assert loaded.final_evaluation == final and len(loaded.evaluations) == 4
+    assert loaded.episodes[-1]["step"] <= 600 and loaded.checkpoint[:2] == b"PK"
 
     capsys.readouterr()
     assert main(["eval", str(out / "checkpoint.pt"), "--episodes", "2"]) == 0
     printed = capsys.readouterr().out
     assert "reward" in printed and "mean" in printed and "std" in printed
+
+    gif = tmp_path / "policy.gif"
+    assert main(["render", str(out), "--out", str(gif), "--max-steps", "5"]) == 0
+    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
 
     assert (
         main(["train", "--env", "CartPole-v1", "--steps", "10", "--set", "lr=1", "--no-progress"])
@@ -204,12 +212,30 @@ def test_ctrl_c_saves_a_checkpoint_and_the_logs(tmp_path):
     import time
 
     out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "morl.cli", "train", "--env", "CartPole-v1", "--steps",
-               "100000000", "--out", str(out), "--eval-every", "0", "--checkpoint-every", "500",
-               "--no-progress"]
+    command = [
+        sys.executable,
+        "-m",
+        "morl.cli",
+        "train",
+        "--env",
+        "CartPole-v1",
+        "--steps",
+        "100000000",
+        "--out",
+        str(out),
+        "--eval-every",
+        "0",
+        "--checkpoint-every",
+        "500",
+        "--no-progress",
+    ]
     # A child of a non-interactive shell may inherit an ignored SIGINT; restore the default.
-    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    process = subprocess.Popen(
+        command,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         deadline = time.monotonic() + 120
         while not (out / "checkpoint.pt").exists():  # training is under way

@@ -24,17 +24,29 @@ def register(subparsers: Any) -> None:
     parser.add_argument("file", help="the study's YAML file")
     parser.add_argument("--dry-run", action="store_true", help="print the runs; run nothing")
     parser.add_argument(
-        "--fresh", action="store_true",
+        "--fresh",
+        action="store_true",
         help="start over: move existing results aside to <name>.<time> (nothing is deleted)",
     )
-    parser.add_argument("--backend", choices=("local", "ray"), default="local",
-                        help="local process pool (default) or Ray tasks")
-    parser.add_argument("--address", default=None,
-                        help="Ray cluster address; without it a local Ray instance starts")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="runs at once (default: one per core)")
-    parser.add_argument("--no-analysis", action="store_true",
-                        help="skip the Pareto analysis and figures after the runs")
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local process pool (default) or Ray tasks",
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster address; without it a local Ray instance starts",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="runs at once (default: one per core)"
+    )
+    parser.add_argument(
+        "--no-analysis",
+        action="store_true",
+        help="skip the Pareto analysis and figures after the runs",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_study_command)
 
@@ -49,7 +61,12 @@ def _study_command(args: argparse.Namespace) -> int:
         print(f"morl study: --workers must be at least 1, got {args.workers}")
         return 2
     return run_study(
-        args.file, backend=args.backend, address=args.address, workers=args.workers,
-        fresh=args.fresh, dry_run=args.dry_run, analyse=not args.no_analysis,
+        args.file,
+        backend=args.backend,
+        address=args.address,
+        workers=args.workers,
+        fresh=args.fresh,
+        dry_run=args.dry_run,
+        analyse=not args.no_analysis,
         progress=not args.no_progress,
     )

@@ -45,9 +45,12 @@ def execute_run(run_id: str, config: dict[str, Any]) -> RunOutcome:
         from morl.train import TrainConfig, train
 
         result = train(TrainConfig.from_dict(config), progress=False)
-    except Exception as error:  # noqa: BLE001 - a failed run is recorded, the study goes on
+    except Exception as error:  # a failed run is recorded, the study goes on
         return RunOutcome(
-            run_id, None, f"{type(error).__name__}: {error}", traceback.format_exc(),
+            run_id,
+            None,
+            f"{type(error).__name__}: {error}",
+            traceback.format_exc(),
             time.perf_counter() - start,
         )
     return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
@@ -175,15 +178,21 @@ class LocalBackend:
 class RayBackend:
     """Each run is a Ray task (num_cpus=1, retried when its worker dies)."""
 
-    def __init__(self, address: str | None = None, workers: int | None = None, max_retries: int = 3):
+    def __init__(
+        self, address: str | None = None, workers: int | None = None, max_retries: int = 3
+    ):
         import ray
 
         self._ray = ray
         if address is None:
             # No address starts a local instance with one CPU per worker.
             self.workers = workers or default_workers()
-            ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
-                     ignore_reinit_error=True)
+            ray.init(
+                num_cpus=self.workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                ignore_reinit_error=True,
+            )
         else:
             ray.init(address=address, log_to_driver=False, ignore_reinit_error=True)
             self.workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
@@ -204,7 +213,7 @@ class RayBackend:
             run = self._in_flight.pop(ref)
             try:
                 outcomes.append(self._ray.get(ref))
-            except Exception as error:  # noqa: BLE001 - Ray wraps worker deaths in several types
+            except Exception as error:  # Ray wraps worker deaths in several types
                 outcomes.append(RunOutcome(run.run_id, None, f"{type(error).__name__}: {error}"))
         return outcomes
 

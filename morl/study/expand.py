@@ -56,7 +56,10 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
             for weights in points:
                 params = {**spec.params, "weights": [float(w) for w in weights]}
                 scalarizers.append(
-                    (f"{base_label}{format_weights(weights)}", {"name": spec.name, "params": params})
+                    (
+                        f"{base_label}{format_weights(weights)}",
+                        {"name": spec.name, "params": params},
+                    )
                 )
     runs: dict[str, RunSpec] = {}
     for env in study.envs:

@@ -129,9 +129,13 @@ class ResultsLayout:
 
     @contextmanager
     def lock(self) -> Iterator[None]:
-        """Hold the folder's lock, so that two drivers never write one study at once."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        handle = open(self.root / ".lock", "w")  # noqa: SIM115 - held for the whole block
+        """Hold the study's lock, so that two drivers never write one study at once.
+
+        The lock file sits beside the folder (``.<name>.lock``), so that ``--fresh`` can move
+        the folder aside while holding it.
+        """
+        self.root.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(self.root.parent / f".{self.root.name}.lock", "w")  # held for the block
         try:
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)

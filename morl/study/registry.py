@@ -65,7 +65,9 @@ def scalarizer_names() -> tuple[str, ...]:
     return tuple(sorted(scalarizers.available()))
 
 
-def scalarizer_problem(name: str, params: dict[str, Any], objectives: tuple[str, ...]) -> str | None:
+def scalarizer_problem(
+    name: str, params: dict[str, Any], objectives: tuple[str, ...]
+) -> str | None:
     """Why the scalarizer ``name(**params)`` does not fit an env with ``objectives``, or None."""
     from morl import scalarizers
 

@@ -52,24 +52,36 @@ def run_study(
         print(format_run_table(runs, layout), file=out)
         print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
         return 0
-    if fresh:
-        moved = fresh_root(layout.root)
-        if moved is not None:
-            print(f"--fresh: previous results moved to {moved}", file=out)
     with layout.lock():
+        if fresh:
+            moved = fresh_root(layout.root)
+            if moved is not None:
+                print(f"--fresh: previous results moved to {moved}", file=out)
         layout.write_study(loaded.resolved())
+        _mention_earlier_runs(runs, layout, out)
         failed = execute_runs(
-            loaded, runs, layout, backend=backend, address=address, workers=workers,
-            progress=progress, out=out,
+            loaded,
+            runs,
+            layout,
+            backend=backend,
+            address=address,
+            workers=workers,
+            progress=progress,
+            out=out,
         )
         if analyse:
             analyse_results(layout.root, out)
     done = sum(layout.is_done(run.run_id) for run in runs)
-    print(f"{loaded.study.name}: {done}/{len(runs)} runs done, {len(failed)} failed; "
-          f"results in {layout.root}", file=out)
+    print(
+        f"{loaded.study.name}: {done}/{len(runs)} runs done, {len(failed)} failed; "
+        f"results in {layout.root}",
+        file=out,
+    )
     for outcome in failed:
-        print(f"  failed {outcome.run_id}: {outcome.error} "
-              f"(see {layout.error_of(outcome.run_id)})", file=out)
+        print(
+            f"  failed {outcome.run_id}: {outcome.error} (see {layout.error_of(outcome.run_id)})",
+            file=out,
+        )
     return 1 if failed else 0
 
 
@@ -89,30 +101,47 @@ def execute_runs(
     pending = deque(run for run in runs if not layout.is_done(run.run_id))
     already = len(runs) - len(pending)
     where = f"backend {backend}" + (f" at {address}" if address else "")
-    print(f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run "
-          f"({where}, {workers or default_workers()} workers)", file=out, flush=True)
+    print(
+        f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run "
+        f"({where}, {workers or default_workers()} workers)",
+        file=out,
+        flush=True,
+    )
     if not pending:
         return []
     by_id = {run.run_id: run for run in runs}
     failed: list[RunOutcome] = []
     pool: Backend = make_backend(backend, address, workers)
-    bar = tqdm(total=len(runs), initial=already, unit="run", desc=loaded.study.name,
-               disable=not progress, dynamic_ncols=True, file=sys.stderr)
+    bar = tqdm(
+        total=len(runs),
+        initial=already,
+        unit="run",
+        desc=loaded.study.name,
+        disable=not progress,
+        dynamic_ncols=True,
+        file=sys.stderr,
+    )
     finished = already
     try:
         while pending or pool.running:
             while pending and pool.running < pool.workers:
                 pool.submit(pending.popleft())
-            bar.set_postfix_str(f"done={finished - len(failed)} running={pool.running} "
-                                f"failed={len(failed)}", refresh=True)
+            bar.set_postfix_str(
+                f"done={finished - len(failed)} running={pool.running} failed={len(failed)}",
+                refresh=True,
+            )
             for outcome in pool.wait(timeout=1.0):
                 run = by_id[outcome.run_id]
                 finished += 1
                 if outcome.ok:
                     layout.record_success(run.run_id, outcome.result)
                 else:
-                    layout.record_failure(run.run_id, outcome.error or "unknown error",
-                                          outcome.traceback or "", run.config)
+                    layout.record_failure(
+                        run.run_id,
+                        outcome.error or "unknown error",
+                        outcome.traceback or "",
+                        run.config,
+                    )
                     failed.append(outcome)
                 line = _finished_line(run, outcome, finished, len(runs))
                 if progress:
@@ -129,9 +158,25 @@ def execute_runs(
     return failed
 
 
+def _mention_earlier_runs(runs: Sequence[RunSpec], layout: ResultsLayout, out: TextIO) -> None:
+    # Runs of an earlier version of the study file stay on disk, untouched, outside the analysis.
+    if not layout.runs.is_dir():
+        return
+    current = {run.run_id for run in runs}
+    earlier = [d.name for d in layout.runs.iterdir() if d.is_dir() and d.name not in current]
+    if earlier:
+        print(
+            f"{len(earlier)} run folder(s) in {layout.runs} belong to an earlier version of "
+            "the study; they are kept and left out of the analysis",
+            file=out,
+        )
+
+
 def _finished_line(run: RunSpec, outcome: RunOutcome, index: int, total: int) -> str:
-    head = (f"[{index}/{total}] {'done  ' if outcome.ok else 'FAILED'} {run.run_id}  {run.agent}  "
-            f"{run.scalarizer_label}  seed={run.seed}")
+    head = (
+        f"[{index}/{total}] {'done  ' if outcome.ok else 'FAILED'} {run.run_id}  {run.agent}  "
+        f"{run.scalarizer_label}  seed={run.seed}"
+    )
     if not outcome.ok:
         return f"{head}  {outcome.error}"
     final = outcome.result.final_evaluation
@@ -151,11 +196,23 @@ def format_run_table(runs: Sequence[RunSpec], layout: ResultsLayout) -> str:
             status = "failed"
         else:
             status = "to run"
-        rows.append((str(number), run.run_id, run.env_id, run.agent, run.scalarizer_label,
-                     str(run.seed), str(run.config["steps"]), status))
+        rows.append(
+            (
+                str(number),
+                run.run_id,
+                run.env_id,
+                run.agent,
+                run.scalarizer_label,
+                str(run.seed),
+                str(run.config["steps"]),
+                status,
+            )
+        )
     widths = [max(len(row[column]) for row in rows) for column in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
-             for row in rows]
+    lines = [
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    ]
     lines.insert(1, "  ".join("-" * width for width in widths))
     return "\n".join(lines)
 
@@ -166,5 +223,8 @@ def analyse_results(root: Path, out: TextIO) -> None:
 
     analysis = pareto.analyse(root)
     plots.plot_results(root, analysis)
-    print(f"analysis: {root / 'summary.parquet'}, {root / 'pareto.csv'}, "
-          f"{root / 'figures'}/, {root / 'report.md'}", file=out)
+    print(
+        f"analysis: {root / 'summary.parquet'}, {root / 'pareto.csv'}, "
+        f"{root / 'figures'}/, {root / 'report.md'}",
+        file=out,
+    )

@@ -155,7 +155,8 @@ class ParetoSpec(_Strict):
         for index, number in enumerate(value):
             if not math.isfinite(number):
                 raise PydanticCustomError(
-                    "study", "value {index} is {number}; the reference point must be finite",
+                    "study",
+                    "value {index} is {number}; the reference point must be finite",
                     {"index": index, "number": number},
                 )
         return value
@@ -188,7 +189,8 @@ class Study(_Strict):
         repeated = sorted({seed for seed in seeds if seeds.count(seed) > 1})
         if repeated:
             raise PydanticCustomError(
-                "study", "seeds must be unique; repeated: {repeated}",
+                "study",
+                "seeds must be unique; repeated: {repeated}",
                 {"repeated": ", ".join(map(str, repeated))},
             )
         return seeds
@@ -212,8 +214,13 @@ _TYPE_WORDS = {
 def describe(value: Any) -> str:
     """A value and its YAML type in words, for "got ..." in messages."""
     words = {
-        bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-        list: "a list", dict: "a mapping", type(None): "null",
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "a list",
+        dict: "a mapping",
+        type(None): "null",
     }
     kind = words.get(type(value), type(value).__name__)
     if isinstance(value, (dict, list)):
@@ -247,8 +254,10 @@ def issues_from_pydantic(error: ValidationError) -> list[StudyIssue]:
         elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
             bound = next(iter(item["ctx"].values()))
             words = {
-                "greater_than": "greater than", "greater_than_equal": "at least",
-                "less_than": "less than", "less_than_equal": "at most",
+                "greater_than": "greater than",
+                "greater_than_equal": "at least",
+                "less_than": "less than",
+                "less_than_equal": "at most",
             }[kind]
             message = f"must be {words} {bound}, got {describe(item['input'])}"
         elif kind == "too_short":
@@ -281,8 +290,9 @@ def _without_typo_echoes(issues: list[StudyIssue], error: ValidationError) -> li
         for item in error.errors(include_url=False)
         if item["type"] == "missing"
     }
-    return [issue for issue in issues
-            if not (issue.location in typos and issue.location in missing)]
+    return [
+        issue for issue in issues if not (issue.location in typos and issue.location in missing)
+    ]
 
 
 def _clean_location(loc: tuple[int | str, ...]) -> Location:

@@ -61,7 +61,9 @@ def load_study(path: str | Path) -> LoadedStudy:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
-        raise StudyValidationError(str(path), [StudyIssue((), f"cannot read: {error}")], [None])
+        raise StudyValidationError(
+            str(path), [StudyIssue((), f"cannot read: {error}")], [None]
+        ) from None
     return load_study_text(text, source=str(path))
 
 
@@ -74,7 +76,9 @@ def load_study_text(text: str, source: str = "<study>") -> LoadedStudy:
         mark = getattr(error, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
         problem = getattr(error, "problem", None) or str(error)
-        raise StudyValidationError(source, [StudyIssue((), f"not valid YAML: {problem}")], [line])
+        raise StudyValidationError(
+            source, [StudyIssue((), f"not valid YAML: {problem}")], [line]
+        ) from None
     if not isinstance(data, dict):
         raise StudyValidationError(
             source,
@@ -102,22 +106,33 @@ def _non_finite(value: Any, location: Location) -> list[StudyIssue]:
     if isinstance(value, dict):
         return [i for key, item in value.items() for i in _non_finite(item, (*location, key))]
     if isinstance(value, list):
-        return [i for index, item in enumerate(value) for i in _non_finite(item, (*location, index))]
+        return [
+            i for index, item in enumerate(value) for i in _non_finite(item, (*location, index))
+        ]
     return []
 
 
 def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None:
-    envs = [_check_env(index, spec.id, spec.kwargs, issues) for index, spec in enumerate(study.envs)]
+    envs = [
+        _check_env(index, spec.id, spec.kwargs, issues) for index, spec in enumerate(study.envs)
+    ]
     presets = registry.agent_presets()
     hyperparameters = registry.agent_hyperparameters()
     for index, agent in enumerate(study.agents):
         if agent.preset not in presets:
-            issues.append(StudyIssue(("agents", index, "preset"),
-                                     unknown_name("agent preset", agent.preset, presets)))
+            issues.append(
+                StudyIssue(
+                    ("agents", index, "preset"), unknown_name("agent preset", agent.preset, presets)
+                )
+            )
         unknown = [key for key in agent.overrides if key not in hyperparameters]
         for key in unknown:
-            issues.append(StudyIssue(("agents", index, "overrides", key),
-                                     unknown_name("hyperparameter", key, hyperparameters)))
+            issues.append(
+                StudyIssue(
+                    ("agents", index, "overrides", key),
+                    unknown_name("hyperparameter", key, hyperparameters),
+                )
+            )
         if agent.preset in presets and not unknown:
             problem = registry.agent_problem(agent.preset, agent.overrides)
             if problem is not None:
@@ -139,17 +154,22 @@ def _check_env(
     ids = registry.env_ids()
     if env_id not in ids:
         morl_ids = [name for name in ids if name.startswith("morl/")]
-        issues.append(StudyIssue(
-            ("envs", index, "id"),
-            f"unknown env {env_id!r}{suggest(env_id, ids)} (allowed: any registered gymnasium "
-            f"id, e.g. {', '.join(morl_ids + ['CartPole-v1'])})",
-        ))
+        issues.append(
+            StudyIssue(
+                ("envs", index, "id"),
+                f"unknown env {env_id!r}{suggest(env_id, ids)} (allowed: any registered gymnasium "
+                f"id, e.g. {', '.join(morl_ids + ['CartPole-v1'])})",
+            )
+        )
         return None
     try:
         objectives, threshold = registry.env_facts(env_id, kwargs)
-    except Exception as error:  # noqa: BLE001 - any failure to build the env is the user's to see
-        issues.append(StudyIssue(("envs", index, "kwargs"),
-                                 f"cannot make {env_id} with these kwargs: {error}"))
+    except Exception as error:  # any failure to build the env is the user's to see
+        issues.append(
+            StudyIssue(
+                ("envs", index, "kwargs"), f"cannot make {env_id} with these kwargs: {error}"
+            )
+        )
         return None
     return EnvInfo(env_id, dict(kwargs), objectives, threshold)
 
@@ -168,20 +188,28 @@ def _check_scalarizer(
     dims = sorted({len(env.objectives) for env in envs})
     if spec.sweep is not None:
         if len(dims) != 1:
-            issues.append(StudyIssue((*where, "sweep"), "a weight sweep needs envs with the same "
-                                     f"number of objectives; these have {dims}"))
+            issues.append(
+                StudyIssue(
+                    (*where, "sweep"),
+                    "a weight sweep needs envs with the same "
+                    f"number of objectives; these have {dims}",
+                )
+            )
             return None
         sweep_points = _sweep_points(spec, envs[0].objectives, (*where, "sweep"), issues)
         if sweep_points is None:
             return None
-        candidates = [((*where, "sweep"), {**spec.params, "weights": list(w)})
-                      for w in sweep_points]
+        candidates = [
+            ((*where, "sweep"), {**spec.params, "weights": list(w)}) for w in sweep_points
+        ]
     else:
         candidates = [((*where, "params"), dict(spec.params))]
     for location, params in candidates:
         if "weights" in params and not _check_weights(
-            params["weights"], (*location, "weights") if location[-1] == "params" else location,
-            envs, issues,
+            params["weights"],
+            (*location, "weights") if location[-1] == "params" else location,
+            envs,
+            issues,
         ):
             return None
         for env in envs:
@@ -198,25 +226,32 @@ def _check_weights(
     if not isinstance(weights, list) or not all(
         isinstance(w, (int, float)) and not isinstance(w, bool) for w in weights
     ):
-        issues.append(StudyIssue(location, f"weights must be a list of numbers, got "
-                                 f"{describe(weights)}"))
+        issues.append(
+            StudyIssue(location, f"weights must be a list of numbers, got {describe(weights)}")
+        )
         return False
     for position, weight in enumerate(weights):
         if not math.isfinite(weight) or weight < 0:
-            issues.append(StudyIssue(location, f"weight {position} is {weight}; weights must be "
-                                     "finite and non-negative"))
+            issues.append(
+                StudyIssue(
+                    location,
+                    f"weight {position} is {weight}; weights must be finite and non-negative",
+                )
+            )
             return False
     if sum(weights) <= 0:
         issues.append(StudyIssue(location, "the weights sum to 0; at least one must be positive"))
         return False
     for env in envs:
         if len(weights) != len(env.objectives):
-            issues.append(StudyIssue(
-                location,
-                f"{len(weights)} weight{'s' if len(weights) != 1 else ''} given, but "
-                f"{env.env_id} has {len(env.objectives)} objective"
-                f"{'s' if len(env.objectives) != 1 else ''} ({', '.join(env.objectives)})",
-            ))
+            issues.append(
+                StudyIssue(
+                    location,
+                    f"{len(weights)} weight{'s' if len(weights) != 1 else ''} given, but "
+                    f"{env.env_id} has {len(env.objectives)} objective"
+                    f"{'s' if len(env.objectives) != 1 else ''} ({', '.join(env.objectives)})",
+                )
+            )
             return False
     return True
 
@@ -238,18 +273,31 @@ def _sweep_points(
         axis = sweep.axis.axis
         if isinstance(axis, str):
             if axis not in objectives:
-                issues.append(StudyIssue((*where, "axis", "axis"),
-                                         unknown_name("objective", axis, objectives)))
+                issues.append(
+                    StudyIssue(
+                        (*where, "axis", "axis"), unknown_name("objective", axis, objectives)
+                    )
+                )
                 return None
             axis = objectives.index(axis)
         elif not 0 <= axis < dim:
-            issues.append(StudyIssue((*where, "axis", "axis"), f"axis {axis} is out of range; "
-                                     f"allowed: 0..{dim - 1} or one of {', '.join(objectives)}"))
+            issues.append(
+                StudyIssue(
+                    (*where, "axis", "axis"),
+                    f"axis {axis} is out of range; "
+                    f"allowed: 0..{dim - 1} or one of {', '.join(objectives)}",
+                )
+            )
             return None
         if len(sweep.axis.base) != dim:
-            issues.append(StudyIssue((*where, "axis", "base"), f"{len(sweep.axis.base)} weights "
-                                     f"given, but the envs have {dim} objectives "
-                                     f"({', '.join(objectives)})"))
+            issues.append(
+                StudyIssue(
+                    (*where, "axis", "base"),
+                    f"{len(sweep.axis.base)} weights "
+                    f"given, but the envs have {dim} objectives "
+                    f"({', '.join(objectives)})",
+                )
+            )
             return None
         points = scalarizers.axis_sweep(sweep.axis.base, axis, sweep.axis.values)
     else:
@@ -258,24 +306,32 @@ def _sweep_points(
             if not _check_weights(list(weights), (*where, "list", row), [], issues):
                 return None
             if len(weights) != dim:
-                issues.append(StudyIssue((*where, "list", row), f"{len(weights)} weights given, "
-                                         f"but the envs have {dim} objectives "
-                                         f"({', '.join(objectives)})"))
+                issues.append(
+                    StudyIssue(
+                        (*where, "list", row),
+                        f"{len(weights)} weights given, "
+                        f"but the envs have {dim} objectives "
+                        f"({', '.join(objectives)})",
+                    )
+                )
                 return None
     return tuple(tuple(float(w) for w in row) for row in points)
 
 
-def _check_pareto(
-    study: Study, envs: list[EnvInfo], issues: list[StudyIssue]
-) -> tuple[str, ...]:
+def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -> tuple[str, ...]:
     pareto = study.pareto
     if not envs:
         return ()
     if pareto.objectives is None:
         sets = {env.objectives for env in envs}
         if len(sets) != 1:
-            issues.append(StudyIssue(("pareto",), "the envs have different objectives; list the "
-                                     "ones to compare in pareto.objectives"))
+            issues.append(
+                StudyIssue(
+                    ("pareto",),
+                    "the envs have different objectives; list the "
+                    "ones to compare in pareto.objectives",
+                )
+            )
             return ()
         objectives = envs[0].objectives
     else:
@@ -283,16 +339,20 @@ def _check_pareto(
         for position, name in enumerate(objectives):
             for env in envs:
                 if name not in env.objectives:
-                    issues.append(StudyIssue(
-                        ("pareto", "objectives", position),
-                        unknown_name(f"objective of {env.env_id}", name, env.objectives),
-                    ))
+                    issues.append(
+                        StudyIssue(
+                            ("pareto", "objectives", position),
+                            unknown_name(f"objective of {env.env_id}", name, env.objectives),
+                        )
+                    )
                     break
     if len(pareto.reference) != len(objectives):
-        issues.append(StudyIssue(
-            ("pareto", "reference"),
-            f"{len(pareto.reference)} value{'s' if len(pareto.reference) != 1 else ''} given, but "
-            f"there {'are' if len(objectives) != 1 else 'is'} {len(objectives)} Pareto "
-            f"objective{'s' if len(objectives) != 1 else ''} ({', '.join(objectives)})",
-        ))
+        issues.append(
+            StudyIssue(
+                ("pareto", "reference"),
+                f"{len(pareto.reference)} value{'s' if len(pareto.reference) != 1 else ''} given, but "
+                f"there {'are' if len(objectives) != 1 else 'is'} {len(objectives)} Pareto "
+                f"objective{'s' if len(objectives) != 1 else ''} ({', '.join(objectives)})",
+            )
+        )
     return objectives
