@@ -15,9 +15,9 @@ scalarizers:
     sweep:
       axis: {base: [5, 0, 1, 1], axis: leg_first, values: [0, 50, 200]}
 seeds: [0, 1, 2]
-steps: 80000
+steps: 150000
 evaluation:
-  every: 20000
+  every: 25000
   episodes: 10
 pareto:
   objectives: [landing, leg_first]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 
+import yaml
+
 from morl.cli import main
 from morl.study.expand import expand, run_id
 from morl.study.validate import load_study_text
@@ -118,3 +120,10 @@ def test_dry_run_prints_the_table_and_writes_nothing(tmp_path, capsys):
     ]
     assert len(out) == 2 + 56 + 1 and out[-1] == "56 runs; nothing was run (--dry-run)"
     assert not (tmp_path / "results").exists()
+
+
+def test_the_resolved_copy_expands_to_the_same_runs(tmp_path):
+    loaded = _load(tmp_path)
+    again = load_study_text(yaml.safe_dump(loaded.resolved(), sort_keys=False))
+    assert again.resolved() == loaded.resolved()
+    assert [r.run_id for r in expand(again)] == [r.run_id for r in expand(loaded)]

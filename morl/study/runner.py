@@ -100,18 +100,18 @@ def execute_runs(
     out = out or sys.stdout
     pending = deque(run for run in runs if not layout.is_done(run.run_id))
     already = len(runs) - len(pending)
-    where = f"backend {backend}" + (f" at {address}" if address else "")
-    print(
-        f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run "
-        f"({where}, {workers or default_workers()} workers)",
-        file=out,
-        flush=True,
-    )
+    head = f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run"
     if not pending:
+        print(head, file=out, flush=True)
         return []
+    if backend == "local":
+        # A pool starts all of its workers at once; more workers than runs would idle.
+        workers = min(workers or default_workers(), len(pending))
+    pool: Backend = make_backend(backend, address, workers)
+    where = f"backend {backend}" + (f" at {address}" if address else "")
+    print(f"{head} ({where}, {pool.workers} workers)", file=out, flush=True)
     by_id = {run.run_id: run for run in runs}
     failed: list[RunOutcome] = []
-    pool: Backend = make_backend(backend, address, workers)
     bar = tqdm(
         total=len(runs),
         initial=already,
