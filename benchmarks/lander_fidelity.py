@@ -13,6 +13,10 @@ slides from one terrain segment onto the next, and its discrete heuristic, belie
 airborne, then brakes with its engines; this row shows how much of the difference between the
 two landers that accounts for.
 
+A drop test comes first: each lander, at rest with its legs on their stops, is released at a
+range of heights above the pad with its engines off; where it starts to crash measures how
+hard a landing the legs absorb.
+
 Controllers: Gymnasium's own ``heuristic`` (imported from gymnasium, discrete and continuous),
 uniformly random actions (seeded), and no-op. Needs the ``bench`` extra (``gymnasium[box2d]``).
 
@@ -138,6 +142,42 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
     }
 
 
+DROP_HEIGHTS = tuple(round(0.6 + 0.05 * i, 2) for i in range(9))  # origin above the pad, m
+
+
+OPTION_VARIANTS = (
+    {"gravity": -11.9},
+    {"gravity": -3.0},
+    {"enable_wind": True, "wind_power": 15.0, "turbulence_power": 1.5},
+)
+
+
+def drop_outcome(lander: str, height: float, seed: int = 3) -> str:
+    """Release the lander at rest, legs at their stops, ``height`` m above the pad; no engines."""
+    if lander == "gymnasium":
+        env = LunarLander()
+        env.reset(seed=seed)
+        for _ in range(30):  # let the legs swing onto their stops
+            env.step(0)
+        pad_surface = 0.99 * env.helipad_y
+        drop = env.lander.position[1] - (pad_surface + height)
+        for body in (env.lander, *env.legs):
+            body.position = (body.position[0], body.position[1] - drop)
+            body.linearVelocity = (0.0, 0.0)
+            body.angularVelocity = 0.0
+    else:
+        env = gym.make("morl/MOLunarLander-v0", disable_env_checker=True).unwrapped
+        env.reset(seed=seed)
+        terrain = env.terrain
+        env.place_lander((terrain.pad_x1 + terrain.pad_x2) / 2, 0.99 * terrain.pad_y + height)
+    for _ in range(500):
+        _, reward, terminated, _, info = env.step(0)
+        if terminated:
+            final = info.get("gymnasium_reward", reward)
+            return "lands" if final == 100 else "crashes"
+    return "still moving"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
@@ -166,6 +206,30 @@ def main() -> None:
                 ]
                 rows.append((mode, name, label, summarize(episodes)))
 
+    print("Drop test: released at rest, legs at their stops, origin h metres above the pad")
+    print("| h (m) | " + " | ".join(f"{h:.2f}" for h in DROP_HEIGHTS) + " |")
+    print("|---" * (len(DROP_HEIGHTS) + 1) + "|")
+    for lander in ("gymnasium", "morl"):
+        outcomes = [drop_outcome(lander, h) for h in DROP_HEIGHTS]
+        print(f"| {lander} | " + " | ".join(outcomes) + " |")
+    print()
+    print("Gymnasium's heuristic under the options (discrete actions, same seeds):")
+    print("| options | env | mean score (std) | mean length | landed | crashed | time limit |")
+    print("|---|---|---|---|---|---|---|")
+    for options in OPTION_VARIANTS:
+        label = ", ".join(f"{key}={value}" for key, value in options.items())
+        for name, env in (
+            ("gymnasium", gym.make("LunarLander-v3", disable_env_checker=True, **options)),
+            ("morl", gym.make("morl/MOLunarLander-v0", disable_env_checker=True, **options)),
+        ):
+            seeds = range(args.seed, args.seed + args.episodes)
+            stats = summarize([run_episode(env, heuristic_controller, seed) for seed in seeds])
+            print(
+                f"| {label} | {name} | {stats['score']:.1f} ({stats['score_std']:.1f}) "
+                f"| {stats['length']:.1f} | {stats['landed']:.0%} | {stats['crashed']:.0%} "
+                f"| {stats['time limit']:.0%} |"
+            )
+    print()
     print(f"{args.episodes} episodes per row, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print()
     print(

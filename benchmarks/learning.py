@@ -5,6 +5,7 @@ evaluation reached within the budget and the final one are reported (median of t
 
     flock /tmp/morl-bench.lock .venv/bin/python benchmarks/learning.py cartpole --seeds 0 1 2
     flock /tmp/morl-bench.lock .venv/bin/python benchmarks/learning.py --list
+    flock /tmp/morl-bench.lock .venv/bin/python benchmarks/learning.py lander_dqn --sb3
 """
 
 from __future__ import annotations
@@ -126,12 +127,105 @@ def run_case(name: str, seeds: list[int], progress: bool) -> dict:
     }
 
 
+def run_sb3_case(name: str, seeds: list[int]) -> dict:
+    """The same case with stable-baselines3's DQN, mapped from the morl hyperparameters.
+
+    SB3 has linear exploration only (the decay length and end value are kept) and PyTorch's
+    default initialisation; gradient clipping is off as in morl's presets. The morl lander is
+    scalarized for SB3 with ``ScalarizedReward``; evaluation is the same ``evaluate_policy``
+    (same seeds) with SB3's deterministic action.
+    """
+    import gymnasium as gym
+    import torch
+    from morl.envs.adapters import make_env
+    from stable_baselines3 import DQN
+
+    from morl import scalarizers
+    from morl.agents import make_config
+    from morl.evaluate import evaluate_policy
+    from morl.train import EVAL_SEED_OFFSET
+
+    torch.set_num_threads(1)
+    env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    if agent != "dqn":
+        raise SystemExit(f"case {name!r}: only the dqn preset has an SB3 counterpart")
+    config = make_config(agent, overrides)
+    scalarizer = scalarizers.parse(spec) if spec else None
+    per_seed = []
+    for seed in seeds:
+        if scalarizer is None:
+            env = gym.make(env_id)
+        else:
+            from morl.envs.wrappers import ScalarizedReward
+
+            env = ScalarizedReward(make_env(env_id), scalarizer)
+        model = DQN(
+            "MlpPolicy",
+            env,
+            learning_rate=config.learning_rate,
+            batch_size=config.batch_size,
+            buffer_size=config.buffer_size or steps,
+            learning_starts=config.learning_starts,
+            gamma=config.gamma,
+            train_freq=config.train_every,
+            gradient_steps=config.gradient_steps,
+            target_update_interval=config.target_update_every,
+            exploration_fraction=config.epsilon_decay_steps / steps,
+            exploration_initial_eps=config.epsilon_start,
+            exploration_final_eps=config.epsilon_end,
+            max_grad_norm=1e10,
+            policy_kwargs={
+                "net_arch": list(config.hidden_sizes),
+                "activation_fn": torch.nn.LeakyReLU,
+            },
+            seed=seed,
+            device="cpu",
+            verbose=0,
+        )
+        start = time.perf_counter()
+        curve = {}
+        for done in range(eval_every, steps + 1, eval_every):
+            model.learn(eval_every, reset_num_timesteps=False)
+            returns = evaluate_policy(
+                env_id,
+                {},
+                lambda obs, model=model: int(model.predict(obs, deterministic=True)[0]),
+                eval_episodes,
+                seed + EVAL_SEED_OFFSET,
+            )
+            utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
+            curve[done] = float(utilities.mean())
+        reached = [k for k, v in curve.items() if target is not None and v >= target]
+        per_seed.append(
+            {
+                "seed": seed,
+                "final": curve[max(curve)],
+                "best": max(curve.values()),
+                "first_step_at_target": reached[0] if reached else None,
+                "curve": {str(k): round(v, 1) for k, v in curve.items()},
+                "seconds": round(time.perf_counter() - start, 1),
+            }
+        )
+        print(json.dumps({"case": name, "peer": "sb3", **per_seed[-1]}), flush=True)
+    return {
+        "case": name,
+        "peer": "sb3",
+        "env": env_id,
+        "steps": steps,
+        "seeds": seeds,
+        "median_final": statistics.median(r["final"] for r in per_seed),
+        "median_best": statistics.median(r["best"] for r in per_seed),
+        "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("cases", nargs="*", help=f"any of: {', '.join(CASES)}")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--progress", action="store_true")
+    parser.add_argument("--sb3", action="store_true", help="run SB3's DQN on the same cases")
     args = parser.parse_args()
     if args.list or not args.cases:
         for name, case in CASES.items():
@@ -140,7 +234,10 @@ def main() -> None:
     for name in args.cases:
         if name not in CASES:
             raise SystemExit(f"unknown case {name!r}; cases: {', '.join(CASES)}")
-        print(json.dumps(run_case(name, args.seeds, args.progress)), flush=True)
+        if args.sb3:
+            print(json.dumps(run_sb3_case(name, args.seeds)), flush=True)
+        else:
+            print(json.dumps(run_case(name, args.seeds, args.progress)), flush=True)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,9 @@ import torch  # noqa: E402
 torch.set_num_threads(1)
 
 
-def morl_steps_per_second(env_id: str, steps: int, num_envs: int, seed: int, agent: str) -> float:
+def morl_steps_per_second(
+    env_id: str, steps: int, num_envs: int, seed: int, agent: str, backend: str = "auto"
+) -> float:
     from morl.train import TrainConfig, train
 
     config = TrainConfig(
@@ -33,6 +35,7 @@ def morl_steps_per_second(env_id: str, steps: int, num_envs: int, seed: int, age
         eval_every=0,
         eval_episodes=1,
         num_envs=num_envs,
+        overrides={"backend": backend},
     )
     start = time.perf_counter()
     train(config, progress=False)
@@ -78,14 +81,18 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 8])
     parser.add_argument("--agent", default="dqn")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--backend", default="auto", help="morl gradient step: auto, numpy, torch")
     args = parser.parse_args()
     rows = []
     for num_envs in args.num_envs:
-        ours = morl_steps_per_second(args.env, args.steps, num_envs, args.seed, args.agent)
+        ours = morl_steps_per_second(
+            args.env, args.steps, num_envs, args.seed, args.agent, args.backend
+        )
         theirs = sb3_steps_per_second(args.env, args.steps, num_envs, args.seed)
         row = {
             "env": args.env,
             "agent": args.agent,
+            "backend": args.backend,
             "num_envs": num_envs,
             "steps": args.steps,
             "morl_sps": round(ours),

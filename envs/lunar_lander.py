@@ -23,11 +23,17 @@ the bodies; pymunk moves the bodies first and then updates velocities. Over a ru
 two sequences are the same, shifted by half a step: after a pymunk step the velocities equal
 Box2D's, and the positions equal Box2D's one step earlier. So engine impulses are applied as
 forces for one step (they then act in the velocity update, as in Box2D), and the observation
-reports the pose that pymunk's next position update produces, which is Box2D's pose. Contacts,
-joints and the initial push then see the same states in the same order as in Box2D.
+reports the pose that pymunk's next position update produces, which is Box2D's pose. Joints,
+contacts and the initial push then act in Box2D's order. One difference remains: Box2D's
+continuous collision reports a new contact (a crash, a leg touching down) within the step in
+which it happens, pymunk one step later.
 
 Observation index 6 is the leg on the +x side (the right leg) and index 7 the left leg, the order
-of Gymnasium's ``legs`` list.
+of Gymnasium's ``legs`` list. Two deliberate differences from Gymnasium: an observation beyond
+the observation space (reachable only once the lander is lost, e.g. spinning past 2 pi) is
+clipped into it, and so is the state the shaping reward is computed from, which keeps every
+reward inside ``reward_space``; and a continuous action outside ``[-1, 1]`` (or NaN) raises
+``InvalidActionError`` where Gymnasium silently clips it.
 """
 
 from __future__ import annotations
@@ -94,15 +100,15 @@ _DISCRETE_THROTTLES = ((0.0, 0.0, 0), (0.0, 1.0, -1), (1.0, 0.0, 0), (0.0, 1.0, 
 _GROUND, _BODY, _LEG_RIGHT, _LEG_LEFT = 0, 2, 3, 4
 _LANDER_FILTER = pymunk.ShapeFilter(categories=0b010, mask=0b001)
 
-_OBS_LOW = np.array([-2.5, -2.5, -10.0, -10.0, -2 * math.pi, -10.0, -0.0, -0.0], dtype=np.float32)
-_OBS_HIGH = np.array([2.5, 2.5, 10.0, 10.0, 2 * math.pi, 10.0, 1.0, 1.0], dtype=np.float32)
+# Gymnasium's observation bounds: position, velocity, angle, angular velocity, leg contacts.
+_POSITION_LIMIT, _VELOCITY_LIMIT, _ANGLE_LIMIT = 2.5, 10.0, float(np.float32(2 * math.pi))
+_OBS_HIGH = np.array(
+    [_POSITION_LIMIT] * 2 + [_VELOCITY_LIMIT] * 2 + [_ANGLE_LIMIT, _VELOCITY_LIMIT, 1.0, 1.0],
+    dtype=np.float32,
+)
+_OBS_LOW = np.concatenate([-_OBS_HIGH[:6], np.zeros(2, dtype=np.float32)])
 # Clip limits for the six continuous components, as Python floats for the hot path.
 _CLIP = tuple((float(lo), float(hi)) for lo, hi in zip(_OBS_LOW[:6], _OBS_HIGH[:6], strict=True))
-_ANGLE_LIMIT = _CLIP[4][1]  # 2 pi, rounded to float32 like the space's bound
-assert _CLIP[:4] == ((-2.5, 2.5), (-2.5, 2.5), (-10.0, 10.0), (-10.0, 10.0)) and _CLIP[5] == (
-    -10.0,
-    10.0,
-)
 
 
 def _potential_bounds() -> tuple[float, float]:
@@ -553,12 +559,12 @@ class MOLunarLander(gym.Env):
         # States beyond the observation box occur only once the lander is lost; clipping keeps
         # observations and the shaping reward inside their spaces.
         if not (
-            -2.5 <= state[1] <= 2.5
-            and -10.0 <= state[2] <= 10.0
-            and -10.0 <= state[3] <= 10.0
-            and _ANGLE_LIMIT >= state[4] >= -_ANGLE_LIMIT
-            and -10.0 <= state[5] <= 10.0
-            and -2.5 <= state[0] <= 2.5
+            -_POSITION_LIMIT <= state[1] <= _POSITION_LIMIT
+            and -_VELOCITY_LIMIT <= state[2] <= _VELOCITY_LIMIT
+            and -_VELOCITY_LIMIT <= state[3] <= _VELOCITY_LIMIT
+            and -_ANGLE_LIMIT <= state[4] <= _ANGLE_LIMIT
+            and -_VELOCITY_LIMIT <= state[5] <= _VELOCITY_LIMIT
+            and -_POSITION_LIMIT <= state[0] <= _POSITION_LIMIT
         ):
             state = [
                 min(max(value, low), high) for value, (low, high) in zip(state, _CLIP, strict=True)

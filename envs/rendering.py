@@ -25,6 +25,7 @@ FLAG = (204, 204, 0)
 FLAG_POLE_PX = 50
 
 _PARTICLE_DECAY = 0.15  # life lost per frame
+_MAX_PARTICLES = 64  # a particle lives at most 7 frames; two engines emit one each per step
 _PARTICLE_MASS = {
     True: 3.5 * math.pi * (2 / C.SCALE) ** 2,
     False: 0.7 * math.pi * (2 / C.SCALE) ** 2,
@@ -124,6 +125,8 @@ class LanderRenderer:
         """Add a flame particle thrown out by an engine impulse at (x, y)."""
         mass = _PARTICLE_MASS[main]
         self._particles.append([x, y, impulse_x / mass, impulse_y / mass, throttle])
+        if len(self._particles) > _MAX_PARTICLES:  # frames are not being drawn; keep the newest
+            del self._particles[: len(self._particles) - _MAX_PARTICLES]
 
     def _advance_particles(self) -> None:
         alive = []

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -247,7 +248,7 @@ def steps_to_threshold(
     threshold: float,
     window: int = SOLVED_WINDOW,
 ) -> tuple[float, float]:
-    """Env steps and episodes until the mean over the last ``window`` episodes reaches ``threshold``.
+    """Steps and episodes until the mean of the last ``window`` episodes reaches ``threshold``.
 
     The mean needs ``window`` full episodes (as the thesis measures "solved"). NaN when the run
     never got there.
@@ -310,7 +311,7 @@ def _scopes(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
 
 
 def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
-    """The non-dominated finished runs, per env: over all agents (scope ``overall``) and per agent."""
+    """The non-dominated finished runs of each env: over all agents (``overall``) and per agent."""
     import pandas as pd
 
     columns = [mean_column(o) for o in objectives]
@@ -375,7 +376,7 @@ def _pareto_command(args: argparse.Namespace) -> int:
     try:
         analysis = analyse(args.results)
     except (FileNotFoundError, StudyValidationError) as error:
-        print(f"morl pareto: {error}")
+        print(f"morl pareto: {error}", file=sys.stderr)
         return 2
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(f"Pareto front ({', '.join(analysis.objectives)}; maximised):")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -386,7 +387,7 @@ def _plot_command(args: argparse.Namespace) -> int:
     try:
         written = plot_results(args.results)
     except (FileNotFoundError, StudyValidationError) as error:
-        print(f"morl plot: {error}")
+        print(f"morl plot: {error}", file=sys.stderr)
         return 2
     for path in written:
         print(path)

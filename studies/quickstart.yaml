@@ -1,5 +1,6 @@
 # Quickstart: how the weight on the leg-first objective trades against a safe landing.
-# 12 short DQN runs on the lander (about 3 minutes on 2 cores): `morl study studies/quickstart.yaml`
+# 12 DQN runs of 150k steps on the lander (about 3 minutes on 2 cores):
+#   morl study studies/quickstart.yaml
 # writes results/quickstart/ with the Pareto front, indicators, figures and report.md.
 name: quickstart
 envs:

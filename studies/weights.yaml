@@ -1,6 +1,6 @@
 # The thesis study: three DQN-family agents under Gymnasium's weighting and the thesis's
 # (5, 50, 1, 1), plus a linear sweep that moves weight from landing to leg-first, 3 seeds each.
-# 63 runs x 150k steps: about half an hour on a 2-core machine, less on a Ray cluster:
+# 63 runs x 150k steps: 10 to 30 minutes on a 2-core machine (by its load), less on a Ray cluster:
 #   morl study studies/weights.yaml [--backend ray --address auto]
 name: weights
 envs:

@@ -230,6 +230,24 @@ def test_same_seed_and_actions_give_bit_identical_episodes():
         assert not np.array_equal(first[0][:50], other[0][:50])
 
 
+def test_a_seeded_episode_does_not_depend_on_earlier_episodes():
+    def episode(env: MOLunarLander, seed: int) -> np.ndarray:
+        rng = np.random.default_rng(seed)
+        observations = [env.reset(seed=seed)[0]]
+        for _ in range(300):
+            observation, reward, terminated, _, _ = env.step(int(rng.integers(4)))
+            observations.append(np.concatenate([observation, reward]))
+            if terminated:
+                break
+        return np.array(observations[1:])
+
+    fresh = episode(MOLunarLander(), 5)
+    used = MOLunarLander()
+    for seed in (1, 2, 3):
+        episode(used, seed)
+    assert np.array_equal(episode(used, 5), fresh)
+
+
 def test_terrain_and_push_follow_gymnasium_random_draws():
     """The same seed gives Gymnasium's terrain: its heights come from the same draws."""
     env = MOLunarLander()

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pandas as pd
+from PIL import Image
 
 from morl.cli import main
 
@@ -49,6 +51,22 @@ def test_failed_run_is_recorded_and_the_rest_goes_on(tmp_path, capsys):
     assert failed["error"] == record["error"] and pd.isna(failed["mean_reward"])
     report = (root / "report.md").read_text()
     assert "## Failed runs" in report and record["run_id"] in report
+
+    # The analysis commands work on the folder alone.
+    assert main(["pareto", str(root)]) == 0
+    out = capsys.readouterr().out
+    assert "Pareto front (reward; maximised):" in out and "1 run(s) failed" in out
+    assert main(["plot", str(root)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert printed[-1] == str(root / "report.md")
+    assert sorted(Path(p).name for p in printed[:-1]) == [
+        "final_returns.png",
+        "learning_curves.png",
+        "objective_pairs.png",
+    ]
+    for name in printed[:-1]:
+        with Image.open(name) as image:
+            assert image.format == "PNG" and image.size[0] > 500
 
     # --fresh moves the old results aside, untouched, and runs everything again.
     old_files = {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()}

@@ -186,3 +186,11 @@ def test_nothing_is_written_for_an_invalid_file_even_with_flags(tmp_path, capsys
     assert main(["study", str(study), *([flag] if flag else [])]) == 2
     assert not (tmp_path / "results").exists()
     assert "steps: must be greater than 0, got 0 (an integer)" in capsys.readouterr().err
+
+
+def test_an_env_the_agents_cannot_act_in(tmp_path, capsys):
+    text = VALID.replace("id: morl/MOLunarLander-v0", "id: morl/MOLunarLanderContinuous-v0")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:4: envs[0].id: morl/MOLunarLanderContinuous-v0 has the action space Box(-1.0, 1.0, (2,), float32), but the DQN-family agents need a Discrete one (the discrete lander is morl/MOLunarLander-v0)
+        """)

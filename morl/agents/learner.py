@@ -7,6 +7,10 @@ epsilon-greedy exploration with exponential or linear decay.
 Scalar mode learns Q(s, a) of the linearly scalarized reward; vector mode learns Q(s, a) in
 R^d, one value per objective, and lets the scalarizer's ``best`` choose greedy and bootstrap
 actions, which is what non-linear scalarizers (Chebyshev, lexicographic) need.
+
+The gradient step has two implementations of the same arithmetic: torch autograd with Adam (any
+device) and a numpy one on memory shared with the torch module (``morl.agents.numpy_mlp``, the
+CPU default, several times faster for nets this small). A test holds them to the same steps.
 """
 
 from __future__ import annotations
@@ -347,7 +351,9 @@ class OffPolicyLearner:
         self._load_batch(own)
         return self._targets().cpu().numpy()
 
-    def _priorities(self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor):
+    def _priorities(
+        self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor
+    ) -> torch.Tensor:
         if not self.vector_mode:
             return td_error.abs()
         metric = self.config.priority_metric
@@ -364,7 +370,9 @@ class OffPolicyLearner:
             ).abs()
         return td_error.norm(dim=1)
 
-    def _numpy_priorities(self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray):
+    def _numpy_priorities(
+        self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray
+    ) -> np.ndarray:
         if not self.vector_mode:
             return np.abs(td_error)
         metric = self.config.priority_metric

@@ -10,6 +10,7 @@ This module stays light: the command line imports it on every ``morl`` call.
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 
@@ -55,10 +56,10 @@ def _study_command(args: argparse.Namespace) -> int:
     from morl.study.runner import run_study
 
     if args.address is not None and args.backend != "ray":
-        print("morl study: --address needs --backend ray")
+        print("morl study: --address needs --backend ray", file=sys.stderr)
         return 2
     if args.workers is not None and args.workers < 1:
-        print(f"morl study: --workers must be at least 1, got {args.workers}")
+        print(f"morl study: --workers must be at least 1, got {args.workers}", file=sys.stderr)
         return 2
     return run_study(
         args.file,

@@ -20,17 +20,23 @@ def env_ids() -> tuple[str, ...]:
     return tuple(sorted(gymnasium.envs.registry.keys()))
 
 
-def env_facts(env_id: str, kwargs: dict[str, Any]) -> tuple[tuple[str, ...], float | None]:
-    """The objective names and the solved threshold (spec reward_threshold) of an env."""
+def env_facts(
+    env_id: str, kwargs: dict[str, Any]
+) -> tuple[tuple[str, ...], float | None, str | None]:
+    """The objective names, the solved threshold (spec reward_threshold) and, for an action
+    space that is not Discrete (which the DQN-family agents need), that space in words."""
+    from gymnasium.spaces import Discrete
+
     from morl.envs.adapters import make_env
 
     env = make_env(env_id, **kwargs)
     try:
         objectives = tuple(str(name) for name in env.get_wrapper_attr("objectives"))
         threshold = env.spec.reward_threshold if env.spec is not None else None
+        space = None if isinstance(env.action_space, Discrete) else str(env.action_space)
     finally:
         env.close()
-    return objectives, None if threshold is None else float(threshold)
+    return objectives, None if threshold is None else float(threshold), space
 
 
 def agent_presets() -> tuple[str, ...]:

@@ -163,11 +163,20 @@ def _check_env(
         )
         return None
     try:
-        objectives, threshold = registry.env_facts(env_id, kwargs)
+        objectives, threshold, continuous = registry.env_facts(env_id, kwargs)
     except Exception as error:  # any failure to build the env is the user's to see
         issues.append(
             StudyIssue(
                 ("envs", index, "kwargs"), f"cannot make {env_id} with these kwargs: {error}"
+            )
+        )
+        return None
+    if continuous is not None:
+        issues.append(
+            StudyIssue(
+                ("envs", index, "id"),
+                f"{env_id} has the action space {continuous}, but the DQN-family agents need "
+                "a Discrete one (the discrete lander is morl/MOLunarLander-v0)",
             )
         )
         return None
@@ -350,7 +359,8 @@ def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -
         issues.append(
             StudyIssue(
                 ("pareto", "reference"),
-                f"{len(pareto.reference)} value{'s' if len(pareto.reference) != 1 else ''} given, but "
+                f"{len(pareto.reference)} value{'s' if len(pareto.reference) != 1 else ''} "
+                "given, but "
                 f"there {'are' if len(objectives) != 1 else 'is'} {len(objectives)} Pareto "
                 f"objective{'s' if len(objectives) != 1 else ''} ({', '.join(objectives)})",
             )
