@@ -100,11 +100,11 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     deadline = time.monotonic() + 10
     while _alive(workers) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert workers and not _alive(workers)
+    assert workers and not _alive(workers), (workers, _alive(workers))
     assert first.returncode == -signal.SIGKILL, first.stderr.read().decode()
     done_before = _done(runs)
     # Midway: some runs finished, some did not.
-    assert 1 <= len(done_before) < 4
+    assert 1 <= len(done_before) < 4, done_before
     kept = {run_id: _files(runs / run_id) for run_id in done_before}
 
     second = subprocess.run(
@@ -133,7 +133,7 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
             "checkpoint.pt",
             DONE_MARKER,
         } <= {f.name for f in run.iterdir()}
-        assert not [f.name for f in run.iterdir() if f.name.endswith(".tmp")]
+        assert not [f.name for f in run.iterdir() if ".tmp" in f.name], list(run.iterdir())
 
     summary = pd.read_parquet(output / "resume" / "summary.parquet")
     assert sorted(summary["status"]) == ["done"] * 4 + ["reference"]
@@ -161,3 +161,23 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     planned = re.findall(r"^\d +([0-9a-f]{12}) .* to run$", result.stdout, re.MULTILINE)
     assert len(planned) == 4 and set(planned).isdisjoint(snapshot)
     assert {run_id: _files(runs / run_id) for run_id in _done(runs)} == snapshot
+
+
+def test_debris_of_a_killed_write_is_removed_and_nothing_else(tmp_path):
+    from morl.io import atomic_write_text
+    from morl.study.layout import ResultsLayout
+
+    layout = ResultsLayout(tmp_path / "study")
+    atomic_write_text(layout.run_dir("abc") / "config.json", "{}\n")
+    atomic_write_text(layout.summary, "kept\n")
+    debris = [
+        layout.run_dir("abc") / ".checkpoint.pt.x1y2.tmp",
+        layout.figures / ".pareto_front.png.tmp.png",
+        layout.root / ".summary.parquet.q9.tmp",
+    ]
+    for path in debris:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"half")
+    assert sorted(layout.remove_debris()) == sorted(debris)
+    left = sorted(p.relative_to(layout.root).as_posix() for p in layout.root.rglob("*"))
+    assert left == ["figures", "runs", "runs/abc", "runs/abc/config.json", "summary.parquet"]

@@ -96,6 +96,21 @@ class ResultsLayout:
         header = "# The resolved study: the file as run, with every default filled in.\n"
         atomic_write_text(self.study_file, header + yaml.safe_dump(resolved, sort_keys=False))
 
+    def remove_debris(self) -> list[Path]:
+        """Delete temporary files that a killed driver left mid-write; returns what it removed.
+
+        Only call it while holding :meth:`lock`: then no write is in progress, and every
+        ``.<name>...tmp`` file is an abandoned one. Finished files are never touched.
+        """
+        if not self.root.is_dir():
+            return []
+        debris = [
+            path for path in self.root.rglob(".*") if path.is_file() and ".tmp" in path.name[1:]
+        ]
+        for path in debris:
+            path.unlink()
+        return debris
+
     def record_success(self, run_id: str, result: Any) -> None:
         """Write a finished run: its files through RunResult.save, then the done marker last."""
         directory = self.run_dir(run_id)

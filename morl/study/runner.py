@@ -57,6 +57,7 @@ def run_study(
             moved = fresh_root(layout.root)
             if moved is not None:
                 print(f"--fresh: previous results moved to {moved}", file=out)
+        layout.remove_debris()
         layout.write_study(loaded.resolved())
         _mention_earlier_runs(runs, layout, out)
         failed = execute_runs(
