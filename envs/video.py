@@ -47,7 +47,11 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: int = 5
                     f"writing {str(path)!r} as MP4 needs imageio's ffmpeg plugin: "
                     "pip install imageio-ffmpeg (or write a .gif)"
                 ) from error
-            iio.imwrite(partial, stack, extension=".mp4", fps=fps, codec="libx264")
+            # 600 x 400 frames are multiples of 8, not of ffmpeg's default 16; a block of 8
+            # keeps the frame size exact and every common player still reads the file.
+            iio.imwrite(
+                partial, stack, extension=".mp4", fps=fps, codec="libx264", macro_block_size=8
+            )
         partial.replace(path)
     finally:
         partial.unlink(missing_ok=True)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import gymnasium as gym
 import imageio.v3 as iio
 import morl.envs  # noqa: F401  (registers the ids)
@@ -65,12 +63,12 @@ def test_write_animation_rejects_bad_input(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("imageio_ffmpeg") is not None, reason="ffmpeg plugin present"
-)
-def test_mp4_without_ffmpeg_says_what_to_install(tmp_path):
-    with pytest.raises(gym.error.DependencyNotInstalled, match="imageio-ffmpeg"):
-        write_animation([np.zeros((4, 4, 3), dtype=np.uint8)], tmp_path / "clip.mp4")
+def test_mp4_keeps_the_frame_size(tmp_path):
+    frames = [np.full((400, 600, 3), 40 * i, dtype=np.uint8) for i in range(5)]
+    path = write_animation(frames, tmp_path / "clip.mp4", fps=50)
+    back = iio.imread(path, index=None)
+    assert back.shape == (5, 400, 600, 3)
+    assert [p.name for p in tmp_path.iterdir()] == ["clip.mp4"]
 
 
 def test_record_episode_returns_the_vector_return(tmp_path):
