@@ -155,7 +155,11 @@ def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:
 def summarize(
     layout: Any, loaded: Any, runs: list[Any], random_episodes: int | None = None
 ) -> pd.DataFrame:
-    """One row per run of the study (done, failed or not run) and a random row per env."""
+    """One row per run of the study (done, failed or not run) and a random row per env.
+
+    The random-policy row is ``evaluate_policy(..., policy=None)`` over the study's evaluation
+    episode count (or ``random_episodes``), seeded 0, so it is the same on every call.
+    """
     import pandas as pd
 
     rows = [_run_row(layout, loaded, run) for run in runs]

@@ -40,7 +40,10 @@ def test_wheel_holds_subpackages_under_morl(wheel: Path) -> None:
     names = zipfile.ZipFile(wheel).namelist()
     assert "morl/envs/__init__.py" in names
     assert "morl/scalarizers/__init__.py" in names
-    assert "morl/agents/__init__.py" in names
+    # Every package of the working tree ships: a subpackage missing from pyproject's list would
+    # leave the installed `morl` command without it.
+    for init in (REPO / "morl").rglob("__init__.py"):
+        assert init.relative_to(REPO).as_posix() in names
     top_level = {name.split("/")[0] for name in names}
     assert "envs" not in top_level
     assert "scalarizers" not in top_level
