@@ -71,6 +71,18 @@ def main() -> None:
     ours = medians["morl/MOLunarLander-v0"]
     print(f"ratio morl / gymnasium:    {ours / reference:.2f}")
     print(f"ratio morl / mo-gymnasium: {ours / medians['mo-lunar-lander-v3']:.2f}")
+    # The peers of one round ran back to back, under the same load from other jobs; the ratio
+    # within a round is less sensitive to load that changes between rounds.
+    paired = [
+        ours_rate / gym_rate
+        for ours_rate, gym_rate in zip(
+            rates["morl/MOLunarLander-v0"], rates["LunarLander-v3"], strict=True
+        )
+    ]
+    print(
+        f"morl / gymnasium within each round: {', '.join(f'{r:.2f}' for r in paired)}"
+        f" (median {statistics.median(paired):.2f})"
+    )
 
 
 if __name__ == "__main__":

@@ -47,6 +47,7 @@ import pymunk
 from gymnasium import spaces
 from morl.envs import constants as C
 from morl.envs.terrain import Terrain, generate_terrain
+from pymunk._chipmunk_cffi import ffi as _ffi
 from pymunk._chipmunk_cffi import lib as _cp
 
 OBJECTIVES: tuple[str, ...] = ("landing", "leg_first", "shaping", "fuel")
@@ -158,75 +159,95 @@ LANDER_MOMENT = _LANDER_BOX2D_MOMENT - 2.0 * (LEG_MOMENT - _LEG_BOX2D_MOMENT)
 assert 0.0 < LANDER_MASS < math.inf and 0.0 < LANDER_MOMENT and 0.0 < LEG_MASS and 0.0 < LEG_MOMENT
 
 
+# The start pose: the body's origin at the top centre of the viewport, the legs on the stops
+# the motors hold them at in flight. Per side (-1: the right leg, +1: the left leg), Gymnasium's
+# mirrored hinge limits, the hinge point in the leg's frame, and the motor rate (pymunk's motor
+# drives w_leg - w_body to -rate; Box2D's drives it to +speed).
+_START_X, _START_Y = C.VIEWPORT_W_M / 2.0, C.VIEWPORT_H_M
+_LEG_LIMITS = {
+    -1: C.LEG_LIMITS_RIGHT,
+    +1: (-C.LEG_LIMITS_RIGHT[1], -C.LEG_LIMITS_RIGHT[0]),
+}
+_LEG_ANCHORS = {side: (side * C.LEG_AWAY / C.SCALE, C.LEG_DOWN / C.SCALE) for side in (-1, +1)}
+_LEG_MOTOR_RATES = {side: side * C.LEG_MOTOR_SPEED * -1.0 for side in (-1, +1)}
+
+
+def _leg_start(side: int) -> tuple[float, float, float]:
+    """(x, y, angle) of a leg at the start: on its flight stop, hinged to the body's origin."""
+    low, high = _LEG_LIMITS[side]
+    angle = low if side == -1 else high
+    position = pymunk.Vec2d(_START_X, _START_Y) - pymunk.Vec2d(*_LEG_ANCHORS[side]).rotated(angle)
+    return position.x, position.y, angle
+
+
+_LEG_START = {side: _leg_start(side) for side in (-1, +1)}
+_TERRAIN_FRICTION = math.sqrt(C.TERRAIN_FRICTION)
+_NEAR_GROUND_CLEARANCE = _LANDER_REACH + _NEAR_GROUND_MARGIN
+# Bound once for the per-step hot path (a global name is cheaper than an attribute lookup).
+_COG_Y = LANDER_COG[1]  # the centre of mass lies on the body's axis
+_LAST_SEGMENT = C.CHUNKS - 2
+_PI = math.pi
+_sin, _cos, _sqrt, _tanh = math.sin, math.cos, math.sqrt, math.tanh
+_array, _FLOAT32 = np.array, np.float32
+
+
 class InvalidActionError(gym.error.InvalidAction, ValueError):
     """An action that lies outside the lander's action space."""
 
 
 class _World:
-    """One episode's pymunk space: terrain, lander body, two legs, and their contact counters.
+    """The env's pymunk space: terrain, lander body, two legs, and their contact counters.
 
-    A fresh world per episode keeps episodes independent (no warm-start impulses or cached
-    contacts carry over), which is what makes seeded episodes bit-identical.
+    It is built once per env and put back, at every reset, into the state a freshly built space
+    has (see ``reset``): building a new space costs several times more than the reset, and most
+    random episodes last fewer than 100 steps.
     """
 
-    def __init__(self, terrain: Terrain, gravity: float) -> None:
+    def __init__(self) -> None:
         space = pymunk.Space()
-        space.iterations = SOLVER_ITERATIONS
-        space.gravity = (0.0, gravity)
         space.collision_slop = C.LINEAR_SLOP
         space.collision_bias = CONTACT_ERROR_BIAS
         self.space = space
 
         ground = space.static_body
+        # The floor never changes. It is the first shape added (hash id 0) and stays in the space.
         floor = pymunk.Segment(ground, (0.0, 0.0), (C.VIEWPORT_W_M, 0.0), C.SKIN_RADIUS)
         floor.friction = math.sqrt(C.FLOOR_FRICTION)
-        shapes: list[pymunk.Shape] = [floor]
-        for start, end in terrain.segments:
-            segment = pymunk.Segment(ground, start, end, C.SKIN_RADIUS)
-            segment.friction = math.sqrt(C.TERRAIN_FRICTION)
-            shapes.append(segment)
-        space.add(*shapes)
+        space.add(floor)
+        # One segment per terrain chunk; reset() re-initialises them with the new surface.
+        self.segments = [
+            pymunk.Segment(ground, (float(i), 0.0), (float(i + 1), 0.0), C.SKIN_RADIUS)
+            for i in range(C.CHUNKS - 1)
+        ]
+        space.add(*self.segments)
 
-        start_x, start_y = C.VIEWPORT_W_M / 2.0, C.VIEWPORT_H_M
         lander = pymunk.Body(LANDER_MASS, LANDER_MOMENT)
         lander.center_of_gravity = LANDER_COG
-        lander.position = (start_x, start_y)
         hull = pymunk.Poly(lander, _LANDER_VERTICES, radius=C.SKIN_RADIUS)
         hull.friction = math.sqrt(C.LANDER_FRICTION)
         hull.collision_type = _BODY
         hull.filter = _LANDER_FILTER
-        space.add(lander, hull)
         self.lander = lander
-
         # legs[0] is the +x (right) leg, legs[1] the -x (left) leg, as in Gymnasium.
         self.legs: list[pymunk.Body] = []
+        feet: list[pymunk.Shape] = []
+        self.joints: list[pymunk.Constraint] = []
         for side, collision_type in ((-1, _LEG_RIGHT), (+1, _LEG_LEFT)):
-            low, high = (
-                C.LEG_LIMITS_RIGHT
-                if side == -1
-                else (-C.LEG_LIMITS_RIGHT[1], -C.LEG_LIMITS_RIGHT[0])
-            )
-            rest_angle = low if side == -1 else high  # where the motor holds the leg in flight
-            anchor = (side * C.LEG_AWAY / C.SCALE, C.LEG_DOWN / C.SCALE)  # in the leg's frame
+            low, high = _LEG_LIMITS[side]
             leg = pymunk.Body(LEG_MASS, LEG_MOMENT)
-            leg.angle = rest_angle
-            leg.position = pymunk.Vec2d(start_x, start_y) - pymunk.Vec2d(*anchor).rotated(
-                rest_angle
-            )
             foot = pymunk.Poly.create_box(leg, _LEG_SIZE, radius=C.SKIN_RADIUS)
             foot.friction = math.sqrt(C.LEG_FRICTION)
             foot.collision_type = collision_type
             foot.filter = _LANDER_FILTER
             # The hinge joins the body's centre to the point (+-20, 18) px of the leg.
-            hinge = pymunk.PivotJoint(lander, leg, (0.0, 0.0), anchor)
+            hinge = pymunk.PivotJoint(lander, leg, (0.0, 0.0), _LEG_ANCHORS[side])
             limit = pymunk.RotaryLimitJoint(lander, leg, low, high)
-            # pymunk's motor drives (w_leg - w_body) to -rate; Box2D's drives it to +speed.
-            motor = pymunk.SimpleMotor(lander, leg, side * C.LEG_MOTOR_SPEED * -1.0)
-            motor.max_force = C.LEG_SPRING_TORQUE
-            for joint in (hinge, limit):
-                joint.error_bias = JOINT_ERROR_BIAS
-            space.add(leg, foot, hinge, limit, motor)
+            motor = pymunk.SimpleMotor(lander, leg, _LEG_MOTOR_RATES[side])
             self.legs.append(leg)
+            feet.append(foot)
+            self.joints.extend((hinge, limit, motor))
+        # Bodies first, then shapes and joints in the order reset() re-adds them.
+        space.add(lander, *self.legs, hull, *feet, *self.joints)
 
         # Contacts are counted per leg: a leg can touch two terrain segments at once.
         self.leg_contacts = [0, 0]
@@ -240,19 +261,111 @@ class _World:
                 separate=self._on_leg_separate,
                 data=index,
             )
-        # Raw chipmunk handles for the per-step hot path (pymunk's properties build Vec2d objects).
+
+        # Raw chipmunk handles: the hot paths bypass pymunk's properties, which build objects.
+        self.space_ptr = space._space
         self.lander_ptr = lander._body
         self.leg_ptrs = (self.legs[0]._body, self.legs[1]._body)
-        self.space_ptr = space._space
+        self._ground_ptr = ground._body
+        self._segment_ptrs = [
+            (_ffi.cast("cpSegmentShape *", segment._shape), segment._shape, segment._h)
+            for segment in self.segments
+        ]
+        # The lander's shapes in the order a fresh world adds them: hull, right foot, left foot.
+        self._lander_shape_ptrs = (hull._shape, feet[0]._shape, feet[1]._shape)
+        self._joint_ptrs = [joint._constraint for joint in self.joints]
         self.iterations = SOLVER_ITERATIONS
+        self.chunk_width = 1.0
+        self.near_ground_y: list[float] = []
+        self.obs_y_offset = 0.0
+
+    def reset(self, terrain: Terrain, gravity: float) -> None:
+        """Lay out ``terrain`` and put the lander at its start, as in a freshly built space.
+
+        Chipmunk keeps state from step to step that would carry one episode into the next:
+        cached contacts (arbiters) with their warm-start impulses, the joints' accumulated
+        impulses, the bodies' bias velocities, and the spatial indexes, whose structure and hash
+        ids fix the order in which contacts are solved. So every shape is taken out of the
+        space and put back in a fresh world's order with a fresh world's hash ids, the joints
+        are re-initialised, and the bodies are cleared and posed; the next episode is then
+        bit-identical to one in a new space. pymunk's own records are untouched: the same
+        objects are in the space before and after.
+        """
+        cp = _cp
+        space = self.space_ptr
+        # Removing a shape drops its arbiters (leg contacts may call the separate callback).
+        for shape in self._lander_shape_ptrs:
+            cp.cpSpaceRemoveShape(space, shape)
+        for joint in self._joint_ptrs:
+            cp.cpSpaceRemoveConstraint(space, joint)
+        for _, shape, _ in self._segment_ptrs:
+            cp.cpSpaceRemoveShape(space, shape)
+
+        # A fresh world adds the floor (hash id 0), the terrain, then the lander's shapes.
+        cp.cpSpaceSetShapeIDCounter(space, 1)
+        ground = self._ground_ptr
+        friction = _TERRAIN_FRICTION
+        radius = C.SKIN_RADIUS
+        xs, ys = terrain.x.tolist(), terrain.y.tolist()
+        for i, (segment, shape, handle) in enumerate(self._segment_ptrs):
+            # Re-initialised rather than moved: cpSegmentShapeSetEndpoints flips the normal
+            # relative to a new segment's, which would change the contacts' order.
+            cp.cpSegmentShapeInit(segment, ground, (xs[i], ys[i]), (xs[i + 1], ys[i + 1]), radius)
+            cp.cpShapeSetUserData(shape, handle)
+            cp.cpShapeSetFriction(shape, friction)
+            cp.cpSpaceAddShape(space, shape)
+
+        for body, x, y, angle in (
+            (self.lander_ptr, _START_X, _START_Y, 0.0),
+            (self.leg_ptrs[0], *_LEG_START[-1]),
+            (self.leg_ptrs[1], *_LEG_START[+1]),
+        ):
+            cp.cpBodyUpdatePosition(body, 0.0)  # clears the solver's bias velocities
+            cp.cpBodySetAngle(body, angle)  # the angle first: the position depends on it
+            cp.cpBodySetPosition(body, (x, y))
+            cp.cpBodySetVelocity(body, (0.0, 0.0))
+            cp.cpBodySetAngularVelocity(body, 0.0)
+            cp.cpBodySetForce(body, (0.0, 0.0))
+            cp.cpBodySetTorque(body, 0.0)
+
+        lander = self.lander_ptr
+        hull, right_foot, left_foot = self._lander_shape_ptrs
+        cp.cpSpaceAddShape(space, hull)
+        for foot, leg, side, joints in (
+            (right_foot, self.leg_ptrs[0], -1, self._joint_ptrs[:3]),
+            (left_foot, self.leg_ptrs[1], +1, self._joint_ptrs[3:]),
+        ):
+            cp.cpSpaceAddShape(space, foot)
+            hinge, limit, motor = joints
+            # Re-initialised joints start with zero accumulated impulse, as new ones do.
+            low, high = _LEG_LIMITS[side]
+            cp.cpPivotJointInit(
+                _ffi.cast("cpPivotJoint *", hinge), lander, leg, (0.0, 0.0), _LEG_ANCHORS[side]
+            )
+            cp.cpConstraintSetErrorBias(hinge, JOINT_ERROR_BIAS)
+            cp.cpRotaryLimitJointInit(
+                _ffi.cast("cpRotaryLimitJoint *", limit), lander, leg, low, high
+            )
+            cp.cpConstraintSetErrorBias(limit, JOINT_ERROR_BIAS)
+            cp.cpSimpleMotorInit(
+                _ffi.cast("cpSimpleMotor *", motor), lander, leg, _LEG_MOTOR_RATES[side]
+            )
+            cp.cpConstraintSetMaxForce(motor, C.LEG_SPRING_TORQUE)
+            for joint in joints:
+                cp.cpSpaceAddConstraint(space, joint)
+
+        cp.cpSpaceSetGravity(space, (0.0, gravity))
+        cp.cpSpaceSetIterations(space, SOLVER_ITERATIONS)
+        self.iterations = SOLVER_ITERATIONS
+        self.leg_contacts[0] = self.leg_contacts[1] = 0
+        self.crashed = False
+
         # Per terrain segment, the height of the lander's origin below which part of it may
         # reach the ground while it is over that segment (the lander spans less than a chunk
         # either side, so the neighbouring segments suffice).
-        heights = terrain.y.tolist()
-        self.chunk_width = float(terrain.x[1] - terrain.x[0])
+        self.chunk_width = xs[1] - xs[0]
         self.near_ground_y = [
-            max(heights[max(i - 1, 0) : i + 3]) + _LANDER_REACH + _NEAR_GROUND_MARGIN
-            for i in range(len(heights) - 1)
+            max(ys[i - 1 if i else 0 : i + 3]) + _NEAR_GROUND_CLEARANCE for i in range(len(ys) - 1)
         ]
         self.obs_y_offset = terrain.pad_y + C.LEG_DOWN / C.SCALE
 
@@ -333,7 +446,7 @@ class MOLunarLander(gym.Env):
         self.terrain: Terrain | None = None
         self._renderer: Any = None
         self._dispersion: list[float] = []
-        self._dispersion_index = 0
+        self._dispersion_index = _DISPERSION_BLOCK
         if render_mode is not None:
             from morl.envs.rendering import LanderRenderer
 
@@ -348,7 +461,9 @@ class MOLunarLander(gym.Env):
         rng = self.np_random
         # The draws follow Gymnasium's order: terrain, push, wind phases, then engine dispersion.
         self.terrain = generate_terrain(rng)
-        self._world = _World(self.terrain, self.gravity)
+        if self._world is None:
+            self._world = _World()
+        self._world.reset(self.terrain, self.gravity)
         push = (
             rng.uniform(-C.INITIAL_RANDOM, C.INITIAL_RANDOM),
             rng.uniform(-C.INITIAL_RANDOM, C.INITIAL_RANDOM),
@@ -358,13 +473,14 @@ class MOLunarLander(gym.Env):
             self._wind_index = int(rng.integers(-9999, 9999))
             self._torque_index = int(rng.integers(-9999, 9999))
         self._dispersion = []
-        self._dispersion_index = 0
+        self._dispersion_index = _DISPERSION_BLOCK  # drawn at the first step
 
-        lander = self._world.lander
+        lander_ptr = self._world.lander_ptr
         # Gymnasium applies the push as a force at the centre of mass during its first step.
-        lander.force = push
-        position = lander.position
-        self._x, self._y, self._angle = position.x, position.y, lander.angle
+        _cp.cpBodySetForce(lander_ptr, push)
+        position = _cp.cpBodyGetPosition(lander_ptr)
+        self._x, self._y, self._angle = position.x, position.y, 0.0
+        self._tip = (0.0, 1.0)  # (sin, cos) of the angle
         self._vy = 0.0
         self._prev_potential: float | None = None
         self._leg_first_given = False
@@ -374,19 +490,23 @@ class MOLunarLander(gym.Env):
         if self._renderer is not None:
             self._renderer.reset()
         # Like Gymnasium, the first observation is that of one no-op step.
-        observation, _, _, _, info = self._advance(0.0, 0.0, 0)
+        observation, _, _, _, info = self._advance(self._world, 0.0, 0.0, 0)
         if self.render_mode == "human":
             self.render()
         return observation, info
 
     def step(self, action: Any) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
         """Fire the engines the action asks for, advance 1/50 s, return the 5-tuple."""
-        if self._world is None:
+        world = self._world
+        if world is None:
             raise gym.error.ResetNeeded(
                 "MOLunarLander.step() was called before reset(); call env.reset() first"
             )
-        main, side, direction = self._throttles(action)
-        result = self._advance(main, side, direction)
+        if type(action) is int and 0 <= action < 4 and not self.continuous:
+            main, side, direction = _DISCRETE_THROTTLES[action]  # the common case, inlined
+        else:
+            main, side, direction = self._throttles(action)
+        result = self._advance(world, main, side, direction)
         if self.render_mode == "human":
             self.render()
         return result
@@ -454,90 +574,108 @@ class MOLunarLander(gym.Env):
         return self._dispersion
 
     def _advance(
-        self, main: float, side: float, direction: int
+        self, world: _World, main: float, side: float, direction: int
     ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
-        world = self._world
-        assert world is not None
+        # The per-step hot path: chipmunk's functions are called directly, module constants
+        # and math functions are bound to globals, and no pymunk object is created.
+        cp = _cp
+        lander_ptr = world.lander_ptr
 
         # Engines, wind and turbulence become one force and torque on the lander for this step
         # (an impulse J is a force J / dt); see the module notes on the integration order.
         force_x = force_y = torque = 0.0
         if self.enable_wind and not (self._contact[0] or self._contact[1]):
-            wind = math.tanh(
-                math.sin(0.02 * self._wind_index) + math.sin(math.pi * 0.01 * self._wind_index)
-            )
-            turbulence = math.tanh(
-                math.sin(0.02 * self._torque_index) + math.sin(math.pi * 0.01 * self._torque_index)
+            wind = _tanh(_sin(0.02 * self._wind_index) + _sin(_PI * 0.01 * self._wind_index))
+            turbulence = _tanh(
+                _sin(0.02 * self._torque_index) + _sin(_PI * 0.01 * self._torque_index)
             )
             self._wind_index += 1
             self._torque_index += 1
             force_x = wind * self.wind_power
             torque = turbulence * self.turbulence_power
 
+        # Gymnasium draws two dispersion values every step, whether an engine fires or not.
         dispersion, index = self._dispersion, self._dispersion_index
-        if index >= len(dispersion):
+        if index >= _DISPERSION_BLOCK:
             dispersion, index = self._refill_dispersion(), 0
-        d0, d1 = dispersion[index], dispersion[index + 1]
         self._dispersion_index = index + 2
-        x, y, angle = self._x, self._y, self._angle
-        tip_x, tip_y = math.sin(angle), math.cos(angle)
-        side_x, side_y = -tip_y, tip_x
-        # The centre of mass, relative to the body's origin, for the engines' lever arms.
-        com_x = -tip_x * LANDER_COG[1]
-        com_y = tip_y * LANDER_COG[1]
-        flames = self._renderer is not None
-        if main > 0.0:
-            reach = _MAIN_REACH + 2.0 * d0
-            ox = tip_x * reach + side_x * d1
-            oy = -tip_y * reach - side_y * d1
-            power = _MAIN_FORCE * main
-            fx, fy = -ox * power, -oy * power
-            force_x += fx
-            force_y += fy
-            torque += (ox - com_x) * fy - (oy - com_y) * fx
-            if flames:
-                self._renderer.emit(x + ox, y + oy, -fx * C.DT, -fy * C.DT, main, main=True)
-        if side > 0.0:
-            reach = 3.0 * d1 + direction * _SIDE_AWAY
-            ox = tip_x * d0 + side_x * reach
-            oy = -tip_y * d0 - side_y * reach
-            arm_x = ox - tip_x * _SIDE_X_OFFSET
-            arm_y = oy + tip_y * _SIDE_HEIGHT
-            power = _SIDE_FORCE * side
-            fx, fy = -ox * power, -oy * power
-            force_x += fx
-            force_y += fy
-            torque += (arm_x - com_x) * fy - (arm_y - com_y) * fx
-            if flames:
-                self._renderer.emit(x + arm_x, y + arm_y, -fx * C.DT, -fy * C.DT, side, main=False)
-        lander_ptr = world.lander_ptr
+        if main > 0.0 or side > 0.0:
+            d0, d1 = dispersion[index], dispersion[index + 1]
+            tip_x, tip_y = self._tip
+            side_x, side_y = -tip_y, tip_x
+            # The centre of mass, relative to the body's origin, for the engines' lever arms.
+            com_x = -tip_x * _COG_Y
+            com_y = tip_y * _COG_Y
+            if main > 0.0:
+                reach = _MAIN_REACH + 2.0 * d0
+                ox = tip_x * reach + side_x * d1
+                oy = -tip_y * reach - side_y * d1
+                power = _MAIN_FORCE * main
+                fx, fy = -ox * power, -oy * power
+                force_x += fx
+                force_y += fy
+                torque += (ox - com_x) * fy - (oy - com_y) * fx
+                if self._renderer is not None:
+                    self._renderer.emit(
+                        self._x + ox, self._y + oy, -fx * _DT, -fy * _DT, main, main=True
+                    )
+            if side > 0.0:
+                reach = 3.0 * d1 + direction * _SIDE_AWAY
+                ox = tip_x * d0 + side_x * reach
+                oy = -tip_y * d0 - side_y * reach
+                arm_x = ox - tip_x * _SIDE_X_OFFSET
+                arm_y = oy + tip_y * _SIDE_HEIGHT
+                power = _SIDE_FORCE * side
+                fx, fy = -ox * power, -oy * power
+                force_x += fx
+                force_y += fy
+                torque += (arm_x - com_x) * fy - (arm_y - com_y) * fx
+                if self._renderer is not None:
+                    self._renderer.emit(
+                        self._x + arm_x, self._y + arm_y, -fx * _DT, -fy * _DT, side, main=False
+                    )
         if force_x or force_y:
-            _cp.cpBodySetForce(lander_ptr, (force_x, force_y))
+            cp.cpBodySetForce(lander_ptr, (force_x, force_y))
         if torque:
-            _cp.cpBodySetTorque(lander_ptr, torque)
+            cp.cpBodySetTorque(lander_ptr, torque)
 
         # Full solver iterations near the ground (or on it), fewer in free flight.
-        segment = min(max(int(x / world.chunk_width), 0), C.CHUNKS - 2)
-        near_ground = y + self._vy * _DT <= world.near_ground_y[segment]
-        iterations = SOLVER_ITERATIONS if near_ground else FLIGHT_SOLVER_ITERATIONS
+        segment = int(self._x / world.chunk_width)
+        if segment < 0:
+            segment = 0
+        elif segment > _LAST_SEGMENT:
+            segment = _LAST_SEGMENT
+        if self._y + self._vy * _DT <= world.near_ground_y[segment]:
+            iterations = SOLVER_ITERATIONS
+        else:
+            iterations = FLIGHT_SOLVER_ITERATIONS
         if iterations != world.iterations:
-            _cp.cpSpaceSetIterations(world.space_ptr, iterations)
+            cp.cpSpaceSetIterations(world.space_ptr, iterations)
             world.iterations = iterations
 
         # pymunk's Space.step wrapper costs as much as the simulation itself. It validates new
         # bodies' masses (ours are fixed constants) and guards against collision callbacks that
         # change the space (ours never do), so the simulation is stepped directly.
-        _cp.cpSpaceStep(world.space_ptr, _DT)
+        cp.cpSpaceStep(world.space_ptr, _DT)
 
-        vx, vy, spin = self._update_pose(lander_ptr)
-        x, y, angle = self._x, self._y, self._angle
+        # Box2D's pose: where pymunk's next position update puts the body (see _update_pose).
+        position = cp.cpBodyGetPosition(lander_ptr)
+        velocity = cp.cpBodyGetVelocity(lander_ptr)
+        vx, vy = velocity.x, velocity.y
+        spin = cp.cpBodyGetAngularVelocity(lander_ptr)
+        old_angle = cp.cpBodyGetAngle(lander_ptr)
+        angle = old_angle + spin * _DT
+        tip_x, tip_y = _sin(angle), _cos(angle)
+        x = position.x + vx * _DT + _COG_Y * (tip_x - _sin(old_angle))
+        y = position.y + vy * _DT - _COG_Y * (tip_y - _cos(old_angle))
+        self._x, self._y, self._angle, self._vy, self._tip = x, y, angle, vy, (tip_x, tip_y)
 
         # Box2D's sleep test over every body of the lander; it ends the episode "at rest".
         resting = vx * vx + vy * vy <= _LINEAR_SLEEP_SQ and spin * spin <= _ANGULAR_SLEEP_SQ
         if resting:
             for leg_ptr in world.leg_ptrs:
-                leg_velocity = _cp.cpBodyGetVelocity(leg_ptr)
-                leg_spin = _cp.cpBodyGetAngularVelocity(leg_ptr)
+                leg_velocity = cp.cpBodyGetVelocity(leg_ptr)
+                leg_spin = cp.cpBodyGetAngularVelocity(leg_ptr)
                 if (
                     leg_velocity.x * leg_velocity.x + leg_velocity.y * leg_velocity.y
                     > _LINEAR_SLEEP_SQ
@@ -547,40 +685,40 @@ class MOLunarLander(gym.Env):
                     break
         self._rest_steps = self._rest_steps + 1 if resting else 0
 
-        state = [
-            (x - _OBS_X_SCALE) / _OBS_X_SCALE,
-            (y - world.obs_y_offset) / _OBS_Y_SCALE,
-            vx * _OBS_VX_SCALE,
-            vy * _OBS_VY_SCALE,
-            angle,
-            spin * _OBS_W_SCALE,
-        ]
-        off_screen = abs(state[0]) >= 1.0
+        px = (x - _OBS_X_SCALE) / _OBS_X_SCALE
+        py = (y - world.obs_y_offset) / _OBS_Y_SCALE
+        pvx = vx * _OBS_VX_SCALE
+        pvy = vy * _OBS_VY_SCALE
+        pw = spin * _OBS_W_SCALE
+        off_screen = abs(px) >= 1.0
         # States beyond the observation box occur only once the lander is lost; clipping keeps
         # observations and the shaping reward inside their spaces.
         if not (
-            -_POSITION_LIMIT <= state[1] <= _POSITION_LIMIT
-            and -_VELOCITY_LIMIT <= state[2] <= _VELOCITY_LIMIT
-            and -_VELOCITY_LIMIT <= state[3] <= _VELOCITY_LIMIT
-            and -_ANGLE_LIMIT <= state[4] <= _ANGLE_LIMIT
-            and -_VELOCITY_LIMIT <= state[5] <= _VELOCITY_LIMIT
-            and -_POSITION_LIMIT <= state[0] <= _POSITION_LIMIT
+            -_POSITION_LIMIT <= py <= _POSITION_LIMIT
+            and -_VELOCITY_LIMIT <= pvx <= _VELOCITY_LIMIT
+            and -_VELOCITY_LIMIT <= pvy <= _VELOCITY_LIMIT
+            and -_ANGLE_LIMIT <= angle <= _ANGLE_LIMIT
+            and -_VELOCITY_LIMIT <= pw <= _VELOCITY_LIMIT
+            and -_POSITION_LIMIT <= px <= _POSITION_LIMIT
         ):
-            state = [
-                min(max(value, low), high) for value, (low, high) in zip(state, _CLIP, strict=True)
-            ]
-        right_contact = world.leg_contacts[0] > 0
-        left_contact = world.leg_contacts[1] > 0
+            px, py, pvx, pvy, angle, pw = (
+                min(max(value, low), high)
+                for value, (low, high) in zip((px, py, pvx, pvy, angle, pw), _CLIP, strict=True)
+            )
+        leg_contacts = world.leg_contacts
+        right_contact = leg_contacts[0] > 0
+        left_contact = leg_contacts[1] > 0
         self._contact = (right_contact, left_contact)
         legs_down = right_contact + left_contact
 
         potential = (
-            -100.0 * math.sqrt(state[0] * state[0] + state[1] * state[1])
-            - 100.0 * math.sqrt(state[2] * state[2] + state[3] * state[3])
-            - 100.0 * abs(state[4])
+            -100.0 * _sqrt(px * px + py * py)
+            - 100.0 * _sqrt(pvx * pvx + pvy * pvy)
+            - 100.0 * abs(angle)
             + 10.0 * legs_down
         )
-        shaping = 0.0 if self._prev_potential is None else potential - self._prev_potential
+        previous = self._prev_potential
+        shaping = 0.0 if previous is None else potential - previous
         self._prev_potential = potential
         fuel = -(0.30 * main + 0.03 * side)
 
@@ -602,10 +740,20 @@ class MOLunarLander(gym.Env):
         if self._rest_steps >= REST_STEPS:  # Gymnasium lets "at rest" win over a crash
             terminated, landing, gymnasium_reward = True, 100.0, 100.0
 
-        state.append(float(right_contact))
-        state.append(float(left_contact))
-        observation = np.array(state, dtype=np.float32)
-        reward = np.array((landing, leg_first, shaping, fuel), dtype=np.float32)
+        observation = _array(
+            (
+                px,
+                py,
+                pvx,
+                pvy,
+                angle,
+                pw,
+                1.0 if right_contact else 0.0,
+                1.0 if left_contact else 0.0,
+            ),
+            _FLOAT32,
+        )
+        reward = _array((landing, leg_first, shaping, fuel), _FLOAT32)
         info = {
             "main_throttle": main,
             "side_throttle": side,
@@ -617,24 +765,24 @@ class MOLunarLander(gym.Env):
         }
         return observation, reward, terminated, False, info
 
-    def _update_pose(self, lander_ptr: Any) -> tuple[float, float, float]:
-        """Cache Box2D's pose of the lander; return its (vx, vy, angular velocity).
+    def _update_pose(self, lander_ptr: Any) -> None:
+        """Cache Box2D's pose of the lander (its origin, angle, and the angle's sine and cosine).
 
         pymunk's state lags Box2D's by one position update (see the module notes): Box2D's body
-        is where pymunk's next position update will put it.
+        is where pymunk's next position update will put it. ``_advance`` inlines the same sums.
         """
         position = _cp.cpBodyGetPosition(lander_ptr)
         velocity = _cp.cpBodyGetVelocity(lander_ptr)
         vx, vy = velocity.x, velocity.y
         spin = _cp.cpBodyGetAngularVelocity(lander_ptr)
         old_angle = _cp.cpBodyGetAngle(lander_ptr)
-        angle = old_angle + spin * C.DT
-        cog = LANDER_COG[1]
-        self._x = position.x + vx * C.DT + cog * (math.sin(angle) - math.sin(old_angle))
-        self._y = position.y + vy * C.DT - cog * (math.cos(angle) - math.cos(old_angle))
+        angle = old_angle + spin * _DT
+        tip_x, tip_y = _sin(angle), _cos(angle)
+        self._x = position.x + vx * _DT + _COG_Y * (tip_x - _sin(old_angle))
+        self._y = position.y + vy * _DT - _COG_Y * (tip_y - _cos(old_angle))
         self._angle = angle
         self._vy = vy
-        return vx, vy, spin
+        self._tip = (tip_x, tip_y)
 
     def place_lander(
         self,
@@ -723,7 +871,7 @@ class MOLunarLander(gym.Env):
 
     @property
     def space(self) -> pymunk.Space:
-        """The episode's pymunk space."""
+        """The pymunk space: one per env, put back into a new space's state at every reset."""
         if self._world is None:
             raise gym.error.ResetNeeded("the space exists once env.reset() has been called")
         return self._world.space

@@ -11,6 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from morl.envs.constants import CHUNKS, VIEWPORT_H_M, VIEWPORT_W_M
 
+# The chunks' x coordinates (m): the same for every surface.
+_CHUNK_X = tuple(VIEWPORT_W_M / (CHUNKS - 1) * i for i in range(CHUNKS))
+
 
 @dataclass(frozen=True)
 class Terrain:
@@ -38,20 +41,18 @@ def generate_terrain(rng: np.random.Generator) -> Terrain:
 
     Consumes exactly the draws Gymnasium's lander makes for its terrain, in the same order.
     """
-    heights = rng.uniform(0.0, VIEWPORT_H_M / 2.0, size=(CHUNKS + 1,))
-    chunk_x = np.array([VIEWPORT_W_M / (CHUNKS - 1) * i for i in range(CHUNKS)])
+    heights = rng.uniform(0.0, VIEWPORT_H_M / 2.0, size=(CHUNKS + 1,)).tolist()
     middle = CHUNKS // 2
     pad_y = VIEWPORT_H_M / 4.0
-    heights[middle - 2 : middle + 3] = pad_y
+    heights[middle - 2 : middle + 3] = [pad_y] * 5
     # Gymnasium smooths with 0.33 (not 1/3) and lets index -1 wrap to the last height; the
-    # pad therefore lies at 0.99 * pad_y, a fact the observation's y offset inherits.
-    smooth_y = np.array(
-        [0.33 * (heights[i - 1] + heights[i] + heights[i + 1]) for i in range(CHUNKS)]
-    )
+    # pad therefore lies at 0.99 * pad_y, a fact the observation's y offset inherits. (Python
+    # floats: the same IEEE sums as numpy's, at a fraction of the cost for 11 values.)
+    smooth_y = [0.33 * (heights[i - 1] + heights[i] + heights[i + 1]) for i in range(CHUNKS)]
     return Terrain(
-        x=chunk_x,
-        y=smooth_y,
-        pad_x1=float(chunk_x[middle - 1]),
-        pad_x2=float(chunk_x[middle + 1]),
+        x=np.array(_CHUNK_X),
+        y=np.array(smooth_y),
+        pad_x1=_CHUNK_X[middle - 1],
+        pad_x2=_CHUNK_X[middle + 1],
         pad_y=pad_y,
     )

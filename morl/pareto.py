@@ -176,30 +176,19 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
     env = next(
         e for e in loaded.envs if e.env_id == run.env_id and e.kwargs == run.config["env_kwargs"]
     )
-    row: dict[str, Any] = {
-        "run_id": run.run_id,
-        "status": "not run",
-        "env_id": run.env_id,
-        "agent": run.agent,
-        "scalarizer": run.scalarizer_label,
-        "scalarizer_config": json.dumps(run.config["scalarizer"], sort_keys=True),
-        "seed": run.seed,
-        "steps": run.config["steps"],
-        "num_envs": run.config["num_envs"],
-        "overrides": json.dumps(run.config["overrides"], sort_keys=True),
-        "env_kwargs": json.dumps(run.config["env_kwargs"], sort_keys=True),
-        "eval_episodes": run.config["eval_episodes"],
-        "utility_mean": math.nan,
-        "utility_std": math.nan,
-        "wall_seconds": math.nan,
-        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
-        "solved_step": math.nan,
-        "solved_episode": math.nan,
-        "error": None,
-    }
-    for objective in env.objectives:
-        row[mean_column(objective)] = math.nan
-        row[f"std_{objective}"] = math.nan
+    row = _row(
+        env,
+        run_id=run.run_id,
+        status="not run",
+        agent=run.agent,
+        scalarizer=run.scalarizer_label,
+        scalarizer_config=json.dumps(run.config["scalarizer"], sort_keys=True),
+        seed=run.seed,
+        steps=run.config["steps"],
+        num_envs=run.config["num_envs"],
+        overrides=json.dumps(run.config["overrides"], sort_keys=True),
+        eval_episodes=run.config["eval_episodes"],
+    )
     directory = layout.run_dir(run.run_id)
     if layout.is_done(run.run_id):
         row["status"] = "done"
@@ -220,6 +209,28 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
     elif layout.error_of(run.run_id).is_file():
         row["status"] = "failed"
         row["error"] = json.loads(layout.error_of(run.run_id).read_text()).get("error")
+    return row
+
+
+def _row(env: Any, *, run_id: str, status: str, **config: Any) -> dict[str, Any]:
+    # Every summary row has the same columns; results start as NaN until a run fills them in.
+    row: dict[str, Any] = {
+        "run_id": run_id,
+        "status": status,
+        "env_id": env.env_id,
+        **config,
+        "env_kwargs": json.dumps(env.kwargs, sort_keys=True),
+        "utility_mean": math.nan,
+        "utility_std": math.nan,
+        "wall_seconds": math.nan,
+        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
+        "solved_step": math.nan,
+        "solved_episode": math.nan,
+        "error": None,
+    }
+    for objective in env.objectives:
+        row[mean_column(objective)] = math.nan
+        row[f"std_{objective}"] = math.nan
     return row
 
 
@@ -272,27 +283,19 @@ def _random_row(env: Any, episodes: int) -> dict[str, Any]:
     from morl.evaluate import evaluate_policy
 
     returns = np.asarray(evaluate_policy(env.env_id, env.kwargs, None, episodes, 0))
-    row: dict[str, Any] = {
-        "run_id": f"random:{env.env_id}",
-        "status": "reference",
-        "env_id": env.env_id,
-        "agent": RANDOM_AGENT,
-        "scalarizer": "-",
-        "scalarizer_config": "null",
-        "seed": 0,
-        "steps": 0,
-        "num_envs": 1,
-        "overrides": "{}",
-        "env_kwargs": json.dumps(env.kwargs, sort_keys=True),
-        "eval_episodes": episodes,
-        "utility_mean": math.nan,
-        "utility_std": math.nan,
-        "wall_seconds": math.nan,
-        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
-        "solved_step": math.nan,
-        "solved_episode": math.nan,
-        "error": None,
-    }
+    row = _row(
+        env,
+        run_id=f"random:{env.env_id}",
+        status="reference",
+        agent=RANDOM_AGENT,
+        scalarizer="-",
+        scalarizer_config="null",
+        seed=0,
+        steps=0,
+        num_envs=1,
+        overrides="{}",
+        eval_episodes=episodes,
+    )
     for index, objective in enumerate(env.objectives):
         row[mean_column(objective)] = float(returns[:, index].mean())
         row[f"std_{objective}"] = float(returns[:, index].std())

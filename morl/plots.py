@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -30,6 +31,7 @@ FIGURE_SIZES: dict[str, tuple[float, float]] = {
     "objective_pairs": (10.0, 10.0),
     "final_returns": (12.0, 8.0),
 }
+RANDOM_LABEL = "random policy"
 BOOTSTRAP_SEED = 0
 BOOTSTRAP_SAMPLES = 1000
 CURVE_BINS = 20
@@ -70,6 +72,7 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     """
     _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
+    curves = curves.assign(scalarizer=curves["scalarizer"].map(wrap_label))
     grid = sns.relplot(
         data=curves,
         x="step",
@@ -85,8 +88,15 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     )
     grid.set_axis_labels("env steps", "")
     grid.set_titles(row_template="{row_name}", col_template="agent {col_name}")
+    for metric, axes_row in zip(grid.row_names, grid.axes, strict=True):
+        axes_row[0].set_ylabel(_metric_label(metric))
     grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=1.0)
     return _save(grid.figure, "learning_curves", Path(path), _legend_width(curves["scalarizer"]))
+
+
+def _metric_label(metric: str) -> str:
+    # The utility is the run's own scalarizer's; every other metric is an objective's return.
+    return "utility (own scalarizer)" if metric == "utility" else f"{metric} return"
 
 
 def plot_pareto_front(
@@ -110,6 +120,7 @@ def plot_pareto_front(
     for axis, env_id in zip(axes[0], envs, strict=True):
         rows = summary[(summary["env_id"] == env_id)].dropna(subset=columns)
         runs = rows[rows["status"] == "done"]
+        runs = runs.assign(scalarizer=runs["scalarizer"].map(wrap_label))
         if len(runs):
             sns.scatterplot(
                 data=runs,
@@ -128,7 +139,7 @@ def plot_pareto_front(
                 marker="X",
                 s=90,
                 color="grey",
-                label="random policy",
+                label=RANDOM_LABEL,
                 zorder=3,
             )
         env_front = front[(front["env_id"] == env_id) & (front["scope"] == OVERALL)]
@@ -137,13 +148,20 @@ def plot_pareto_front(
             order = np.argsort(-points[:, 0], kind="stable")
             stairs_x, stairs_y = _staircase(points[order])
             axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="Pareto front")
-            for (_, row), (px, py) in zip(env_front.iterrows(), points, strict=True):
+            # Room around the points for their labels, which lean towards the middle.
+            axis.margins(x=0.15, y=0.12)
+            middle = float(np.mean(axis.get_xlim()))
+            for (px, py), text in front_labels(env_front, columns):
+                right = px <= middle
                 axis.annotate(
-                    f"{row['agent']} / {row['scalarizer']}",
+                    text,
                     (px, py),
-                    fontsize=7,
-                    xytext=(4, 4),
+                    fontsize=9,
+                    xytext=(6 if right else -6, -6),
                     textcoords="offset points",
+                    ha="left" if right else "right",
+                    va="top",
+                    bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.8},
                 )
         if reference is not None:
             axis.scatter(
@@ -152,13 +170,50 @@ def plot_pareto_front(
         axis.set_title(env_id)
         axis.set_xlabel(f"{x} (final mean return)")
         axis.set_ylabel(f"{y} (final mean return)")
-        axis.legend(fontsize=7, loc="best")
+        axis.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     return _save(figure, "pareto_front", Path(path))
 
 
+def front_labels(
+    front: pd.DataFrame, columns: Sequence[str]
+) -> list[tuple[tuple[float, float], str]]:
+    """One label per distinct point of ``front``: ``agent / scalarizer (seed s)``, one per line.
+
+    Runs that reach the same point (often several seeds) share one label instead of printing
+    over each other.
+    """
+    labels: dict[tuple[float, float], list[str]] = {}
+    for _, row in front.iterrows():
+        point = (float(row[columns[0]]), float(row[columns[1]]))
+        labels.setdefault(point, []).append(
+            wrap_label(f"{row['agent']} / {row['scalarizer']} (seed {row['seed']})", 40)
+        )
+    return [(point, "\n".join(texts)) for point, texts in labels.items()]
+
+
+def wrap_label(label: Any, width: int = 28) -> str:
+    """``label`` in lines of at most ``width`` characters, broken after ``;``, ``,`` or spaces.
+
+    Generated scalarizer labels such as ``lexicographic{order=[landing,leg_first,...]}`` are
+    long; unbroken, they squeeze the axes of a figure into a corner. A longer run without a
+    break stays whole.
+    """
+    text = str(label)
+    if len(text) <= width:
+        return text
+    lines = [""]
+    for piece in re.split(r"(?<=[;, ])", text):  # each piece ends at a break chance
+        if lines[-1] and len(lines[-1]) + len(piece.rstrip()) > width:
+            lines.append("")
+        lines[-1] += piece
+    return "\n".join(line.strip() for line in lines)
+
+
 def _legend_width(labels: pd.Series) -> float:
-    # About 0.08 in of width per character of the longest label, at 12 in of figure width.
-    longest = max((len(str(label)) for label in labels.unique()), default=0)
+    # About 0.08 in of width per character of the longest line of a label, at 12 in of width.
+    longest = max(
+        (len(line) for label in labels.unique() for line in str(label).splitlines()), default=0
+    )
     return min(0.4, 0.07 + 0.0075 * longest)
 
 
@@ -183,12 +238,26 @@ def plot_objective_pairs(
     agents = rows.loc[rows["agent"] != RANDOM_AGENT, "agent"].nunique()
     hue = "agent" if agents > 1 else "scalarizer"
     renamed = rows[[*columns, hue]].rename(columns=dict(zip(columns, objectives, strict=True)))
+    # The random policy is a reference, not a competitor: a cross, as in the Pareto scatter.
+    renamed[hue] = renamed[hue].where(rows["agent"] != RANDOM_AGENT, RANDOM_LABEL).map(wrap_label)
+    levels = list(dict.fromkeys(renamed[hue]))
+    markers = ["X" if level == RANDOM_LABEL else "o" for level in levels]
+    if len(objectives) == 1:
+        # One objective has no pairs: show every run's final return by group instead.
+        plt, _, _ = _plotting()
+        figure, axis = plt.subplots()
+        sns.stripplot(data=renamed, x=hue, y=objectives[0], hue=hue, order=levels, s=8, ax=axis)
+        axis.set_ylabel(f"{objectives[0]} (final mean return)")
+        figure.suptitle("Final mean returns, one point per run")
+        return _save(figure, "objective_pairs", Path(path))
     grid = sns.pairplot(
         renamed,
         vars=list(objectives),
         hue=hue,
+        hue_order=levels,
+        markers=markers,
         corner=False,
-        diag_kind="hist" if len(renamed) < 3 else "auto",
+        diag_kind="hist" if len(renamed) < 3 else "auto",  # a density needs a few points
     )
     grid.figure.suptitle("Final mean returns, all objectives", y=1.0)
     return _save(grid.figure, "objective_pairs", Path(path), _legend_width(renamed[hue]))
@@ -206,6 +275,7 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
         value_name="final mean return",
     )
     long["objective"] = long["objective"].str.removeprefix("mean_")
+    long["scalarizer"] = long["scalarizer"].map(wrap_label)
     grid = sns.catplot(
         data=long,
         x="scalarizer",
@@ -220,8 +290,16 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
         seed=BOOTSTRAP_SEED,
     )
     grid.set_titles("{col_name}")
-    for axis in grid.axes.flat:
-        axis.tick_params(axis="x", labelrotation=30, labelsize=7)
+    grid.set_axis_labels("scalarizer", "final mean return")
+    randoms = summary[summary["agent"] == RANDOM_AGENT]
+    for objective, axis in grid.axes_dict.items():
+        for value in randoms[mean_column(objective)].dropna():
+            axis.axhline(value, color="grey", linestyle="--", linewidth=1.2, label=RANDOM_LABEL)
+        axis.tick_params(axis="x", labelrotation=30, labelsize=9)
+    if len(randoms):
+        grid.figure.text(
+            0.01, 0.01, f"dashed: {RANDOM_LABEL}", fontsize=9, color="grey", ha="left", va="bottom"
+        )
     grid.figure.suptitle("Final returns per scalarizer (mean over seeds, 95% CI)", y=1.0)
     return _save(grid.figure, "final_returns", Path(path), _legend_width(long["agent"]))
 

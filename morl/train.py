@@ -166,8 +166,8 @@ def _utility(scalarizer, returns: np.ndarray) -> float:
 class _Envs:
     """Training environments seen as a batch of ``n``; episodes end and restart within a step.
 
-    ``step`` returns the observation to store as each transition's next state (the true last
-    observation where an episode ended) separately from the observation to act on next.
+    After ``step``, ``next_obs`` holds each transition's next state (the true last observation
+    where an episode ended); ``advance`` then moves ``obs`` to the observations to act on next.
     """
 
     def __init__(self, env_id: str, env_kwargs: dict, num_envs: int, seed: int) -> None:
@@ -229,7 +229,10 @@ class _Envs:
         self.obs[:] = self._after
 
     def close(self) -> None:
-        (self.env or self.vector).close()
+        if self.env is not None:
+            self.env.close()
+        if self.vector is not None:
+            self.vector.close()
 
 
 def train(
@@ -255,24 +258,27 @@ def train(
     start_time = time.perf_counter()
     agent_config = make_config(config.agent, config.overrides)
     envs = _Envs(config.env_id, config.env_kwargs, config.num_envs, config.seed)
-    if not isinstance(envs.action_space, Discrete):
-        envs.close()
-        raise ValueError(
-            f"{config.env_id} has action space {envs.action_space}; DQN agents need Discrete"
+    try:
+        if not isinstance(envs.action_space, Discrete):
+            raise ValueError(
+                f"{config.env_id} has action space {envs.action_space}; DQN agents need Discrete"
+            )
+        objectives = envs.objectives
+        scalarizer = resolve_scalarizer(config.scalarizer, envs.reward_dim, objectives)
+        learner = OffPolicyLearner(
+            agent_config,
+            envs.observation_space.shape,
+            int(envs.action_space.n),
+            envs.reward_dim,
+            scalarizer,
+            total_steps=config.steps,
+            num_envs=config.num_envs,
+            seed=config.seed,
+            device=config.device,
         )
-    objectives = envs.objectives
-    scalarizer = resolve_scalarizer(config.scalarizer, envs.reward_dim, objectives)
-    learner = OffPolicyLearner(
-        agent_config,
-        envs.observation_space.shape,
-        int(envs.action_space.n),
-        envs.reward_dim,
-        scalarizer,
-        total_steps=config.steps,
-        num_envs=config.num_envs,
-        seed=config.seed,
-        device=config.device,
-    )
+    except BaseException:
+        envs.close()
+        raise
     metadata = {"train_config": config.to_dict(), "objectives": list(objectives)}
     out_path = Path(out_dir) if out_dir is not None else None
     if checkpoint_every is None:

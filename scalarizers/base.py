@@ -12,6 +12,7 @@ NaN below every number, so it is a total, reproducible rule.
 
 from __future__ import annotations
 
+import difflib
 import json
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -137,7 +138,11 @@ class Scalarizer:
                     if self.objectives is not None
                     else f"indices 0..{self.num_objectives - 1} (no objective names were given)"
                 )
-                raise ValueError(f"{parameter}: {key!r} is not an objective; allowed: {allowed}")
+                close = difflib.get_close_matches(key, self.objectives or (), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ValueError(
+                    f"{parameter}: {key!r} is not an objective{hint}; allowed: {allowed}"
+                )
         if isinstance(key, bool) or not isinstance(key, (int, np.integer)):
             raise ValueError(
                 f"{parameter}: {describe(key)} is not an objective; expected an index or a name"

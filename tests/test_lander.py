@@ -248,6 +248,84 @@ def test_a_seeded_episode_does_not_depend_on_earlier_episodes():
     assert np.array_equal(episode(used, 5), fresh)
 
 
+@pytest.mark.parametrize("continuous", [False, True])
+def test_a_seeded_episode_is_bit_identical_after_any_history(continuous):
+    """The env reuses one pymunk space; a reset must leave no trace of the episodes before it.
+
+    The histories end in the states that leave the most behind in the space: a crash with the
+    hull on the ground, a landing at rest (legs in contact, loaded joints) and an episode cut
+    short while falling. After each one more episode, the seeded episode must equal a fresh
+    env's, bit for bit.
+    """
+
+    def episode(env: MOLunarLander, seed: int) -> np.ndarray:
+        rng = np.random.default_rng(seed)
+        rows = [env.reset(seed=seed)[0]]
+        for _ in range(300):
+            if continuous:
+                action = rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+            else:
+                action = int(rng.integers(4))
+            observation, reward, terminated, _, _ = env.step(action)
+            rows.append(np.concatenate([observation, reward]))
+            if terminated:
+                break
+        return np.array(rows[1:])
+
+    def land_at_rest(env: MOLunarLander, seed: int) -> None:
+        env.reset(seed=seed)
+        x, pad_y = pad_centre(env)
+        env.place_lander(x, pad_y + FEET_CLEARANCE, velocity=(0.0, -0.3))
+        assert run_noop(env)[-1][0][LANDING] == 100.0
+
+    def cut_short(env: MOLunarLander, seed: int) -> None:
+        env.reset(seed=seed)
+        for _ in range(20):
+            env.step(env.action_space.sample())
+
+    kwargs = {"continuous": continuous, "enable_wind": True}
+    fresh = episode(MOLunarLander(**kwargs), 5)
+    assert len(fresh) < 300  # the episode ends, with a crash, inside the step budget
+    used = MOLunarLander(**kwargs)
+    histories = (episode, land_at_rest, cut_short, land_at_rest, episode, cut_short)
+    for index, history in enumerate(histories):
+        history(used, 20 + index)
+        assert np.array_equal(episode(used, 5), fresh), f"after history {index}"
+
+
+def test_reset_clears_contacts_and_joint_impulses_and_lays_out_the_new_terrain():
+    used = make()
+    x, pad_y = pad_centre(used)
+    used.place_lander(x, pad_y + FEET_CLEARANCE, velocity=(0.0, -0.3))
+    run_noop(used)  # ends at rest, legs on the pad
+    contacts: list = []
+    for body in (used.lander, *used.legs):
+        body.each_arbiter(contacts.append)
+    assert contacts
+
+    for seed in (1, 2):
+        used.reset(seed=seed)
+        fresh = MOLunarLander()
+        fresh.reset(seed=seed)
+        space = used.space
+        contacts = []
+        for body in (used.lander, *used.legs):
+            body.each_arbiter(contacts.append)
+        assert contacts == []
+        # The reset's first step loads the joints exactly as a new env's does.
+        assert [joint.impulse for joint in space.constraints] == [
+            joint.impulse for joint in fresh.space.constraints
+        ]
+        assert len(space.bodies) == 3 and len(space.constraints) == 6
+        segments = sorted(
+            (tuple(shape.a), tuple(shape.b))
+            for shape in space.shapes
+            if shape.body is space.static_body and shape.b.x - shape.a.x < C.VIEWPORT_W_M
+        )
+        assert segments == sorted(used.terrain.segments)
+        assert len(space.shapes) == 1 + len(segments) + 3  # floor, terrain, hull and feet
+
+
 def test_terrain_and_push_follow_gymnasium_random_draws():
     """The same seed gives Gymnasium's terrain: its heights come from the same draws."""
     env = MOLunarLander()

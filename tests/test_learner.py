@@ -247,3 +247,20 @@ def test_numpy_backend_matches_torch_autograd_and_adam(options):
     obs = np.random.default_rng(1).standard_normal((3, OBS)).astype(np.float32)
     np.testing.assert_array_equal(crossed.q_values(obs), fast.q_values(obs))
     assert crossed.train_step() == pytest.approx(fast.train_step(), rel=1e-4)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_cuda_device_trains_and_its_checkpoint_loads_on_the_cpu():
+    scalarizer = scalarizers.get("linear", weights=WEIGHTS)
+    config = AgentConfig().with_overrides(
+        {"learning_starts": 10, "batch_size": 16, "prioritized": True, "vector_mode": True}
+    )
+    agent = OffPolicyLearner(
+        config, (OBS,), ACTIONS, D, scalarizer, total_steps=1000, seed=3, device="cuda"
+    )
+    assert agent.backend == "torch"
+    feed(agent, 60)
+    assert agent.updates > 5 and np.isfinite(agent.last_loss)
+    clone, _ = load_learner(checkpoint_bytes(agent), device="cpu")
+    obs = np.random.default_rng(2).standard_normal((4, OBS)).astype(np.float32)
+    np.testing.assert_allclose(clone.q_values(obs), agent.q_values(obs), rtol=1e-5, atol=1e-6)

@@ -102,3 +102,38 @@ def test_markdown_table():
     assert plots.markdown_table(frame) == (
         "| scope | hypervolume |\n| --- | --- |\n| overall | 12.35 |\n| a\\|b |  |"
     )
+
+
+def test_runs_on_one_point_of_the_front_share_one_label():
+    front = pd.DataFrame(
+        {
+            "agent": ["dqn", "dqn", "pdqn"],
+            "scalarizer": ["gymnasium", "thesis", "thesis"],
+            "seed": [0, 1, 0],
+            mean_column("landing"): [100.0, 100.0, -100.0],
+            mean_column("leg_first"): [0.0, 0.0, 1.0],
+        }
+    )
+    columns = [mean_column(o) for o in OBJECTIVES]
+    assert plots.front_labels(front, columns) == [
+        ((100.0, 0.0), "dqn / gymnasium (seed 0)\ndqn / thesis (seed 1)"),
+        ((-100.0, 1.0), "pdqn / thesis (seed 0)"),
+    ]
+
+
+def test_long_labels_break_after_separators():
+    label = "lexicographic{order=[landing,leg_first,shaping,fuel];thresholds={landing:50}}"
+    assert plots.wrap_label(label) == (
+        "lexicographic{order=[landing,\nleg_first,shaping,fuel];\nthresholds={landing:50}}"
+    )
+    assert plots.wrap_label("gymnasium") == "gymnasium"
+    # A run with no break chance stays whole, even past the width.
+    assert plots.wrap_label("x" * 30 + ",y", width=10) == "x" * 30 + ",\ny"
+
+
+def test_one_objective_still_gets_a_figure_of_every_kind(tmp_path, summary):
+    one = summary.drop(columns=[mean_column("leg_first")])
+    _assert_png(
+        plots.plot_objective_pairs(one, ["landing"], tmp_path / "pairs.png"), "objective_pairs"
+    )
+    _assert_png(plots.plot_final_returns(one, ["landing"], tmp_path / "final.png"), "final_returns")

@@ -188,6 +188,10 @@ def test_lexicographic_thresholds_as_list():
             lambda: Lexicographic([0, 1], thresholds={"speed": 1}, objectives=["a", "b"]),
             ["thresholds['speed']", "not an objective", "a, b"],
         ),
+        (
+            lambda: Lexicographic(["fuel", "landin"], objectives=["landing", "fuel"]),
+            ["order", "'landin'", "did you mean 'landing'?", "allowed: landing, fuel"],
+        ),
         (lambda: Lexicographic([0, 1], thresholds={5: 1}), ["thresholds[5]", "index 5", "0..1"]),
         (lambda: Lexicographic([0, 1], thresholds={1: 1}), ["thresholds[1]", "last", "allowed: 0"]),
         (

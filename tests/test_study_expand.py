@@ -127,3 +127,49 @@ def test_the_resolved_copy_expands_to_the_same_runs(tmp_path):
     again = load_study_text(yaml.safe_dump(loaded.resolved(), sort_keys=False))
     assert again.resolved() == loaded.resolved()
     assert [r.run_id for r in expand(again)] == [r.run_id for r in expand(loaded)]
+
+
+NAMED = """\
+name: named
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+scalarizers:
+  - name: lexicographic
+    params: {order: [landing, leg_first, shaping, fuel], thresholds: {landing: 50}}
+  - name: lexicographic
+    params: {order: [1, 0, 2, 3]}
+  - name: linear
+    params: {weights: [1, 0, 1, 1]}
+seeds: [0]
+steps: 1000
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+
+def test_objective_names_in_params_resolve_against_the_env(tmp_path):
+    runs = expand(_load(tmp_path, NAMED))
+    named, by_index, linear = (run.config["scalarizer"]["params"] for run in runs)
+    lander = ["landing", "leg_first", "shaping", "fuel"]
+    assert named == {
+        "order": lander,
+        "thresholds": {"landing": 50},
+        "objectives": lander,
+    }
+    # Params that name no objective stay as written, so their run ids do not change.
+    assert by_index == {"order": [1, 0, 2, 3]}
+    assert linear == {"weights": [1, 0, 1, 1]}
+    again = load_study_text(yaml.safe_dump(_load(tmp_path, NAMED).resolved(), sort_keys=False))
+    assert [r.run_id for r in expand(again)] == [r.run_id for r in runs]
+
+
+def test_different_scalarizers_never_share_a_label(tmp_path):
+    labels = [run.scalarizer_label for run in expand(_load(tmp_path, NAMED))]
+    assert labels == [
+        "lexicographic{order=[landing,leg_first,shaping,fuel];thresholds={landing:50}}",
+        "lexicographic{order=[1,0,2,3]}",
+        "linear[1,0,1,1]",
+    ]

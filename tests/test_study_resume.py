@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
 import signal
@@ -134,6 +136,12 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
             DONE_MARKER,
         } <= {f.name for f in run.iterdir()}
         assert not [f.name for f in run.iterdir() if ".tmp" in f.name], list(run.iterdir())
+        # The done marker vouches for every other file of the run, by its digest.
+        marker = json.loads((run / DONE_MARKER).read_text())
+        others = {f.name: f.read_bytes() for f in run.iterdir() if f.name != DONE_MARKER}
+        assert marker["sha256"] == {
+            name: hashlib.sha256(data).hexdigest() for name, data in others.items()
+        }
 
     summary = pd.read_parquet(output / "resume" / "summary.parquet")
     assert sorted(summary["status"]) == ["done"] * 4 + ["reference"]

@@ -39,31 +39,44 @@ def test_episode_log_matches_the_steps():
     assert all(e["return_reward"] == e["length"] == e["utility"] for e in result.episodes)
 
 
-def test_vector_collection_stores_true_final_states():
+@pytest.mark.parametrize("num_envs", [1, 4])
+def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs):
     from morl.agents import OffPolicyLearner, make_config
     from morl.train import _Envs, resolve_scalarizer
 
-    envs = _Envs("CartPole-v1", {}, 4, seed=0)
+    # A 12-step time limit makes truncations common beside CartPole's terminations.
+    envs = _Envs("CartPole-v1", {"max_episode_steps": 12}, num_envs, seed=0)
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
     config = make_config("dqn", {"learning_starts": 10**9})
-    agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=4)
-    for _ in range(400):
+    agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
+    truncations = 0
+    episode_ends: list[bool] = []
+    for _ in range(1600 // num_envs):
         actions = agent.act(envs.obs)
         envs.step(actions)
         agent.observe(
             envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
         )
+        truncations += int((envs.truncated & ~envs.terminated).sum())
+        episode_ends.append(bool(envs.terminated[0] or envs.truncated[0]))
         envs.advance()
     replay = agent.replay
     n = len(replay)
     assert n == 1600
     terminal = replay.discounts[:n] == 0
-    assert terminal.sum() > 20
+    assert terminal.sum() > 20 and truncations > 20
     x, theta = replay.next_obs[:n, 0], replay.next_obs[:n, 2]
     failed = (np.abs(x) > 2.4) | (np.abs(theta) > 12 * 2 * np.pi / 360)
     # A terminated transition ends in a failed state (never the next episode's reset state),
-    # and no other transition does.
+    # and no other transition does: truncated ones keep their bootstrap discount.
     np.testing.assert_array_equal(terminal, failed)
+    np.testing.assert_allclose(replay.discounts[:n][~terminal], 0.99)
+    if num_envs == 1:
+        # Consecutive transitions chain (next state == following state) exactly where no
+        # episode ended between them.
+        chained = np.all(replay.next_obs[: n - 1] == replay.obs[1:n], axis=1)
+        ended = np.array(episode_ends[: n - 1])
+        np.testing.assert_array_equal(chained, ~ended)
     envs.close()
 
 

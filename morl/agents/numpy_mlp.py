@@ -200,8 +200,12 @@ class NumpyAdam:
                 self.exp_avg_sq[offset : offset + n] = 0.0
                 steps.add(0)
             else:
-                self.exp_avg[offset : offset + n] = entry["exp_avg"].reshape(-1).numpy()
-                self.exp_avg_sq[offset : offset + n] = entry["exp_avg_sq"].reshape(-1).numpy()
+                self.exp_avg[offset : offset + n] = (
+                    entry["exp_avg"].detach().cpu().reshape(-1).numpy()
+                )
+                self.exp_avg_sq[offset : offset + n] = (
+                    entry["exp_avg_sq"].detach().cpu().reshape(-1).numpy()
+                )
                 steps.add(int(float(entry["step"])))
             offset += n
         if len(steps) != 1:

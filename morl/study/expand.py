@@ -41,26 +41,60 @@ def format_weights(weights: list[float] | tuple[float, ...]) -> str:
     return "[" + ",".join(f"{float(w):g}" for w in weights) + "]"
 
 
+def _distinct_labels(
+    scalarizers: list[tuple[str, dict[str, Any]]],
+) -> list[tuple[str, dict[str, Any]]]:
+    # Tables and plots group runs by label, so two different scalarizers must not share one
+    # (two lexicographic orders, say): such labels get the parameters that tell them apart.
+    configs: dict[str, set[str]] = {}
+    for label, config in scalarizers:
+        configs.setdefault(label, set()).add(json.dumps(config, sort_keys=True))
+    distinct = []
+    for label, config in scalarizers:
+        if len(configs[label]) > 1:
+            shown = {
+                k: v for k, v in config["params"].items() if k not in ("objectives", "weights")
+            }
+            parts = ";".join(f"{key}={_compact(value)}" for key, value in sorted(shown.items()))
+            label = f"{label}{{{parts}}}"
+        distinct.append((label, config))
+    return distinct
+
+
+def _compact(value: Any) -> str:
+    # A parameter value for a label: [landing,fuel], {landing:50}, 0.5 (no JSON quotes).
+    if isinstance(value, dict):
+        return "{" + ",".join(f"{k}:{_compact(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_compact(v) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
 def expand(loaded: LoadedStudy) -> list[RunSpec]:
     """Every run of the study, in grid order (env, agent, scalarizer, weights, seed)."""
     study = loaded.study
     scalarizers: list[tuple[str, dict[str, Any]]] = []
-    for spec, points in zip(study.scalarizers, loaded.weights, strict=True):
+    for spec, spec_params, points in zip(
+        study.scalarizers, loaded.params, loaded.weights, strict=True
+    ):
         base_label = spec.label or spec.name
         if points is None:
             label = base_label
-            if spec.label is None and "weights" in spec.params:
-                label = f"{spec.name}{format_weights(spec.params['weights'])}"
-            scalarizers.append((label, {"name": spec.name, "params": dict(spec.params)}))
+            if spec.label is None and "weights" in spec_params:
+                label = f"{spec.name}{format_weights(spec_params['weights'])}"
+            scalarizers.append((label, {"name": spec.name, "params": dict(spec_params)}))
         else:
             for weights in points:
-                params = {**spec.params, "weights": [float(w) for w in weights]}
+                params = {**spec_params, "weights": [float(w) for w in weights]}
                 scalarizers.append(
                     (
                         f"{base_label}{format_weights(weights)}",
                         {"name": spec.name, "params": params},
                     )
                 )
+    scalarizers = _distinct_labels(scalarizers)
     runs: dict[str, RunSpec] = {}
     for env in study.envs:
         for agent in study.agents:

@@ -36,6 +36,7 @@ RUN_FILES = (
     "final_evaluation.json",
     "checkpoint.pt",
 )
+"""The files every finished run has (``RunResult.save`` may write more; done.json hashes all)."""
 
 
 class ResultsLayout:
@@ -116,8 +117,13 @@ class ResultsLayout:
         directory = self.run_dir(run_id)
         result.save(directory)
         self.error_of(run_id).unlink(missing_ok=True)
+        missing = [name for name in RUN_FILES if not (directory / name).is_file()]
+        if missing:
+            raise RuntimeError(f"run {run_id} was saved without {', '.join(missing)}")
         digests = {
-            name: _sha256(directory / name) for name in RUN_FILES if (directory / name).is_file()
+            path.name: _sha256(path)
+            for path in sorted(directory.iterdir())
+            if path.is_file() and not path.name.startswith(".") and path.name != DONE_MARKER
         }
         atomic_write_json(
             directory / DONE_MARKER,

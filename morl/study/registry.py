@@ -39,6 +39,35 @@ def env_facts(
     return objectives, None if threshold is None else float(threshold), space
 
 
+def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
+    """The keyword arguments ``make_env(env_id, ...)`` accepts, or None where they are not known
+    (an entry point that takes ``**kwargs`` or cannot be inspected)."""
+    import inspect
+
+    import gymnasium
+    from gymnasium.envs.registration import load_env_creator
+
+    import morl.envs  # noqa: F401 - registers the morl envs
+
+    spec = gymnasium.spec(env_id)
+    creator = spec.entry_point
+    try:
+        if isinstance(creator, str):
+            creator = load_env_creator(creator)
+        parameters = inspect.signature(creator).parameters.values()
+    except (TypeError, ValueError, ImportError, AttributeError):
+        return None
+    if any(parameter.kind is parameter.VAR_KEYWORD for parameter in parameters):
+        return None
+    own = [
+        parameter.name
+        for parameter in parameters
+        if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
+    ]
+    # gymnasium.make's own keywords, which make_env passes on.
+    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker"}))
+
+
 def agent_presets() -> tuple[str, ...]:
     """The names of the agent presets."""
     from morl.agents import PRESETS

@@ -46,6 +46,7 @@ class LoadedStudy:
     envs: tuple[EnvInfo, ...]
     pareto_objectives: tuple[str, ...]
     weights: tuple[tuple[tuple[float, ...], ...] | None, ...]  # per scalarizer: sweep points
+    params: tuple[dict[str, Any], ...]  # per scalarizer: its params, objective names filled in
 
     def resolved(self) -> dict[str, Any]:
         """The study with every default filled in, as written to ``results/<name>/study.yaml``."""
@@ -138,14 +139,48 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
             if problem is not None:
                 issues.append(StudyIssue(("agents", index, "overrides"), problem))
     known_envs = [env for env in envs if env is not None]
+    params = tuple(_with_objective_names(spec, known_envs) for spec in study.scalarizers)
     weights = tuple(
-        _check_scalarizer(index, spec, known_envs, issues)
-        for index, spec in enumerate(study.scalarizers)
+        _check_scalarizer(index, spec, spec_params, known_envs, issues)
+        for index, (spec, spec_params) in enumerate(zip(study.scalarizers, params, strict=True))
     )
     pareto_objectives = _check_pareto(study, known_envs, issues)
     if issues:
         return None
-    return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights)
+    return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights, params)
+
+
+def _with_objective_names(spec: ScalarizerSpec, envs: list[EnvInfo]) -> dict[str, Any]:
+    """``spec.params``, plus the envs' objective names where the params name objectives.
+
+    ``order: [landing, leg_first, shaping, fuel]`` only means something to a scalarizer that
+    knows the names; the study knows them from the envs, so the file need not repeat them.
+    Params that use no names are left as they are (and so keep their run ids).
+    """
+    params = dict(spec.params)
+    names = {env.objectives for env in envs}
+    if "objectives" in params or len(names) != 1:
+        return params
+    objectives = next(iter(names))
+    if not _mentions(params, set(objectives)):
+        return params
+    from morl import scalarizers
+
+    parameters = scalarizers.available().get(spec.name, {}).get("params", {})
+    if "objectives" in parameters:
+        params["objectives"] = list(objectives)
+    return params
+
+
+def _mentions(value: Any, names: set[str]) -> bool:
+    # Whether an objective name appears anywhere in a params value, as a string or a key.
+    if isinstance(value, str):
+        return value in names
+    if isinstance(value, dict):
+        return any(_mentions(key, names) or _mentions(item, names) for key, item in value.items())
+    if isinstance(value, list):
+        return any(_mentions(item, names) for item in value)
+    return False
 
 
 def _check_env(
@@ -161,6 +196,17 @@ def _check_env(
                 f"id, e.g. {', '.join(morl_ids + ['CartPole-v1'])})",
             )
         )
+        return None
+    allowed = registry.env_kwarg_names(env_id)
+    unknown = [key for key in kwargs if allowed is not None and key not in allowed]
+    for key in unknown:
+        issues.append(
+            StudyIssue(
+                ("envs", index, "kwargs", key),
+                unknown_name("env keyword argument", key, allowed or ()),
+            )
+        )
+    if unknown:
         return None
     try:
         objectives, threshold, continuous = registry.env_facts(env_id, kwargs)
@@ -184,7 +230,11 @@ def _check_env(
 
 
 def _check_scalarizer(
-    index: int, spec: ScalarizerSpec, envs: list[EnvInfo], issues: list[StudyIssue]
+    index: int,
+    spec: ScalarizerSpec,
+    spec_params: dict[str, Any],
+    envs: list[EnvInfo],
+    issues: list[StudyIssue],
 ) -> tuple[tuple[float, ...], ...] | None:
     where: Location = ("scalarizers", index)
     names = registry.scalarizer_names()
@@ -209,10 +259,10 @@ def _check_scalarizer(
         if sweep_points is None:
             return None
         candidates = [
-            ((*where, "sweep"), {**spec.params, "weights": list(w)}) for w in sweep_points
+            ((*where, "sweep"), {**spec_params, "weights": list(w)}) for w in sweep_points
         ]
     else:
-        candidates = [((*where, "params"), dict(spec.params))]
+        candidates = [((*where, "params"), dict(spec_params))]
     for location, params in candidates:
         if "weights" in params and not _check_weights(
             params["weights"],
