@@ -121,6 +121,11 @@ def mean_column(objective: str) -> str:
     return f"mean_{objective}"
 
 
+def weight_column(objective: str) -> str:
+    """The summary column of a linear scalarizer's weight on an objective (NaN if not linear)."""
+    return f"weight_{objective}"
+
+
 def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     """Summarise a study's results folder, find its fronts and indicators, and write them."""
     from morl.io import atomic_write_bytes, atomic_write_text
@@ -187,8 +192,13 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
         steps=run.config["steps"],
         num_envs=run.config["num_envs"],
         overrides=json.dumps(run.config["overrides"], sort_keys=True),
+        eval_every=run.config["eval_every"],
         eval_episodes=run.config["eval_episodes"],
     )
+    weights = _linear_weights(run.config["scalarizer"])
+    if weights is not None and len(weights) == len(env.objectives):
+        for objective, weight in zip(env.objectives, weights, strict=True):
+            row[weight_column(objective)] = float(weight)
     directory = layout.run_dir(run.run_id)
     if layout.is_done(run.run_id):
         row["status"] = "done"
@@ -231,7 +241,19 @@ def _row(env: Any, *, run_id: str, status: str, **config: Any) -> dict[str, Any]
     for objective in env.objectives:
         row[mean_column(objective)] = math.nan
         row[f"std_{objective}"] = math.nan
+    for objective in env.objectives:
+        row[weight_column(objective)] = math.nan
     return row
+
+
+def _linear_weights(config: Any) -> Any:
+    # A linear scalarizer's weights (presets included), so that runs can be plotted against
+    # them; None for the others.
+    from morl import scalarizers
+
+    if config is None:
+        return None
+    return scalarizers.from_config(config).weights
 
 
 def _float(value: Any) -> float:
@@ -294,6 +316,7 @@ def _random_row(env: Any, episodes: int) -> dict[str, Any]:
         steps=0,
         num_envs=1,
         overrides="{}",
+        eval_every=0,
         eval_episodes=episodes,
     )
     for index, objective in enumerate(env.objectives):

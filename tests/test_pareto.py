@@ -133,3 +133,107 @@ def test_steps_to_threshold_on_the_lander_uses_the_gymnasium_weighting():
     assert steps_to_threshold(episodes, objectives, 200.0) == (30000.0, 100.0)
     episodes["return_fuel"] = -60.0
     assert all(math.isnan(v) for v in steps_to_threshold(episodes, objectives, 200.0))
+
+
+SUMMARY_STUDY = """\
+name: summary
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+  - preset: pdqn
+scalarizers:
+  - name: thesis
+  - name: lexicographic
+    params: {order: [0, 1, 2, 3]}
+seeds: [0]
+steps: 30000
+evaluation: {every: 0, episodes: 2}
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-150, -1.5]
+"""
+
+
+def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp_path):
+    from morl.io import atomic_write_json, atomic_write_text
+    from morl.study.expand import expand
+    from morl.study.layout import DONE_MARKER, ResultsLayout
+    from morl.study.validate import load_study_text
+
+    from morl.pareto import analyse, weight_column
+
+    loaded = load_study_text(SUMMARY_STUDY.replace("{output}", str(tmp_path)))
+    layout = ResultsLayout(tmp_path / "summary")
+    layout.write_study(loaded.resolved())
+    runs = expand(loaded)
+    assert [(r.agent, r.scalarizer_label) for r in runs] == [
+        ("dqn", "thesis"),
+        ("dqn", "lexicographic"),
+        ("pdqn", "thesis"),
+        ("pdqn", "lexicographic"),
+    ]
+    finals = {  # landing, leg_first, shaping, fuel
+        0: [100.0, 1.0, 50.0, -10.0],
+        1: [-100.0, 0.0, 0.0, -5.0],
+        2: [0.0, -1.0, 20.0, -20.0],
+    }
+    for index, mean in finals.items():
+        directory = layout.run_dir(runs[index].run_id)
+        atomic_write_json(
+            directory / "final_evaluation.json",
+            {
+                "objectives": ["landing", "leg_first", "shaping", "fuel"],
+                "mean": mean,
+                "std": [1.0, 0.5, 2.0, 0.25],
+                "utility_mean": 7.5 if index != 1 else None,
+                "utility_std": 0.5 if index != 1 else None,
+            },
+        )
+        # 150 training episodes scoring 250 on Gymnasium's weighting from episode 101 on.
+        scores = [0.0] * 100 + [250.0] * 50
+        rows = "".join(f"{200 * (i + 1)},{i},200,0,{s},0,0,0\n" for i, s in enumerate(scores))
+        atomic_write_text(
+            directory / "episodes.csv",
+            "step,episode,length,utility,return_landing,return_leg_first,return_shaping,"
+            "return_fuel\n" + rows,
+        )
+        atomic_write_json(directory / DONE_MARKER, {"wall_seconds": 12.0})
+    atomic_write_json(layout.error_of(runs[3].run_id), {"error": "NonFiniteLossError: step 7"})
+
+    analysis = analyse(layout.root)
+    summary = pd.read_parquet(layout.summary)
+    assert list(summary["status"]) == ["done", "done", "done", "failed", "reference"]
+    assert summary.loc[3, "error"] == "NonFiniteLossError: step 7"
+    for column in ("env_id", "agent", "scalarizer", "scalarizer_config", "seed", "steps"):
+        assert summary[column].notna().all(), column
+    thesis = summary.iloc[0]
+    assert thesis[mean_column("landing")] == 100.0 and thesis["std_leg_first"] == 0.5
+    assert thesis["utility_mean"] == 7.5 and thesis["eval_every"] == 0
+    assert [thesis[weight_column(o)] for o in ("landing", "leg_first", "shaping", "fuel")] == [
+        5.0,
+        50.0,
+        1.0,
+        1.0,
+    ]
+    assert math.isnan(summary.loc[1, weight_column("landing")])  # lexicographic: no weights
+    # The mean over episodes 1..100 first reaches 200 when 80 of them score 250: episode 180
+    # does not exist, so the window ending at episode 150 (mean 125) never gets there...
+    assert math.isnan(thesis["solved_step"])
+    random = summary.iloc[4]
+    assert (random["agent"], random["eval_episodes"]) == ("random", 2)
+    assert random[mean_column("landing")] in (-100.0, 0.0, 100.0)
+
+    front = pd.read_csv(layout.pareto)
+    assert {(r.scope, r.run_id) for r in front.itertuples()} == {
+        ("overall", runs[0].run_id),
+        ("dqn", runs[0].run_id),
+        ("pdqn", runs[2].run_id),
+    }
+    table = pd.read_csv(layout.indicators).set_index("scope")
+    # overall and dqn: (100, 1) over (-150, -1.5): 250 x 2.5; pdqn: (0, -1): 150 x 0.5.
+    assert table.loc["overall", "hypervolume"] == pytest.approx(625.0)
+    assert table.loc["pdqn", "hypervolume"] == pytest.approx(75.0)
+    assert table["cardinality"].to_dict() == {"overall": 1, "dqn": 1, "pdqn": 1}
+    assert analysis.objectives == ("landing", "leg_first")

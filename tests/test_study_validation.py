@@ -194,3 +194,22 @@ def test_an_env_the_agents_cannot_act_in(tmp_path, capsys):
         study.yaml: 1 error in the study file
         study.yaml:4: envs[0].id: morl/MOLunarLanderContinuous-v0 has the action space Box(-1.0, 1.0, (2,), float32), but the DQN-family agents need a Discrete one (the discrete lander is morl/MOLunarLander-v0)
         """)
+
+
+def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, capsys):
+    text = VALID.replace(
+        "  - id: morl/MOLunarLander-v0\n",
+        "  - id: morl/MOLunarLander-v0\n    kwargs: {gravty: -5}\n",
+    ).replace(
+        "  - name: gymnasium\n",
+        "  - name: lexicographic\n    params: {order: [landing, leg_frist, shaping, fuel]}\n",
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, render_mode, turbulence_power, wind_power)
+        """)
+    # With the env right, the scalarizer's own check names the mistyped objective.
+    assert _check(tmp_path, capsys, text.replace("gravty", "gravity")) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:11: scalarizers[0].params: order: 'leg_frist' is not an objective (did you mean 'leg_first'?); allowed: landing, leg_first, shaping, fuel
+        """)
