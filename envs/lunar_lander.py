@@ -288,8 +288,9 @@ class _World:
         ids fix the order in which contacts are solved. So every shape is taken out of the
         space and put back in a fresh world's order with a fresh world's hash ids, the joints
         are re-initialised, and the bodies are cleared and posed; the next episode is then
-        bit-identical to one in a new space. pymunk's own records are untouched: the same
-        objects are in the space before and after.
+        bit-identical to one in a new space. (A new space's first step scales cached impulses
+        by 0, a reused one's by 1; with every cached impulse zero, that changes nothing.)
+        pymunk's own records are untouched: the same objects are in the space before and after.
         """
         cp = _cp
         space = self.space_ptr

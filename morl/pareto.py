@@ -29,6 +29,10 @@ from numpy.typing import ArrayLike
 if TYPE_CHECKING:
     import pandas as pd
 
+    from morl.study.expand import RunSpec
+    from morl.study.layout import ResultsLayout
+    from morl.study.validate import EnvInfo, LoadedStudy
+
 RANDOM_AGENT = "random"
 OVERALL = "overall"
 SOLVED_WINDOW = 100
@@ -158,7 +162,10 @@ def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:
 
 
 def summarize(
-    layout: Any, loaded: Any, runs: list[Any], random_episodes: int | None = None
+    layout: ResultsLayout,
+    loaded: LoadedStudy,
+    runs: list[RunSpec],
+    random_episodes: int | None = None,
 ) -> pd.DataFrame:
     """One row per run of the study (done, failed or not run) and a random row per env.
 
@@ -175,7 +182,7 @@ def summarize(
     return frame
 
 
-def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
+def _run_row(layout: ResultsLayout, loaded: LoadedStudy, run: RunSpec) -> dict[str, Any]:
     import pandas as pd
 
     env = next(
@@ -222,7 +229,7 @@ def _run_row(layout: Any, loaded: Any, run: Any) -> dict[str, Any]:
     return row
 
 
-def _row(env: Any, *, run_id: str, status: str, **config: Any) -> dict[str, Any]:
+def _row(env: EnvInfo, *, run_id: str, status: str, **config: Any) -> dict[str, Any]:
     # Every summary row has the same columns; results start as NaN until a run fills them in.
     row: dict[str, Any] = {
         "run_id": run_id,
@@ -246,7 +253,7 @@ def _row(env: Any, *, run_id: str, status: str, **config: Any) -> dict[str, Any]
     return row
 
 
-def _linear_weights(config: Any) -> Any:
+def _linear_weights(config: dict[str, Any] | None) -> np.ndarray | None:
     # A linear scalarizer's weights (presets included), so that runs can be plotted against
     # them; None for the others.
     from morl import scalarizers
@@ -301,7 +308,7 @@ def steps_to_threshold(
     return float(episodes["step"].iloc[first]), float(first + 1)
 
 
-def _random_row(env: Any, episodes: int) -> dict[str, Any]:
+def _random_row(env: EnvInfo, episodes: int) -> dict[str, Any]:
     from morl.evaluate import evaluate_policy
 
     returns = np.asarray(evaluate_policy(env.env_id, env.kwargs, None, episodes, 0))

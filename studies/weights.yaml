@@ -1,6 +1,6 @@
 # The thesis study: three DQN-family agents under Gymnasium's weighting and the thesis's
 # (5, 50, 1, 1), plus a linear sweep that moves weight from landing to leg-first, 3 seeds each.
-# 63 runs x 150k steps: 10 to 30 minutes on a 2-core machine (by its load), less on a Ray cluster:
+# 54 runs x 150k steps: 10 to 30 minutes on a 2-core machine (by its load), less on a Ray cluster:
 #   morl study studies/weights.yaml [--backend ray --address auto]
 name: weights
 envs:
@@ -13,14 +13,14 @@ scalarizers:
   - name: gymnasium
   - name: thesis
   # From all landing (10, 0) to all leg-first (0, 100); shaping and fuel keep weight 1 so that
-  # every run still gets Gymnasium's guidance towards the pad.
+  # every run still gets Gymnasium's guidance towards the pad. The midpoint (5, 50) is the
+  # thesis preset above, so the sweep leaves it out rather than train it twice.
   - name: linear
     label: landing-to-leg
     sweep:
       list:
         - [10, 0, 1, 1]
         - [7.5, 25, 1, 1]
-        - [5, 50, 1, 1]
         - [2.5, 75, 1, 1]
         - [0, 100, 1, 1]
 seeds: [0, 1, 2]

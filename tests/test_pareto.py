@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from morl.pareto import (
+    analyse,
     expected_utility,
     hypervolume,
     indicators,
@@ -16,6 +17,7 @@ from morl.pareto import (
     non_dominated,
     pareto_front,
     steps_to_threshold,
+    weight_column,
 )
 
 
@@ -162,8 +164,6 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
     from morl.study.layout import DONE_MARKER, ResultsLayout
     from morl.study.validate import load_study_text
 
-    from morl.pareto import analyse, weight_column
-
     loaded = load_study_text(SUMMARY_STUDY.replace("{output}", str(tmp_path)))
     layout = ResultsLayout(tmp_path / "summary")
     layout.write_study(loaded.resolved())
@@ -191,8 +191,8 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
                 "utility_std": 0.5 if index != 1 else None,
             },
         )
-        # 150 training episodes scoring 250 on Gymnasium's weighting from episode 101 on.
-        scores = [0.0] * 100 + [250.0] * 50
+        # 200 training episodes that score 250 on Gymnasium's weighting from episode 101 on.
+        scores = [0.0] * 100 + [250.0] * 100
         rows = "".join(f"{200 * (i + 1)},{i},200,0,{s},0,0,0\n" for i, s in enumerate(scores))
         atomic_write_text(
             directory / "episodes.csv",
@@ -218,9 +218,9 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
         1.0,
     ]
     assert math.isnan(summary.loc[1, weight_column("landing")])  # lexicographic: no weights
-    # The mean over episodes 1..100 first reaches 200 when 80 of them score 250: episode 180
-    # does not exist, so the window ending at episode 150 (mean 125) never gets there...
-    assert math.isnan(thesis["solved_step"])
+    # The mean of the last 100 episodes reaches 200 once 80 of them score 250: at episode 180.
+    assert (thesis["solved_step"], thesis["solved_episode"]) == (36000.0, 180.0)
+    assert thesis["reward_threshold"] == 200.0
     random = summary.iloc[4]
     assert (random["agent"], random["eval_episodes"]) == ("random", 2)
     assert random[mean_column("landing")] in (-100.0, 0.0, 100.0)

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import re
+from pathlib import Path
 
 import yaml
 
 from morl.cli import main
 from morl.study.expand import expand, run_id
-from morl.study.validate import load_study_text
+from morl.study.validate import load_study, load_study_text
 from morl.train import TrainConfig
 
 STUDY = """\
@@ -173,3 +175,32 @@ def test_different_scalarizers_never_share_a_label(tmp_path):
         "lexicographic{order=[1,0,2,3]}",
         "linear[1,0,1,1]",
     ]
+
+
+def test_the_shipped_study_files_are_valid_and_weights_is_the_thesis_grid():
+    studies = Path(__file__).resolve().parent.parent / "studies"
+    quickstart = expand(load_study(studies / "quickstart.yaml"))
+    assert quickstart and len({run.run_id for run in quickstart}) == len(quickstart)
+    runs = expand(load_study(studies / "weights.yaml"))
+    assert {run.agent for run in runs} == {"basic_dqn", "dqn", "pdqn"}
+    assert {run.seed for run in runs} == {0, 1, 2}
+    assert {run.config["steps"] for run in runs} == {150_000}
+    configs = {_json_key(run.config["scalarizer"]) for run in runs}
+    assert _json_key({"name": "gymnasium", "params": {}}) in configs
+    assert _json_key({"name": "thesis", "params": {}}) in configs
+    sweep = [
+        run.config["scalarizer"]["params"]["weights"]
+        for run in runs
+        if run.config["scalarizer"]["name"] == "linear" and run.agent == "dqn" and run.seed == 0
+    ]
+    # The sweep moves weight between landing and leg_first; shaping and fuel stay fixed.
+    assert len(sweep) >= 3
+    assert {tuple(w[2:]) for w in sweep} == {(1.0, 1.0)}
+    assert len({w[0] for w in sweep}) == len(sweep) and len({w[1] for w in sweep}) == len(sweep)
+    assert min(w[0] for w in sweep) == 0.0 and min(w[1] for w in sweep) == 0.0
+    # Every agent sees every scalarizer with every seed.
+    assert len(runs) == 3 * len(configs) * 3
+
+
+def _json_key(config: dict) -> str:
+    return json.dumps(config, sort_keys=True)
