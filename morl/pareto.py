@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from morl.study.validate import EnvInfo, LoadedStudy
 
 RANDOM_AGENT = "random"
+ENV = "env"  # the summary column of env labels
 OVERALL = "overall"
 SOLVED_WINDOW = 100
 
@@ -174,25 +175,27 @@ def summarize(
     """
     import pandas as pd
 
-    rows = [_run_row(layout, loaded, run) for run in runs]
+    from morl.study.expand import env_labels
+
+    envs = dict(zip(env_labels(loaded.study), loaded.envs, strict=True))
+    rows = [_run_row(layout, envs[run.env_label], run) for run in runs]
     episodes = random_episodes or loaded.study.evaluation.episodes
-    for env in loaded.envs:
-        rows.append(_random_row(env, episodes))
+    for label, env in envs.items():
+        rows.append(_random_row(env, label, episodes))
     frame = pd.DataFrame(rows)
     return frame
 
 
-def _run_row(layout: ResultsLayout, loaded: LoadedStudy, run: RunSpec) -> dict[str, Any]:
+def _run_row(layout: ResultsLayout, env: EnvInfo, run: RunSpec) -> dict[str, Any]:
     import pandas as pd
 
-    env = next(
-        e for e in loaded.envs if e.env_id == run.env_id and e.kwargs == run.config["env_kwargs"]
-    )
     row = _row(
         env,
         run_id=run.run_id,
         status="not run",
+        env=run.env_label,
         agent=run.agent,
+        preset=run.config["agent"],
         scalarizer=run.scalarizer_label,
         scalarizer_config=json.dumps(run.config["scalarizer"], sort_keys=True),
         seed=run.seed,
@@ -229,26 +232,25 @@ def _run_row(layout: ResultsLayout, loaded: LoadedStudy, run: RunSpec) -> dict[s
     return row
 
 
-def _row(env: EnvInfo, *, run_id: str, status: str, **config: Any) -> dict[str, Any]:
+def _row(info: EnvInfo, /, *, run_id: str, status: str, **config: Any) -> dict[str, Any]:
     # Every summary row has the same columns; results start as NaN until a run fills them in.
     row: dict[str, Any] = {
         "run_id": run_id,
         "status": status,
-        "env_id": env.env_id,
         **config,
-        "env_kwargs": json.dumps(env.kwargs, sort_keys=True),
+        "env_id": info.env_id,
+        "env_kwargs": json.dumps(info.kwargs, sort_keys=True),
         "utility_mean": math.nan,
         "utility_std": math.nan,
         "wall_seconds": math.nan,
-        "reward_threshold": math.nan if env.reward_threshold is None else env.reward_threshold,
+        "reward_threshold": math.nan if info.reward_threshold is None else info.reward_threshold,
         "solved_step": math.nan,
         "solved_episode": math.nan,
         "error": None,
     }
-    for objective in env.objectives:
+    for objective in info.objectives:
         row[mean_column(objective)] = math.nan
         row[f"std_{objective}"] = math.nan
-    for objective in env.objectives:
         row[weight_column(objective)] = math.nan
     return row
 
@@ -308,15 +310,17 @@ def steps_to_threshold(
     return float(episodes["step"].iloc[first]), float(first + 1)
 
 
-def _random_row(env: EnvInfo, episodes: int) -> dict[str, Any]:
+def _random_row(env: EnvInfo, label: str, episodes: int) -> dict[str, Any]:
     from morl.evaluate import evaluate_policy
 
     returns = np.asarray(evaluate_policy(env.env_id, env.kwargs, None, episodes, 0))
     row = _row(
         env,
-        run_id=f"random:{env.env_id}",
+        run_id=f"random:{label}",
         status="reference",
+        env=label,
         agent=RANDOM_AGENT,
+        preset=RANDOM_AGENT,
         scalarizer="-",
         scalarizer_config="null",
         seed=0,
@@ -338,12 +342,18 @@ def _finished(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFram
     return done.dropna(subset=columns)
 
 
+def env_column(frame: pd.DataFrame) -> str:
+    """The column that tells a frame's envs apart: ``env`` (the study's env labels, which
+    differ where two entries share an id with different kwargs), else ``env_id``."""
+    return ENV if ENV in frame.columns else "env_id"
+
+
 def _scopes(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
     scopes = []
-    for env_id, env_rows in frame.groupby("env_id", sort=True):
-        scopes.append((str(env_id), OVERALL, env_rows))
+    for env, env_rows in frame.groupby(env_column(frame), sort=True):
+        scopes.append((str(env), OVERALL, env_rows))
         for agent, agent_rows in env_rows.groupby("agent", sort=True):
-            scopes.append((str(env_id), str(agent), agent_rows))
+            scopes.append((str(env), str(agent), agent_rows))
     return scopes
 
 
@@ -354,14 +364,14 @@ def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataF
     columns = [mean_column(o) for o in objectives]
     keep = ["run_id", "agent", "scalarizer", "seed", *columns]
     parts = []
-    for env_id, scope, rows in _scopes(_finished(summary, objectives)):
+    for env, scope, rows in _scopes(_finished(summary, objectives)):
         front = rows.iloc[non_dominated(rows[columns].to_numpy())]
         part = front[keep].copy()
         part.insert(0, "scope", scope)
-        part.insert(0, "env_id", env_id)
+        part.insert(0, ENV, env)
         parts.append(part)
     if not parts:
-        return pd.DataFrame(columns=["env_id", "scope", *keep])
+        return pd.DataFrame(columns=[ENV, "scope", *keep])
     return pd.concat(parts, ignore_index=True)
 
 
@@ -376,11 +386,11 @@ def indicators(
 
     columns = [mean_column(o) for o in objectives]
     rows = []
-    for env_id, scope, frame in _scopes(_finished(summary, objectives)):
+    for env, scope, frame in _scopes(_finished(summary, objectives)):
         points = frame[columns].to_numpy()
         rows.append(
             {
-                "env_id": env_id,
+                ENV: env,
                 "scope": scope,
                 "runs": len(points),
                 "cardinality": len(non_dominated(points)),
@@ -389,7 +399,7 @@ def indicators(
             }
         )
     return pd.DataFrame(
-        rows, columns=["env_id", "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
+        rows, columns=[ENV, "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
     )
 
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, mean_column
+from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, env_column, mean_column
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -72,7 +72,7 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     """
     _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
-    curves = curves.assign(scalarizer=curves["scalarizer"].map(wrap_label))
+    curves = _readable(_agent_per_env(curves))
     grid = sns.relplot(
         data=curves,
         x="step",
@@ -91,7 +91,12 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     for metric, axes_row in zip(grid.row_names, grid.axes, strict=True):
         axes_row[0].set_ylabel(_metric_label(metric))
     grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=1.0)
-    return _save(grid.figure, "learning_curves", Path(path), _legend_width(curves["scalarizer"]))
+    return _save(
+        grid.figure,
+        "learning_curves",
+        Path(path),
+        _legend_width(curves["scalarizer"], "learning_curves"),
+    )
 
 
 def _metric_label(metric: str) -> str:
@@ -112,15 +117,16 @@ def plot_pareto_front(
     Points are coloured by agent and shaped by scalarizer; the overall front is a staircase
     with each of its points labelled ``agent / scalarizer``. A random policy is a grey cross.
     """
-    plt, sns, _ = _plotting()
+    plt, sns, pd = _plotting()
     sns.set_theme(style="whitegrid")
-    envs = sorted(summary["env_id"].unique())
+    by, front_by = env_column(summary), env_column(front)
+    envs = sorted(summary[by].unique())
     figure, axes = plt.subplots(1, len(envs), squeeze=False)
     columns = [mean_column(x), mean_column(y)]
-    for axis, env_id in zip(axes[0], envs, strict=True):
-        rows = summary[(summary["env_id"] == env_id)].dropna(subset=columns)
+    for axis, env in zip(axes[0], envs, strict=True):
+        rows = summary[(summary[by] == env)].dropna(subset=columns)
         runs = rows[rows["status"] == "done"]
-        runs = runs.assign(scalarizer=runs["scalarizer"].map(wrap_label))
+        runs = _readable(runs)
         if len(runs):
             sns.scatterplot(
                 data=runs,
@@ -142,36 +148,49 @@ def plot_pareto_front(
                 label=RANDOM_LABEL,
                 zorder=3,
             )
-        env_front = front[(front["env_id"] == env_id) & (front["scope"] == OVERALL)]
+        if reference is not None:
+            axis.scatter(
+                [reference[0]], [reference[1]], marker="+", s=80, color="red", label="HV reference"
+            )
+        env_front = front[(front[front_by] == env) & (front["scope"] == OVERALL)]
         if len(env_front):
             points = env_front[columns].to_numpy()
             order = np.argsort(-points[:, 0], kind="stable")
             stairs_x, stairs_y = _staircase(points[order])
             axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="Pareto front")
-            # Room around the points for their labels, which lean towards the middle.
-            axis.margins(x=0.15, y=0.12)
-            middle = float(np.mean(axis.get_xlim()))
-            for (px, py), text in front_labels(env_front, columns):
-                right = px <= middle
-                axis.annotate(
-                    text,
-                    (px, py),
-                    fontsize=9,
-                    xytext=(6 if right else -6, -6),
-                    textcoords="offset points",
-                    ha="left" if right else "right",
-                    va="top",
-                    bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.8},
-                )
-        if reference is not None:
-            axis.scatter(
-                [reference[0]], [reference[1]], marker="+", s=80, color="red", label="HV reference"
-            )
-        axis.set_title(env_id)
+            _label_points(axis, front_labels(env_front, columns))
+        axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
         axis.set_xlabel(f"{x} (final mean return)")
         axis.set_ylabel(f"{y} (final mean return)")
-        axis.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    return _save(figure, "pareto_front", Path(path))
+    # One legend for all panels, outside them on the right, each entry once.
+    entries: dict[str, Any] = {}
+    for axis in axes[0]:
+        for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+        if axis.get_legend() is not None:
+            axis.get_legend().remove()
+    figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=9)
+    width = _legend_width(pd.Series(list(entries)), "pareto_front", per_character=0.07)
+    return _save(figure, "pareto_front", Path(path), width)
+
+
+def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:
+    # Room around the points (every other artist is drawn by now) for labels that lean towards
+    # the middle of the axes, so that they stay inside them.
+    axis.margins(x=0.15, y=0.12)
+    middle = float(np.mean(axis.get_xlim()))
+    for (px, py), text in labels:
+        right = px <= middle
+        axis.annotate(
+            text,
+            (px, py),
+            fontsize=9,
+            xytext=(6 if right else -6, -6),
+            textcoords="offset points",
+            ha="left" if right else "right",
+            va="top",
+            bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.8},
+        )
 
 
 def front_labels(
@@ -209,12 +228,28 @@ def wrap_label(label: Any, width: int = 28) -> str:
     return "\n".join(line.strip() for line in lines)
 
 
-def _legend_width(labels: pd.Series) -> float:
-    # About 0.08 in of width per character of the longest line of a label, at 12 in of width.
+def _agent_per_env(frame: pd.DataFrame) -> pd.DataFrame:
+    # Figures that group by agent would pool the envs of a study with several: name both.
+    column = env_column(frame) if len(frame) else "env_id"
+    if column not in frame.columns or frame[column].nunique() < 2:
+        return frame
+    named = frame["agent"] + " @ " + frame[column].astype(str)
+    return frame.assign(agent=named.where(frame["agent"] != RANDOM_AGENT, frame["agent"]))
+
+
+def _readable(frame: pd.DataFrame) -> pd.DataFrame:
+    # Long agent and scalarizer labels, broken into lines for legends, titles and ticks.
+    columns = [column for column in ("agent", "scalarizer") if column in frame.columns]
+    return frame.assign(**{column: frame[column].map(wrap_label) for column in columns})
+
+
+def _legend_width(labels: pd.Series, name: str, per_character: float = 0.09) -> float:
+    # The share of figure ``name``'s width that a legend of ``labels`` needs: about 0.84 in plus
+    # ``per_character`` in per character of the longest line (0.09 at seaborn's legend font).
     longest = max(
         (len(line) for label in labels.unique() for line in str(label).splitlines()), default=0
     )
-    return min(0.4, 0.07 + 0.0075 * longest)
+    return min(0.45, (0.84 + per_character * longest) / FIGURE_SIZES[name][0])
 
 
 def _staircase(points: np.ndarray) -> tuple[list[float], list[float]]:
@@ -233,7 +268,9 @@ def plot_objective_pairs(
     _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     columns = [mean_column(o) for o in objectives]
-    rows = summary[summary["status"].isin(["done", "reference"])].dropna(subset=columns)
+    rows = _agent_per_env(summary[summary["status"].isin(["done", "reference"])]).dropna(
+        subset=columns
+    )
     # With one agent, colour by scalarizer: that is then what varies between the runs.
     agents = rows.loc[rows["agent"] != RANDOM_AGENT, "agent"].nunique()
     hue = "agent" if agents > 1 else "scalarizer"
@@ -242,11 +279,22 @@ def plot_objective_pairs(
     renamed[hue] = renamed[hue].where(rows["agent"] != RANDOM_AGENT, RANDOM_LABEL).map(wrap_label)
     levels = list(dict.fromkeys(renamed[hue]))
     markers = ["X" if level == RANDOM_LABEL else "o" for level in levels]
+    colours = iter(sns.color_palette(n_colors=max(1, len(levels))))
+    palette = {level: "grey" if level == RANDOM_LABEL else next(colours) for level in levels}
     if len(objectives) == 1:
         # One objective has no pairs: show every run's final return by group instead.
         plt, _, _ = _plotting()
         figure, axis = plt.subplots()
-        sns.stripplot(data=renamed, x=hue, y=objectives[0], hue=hue, order=levels, s=8, ax=axis)
+        sns.stripplot(
+            data=renamed,
+            x=hue,
+            y=objectives[0],
+            hue=hue,
+            order=levels,
+            palette=palette,
+            s=8,
+            ax=axis,
+        )
         axis.set_ylabel(f"{objectives[0]} (final mean return)")
         figure.suptitle("Final mean returns, one point per run")
         return _save(figure, "objective_pairs", Path(path))
@@ -255,19 +303,23 @@ def plot_objective_pairs(
         vars=list(objectives),
         hue=hue,
         hue_order=levels,
+        palette=palette,
         markers=markers,
+        plot_kws={"s": 45},
         corner=False,
         diag_kind="hist" if len(renamed) < 3 else "auto",  # a density needs a few points
     )
     grid.figure.suptitle("Final mean returns, all objectives", y=1.0)
-    return _save(grid.figure, "objective_pairs", Path(path), _legend_width(renamed[hue]))
+    return _save(
+        grid.figure, "objective_pairs", Path(path), _legend_width(renamed[hue], "objective_pairs")
+    )
 
 
 def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: str | Path) -> Path:
     """Final mean return of each objective per scalarizer and agent (bars: mean, 95% CI)."""
     _, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
-    done = summary[summary["status"] == "done"]
+    done = _agent_per_env(summary[summary["status"] == "done"])
     long = done.melt(
         id_vars=["agent", "scalarizer", "seed"],
         value_vars=[mean_column(o) for o in objectives],
@@ -275,7 +327,7 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
         value_name="final mean return",
     )
     long["objective"] = long["objective"].str.removeprefix("mean_")
-    long["scalarizer"] = long["scalarizer"].map(wrap_label)
+    long = _readable(long)
     grid = sns.catplot(
         data=long,
         x="scalarizer",
@@ -301,7 +353,9 @@ def plot_final_returns(summary: pd.DataFrame, objectives: Sequence[str], path: s
             0.01, 0.01, f"dashed: {RANDOM_LABEL}", fontsize=9, color="grey", ha="left", va="bottom"
         )
     grid.figure.suptitle("Final returns per scalarizer (mean over seeds, 95% CI)", y=1.0)
-    return _save(grid.figure, "final_returns", Path(path), _legend_width(long["agent"]))
+    return _save(
+        grid.figure, "final_returns", Path(path), _legend_width(long["agent"], "final_returns")
+    )
 
 
 def learning_curve_frame(
@@ -337,6 +391,7 @@ def learning_curve_frame(
             run["scalarizer"],
             run["seed"],
         )
+        long[env_column(summary)] = run[env_column(summary)]
         parts.append(long.drop(columns="column"))
     if not parts:
         return pd.DataFrame(columns=["step", "value", "metric", "agent", "scalarizer", "seed"])
@@ -416,6 +471,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         "",
         markdown_table(analysis.indicators) if len(analysis.indicators) else "No finished runs.",
         "",
+        *_reference_warning(analysis),
         "## Pareto front",
         "",
         markdown_table(analysis.front) if len(analysis.front) else "No finished runs.",
@@ -431,7 +487,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
     columns = [
         "run_id",
         "status",
-        "env_id",
+        env_column(summary),
         "agent",
         "scalarizer",
         "seed",
@@ -445,6 +501,19 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
     if len(failed):
         lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
     return "\n".join(lines)
+
+
+def _reference_warning(analysis: Analysis) -> list[str]:
+    # A reference point that no run beats makes every hypervolume 0 and says nothing.
+    table = analysis.indicators
+    if not len(table) or (table["hypervolume"] > 0).any():
+        return []
+    return [
+        f"Every hypervolume is 0: no run is better than the reference point "
+        f"{list(analysis.reference)} in every Pareto objective. Choose a worse reference point "
+        "(pareto.reference in the study file).",
+        "",
+    ]
 
 
 def register(subparsers: Any) -> None:

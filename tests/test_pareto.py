@@ -110,6 +110,23 @@ def test_front_and_indicators_per_agent_and_overall():
     assert rows["runs"].to_dict() == {"overall": 4, "dqn": 2, "pdqn": 2}
 
 
+def test_envs_that_share_an_id_are_analysed_apart_by_their_labels():
+    calm, windy = _summary(), _summary()
+    calm["env"], windy["env"] = "lander", "lander{enable_wind=True}"
+    windy[mean_column("x")] *= 10  # the windy runs would dominate every calm one if pooled
+    both = pd.concat([calm, windy], ignore_index=True)
+    front = pareto_front(both, ("x", "y"))
+    overall = front[front["scope"] == "overall"]
+    assert sorted(map(tuple, overall[["env", "run_id"]].to_numpy())) == [
+        ("lander", "a1"),
+        ("lander", "b1"),
+        ("lander{enable_wind=True}", "a1"),
+        ("lander{enable_wind=True}", "b1"),
+    ]
+    table = indicators(both, ("x", "y"), (0.0, 0.0), np.array([[1.0, 0.0], [0.0, 1.0]]))
+    assert list(table["env"]) == ["lander"] * 3 + ["lander{enable_wind=True}"] * 3
+
+
 def test_steps_to_threshold_uses_a_full_100_episode_window():
     returns = [0.0] * 100 + [300.0] * 70
     episodes = pd.DataFrame({"step": [10 * (i + 1) for i in range(170)], "return_reward": returns})
@@ -205,6 +222,8 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
     analysis = analyse(layout.root)
     summary = pd.read_parquet(layout.summary)
     assert list(summary["status"]) == ["done", "done", "done", "failed", "reference"]
+    assert list(summary["env"]) == ["morl/MOLunarLander-v0"] * 5
+    assert list(summary["preset"]) == ["dqn", "dqn", "pdqn", "pdqn", "random"]
     assert summary.loc[3, "error"] == "NonFiniteLossError: step 7"
     for column in ("env_id", "agent", "scalarizer", "scalarizer_config", "seed", "steps"):
         assert summary[column].notna().all(), column

@@ -137,3 +137,19 @@ def test_one_objective_still_gets_a_figure_of_every_kind(tmp_path, summary):
         plots.plot_objective_pairs(one, ["landing"], tmp_path / "pairs.png"), "objective_pairs"
     )
     _assert_png(plots.plot_final_returns(one, ["landing"], tmp_path / "final.png"), "final_returns")
+
+
+def test_report_warns_when_no_run_beats_the_reference_point(tmp_path, summary):
+    from morl.pareto import Analysis, indicators
+
+    full = summary.assign(utility_mean=np.nan, solved_step=np.nan, wall_seconds=np.nan)
+
+    def report(reference):
+        table = indicators(full, OBJECTIVES, reference, np.eye(2))
+        front = pareto_front(full, OBJECTIVES)
+        analysis = Analysis(tmp_path, full, front, table, OBJECTIVES, reference, OBJECTIVES)
+        return plots._report(analysis, [])
+
+    warning = "Every hypervolume is 0: no run is better than the reference point [500.0, 5.0]"
+    assert warning in report((500.0, 5.0))
+    assert "Every hypervolume is 0" not in report((-500.0, -5.0))

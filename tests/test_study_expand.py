@@ -204,3 +204,36 @@ def test_the_shipped_study_files_are_valid_and_weights_is_the_thesis_grid():
 
 def _json_key(config: dict) -> str:
     return json.dumps(config, sort_keys=True)
+
+
+def test_entries_that_share_an_env_id_or_a_preset_get_labels_that_tell_them_apart(tmp_path):
+    text = """\
+name: labels
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+  - id: morl/MOLunarLander-v0
+    kwargs: {enable_wind: true}
+  - id: morl/MOLunarLander-v0
+    kwargs: {gravity: -5.0}
+    label: moon
+agents:
+  - preset: dqn
+  - preset: dqn
+    overrides: {learning_rate: 0.001}
+  - preset: pdqn
+scalarizers:
+  - name: gymnasium
+seeds: [0]
+steps: 1000
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+    runs = expand(_load(tmp_path, text))
+    assert [(run.env_label, run.agent) for run in runs] == [
+        (env, agent)
+        for env in ("morl/MOLunarLander-v0", "morl/MOLunarLander-v0{enable_wind=True}", "moon")
+        for agent in ("dqn", "dqn{learning_rate=0.001}", "pdqn")
+    ]
+    assert {run.config["agent"] for run in runs} == {"dqn", "pdqn"}
+    assert len({run.run_id for run in runs}) == 9

@@ -72,7 +72,7 @@ def test_unknown_key_suggests_the_closest(tmp_path, capsys):
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 2 errors in the study file
-        study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: overrides, preset)
+        study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: label, overrides, preset)
         study.yaml:16: seed: unknown key 'seed'; did you mean 'seeds'? (allowed: agents, device, envs, evaluation, name, num_envs, output, pareto, scalarizers, seeds, steps)
         """)
 
@@ -212,4 +212,12 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     assert _check(tmp_path, capsys, text.replace("gravty", "gravity")) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
         study.yaml:11: scalarizers[0].params: order: 'leg_frist' is not an objective (did you mean 'leg_first'?); allowed: landing, leg_first, shaping, fuel
+        """)
+
+
+def test_a_pareto_objective_listed_twice(tmp_path, capsys):
+    text = VALID.replace("objectives: [landing, leg_first]", "objectives: [landing, landing]")
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:20: pareto.objectives[1]: 'landing' is listed twice; each Pareto objective may appear once
         """)

@@ -11,6 +11,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
+from morl.study.schema import Study
 from morl.study.validate import LoadedStudy
 
 
@@ -20,9 +21,10 @@ class RunSpec:
 
     run_id: str
     config: dict[str, Any]
-    agent: str
+    agent: str  # the agent's label: its preset, unless the study names or tells apart entries
     scalarizer_label: str
     seed: int
+    env_label: str  # the env's label: its id, unless the study names or tells apart entries
 
     @property
     def env_id(self) -> str:
@@ -41,24 +43,45 @@ def format_weights(weights: list[float] | tuple[float, ...]) -> str:
     return "[" + ",".join(f"{float(w):g}" for w in weights) + "]"
 
 
-def _distinct_labels(
-    scalarizers: list[tuple[str, dict[str, Any]]],
-) -> list[tuple[str, dict[str, Any]]]:
-    # Tables and plots group runs by label, so two different scalarizers must not share one
-    # (two lexicographic orders, say): such labels get the parameters that tell them apart.
-    configs: dict[str, set[str]] = {}
-    for label, config in scalarizers:
-        configs.setdefault(label, set()).add(json.dumps(config, sort_keys=True))
-    distinct = []
-    for label, config in scalarizers:
-        if len(configs[label]) > 1:
-            shown = {
-                k: v for k, v in config["params"].items() if k not in ("objectives", "weights")
-            }
+def _distinct_labels(items: list[tuple[str, dict[str, Any], dict[str, Any]]]) -> list[str]:
+    """Labels for ``(label, identity, shown)`` items, in order, that differ where items differ.
+
+    Tables and plots group runs by label, so two different entries (two lexicographic orders,
+    or one agent preset with two learning rates) must not share one: such a label gets the
+    ``shown`` parameters that tell the entries apart, as ``label{key=value;...}``.
+    """
+    identities: dict[str, set[str]] = {}
+    for label, identity, _ in items:
+        identities.setdefault(label, set()).add(json.dumps(identity, sort_keys=True))
+    labels = []
+    for label, _, shown in items:
+        if len(identities[label]) > 1 and shown:  # the entry with nothing to show keeps it
             parts = ";".join(f"{key}={_compact(value)}" for key, value in sorted(shown.items()))
             label = f"{label}{{{parts}}}"
-        distinct.append((label, config))
-    return distinct
+        labels.append(label)
+    return labels
+
+
+def env_labels(study: Study) -> list[str]:
+    """The label of each env of ``study``: its ``label``, else its id (with kwargs if needed)."""
+    return _distinct_labels(
+        [(env.label or env.id, {"id": env.id, **env.kwargs}, env.kwargs) for env in study.envs]
+    )
+
+
+def agent_labels(study: Study) -> list[str]:
+    """The label of each agent of ``study``: its ``label``, else its preset (with overrides if
+    two entries share the preset)."""
+    return _distinct_labels(
+        [
+            (
+                agent.label or agent.preset,
+                {"preset": agent.preset, **agent.overrides},
+                agent.overrides,
+            )
+            for agent in study.agents
+        ]
+    )
 
 
 def _compact(value: Any) -> str:
@@ -70,6 +93,10 @@ def _compact(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:g}"
     return str(value)
+
+
+# Scalarizer labels show the weights already, and objective names add nothing.
+_IN_LABEL = ("objectives", "weights")
 
 
 def expand(loaded: LoadedStudy) -> list[RunSpec]:
@@ -94,11 +121,16 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
                         {"name": spec.name, "params": params},
                     )
                 )
-    scalarizers = _distinct_labels(scalarizers)
+    scalarizer_labels = _distinct_labels(
+        [
+            (label, config, {k: v for k, v in config["params"].items() if k not in _IN_LABEL})
+            for label, config in scalarizers
+        ]
+    )
     runs: dict[str, RunSpec] = {}
-    for env in study.envs:
-        for agent in study.agents:
-            for label, scalarizer in scalarizers:
+    for env, env_label in zip(study.envs, env_labels(study), strict=True):
+        for agent, agent_label in zip(study.agents, agent_labels(study), strict=True):
+            for label, (_, scalarizer) in zip(scalarizer_labels, scalarizers, strict=True):
                 for seed in study.seeds:
                     config = {
                         "env_id": env.id,
@@ -113,7 +145,7 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
                         "num_envs": study.num_envs,
                         "device": study.device,
                     }
-                    spec = RunSpec(run_id(config), config, agent.preset, label, seed)
+                    spec = RunSpec(run_id(config), config, agent_label, label, seed, env_label)
                     # Overlapping sweeps can name one config twice; it runs once.
                     runs.setdefault(spec.run_id, spec)
     return list(runs.values())

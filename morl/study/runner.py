@@ -201,7 +201,7 @@ def format_run_table(runs: Sequence[RunSpec], layout: ResultsLayout) -> str:
             (
                 str(number),
                 run.run_id,
-                run.env_id,
+                run.env_label,
                 run.agent,
                 run.scalarizer_label,
                 str(run.seed),

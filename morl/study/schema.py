@@ -14,7 +14,9 @@ A study file is YAML::
     evaluation: {every: 5000, episodes: 10}
     pareto: {objectives: [landing, leg_first], reference: [-150, -2]}
 
-The grid is envs x agents x scalarizers (each sweep point counts as one) x seeds.
+The grid is envs x agents x scalarizers (each sweep point counts as one) x seeds. Tables and
+plots name envs by id, agents by preset and scalarizers by name (with their weights); a ``label``
+on an entry replaces that, and entries that would share a name get their parameters added.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class EnvSpec(_Strict):
 
     id: str = Field(description="a registered gymnasium env id, e.g. morl/MOLunarLander-v0")
     kwargs: dict[str, Any] = Field(default_factory=dict, description="keyword arguments of make")
+    label: str | None = Field(default=None, description="the name shown in tables and plots")
 
 
 class AgentSpec(_Strict):
@@ -54,6 +57,7 @@ class AgentSpec(_Strict):
 
     preset: str = Field(description="an agent preset name, e.g. dqn")
     overrides: dict[str, Any] = Field(default_factory=dict, description="hyperparameters by name")
+    label: str | None = Field(default=None, description="the name shown in tables and plots")
 
 
 class SimplexSweep(_Strict):

@@ -396,6 +396,14 @@ def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -
     else:
         objectives = tuple(pareto.objectives)
         for position, name in enumerate(objectives):
+            if name in objectives[:position]:
+                issues.append(
+                    StudyIssue(
+                        ("pareto", "objectives", position),
+                        f"{name!r} is listed twice; each Pareto objective may appear once",
+                    )
+                )
+                continue
             for env in envs:
                 if name not in env.objectives:
                     issues.append(
