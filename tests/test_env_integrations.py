@@ -5,15 +5,14 @@ from __future__ import annotations
 import warnings
 
 import gymnasium as gym
+import mo_gymnasium as mo_gym
 import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from mo_gymnasium.wrappers import LinearReward, MORecordEpisodeStatistics
+from mo_gymnasium.wrappers.vector import MOSyncVectorEnv
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID
-
-mo_gym = pytest.importorskip("mo_gymnasium")
-from mo_gymnasium.wrappers import LinearReward, MORecordEpisodeStatistics  # noqa: E402
-from mo_gymnasium.wrappers.vector import MOSyncVectorEnv  # noqa: E402
 
 GYMNASIUM_WEIGHTS = np.array([1.0, 0.0, 1.0, 1.0], dtype=np.float32)
 

@@ -105,7 +105,8 @@ def test_rollout_command_prints_objectives_and_writes_animation(tmp_path, capsys
 
 
 def test_human_mode_opens_a_window_and_closes_it(monkeypatch):
-    pygame = pytest.importorskip("pygame")
+    import pygame  # installed with the dev extras (through mo-gymnasium)
+
     # SDL's dummy video driver stands in for a display on headless machines.
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     env = MOLunarLander(render_mode="human")

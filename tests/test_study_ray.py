@@ -4,11 +4,7 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from morl.study.runner import run_study
-
-pytest.importorskip("ray")
 
 STUDY = """\
 name: backends
