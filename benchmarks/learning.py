@@ -61,6 +61,21 @@ ZOO_MOUNTAINCAR = {
     "epsilon_decay_steps": 24_000,
     "epsilon_end": 0.07,
 }
+# rl-baselines3-zoo's tuned DQN for LunarLander (256-256 net, one gradient step per env step,
+# linear exploration over 12% of 100k steps to 0.1, target every 250 steps).
+ZOO_LANDER = {
+    "hidden_sizes": [256, 256],
+    "learning_rate": 6.3e-4,
+    "batch_size": 128,
+    "buffer_size": 50_000,
+    "learning_starts": 0,
+    "target_update_every": 250,
+    "train_every": 4,
+    "gradient_steps": 4,
+    "epsilon_schedule": "linear",
+    "epsilon_decay_steps": 12_000,
+    "epsilon_end": 0.1,
+}
 
 CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
@@ -87,6 +102,26 @@ CASES = {
         "gymnasium",
         150_000,
         {},
+        10_000,
+        10,
+        200.0,
+    ),
+    "lander_dqn_zoo": (
+        "morl/MOLunarLander-v0",
+        "dqn",
+        "gymnasium",
+        150_000,
+        ZOO_LANDER,
+        10_000,
+        10,
+        200.0,
+    ),
+    "lander_pdqn_zoo": (
+        "morl/MOLunarLander-v0",
+        "pdqn",
+        "gymnasium",
+        150_000,
+        ZOO_LANDER,
         10_000,
         10,
         200.0,
@@ -164,7 +199,6 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
     from morl import scalarizers
     from morl.agents import make_config
     from morl.evaluate import evaluate_policy
-    from morl.train import EVAL_SEED_OFFSET
 
     torch.set_num_threads(1)
     env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name]
@@ -212,7 +246,7 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
                 {},
                 lambda obs, model=model: int(model.predict(obs, deterministic=True)[0]),
                 eval_episodes,
-                seed + EVAL_SEED_OFFSET,
+                seed,
             )
             utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
             curve[done] = float(utilities.mean())

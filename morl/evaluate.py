@@ -18,22 +18,27 @@ def evaluate_policy(
     episodes: int,
     seed: int,
 ) -> np.ndarray:
-    """Vector returns [episodes, d] of ``policy`` on a fresh env; episode k is reset with seed+k.
+    """Vector returns [episodes, d] of ``policy`` on a fresh env.
 
-    ``policy`` maps one observation to an action; None plays uniform random actions (drawn
-    from the action space seeded with ``seed``), the usual reference point.
+    Episode k is reset with the k-th evaluation seed derived from ``seed``
+    (``morl.seeding.derive_seeds``), so runs with different seeds never share episodes and
+    no evaluation episode repeats a training one. ``policy`` maps one observation to an
+    action; None plays uniform random actions (drawn from the action space, seeded from
+    ``seed`` too), the usual reference point.
     """
     from morl.envs.adapters import make_env
+    from morl.seeding import EVALUATION, derive_seeds
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    *episode_seeds, action_seed = derive_seeds(seed, EVALUATION, episodes + 1)
     env = make_env(env_id, **(env_kwargs or {}))
     try:
         if policy is None:
-            env.action_space.seed(seed)
+            env.action_space.seed(action_seed)
         returns = np.zeros((episodes, env.reward_dim), dtype=np.float64)
-        for k in range(episodes):
-            obs, _ = env.reset(seed=seed + k)
+        for k, episode_seed in enumerate(episode_seeds):
+            obs, _ = env.reset(seed=episode_seed)
             done = False
             while not done:
                 action = env.action_space.sample() if policy is None else policy(obs)
@@ -63,7 +68,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     eval_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
     eval_parser.add_argument("--episodes", type=int, default=10)
-    eval_parser.add_argument("--seed", type=int, default=None, help="default: the run's eval seed")
+    eval_parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="default: the run's seed (its own evaluation episodes)",
+    )
     eval_parser.add_argument("--device", default="cpu")
     eval_parser.set_defaults(func=_eval_command)
 
@@ -81,11 +91,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _eval_command(args: argparse.Namespace) -> int:
-    from morl.train import EVAL_SEED_OFFSET, _utility
+    from morl.train import _utility
 
     try:
         learner, config, objectives = _load(args.checkpoint, args.device)
-        seed = config.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
+        seed = config.seed if args.seed is None else args.seed
         returns = evaluate_policy(
             config.env_id, config.env_kwargs, learner.policy(), args.episodes, seed
         )

@@ -9,7 +9,9 @@ import io
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -19,9 +21,6 @@ from typing import Any
 import numpy as np
 
 from morl.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-
-# Evaluation episodes use seeds far from the training env's, so the two never share episodes.
-EVAL_SEED_OFFSET = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -83,10 +82,13 @@ class RunResult:
     final_evaluation: dict
     checkpoint: bytes
     wall_seconds: float
+    # Every agent hyperparameter as the run used it (preset defaults with the overrides applied).
+    agent_hyperparameters: dict = field(default_factory=dict)
 
     def save(self, directory: str | os.PathLike[str]) -> None:
         """Write config.json (``TrainConfig.to_dict``), episodes.csv, evaluations.csv,
-        final_evaluation.json, checkpoint.pt and run.json (objectives, wall seconds)."""
+        final_evaluation.json, checkpoint.pt and run.json (objectives, wall seconds and the
+        resolved agent hyperparameters)."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_json(out / "config.json", self.config.to_dict())
@@ -100,7 +102,11 @@ class RunResult:
         atomic_write_bytes(out / "checkpoint.pt", self.checkpoint)
         atomic_write_json(
             out / "run.json",
-            {"objectives": list(self.objectives), "wall_seconds": self.wall_seconds},
+            {
+                "objectives": list(self.objectives),
+                "wall_seconds": self.wall_seconds,
+                "agent_hyperparameters": self.agent_hyperparameters,
+            },
         )
 
     @classmethod
@@ -116,6 +122,7 @@ class RunResult:
             final_evaluation=json.loads((folder / "final_evaluation.json").read_text()),
             checkpoint=(folder / "checkpoint.pt").read_bytes(),
             wall_seconds=float(run["wall_seconds"]),
+            agent_hyperparameters=dict(run.get("agent_hyperparameters", {})),
         )
 
 
@@ -172,18 +179,21 @@ class _Envs:
 
     def __init__(self, env_id: str, env_kwargs: dict, num_envs: int, seed: int) -> None:
         from morl.envs.adapters import make_env, make_vector_env
+        from morl.seeding import TRAINING, derive_seeds
 
         self.n = num_envs
+        # One seed per env, unrelated to other runs' and to the evaluation episodes' seeds.
+        env_seeds = derive_seeds(seed, TRAINING, num_envs)
         if num_envs == 1:
             self.env = make_env(env_id, **env_kwargs)
             self.vector = None
             probe = self.env
-            first_obs, _ = self.env.reset(seed=seed)
+            first_obs, _ = self.env.reset(seed=env_seeds[0])
         else:
             self.vector = make_vector_env(env_id, num_envs, **env_kwargs)
             self.env = None
             probe = self.vector.envs[0]
-            first_obs, _ = self.vector.reset(seed=seed)
+            first_obs, _ = self.vector.reset(seed=env_seeds)
         self.action_space = probe.action_space
         self.observation_space = probe.observation_space
         self.reward_dim = probe.reward_dim
@@ -233,6 +243,39 @@ class _Envs:
             self.env.close()
         if self.vector is not None:
             self.vector.close()
+
+
+class _InterruptAtStepBoundary:
+    """Turns the first Ctrl-C into a flag that the loop checks between steps.
+
+    The checkpoint written on Ctrl-C is then of a consistent learner (never half way through
+    a step). A second Ctrl-C interrupts at once. Where SIGINT is ignored (study workers) or
+    cannot be caught (not the main thread), nothing changes.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+        self._installed = False
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _InterruptAtStepBoundary:
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.getsignal(signal.SIGINT)
+            if previous is not signal.SIG_IGN:
+                self._previous = previous
+                signal.signal(signal.SIGINT, self._handle)
+                self._installed = True
+        return self
+
+    def __exit__(self, *exc_info: Any) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+            self._installed = False
 
 
 def train(
@@ -289,13 +332,12 @@ def train(
     returns = np.zeros((config.num_envs, envs.reward_dim), dtype=np.float64)
     lengths = np.zeros(config.num_envs, dtype=np.int64)
     recent_utility: deque[float] = deque(maxlen=20)
-    eval_seed = config.seed + EVAL_SEED_OFFSET
     last_eval: tuple[int, np.ndarray] | None = None
 
     def run_evaluation() -> np.ndarray:
         nonlocal last_eval
         vector_returns = evaluate_policy(
-            config.env_id, config.env_kwargs, learner.policy(), config.eval_episodes, eval_seed
+            config.env_id, config.env_kwargs, learner.policy(), config.eval_episodes, config.seed
         )
         for k, row in enumerate(vector_returns):
             record = {"step": learner.steps, "episode": k, "utility": _utility(scalarizer, row)}
@@ -314,63 +356,67 @@ def train(
     shown = 0
     bar_time = time.perf_counter()
     try:
-        while learner.steps < config.steps:
-            before = learner.steps
-            actions = learner.act(envs.obs)
-            envs.step(actions)
-            learner.observe(
-                envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
-            )
-            returns += envs.rewards
-            lengths += 1
-            done = envs.terminated | envs.truncated
-            if done.any():
-                for i in np.flatnonzero(done):
-                    utility = _utility(scalarizer, returns[i])
-                    record = {
-                        "step": learner.steps,
-                        "episode": len(episodes),
-                        "length": int(lengths[i]),
-                        "utility": utility,
-                    }
-                    record.update(
-                        {
-                            f"return_{n}": float(v)
-                            for n, v in zip(objectives, returns[i], strict=True)
-                        }
-                    )
-                    episodes.append(record)
-                    recent_utility.append(utility)
-                    returns[i] = 0.0
-                    lengths[i] = 0
-            envs.advance()
-            after = learner.steps
-            if config.eval_every and after // config.eval_every != before // config.eval_every:
-                run_evaluation()
-            if out_path is not None and after // checkpoint_every != before // checkpoint_every:
-                write_checkpoint()
-            if progress and after - shown >= 1000:
-                now = time.perf_counter()
-                bar.update(after - shown)
-                bar.set_postfix(
-                    episodes=len(episodes),
-                    ret=f"{np.mean(recent_utility):.1f}" if recent_utility else "-",
-                    eps=f"{learner.epsilon:.3f}",
-                    sps=f"{(after - shown) / max(now - bar_time, 1e-9):.0f}",
-                    refresh=False,
+        with _InterruptAtStepBoundary() as interrupt:
+            while learner.steps < config.steps:
+                if interrupt.requested:
+                    # Between two steps: the learner, replay and logs agree with each other.
+                    write_checkpoint()
+                    if out_path is not None:  # the logs so far, beside the checkpoint
+                        atomic_write_text(
+                            out_path / "episodes.csv",
+                            _csv_text(episodes, _columns(objectives, False)),
+                        )
+                        atomic_write_text(
+                            out_path / "evaluations.csv",
+                            _csv_text(evaluations, _columns(objectives, True)),
+                        )
+                    raise KeyboardInterrupt
+                before = learner.steps
+                actions = learner.act(envs.obs)
+                envs.step(actions)
+                learner.observe(
+                    envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
                 )
-                shown, bar_time = after, now
-        bar.update(learner.steps - shown)
-    except KeyboardInterrupt:
-        write_checkpoint()
-        if out_path is not None:  # the logs so far, beside the checkpoint
-            atomic_write_text(
-                out_path / "episodes.csv", _csv_text(episodes, _columns(objectives, False))
-            )
-            atomic_write_text(
-                out_path / "evaluations.csv", _csv_text(evaluations, _columns(objectives, True))
-            )
-        raise
+                returns += envs.rewards
+                lengths += 1
+                done = envs.terminated | envs.truncated
+                if done.any():
+                    for i in np.flatnonzero(done):
+                        utility = _utility(scalarizer, returns[i])
+                        record = {
+                            "step": learner.steps,
+                            "episode": len(episodes),
+                            "length": int(lengths[i]),
+                            "utility": utility,
+                        }
+                        record.update(
+                            {
+                                f"return_{n}": float(v)
+                                for n, v in zip(objectives, returns[i], strict=True)
+                            }
+                        )
+                        episodes.append(record)
+                        recent_utility.append(utility)
+                        returns[i] = 0.0
+                        lengths[i] = 0
+                envs.advance()
+                after = learner.steps
+                if config.eval_every and after // config.eval_every != before // config.eval_every:
+                    run_evaluation()
+                if out_path is not None and after // checkpoint_every != before // checkpoint_every:
+                    write_checkpoint()
+                if progress and after - shown >= 1000:
+                    now = time.perf_counter()
+                    bar.update(after - shown)
+                    bar.set_postfix(
+                        episodes=len(episodes),
+                        ret=f"{np.mean(recent_utility):.1f}" if recent_utility else "-",
+                        eps=f"{learner.epsilon:.3f}",
+                        sps=f"{(after - shown) / max(now - bar_time, 1e-9):.0f}",
+                        refresh=False,
+                    )
+                    shown, bar_time = after, now
+            bar.update(learner.steps - shown)
     finally:
         bar.close()
         envs.close()
@@ -397,6 +443,7 @@ def train(
         final_evaluation=final_evaluation,
         checkpoint=checkpoint_bytes(learner, metadata),
         wall_seconds=time.perf_counter() - start_time,
+        agent_hyperparameters=agent_config.to_dict(),
     )
     if out_path is not None:
         result.save(out_path)

@@ -209,6 +209,67 @@ def test_config_errors_name_what_is_allowed():
     assert config.prioritized and config.n_step == 3 and config.max_grad_norm == 10.0
     assert set(AgentConfig.describe()) == set(AgentConfig.names())
     assert make_config("basic_dqn").use_target_network is False
+    with pytest.raises(ValueError, match=r"cannot parse learning_rate='fast': expected a number"):
+        make_config("dqn", {"learning_rate": "fast"})
+    with pytest.raises(ValueError, match=r"cannot parse hidden_sizes='64x64': expected a list"):
+        make_config("dqn", {"hidden_sizes": "64x64"})
+
+
+@pytest.mark.parametrize(
+    "overrides,complaint",
+    [
+        ({"double_q": True}, "double_q=True needs a target network"),
+        ({"tau": 0.005}, "tau=0.005 sets the target-network update"),
+    ],
+)
+def test_options_that_would_do_nothing_are_rejected(overrides, complaint):
+    with pytest.raises(ValueError, match=complaint):
+        make_config("basic_dqn", overrides)
+    make_config("dqn", overrides)  # with a target network they mean something
+
+
+def test_utility_priorities_need_a_scalarizer_with_a_utility():
+    lexicographic = scalarizers.get("lexicographic", order=[0, 1, 2])
+    with pytest.raises(ValueError, match="priority_metric='utility' needs a scalarizer with a"):
+        learner(lexicographic, prioritized=True, priority_metric="utility")
+    agent = learner(lexicographic, prioritized=True, priority_metric="norm")
+    feed(agent, 40)
+    assert agent.updates > 0
+
+
+def test_checkpoint_keeps_partial_n_step_windows():
+    """Continuing from a checkpoint stores exactly the transitions the original run stores."""
+    agent = learner(n_step=3, learning_starts=10_000)  # no learning: replay contents only
+    feed(agent, 48, seed=1)
+    windows = [len(window) for window in agent.nstep.windows]
+    assert windows[0] > 0  # the checkpoint is taken mid-window
+    clone, _ = load_learner({"agent": agent.state_dict(include_replay=True), "metadata": {}})
+    for copy in (agent, clone):
+        feed(copy, 30, seed=2)
+    assert len(clone.replay) == len(agent.replay) == 78 - len(agent.nstep.windows[0])
+    state, restored = agent.replay.state_dict(), clone.replay.state_dict()
+    for key, value in state.items():
+        np.testing.assert_array_equal(np.asarray(restored[key]), np.asarray(value), err_msg=key)
+
+
+def test_end_episodes_flushes_windows_as_truncations():
+    agent = learner(n_step=3, learning_starts=10_000)
+    rng = np.random.default_rng(0)
+    for _ in range(2):  # two steps of one episode that has not ended
+        agent.observe(
+            rng.standard_normal((1, OBS)).astype(np.float32),
+            np.array([1]),
+            np.ones((1, D), np.float32),
+            rng.standard_normal((1, OBS)).astype(np.float32),
+            np.array([False]),
+            np.array([False]),
+        )
+    assert len(agent.replay) == 0
+    agent.end_episodes()
+    assert len(agent.replay) == 2
+    discounts = np.asarray(agent.replay.state_dict()["discounts"])[:2]
+    gamma = agent.config.gamma
+    np.testing.assert_allclose(discounts, [gamma**2, gamma], rtol=1e-6)  # bootstrapped
 
 
 @pytest.mark.parametrize(

@@ -59,11 +59,13 @@ class AgentConfig:
         default=True,
     )
     target_update_every: int = _doc(
-        "Environment transitions between target-network updates.", default=100
+        "Environment transitions between target-network updates (hard or soft).", default=100
     )
     tau: float = _doc(
-        "Target update rate: 1.0 copies the online weights (hard update); below 1 blends them in "
-        "(soft/Polyak update, target <- tau*online + (1-tau)*target).",
+        "Target update rate, applied every target_update_every transitions: 1.0 copies the "
+        "online weights (hard update); below 1 blends them in (soft/Polyak update, target <- "
+        "tau*online + (1-tau)*target). A soft update every step is target_update_every=1 with "
+        "a small tau such as 0.005.",
         default=1.0,
     )
     double_q: bool = _doc(
@@ -162,6 +164,18 @@ class AgentConfig:
         need(self.priority_metric in PRIORITY_METRICS, "priority_metric", str(PRIORITY_METRICS))
         need(self.backend in BACKENDS, "backend", str(BACKENDS))
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
+        # Options that would silently do nothing are mistakes worth reporting.
+        if not self.use_target_network:
+            if self.double_q:
+                problems.append(
+                    "double_q=True needs a target network, but use_target_network=False "
+                    "(allowed: set use_target_network=true, or double_q=false)"
+                )
+            if self.tau != 1.0:
+                problems.append(
+                    f"tau={self.tau!r} sets the target-network update, but "
+                    "use_target_network=False (allowed: tau=1.0, or use_target_network=true)"
+                )
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
 
@@ -198,6 +212,18 @@ class AgentConfig:
         return cls().with_overrides(data)
 
 
+# What each annotation accepts, in words and with an example (for error messages).
+_EXPECTED = {
+    "float": "a number, e.g. 0.001 or 1e-3",
+    "float | None": "a number, e.g. 10.0, or none",
+    "int": "an integer, e.g. 64",
+    "int | None": "an integer, e.g. 50000, or none",
+    "bool": "true or false",
+    "bool | None": "true, false or none",
+    "tuple[int, ...]": "a list of ints, e.g. [64,64,32]",
+}
+
+
 def _coerce(name: str, raw: Any, kind: str) -> Any:
     """Parse and type-check one override; ``kind`` is the field's annotation, e.g. ``int | None``."""
     value = raw
@@ -213,7 +239,9 @@ def _coerce(name: str, raw: Any, kind: str) -> Any:
             try:
                 value = json.loads(text)
             except json.JSONDecodeError as error:
-                raise ValueError(f"cannot parse value {raw!r} for hyperparameter {name}") from error
+                raise ValueError(
+                    f"cannot parse {name}={raw!r}: expected {_EXPECTED.get(kind, kind)}"
+                ) from error
     if value is None:
         if "None" not in kind:
             raise ValueError(f"{name}=None is not allowed (expected {kind})")

@@ -100,8 +100,23 @@ class OffPolicyLearner:
                 f"scalar mode (vector_mode=false) needs a linear scalarizer; "
                 f"{getattr(scalarizer, 'name', scalarizer)!r} is not linear: use vector_mode=true"
             )
+        name = getattr(scalarizer, "name", scalarizer)
         if self.vector_mode and config.priority_metric == "scalarized" and not is_linear:
-            raise ValueError("priority_metric='scalarized' needs a linear scalarizer")
+            raise ValueError(
+                f"priority_metric='scalarized' needs a linear scalarizer; {name!r} is not linear: "
+                "use priority_metric='norm' or 'auto'"
+            )
+        if (
+            config.prioritized
+            and self.vector_mode
+            and config.priority_metric == "utility"
+            and not getattr(scalarizer, "has_utility", True)
+        ):
+            raise ValueError(
+                f"priority_metric='utility' needs a scalarizer with a utility; {name!r} has none "
+                "(an ordering such as lexicographic only ranks): use priority_metric='norm' or "
+                "'auto'"
+            )
         if len(self.obs_shape) != 1:
             raise ValueError(f"the MLP Q-network needs flat observations, got shape {obs_shape}")
 
@@ -484,6 +499,9 @@ class OffPolicyLearner:
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "backend": self.backend,
             "replay": self.replay.state_dict() if include_replay else None,
+            # Partial n-step windows belong to the replay: without them, continuing would drop
+            # the last n-1 transitions of every env.
+            "nstep": self.nstep.state_dict() if include_replay else None,
         }
         return state
 
@@ -498,3 +516,11 @@ class OffPolicyLearner:
         self.rng.bit_generator.state = state["rng"]
         if state.get("replay") is not None:
             self.replay.load_state_dict(state["replay"])
+        if state.get("nstep") is not None:
+            self.nstep.load_state_dict(state["nstep"])
+
+    def end_episodes(self) -> None:
+        """Treat every env's current episode as truncated here (e.g. before continuing a
+        checkpoint on freshly reset envs): partial n-step windows go to the replay, bootstrapped
+        from the last observation each env reached."""
+        self.nstep.flush_truncated()

@@ -27,6 +27,8 @@ class NStepAccumulator:
         self.gamma = float(gamma)
         self.sink = sink
         self.windows: list[deque] = [deque() for _ in range(num_envs)]
+        # Each env's latest next observation: the bootstrap state if its episode is cut here.
+        self.last_next_obs: list[np.ndarray | None] = [None] * num_envs
         self.powers = self.gamma ** np.arange(self.n + 1)
 
     def push(
@@ -49,8 +51,11 @@ class NStepAccumulator:
         if terminated or truncated:
             while window:
                 self._emit(window, next_obs, terminated)
-        elif len(window) == self.n:
+            self.last_next_obs[env_index] = None
+            return
+        if len(window) == self.n:
             self._emit(window, next_obs, False)
+        self.last_next_obs[env_index] = np.array(next_obs, copy=True)
 
     def _emit(self, window: deque, last_obs: np.ndarray, terminated: bool) -> None:
         steps = len(window)
@@ -65,3 +70,31 @@ class NStepAccumulator:
         """Drop partial windows (e.g. when the environment is reset from outside)."""
         for window in self.windows:
             window.clear()
+        self.last_next_obs = [None] * len(self.windows)
+
+    def flush_truncated(self) -> None:
+        """Emit every partial window as if its episode were truncated now (bootstrapped)."""
+        for index, window in enumerate(self.windows):
+            while window:
+                self._emit(window, self.last_next_obs[index], False)
+            self.last_next_obs[index] = None
+
+    def state_dict(self) -> dict:
+        """The partial windows and last observations, as plain lists and arrays."""
+        return {
+            "n": self.n,
+            "windows": [[(o.copy(), a, r.copy()) for o, a, r in w] for w in self.windows],
+            "last_next_obs": [None if o is None else o.copy() for o in self.last_next_obs],
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what ``state_dict`` saved (for the same n and number of envs)."""
+        if state["n"] != self.n or len(state["windows"]) != len(self.windows):
+            raise ValueError(
+                f"n-step state is for n={state['n']} with {len(state['windows'])} envs; "
+                f"this accumulator has n={self.n} with {len(self.windows)} envs"
+            )
+        self.windows = [
+            deque((o.copy(), int(a), r.copy()) for o, a, r in w) for w in state["windows"]
+        ]
+        self.last_next_obs = [None if o is None else o.copy() for o in state["last_next_obs"]]
