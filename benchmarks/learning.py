@@ -77,60 +77,61 @@ ZOO_LANDER = {
     "epsilon_end": 0.1,
 }
 
+LANDER = "morl/MOLunarLander-v0"
+
+
+def _lander_case(agent: str, overrides: dict, eval_every: int, eval_episodes: int) -> tuple:
+    """The lander target case: Gymnasium's weighting, 150k steps, evaluation mean >= 200."""
+    return (LANDER, agent, "gymnasium", 150_000, overrides, eval_every, eval_episodes, 200.0)
+
+
 CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
     "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
     "cartpole_thesis": ("CartPole-v1", "dqn", None, 50_000, {}, 5_000, 10, 475.0),
     # Gymnasium's Box2D LunarLander-v3 (scalar reward), as a check of the agent apart from the port.
     "gym_lander_dqn": ("LunarLander-v3", "dqn", None, 150_000, {}, 25_000, 5, 200.0),
-    "lander_dqn": ("morl/MOLunarLander-v0", "dqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
-    "lander_pdqn": ("morl/MOLunarLander-v0", "pdqn", "gymnasium", 150_000, {}, 25_000, 5, 200.0),
+    "lander_dqn": _lander_case("dqn", {}, 25_000, 5),
+    "lander_pdqn": _lander_case("pdqn", {}, 25_000, 5),
     # The same runs evaluated more often and with more episodes (10 every 10k steps).
-    "lander_dqn_eval10k": (
-        "morl/MOLunarLander-v0",
-        "dqn",
-        "gymnasium",
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-    ),
-    "lander_pdqn_eval10k": (
-        "morl/MOLunarLander-v0",
-        "pdqn",
-        "gymnasium",
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-    ),
-    "lander_dqn_zoo": (
-        "morl/MOLunarLander-v0",
-        "dqn",
-        "gymnasium",
-        150_000,
-        ZOO_LANDER,
-        10_000,
-        10,
-        200.0,
-    ),
-    "lander_pdqn_zoo": (
-        "morl/MOLunarLander-v0",
-        "pdqn",
-        "gymnasium",
-        150_000,
-        ZOO_LANDER,
-        10_000,
-        10,
-        200.0,
-    ),
+    "lander_dqn_eval10k": _lander_case("dqn", {}, 10_000, 10),
+    "lander_pdqn_eval10k": _lander_case("pdqn", {}, 10_000, 10),
+    "lander_dqn_zoo": _lander_case("dqn", ZOO_LANDER, 10_000, 10),
+    "lander_pdqn_zoo": _lander_case("pdqn", ZOO_LANDER, 10_000, 10),
     "acrobot": ("Acrobot-v1", "dqn", None, 100_000, ZOO_ACROBOT, 10_000, 10, None),
     "acrobot_thesis": ("Acrobot-v1", "dqn", None, 100_000, {}, 10_000, 10, None),
     "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
     "mountaincar_thesis": ("MountainCar-v0", "dqn", None, 120_000, {}, 10_000, 10, None),
 }
+
+
+def _seed_record(seed: int, curve: dict[int, float], target: float | None, seconds: float) -> dict:
+    """One seed's outcome from its evaluation curve (step -> mean evaluation return)."""
+    reached = [step for step, value in curve.items() if target is not None and value >= target]
+    return {
+        "seed": seed,
+        "final": curve[max(curve)],
+        "best": max(curve.values()),
+        "first_step_at_target": reached[0] if reached else None,
+        "curve": {str(k): round(v, 1) for k, v in curve.items()},
+        "seconds": round(seconds, 1),
+    }
+
+
+def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
+    """The case's medians over its seeds."""
+    env_id, _, _, steps, _, _, _, target = CASES[name]
+    return {
+        "case": name,
+        **extra,
+        "env": env_id,
+        "steps": steps,
+        "target": target,
+        "seeds": [r["seed"] for r in per_seed],
+        "median_final": statistics.median(r["final"] for r in per_seed),
+        "median_best": statistics.median(r["best"] for r in per_seed),
+        "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
+    }
 
 
 def run_case(name: str, seeds: list[int], progress: bool) -> dict:
@@ -157,30 +158,9 @@ def run_case(name: str, seeds: list[int], progress: bool) -> dict:
         for row in result.evaluations:
             by_step.setdefault(row["step"], []).append(row["utility"])
         curve = {step: statistics.fmean(values) for step, values in sorted(by_step.items())}
-        reached = [step for step, value in curve.items() if target is not None and value >= target]
-        per_seed.append(
-            {
-                "seed": seed,
-                "final": result.final_evaluation["utility_mean"],
-                "best": max(curve.values()),
-                "first_step_at_target": reached[0] if reached else None,
-                "curve": {str(k): round(v, 1) for k, v in curve.items()},
-                "seconds": round(time.perf_counter() - start, 1),
-            }
-        )
+        per_seed.append(_seed_record(seed, curve, target, time.perf_counter() - start))
         print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
-    return {
-        "case": name,
-        "env": env_id,
-        "agent": agent,
-        "scalarizer": spec,
-        "steps": steps,
-        "target": target,
-        "seeds": seeds,
-        "median_final": statistics.median(r["final"] for r in per_seed),
-        "median_best": statistics.median(r["best"] for r in per_seed),
-        "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
-    }
+    return _summary(name, per_seed, agent=agent, scalarizer=spec)
 
 
 def run_sb3_case(name: str, seeds: list[int]) -> dict:
@@ -250,28 +230,9 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
             )
             utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
             curve[done] = float(utilities.mean())
-        reached = [k for k, v in curve.items() if target is not None and v >= target]
-        per_seed.append(
-            {
-                "seed": seed,
-                "final": curve[max(curve)],
-                "best": max(curve.values()),
-                "first_step_at_target": reached[0] if reached else None,
-                "curve": {str(k): round(v, 1) for k, v in curve.items()},
-                "seconds": round(time.perf_counter() - start, 1),
-            }
-        )
+        per_seed.append(_seed_record(seed, curve, target, time.perf_counter() - start))
         print(json.dumps({"case": name, "peer": "sb3", **per_seed[-1]}), flush=True)
-    return {
-        "case": name,
-        "peer": "sb3",
-        "env": env_id,
-        "steps": steps,
-        "seeds": seeds,
-        "median_final": statistics.median(r["final"] for r in per_seed),
-        "median_best": statistics.median(r["best"] for r in per_seed),
-        "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
-    }
+    return _summary(name, per_seed, peer="sb3")
 
 
 def main() -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 COMMAND_MODULES: tuple[str, ...] = (
     "morl.train",  # train
@@ -20,6 +20,33 @@ COMMAND_MODULES: tuple[str, ...] = (
     "morl.pareto",  # pareto
     "morl.plots",  # plot
 )
+
+
+def add_results_command(
+    subparsers: argparse._SubParsersAction,
+    name: str,
+    help_text: str,
+    description: str,
+    action: Callable[[str], int],
+) -> None:
+    """Add a subcommand that reads a study's results folder, e.g. ``morl pareto RESULTS``.
+
+    ``action(results)`` does the work; a missing folder or a broken study is reported as
+    ``morl NAME: <what is wrong>`` with exit status 2.
+    """
+    parser = subparsers.add_parser(name, help=help_text, description=description)
+    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
+
+    def run(args: argparse.Namespace) -> int:
+        from morl.study.errors import StudyValidationError
+
+        try:
+            return action(args.results)
+        except (FileNotFoundError, StudyValidationError) as error:
+            print(f"morl {name}: {error}", file=sys.stderr)
+            return 2
+
+    parser.set_defaults(func=run)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,10 +15,8 @@ agent and overall) and ``indicators.csv`` (hypervolume, expected utility, cardin
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -405,26 +403,22 @@ def indicators(
 
 def register(subparsers: Any) -> None:
     """Add the ``pareto`` subcommand."""
-    parser = subparsers.add_parser(
+    from morl.cli import add_results_command
+
+    add_results_command(
+        subparsers,
         "pareto",
-        help="summary, Pareto front and indicators of a study's results",
-        description="Write summary.parquet, pareto.csv and indicators.csv into a study's "
-        "results folder and print the front and the indicators.",
+        "summary, Pareto front and indicators of a study's results",
+        "Write summary.parquet, pareto.csv and indicators.csv into a study's results folder "
+        "and print the front and the indicators.",
+        _print_analysis,
     )
-    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
-    parser.set_defaults(func=_pareto_command)
 
 
-def _pareto_command(args: argparse.Namespace) -> int:
+def _print_analysis(results: str) -> int:
     import pandas as pd
 
-    from morl.study.errors import StudyValidationError
-
-    try:
-        analysis = analyse(args.results)
-    except (FileNotFoundError, StudyValidationError) as error:
-        print(f"morl pareto: {error}", file=sys.stderr)
-        return 2
+    analysis = analyse(results)
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(f"Pareto front ({', '.join(analysis.objectives)}; maximised):")
         print(analysis.front.to_string(index=False))

@@ -8,10 +8,8 @@ results) and writes one PNG of a fixed size (:data:`FIGURE_SIZES` inches at :dat
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -518,27 +516,23 @@ def _reference_warning(analysis: Analysis) -> list[str]:
 
 def register(subparsers: Any) -> None:
     """Add the ``plot`` subcommand."""
-    parser = subparsers.add_parser(
+    from morl.cli import add_results_command
+
+    add_results_command(
+        subparsers,
         "plot",
-        help="figures and report.md of a study's results",
-        description="Draw learning curves, the Pareto front, objective pairs and final returns "
-        "into RESULTS/figures/, and write RESULTS/report.md.",
+        "figures and report.md of a study's results",
+        "Draw learning curves, the Pareto front, objective pairs and final returns into "
+        "RESULTS/figures/, and write RESULTS/report.md.",
+        _print_plots,
     )
-    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
-    parser.set_defaults(func=_plot_command)
 
 
-def _plot_command(args: argparse.Namespace) -> int:
-    from morl.study.errors import StudyValidationError
-
-    try:
-        written = plot_results(args.results)
-    except (FileNotFoundError, StudyValidationError) as error:
-        print(f"morl plot: {error}", file=sys.stderr)
-        return 2
+def _print_plots(results: str) -> int:
+    written = plot_results(results)
     for path in written:
         print(path)
-    print(Path(args.results) / "report.md")
+    print(Path(results) / "report.md")
     return 0
 
 

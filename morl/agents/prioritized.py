@@ -59,17 +59,16 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             self.tree.update(slots, np.full(slots.shape, self.max_priority**self.alpha))
             self._num_pending = 0
 
-    def sample(self, rng: np.random.Generator, beta: float = 1.0) -> Batch:
-        """A proportional minibatch with importance weights for exponent ``beta``."""
-        if self.size == 0:
-            raise ValueError("cannot sample from an empty replay buffer")
+    def sample_indices(self, rng: np.random.Generator) -> np.ndarray:
+        """Indices drawn with probability proportional to priority**alpha."""
         self._flush()
-        indices = self.tree.sample(self.batch_size, rng)
-        batch = self._gather(indices)
-        probabilities = self.tree.get(indices) / self.tree.total
+        return self.tree.sample(self.batch_size, rng)
+
+    def _set_importance_weights(self, batch: Batch, beta: float) -> None:
+        """w_i = (N * P(i))**(-beta), normalised by the largest weight of the batch."""
+        probabilities = self.tree.get(batch.indices) / self.tree.total
         weights = (self.size * probabilities) ** (-beta)
         batch.weights[:] = weights / weights.max()
-        return batch
 
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
         """Set the priorities of sampled transitions from their absolute TD errors."""

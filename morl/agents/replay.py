@@ -92,10 +92,17 @@ class ReplayBuffer:
         return rng.integers(0, self.size, size=self.batch_size)
 
     def sample(self, rng: np.random.Generator, beta: float = 1.0) -> Batch:
-        """A uniform minibatch (``beta`` is accepted for interface parity with prioritized replay)."""
+        """A minibatch drawn by ``sample_indices``, with importance weights for exponent
+        ``beta`` (all 1 for uniform replay)."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        return self._gather(self.sample_indices(rng))
+        indices = self.sample_indices(rng)
+        batch = self._gather(indices)
+        self._set_importance_weights(batch, beta)
+        return batch
+
+    def _set_importance_weights(self, batch: Batch, beta: float) -> None:
+        """Uniform sampling needs no correction: the weights stay 1."""
 
     def _gather(self, indices: np.ndarray) -> Batch:
         batch = self.batch
