@@ -85,6 +85,10 @@ def _lander_case(agent: str, overrides: dict, eval_every: int, eval_episodes: in
     return (LANDER, agent, "gymnasium", 150_000, overrides, eval_every, eval_episodes, 200.0)
 
 
+# The same at the thesis's replay ratio (one gradient step per 4 transitions): prioritized
+# replay at one step per transition re-fits its highest-priority transitions until it diverges.
+TUNED_LANDER = {**ZOO_LANDER, "gradient_steps": 1}
+
 CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
     "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
@@ -98,6 +102,8 @@ CASES = {
     "lander_pdqn_eval10k": _lander_case("pdqn", {}, 10_000, 10),
     "lander_dqn_zoo": _lander_case("dqn", ZOO_LANDER, 10_000, 10),
     "lander_pdqn_zoo": _lander_case("pdqn", ZOO_LANDER, 10_000, 10),
+    "lander_dqn_tuned": _lander_case("dqn", TUNED_LANDER, 10_000, 10),
+    "lander_pdqn_tuned": _lander_case("pdqn", TUNED_LANDER, 10_000, 10),
     "acrobot": ("Acrobot-v1", "dqn", None, 100_000, ZOO_ACROBOT, 10_000, 10, None),
     "acrobot_thesis": ("Acrobot-v1", "dqn", None, 100_000, {}, 10_000, 10, None),
     "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
@@ -123,7 +129,6 @@ def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
     env_id, _, _, steps, _, _, _, target = CASES[name]
     return {
         "case": name,
-        **extra,
         "env": env_id,
         "steps": steps,
         "target": target,
@@ -131,14 +136,24 @@ def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
         "median_final": statistics.median(r["final"] for r in per_seed),
         "median_best": statistics.median(r["best"] for r in per_seed),
         "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
+        **extra,
     }
 
 
-def run_case(name: str, seeds: list[int], progress: bool) -> dict:
+def run_case(
+    name: str,
+    seeds: list[int],
+    progress: bool,
+    steps: int | None = None,
+    extra_overrides: dict | None = None,
+) -> dict:
+    """Train the case once per seed (optionally shorter, or with more overrides)."""
     from morl import scalarizers
     from morl.train import TrainConfig, train
 
-    env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    steps = steps or case_steps
+    overrides = {**overrides, **(extra_overrides or {})}
     scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
     per_seed = []
     for seed in seeds:
@@ -160,7 +175,9 @@ def run_case(name: str, seeds: list[int], progress: bool) -> dict:
         curve = {step: statistics.fmean(values) for step, values in sorted(by_step.items())}
         per_seed.append(_seed_record(seed, curve, target, time.perf_counter() - start))
         print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
-    return _summary(name, per_seed, agent=agent, scalarizer=spec)
+    return _summary(
+        name, per_seed, agent=agent, scalarizer=spec, steps=steps, overrides=extra_overrides or {}
+    )
 
 
 def run_sb3_case(name: str, seeds: list[int]) -> dict:
@@ -242,6 +259,14 @@ def main() -> None:
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--progress", action="store_true")
     parser.add_argument("--sb3", action="store_true", help="run SB3's DQN on the same cases")
+    parser.add_argument("--steps", type=int, default=None, help="shorter runs, for diagnostics")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra hyperparameter override on top of the case's (morl runs only)",
+    )
     args = parser.parse_args()
     if args.list or not args.cases:
         for name, case in CASES.items():
@@ -251,9 +276,13 @@ def main() -> None:
         if name not in CASES:
             raise SystemExit(f"unknown case {name!r}; cases: {', '.join(CASES)}")
         if args.sb3:
+            if args.set or args.steps:
+                raise SystemExit("--set and --steps apply to morl runs only, not with --sb3")
             print(json.dumps(run_sb3_case(name, args.seeds)), flush=True)
         else:
-            print(json.dumps(run_case(name, args.seeds, args.progress)), flush=True)
+            extra = dict(item.split("=", 1) for item in args.set)
+            summary = run_case(name, args.seeds, args.progress, args.steps, extra)
+            print(json.dumps(summary), flush=True)
 
 
 if __name__ == "__main__":
