@@ -152,7 +152,7 @@ def run_case(
     from morl.train import TrainConfig, train
 
     env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = CASES[name]
-    steps = steps or case_steps
+    steps = case_steps if steps is None else steps
     overrides = {**overrides, **(extra_overrides or {})}
     scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
     per_seed = []
@@ -272,6 +272,8 @@ def main() -> None:
         for name, case in CASES.items():
             print(name, case[:4], case[4] or "thesis defaults")
         return
+    if args.steps is not None and args.steps < 1:
+        raise SystemExit(f"--steps must be at least 1, got {args.steps}")
     for name in args.cases:
         if name not in CASES:
             raise SystemExit(f"unknown case {name!r}; cases: {', '.join(CASES)}")
@@ -280,6 +282,9 @@ def main() -> None:
                 raise SystemExit("--set and --steps apply to morl runs only, not with --sb3")
             print(json.dumps(run_sb3_case(name, args.seeds)), flush=True)
         else:
+            bad = [item for item in args.set if "=" not in item]
+            if bad:
+                raise SystemExit(f"--set {bad[0]!r}: expected KEY=VALUE, e.g. gradient_steps=1")
             extra = dict(item.split("=", 1) for item in args.set)
             summary = run_case(name, args.seeds, args.progress, args.steps, extra)
             print(json.dumps(summary), flush=True)

@@ -21,17 +21,18 @@ def evaluate_policy(
     """Vector returns [episodes, d] of ``policy`` on a fresh env.
 
     Episode k is reset with the k-th evaluation seed derived from ``seed``
-    (``morl.seeding.derive_seeds``), so runs with different seeds never share episodes and
-    no evaluation episode repeats a training one. ``policy`` maps one observation to an
-    action; None plays uniform random actions (drawn from the action space, seeded from
-    ``seed`` too), the usual reference point.
+    (``morl.seeding.derive_seeds``), so runs with different seeds draw unrelated episodes,
+    unrelated to the training env's too. ``policy`` maps one observation to an action; None
+    plays uniform random actions (drawn from the action space, seeded from ``seed`` too), the
+    usual reference point.
     """
     from morl.envs.adapters import make_env
-    from morl.seeding import EVALUATION, derive_seeds
+    from morl.seeding import EVALUATION, EVALUATION_ACTIONS, derive_seeds
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    *episode_seeds, action_seed = derive_seeds(seed, EVALUATION, episodes + 1)
+    episode_seeds = derive_seeds(seed, EVALUATION, episodes)
+    (action_seed,) = derive_seeds(seed, EVALUATION_ACTIONS, 1)
     env = make_env(env_id, **(env_kwargs or {}))
     try:
         if policy is None:
@@ -67,7 +68,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run the greedy policy of a checkpoint; print mean and std per objective.",
     )
     eval_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
-    eval_parser.add_argument("--episodes", type=int, default=10)
+    eval_parser.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="default: as many as the run's evaluations (with the default seed, the same ones)",
+    )
     eval_parser.add_argument(
         "--seed",
         type=int,
@@ -96,13 +102,14 @@ def _eval_command(args: argparse.Namespace) -> int:
     try:
         learner, config, objectives = _load(args.checkpoint, args.device)
         seed = config.seed if args.seed is None else args.seed
+        episodes = config.eval_episodes if args.episodes is None else args.episodes
         returns = evaluate_policy(
-            config.env_id, config.env_kwargs, learner.policy(), args.episodes, seed
+            config.env_id, config.env_kwargs, learner.policy(), episodes, seed
         )
     except (FileNotFoundError, ValueError, KeyError) as error:
         print(f"morl eval: {error}", file=sys.stderr)
         return 2
-    print(f"{config.env_id}, agent {config.agent}, {args.episodes} episodes, seed {seed}")
+    print(f"{config.env_id}, agent {config.agent}, {episodes} episodes, seed {seed}")
     width = max(len(name) for name in (*objectives, "utility"))
     for name, mean, std in zip(objectives, returns.mean(0), returns.std(0), strict=True):
         print(f"{name:<{width}}  mean {mean:10.3f}  std {std:9.3f}")

@@ -3,7 +3,8 @@
 A run with seed ``s`` needs several seeds: one per training env, one per evaluation episode.
 Offsets such as ``s + k`` make neighbouring runs share them (run 0's second episode is run 1's
 first), so the seeds here come from ``numpy.random.SeedSequence`` keyed by ``(s, purpose)``:
-different runs and different purposes get unrelated values.
+different runs and different purposes get unrelated 32-bit values (two of them coincide only by
+chance, about once in 2**32 pairs).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 TRAINING = "training"
 EVALUATION = "evaluation"
+EVALUATION_ACTIONS = "evaluation-actions"  # the random reference policy's actions
 
 
 def derive_seeds(seed: int, purpose: str, count: int) -> list[int]:

@@ -245,12 +245,18 @@ class _Envs:
             self.vector.close()
 
 
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run between two steps, after its checkpoint and logs were written."""
+
+
 class _InterruptAtStepBoundary:
     """Turns the first Ctrl-C into a flag that the loop checks between steps.
 
     The checkpoint written on Ctrl-C is then of a consistent learner (never half way through
-    a step). A second Ctrl-C interrupts at once. Where SIGINT is ignored (study workers) or
-    cannot be caught (not the main thread), nothing changes.
+    a step). A second Ctrl-C interrupts at once, writing nothing more. A Ctrl-C during the last
+    step or the final evaluation lets the run finish, since it is complete by then. Where
+    SIGINT is ignored (study workers), handled outside Python, or cannot be caught (not the
+    main thread), nothing changes.
     """
 
     def __init__(self) -> None:
@@ -266,7 +272,8 @@ class _InterruptAtStepBoundary:
     def __enter__(self) -> _InterruptAtStepBoundary:
         if threading.current_thread() is threading.main_thread():
             previous = signal.getsignal(signal.SIGINT)
-            if previous is not signal.SIG_IGN:
+            # None: a handler installed outside Python, which could not be put back afterwards.
+            if previous is not signal.SIG_IGN and previous is not None:
                 self._previous = previous
                 signal.signal(signal.SIGINT, self._handle)
                 self._installed = True
@@ -370,7 +377,7 @@ def train(
                             out_path / "evaluations.csv",
                             _csv_text(evaluations, _columns(objectives, True)),
                         )
-                    raise KeyboardInterrupt
+                    raise TrainingInterrupted
                 before = learner.steps
                 actions = learner.act(envs.obs)
                 envs.step(actions)
@@ -538,9 +545,14 @@ def _train_command(args: argparse.Namespace) -> int:
         note = f"; last good checkpoint: {kept}" if kept is not None and kept.exists() else ""
         print(f"morl train: {error}{note}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        where = f" (checkpoint saved in {args.out})" if args.out else ""
+    except TrainingInterrupted:
+        where = f" (checkpoint and logs saved in {args.out})" if args.out else ""
         print(f"morl train: interrupted{where}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        kept = Path(args.out) / "checkpoint.pt" if args.out else None
+        note = f"; last periodic checkpoint: {kept}" if kept is not None and kept.exists() else ""
+        print(f"morl train: interrupted at once, nothing more saved{note}", file=sys.stderr)
         return 130
     except (ValueError, UnknownHyperparameterError, UnknownPresetError) as error:
         print(f"morl train: {error}", file=sys.stderr)

@@ -243,7 +243,12 @@ def test_checkpoint_keeps_partial_n_step_windows():
     feed(agent, 48, seed=1)
     windows = [len(window) for window in agent.nstep.windows]
     assert windows[0] > 0  # the checkpoint is taken mid-window
-    clone, _ = load_learner({"agent": agent.state_dict(include_replay=True), "metadata": {}})
+    saved = {"agent": agent.state_dict(include_replay=True), "metadata": {}}
+    # By default a restored learner goes on from fresh resets: open windows end as truncations.
+    fresh, _ = load_learner(saved)
+    assert len(fresh.replay) == len(agent.replay) + windows[0]
+    assert all(len(window) == 0 for window in fresh.nstep.windows)
+    clone, _ = load_learner(saved, continue_episodes=True)
     for copy in (agent, clone):
         feed(copy, 30, seed=2)
     assert len(clone.replay) == len(agent.replay) == 78 - len(agent.nstep.windows[0])

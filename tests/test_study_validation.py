@@ -221,3 +221,18 @@ def test_a_pareto_objective_listed_twice(tmp_path, capsys):
         study.yaml: 1 error in the study file
         study.yaml:20: pareto.objectives[1]: 'landing' is listed twice; each Pareto objective may appear once
         """)
+
+
+def test_an_agent_that_cannot_train_with_a_scalarizer(tmp_path, capsys):
+    """Scalar mode with a Chebyshev scalarizer would fail every such run once it started."""
+    text = VALID.replace(
+        "overrides: {learning_rate: 0.0005}", "overrides: {vector_mode: false}"
+    ).replace(
+        "  - name: gymnasium\n",
+        "  - name: gymnasium\n  - name: chebyshev\n"
+        "    params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0]}\n",
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:7: agents[0].overrides: agent 'dqn' cannot train with scalarizers[1]: scalar mode (vector_mode=false) needs a linear scalarizer; 'chebyshev' is not linear: use vector_mode=true
+        """)

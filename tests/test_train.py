@@ -169,7 +169,7 @@ def test_cli_train_eval_and_outputs(tmp_path, capsys):
     assert loaded.agent_hyperparameters == resolved
 
     capsys.readouterr()
-    assert main(["eval", str(out / "checkpoint.pt"), "--episodes", "2"]) == 0
+    assert main(["eval", str(out / "checkpoint.pt")]) == 0  # the run's 2 evaluation episodes
     printed = capsys.readouterr().out
     assert "reward" in printed and "mean" in printed and "std" in printed
     # By default it replays the run's own evaluation episodes, so it prints the final figure.
@@ -276,7 +276,7 @@ def test_ctrl_c_saves_a_checkpoint_and_the_logs(tmp_path):
         if process.poll() is None:
             process.kill()
     assert process.returncode == 130, err
-    assert "interrupted" in err
+    assert "interrupted (checkpoint and logs saved in" in err
     # episodes.csv is written only at the end of a run or by the interrupt handler.
     assert (out / "episodes.csv").read_text().startswith("step,episode,length")
     assert main(["eval", str(out), "--episodes", "1"]) == 0

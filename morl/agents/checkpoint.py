@@ -53,8 +53,13 @@ def read_checkpoint(source: bytes | str | os.PathLike[str]) -> dict[str, Any]:
 def load_learner(
     source: bytes | str | os.PathLike[str] | dict[str, Any],
     device: str = "cpu",
+    continue_episodes: bool = False,
 ) -> tuple[OffPolicyLearner, dict[str, Any]]:
-    """Rebuild a learner from a checkpoint; returns it and the checkpoint's metadata."""
+    """Rebuild a learner from a checkpoint; returns it and the checkpoint's metadata.
+
+    ``continue_episodes``: see ``OffPolicyLearner.load_state_dict`` (by default the saved
+    partial n-step windows end as truncations, for training on freshly reset envs).
+    """
     raw = source if isinstance(source, dict) else read_checkpoint(source)
     state = raw["agent"]
     from morl import scalarizers
@@ -74,5 +79,5 @@ def load_learner(
     )
     if learner.vector_mode != state["vector_mode"]:
         raise ValueError("checkpoint's vector_mode does not match its config")
-    learner.load_state_dict(state)
+    learner.load_state_dict(state, continue_episodes=continue_episodes)
     return learner, raw.get("metadata", {})

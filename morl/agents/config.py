@@ -179,6 +179,44 @@ class AgentConfig:
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
 
+    def uses_vector_mode(self, scalarizer: Any) -> bool:
+        """Whether this config learns vector Q-values with ``scalarizer`` (see vector_mode)."""
+        if self.vector_mode is not None:
+            return self.vector_mode
+        return not bool(getattr(scalarizer, "is_linear", False))
+
+    def scalarizer_problem(self, scalarizer: Any) -> str | None:
+        """Why these hyperparameters cannot train with ``scalarizer``, or None if they can.
+
+        Checked before anything runs (by the learner, and by study validation for every
+        agent x scalarizer pair): scalar mode and the 'scalarized' priority need a linear
+        scalarizer, and the 'utility' priority needs a scalarizer with a utility.
+        """
+        name = getattr(scalarizer, "name", scalarizer)
+        is_linear = bool(getattr(scalarizer, "is_linear", False))
+        vector = self.uses_vector_mode(scalarizer)
+        if not vector and not is_linear:
+            return (
+                f"scalar mode (vector_mode=false) needs a linear scalarizer; {name!r} is not "
+                "linear: use vector_mode=true"
+            )
+        if self.prioritized and vector and self.priority_metric == "scalarized" and not is_linear:
+            return (
+                f"priority_metric='scalarized' needs a linear scalarizer; {name!r} is not linear "
+                "(allowed: 'norm' or 'auto')"
+            )
+        if (
+            self.prioritized
+            and vector
+            and self.priority_metric == "utility"
+            and not getattr(scalarizer, "has_utility", True)
+        ):
+            return (
+                f"priority_metric='utility' needs a scalarizer with a utility; {name!r} has none "
+                "(an ordering such as lexicographic only ranks; allowed: 'norm' or 'auto')"
+            )
+        return None
+
     @classmethod
     def names(cls) -> tuple[str, ...]:
         """Names of every hyperparameter, in declaration order."""
@@ -226,6 +264,11 @@ _EXPECTED = {
 
 def _coerce(name: str, raw: Any, kind: str) -> Any:
     """Parse and type-check one override; ``kind`` is the field's annotation, e.g. ``int | None``."""
+    expected = _EXPECTED.get(kind, "a string" if kind.startswith("str") else kind)
+
+    def wrong() -> ValueError:
+        return ValueError(f"{name}={raw!r}: expected {expected}")
+
     value = raw
     if isinstance(raw, str) and not kind.startswith("str"):
         text = raw.strip()
@@ -239,33 +282,31 @@ def _coerce(name: str, raw: Any, kind: str) -> Any:
             try:
                 value = json.loads(text)
             except json.JSONDecodeError as error:
-                raise ValueError(
-                    f"cannot parse {name}={raw!r}: expected {_EXPECTED.get(kind, kind)}"
-                ) from error
+                raise ValueError(f"cannot parse {name}={raw!r}: expected {expected}") from error
     if value is None:
         if "None" not in kind:
-            raise ValueError(f"{name}=None is not allowed (expected {kind})")
+            raise ValueError(f"{name}=None is not allowed: expected {expected}")
         return None
     if kind.startswith("tuple"):
         if not isinstance(value, list | tuple) or not all(
             isinstance(v, int) and not isinstance(v, bool) for v in value
         ):
-            raise ValueError(f"{name}={raw!r}: expected a list of ints, e.g. [64,64,32]")
+            raise wrong()
         return tuple(int(v) for v in value)
     if kind.startswith("bool"):
         if not isinstance(value, bool):
-            raise ValueError(f"{name}={raw!r}: expected true or false")
+            raise wrong()
         return value
     if kind.startswith("int"):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         if not isinstance(value, int) or isinstance(value, bool):
-            raise ValueError(f"{name}={raw!r}: expected an integer")
+            raise wrong()
         return value
     if kind.startswith("float"):
         if not isinstance(value, int | float) or isinstance(value, bool):
-            raise ValueError(f"{name}={raw!r}: expected a number")
+            raise wrong()
         return float(value)
     if not isinstance(value, str):
-        raise ValueError(f"{name}={raw!r}: expected a string")
+        raise wrong()
     return value

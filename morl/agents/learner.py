@@ -94,29 +94,10 @@ class OffPolicyLearner:
                 f"objectives but the environment's reward has {self.reward_dim}"
             )
         is_linear = bool(getattr(scalarizer, "is_linear", False))
-        self.vector_mode = (not is_linear) if config.vector_mode is None else config.vector_mode
-        if not self.vector_mode and not is_linear:
-            raise ValueError(
-                f"scalar mode (vector_mode=false) needs a linear scalarizer; "
-                f"{getattr(scalarizer, 'name', scalarizer)!r} is not linear: use vector_mode=true"
-            )
-        name = getattr(scalarizer, "name", scalarizer)
-        if self.vector_mode and config.priority_metric == "scalarized" and not is_linear:
-            raise ValueError(
-                f"priority_metric='scalarized' needs a linear scalarizer; {name!r} is not linear: "
-                "use priority_metric='norm' or 'auto'"
-            )
-        if (
-            config.prioritized
-            and self.vector_mode
-            and config.priority_metric == "utility"
-            and not getattr(scalarizer, "has_utility", True)
-        ):
-            raise ValueError(
-                f"priority_metric='utility' needs a scalarizer with a utility; {name!r} has none "
-                "(an ordering such as lexicographic only ranks): use priority_metric='norm' or "
-                "'auto'"
-            )
+        problem = config.scalarizer_problem(scalarizer)
+        if problem is not None:
+            raise ValueError(problem)
+        self.vector_mode = config.uses_vector_mode(scalarizer)
         if len(self.obs_shape) != 1:
             raise ValueError(f"the MLP Q-network needs flat observations, got shape {obs_shape}")
 
@@ -499,14 +480,19 @@ class OffPolicyLearner:
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "backend": self.backend,
             "replay": self.replay.state_dict() if include_replay else None,
-            # Partial n-step windows belong to the replay: without them, continuing would drop
-            # the last n-1 transitions of every env.
+            # Partial n-step windows: the last n-1 transitions of each env, not yet in the replay.
             "nstep": self.nstep.state_dict() if include_replay else None,
         }
         return state
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore weights, optimiser, counters and random state (and replay, when saved)."""
+    def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
+        """Restore weights, optimiser, counters and random state (and replay, when saved).
+
+        A checkpoint does not hold the environments, so training goes on from fresh resets:
+        the saved partial n-step windows then end as truncations (bootstrapped) and go to the
+        replay. ``continue_episodes=True`` keeps them open instead, for a caller that goes on
+        stepping the very same episodes.
+        """
         self.online.load_state_dict(state["online"])
         if self.target is not None and state.get("target") is not None:
             self.target.load_state_dict(state["target"])
@@ -518,6 +504,8 @@ class OffPolicyLearner:
             self.replay.load_state_dict(state["replay"])
         if state.get("nstep") is not None:
             self.nstep.load_state_dict(state["nstep"])
+            if not continue_episodes:
+                self.end_episodes()
 
     def end_episodes(self) -> None:
         """Treat every env's current episode as truncated here (e.g. before continuing a

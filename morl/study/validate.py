@@ -145,9 +145,40 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
         for index, (spec, spec_params) in enumerate(zip(study.scalarizers, params, strict=True))
     )
     pareto_objectives = _check_pareto(study, known_envs, issues)
+    if not issues:
+        _check_agent_scalarizer_pairs(study, params, weights, issues)
     if issues:
         return None
     return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights, params)
+
+
+def _check_agent_scalarizer_pairs(
+    study: Study,
+    params: tuple[dict[str, Any], ...],
+    weights: tuple[Any, ...],
+    issues: list[StudyIssue],
+) -> None:
+    """Every agent must be able to train with every scalarizer (e.g. scalar mode needs a linear
+    one); otherwise each such run would fail only once it starts."""
+    from morl import scalarizers
+    from morl.agents import make_config
+
+    built = []
+    for spec, spec_params, points in zip(study.scalarizers, params, weights, strict=True):
+        first = dict(spec_params) if points is None else {**spec_params, "weights": list(points[0])}
+        built.append(scalarizers.get(spec.name, **first))
+    for index, agent in enumerate(study.agents):
+        config = make_config(agent.preset, agent.overrides)
+        for position, scalarizer in enumerate(built):
+            problem = config.scalarizer_problem(scalarizer)
+            if problem is not None:
+                issues.append(
+                    StudyIssue(
+                        ("agents", index, "overrides"),
+                        f"agent {agent.preset!r} cannot train with scalarizers[{position}]: "
+                        f"{problem}",
+                    )
+                )
 
 
 def _with_objective_names(spec: ScalarizerSpec, envs: list[EnvInfo]) -> dict[str, Any]:
