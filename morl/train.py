@@ -92,12 +92,7 @@ class RunResult:
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_json(out / "config.json", self.config.to_dict())
-        atomic_write_text(
-            out / "episodes.csv", _csv_text(self.episodes, _columns(self.objectives, False))
-        )
-        atomic_write_text(
-            out / "evaluations.csv", _csv_text(self.evaluations, _columns(self.objectives, True))
-        )
+        _write_logs(out, self.objectives, self.episodes, self.evaluations)
         atomic_write_json(out / "final_evaluation.json", self.final_evaluation)
         atomic_write_bytes(out / "checkpoint.pt", self.checkpoint)
         atomic_write_json(
@@ -142,6 +137,14 @@ def _columns(objectives: tuple[str, ...], evaluation: bool) -> list[str]:
         ["step", "episode", "utility"] if evaluation else ["step", "episode", "length", "utility"]
     )
     return head + [f"return_{name}" for name in objectives]
+
+
+def _write_logs(
+    out: Path, objectives: tuple[str, ...], episodes: list[dict], evaluations: list[dict]
+) -> None:
+    """Write episodes.csv and evaluations.csv (atomically) into ``out``."""
+    atomic_write_text(out / "episodes.csv", _csv_text(episodes, _columns(objectives, False)))
+    atomic_write_text(out / "evaluations.csv", _csv_text(evaluations, _columns(objectives, True)))
 
 
 def _csv_text(rows: list[dict], columns: list[str]) -> str:
@@ -369,14 +372,7 @@ def train(
                     # Between two steps: the learner, replay and logs agree with each other.
                     write_checkpoint()
                     if out_path is not None:  # the logs so far, beside the checkpoint
-                        atomic_write_text(
-                            out_path / "episodes.csv",
-                            _csv_text(episodes, _columns(objectives, False)),
-                        )
-                        atomic_write_text(
-                            out_path / "evaluations.csv",
-                            _csv_text(evaluations, _columns(objectives, True)),
-                        )
+                        _write_logs(out_path, objectives, episodes, evaluations)
                     raise TrainingInterrupted
                 before = learner.steps
                 actions = learner.act(envs.obs)
