@@ -9,16 +9,25 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 
+# The distribution was once named `morl`, which on the package index is an unrelated project;
+# an old editable install of that name would shadow this one, so it goes first.
+define drop_old_name
+	$(PY) -m pip uninstall -y -q morl >/dev/null 2>&1 || true
+endef
+
 # Reinstall only when the project's metadata changes.
 $(VENV)/.installed-base: pyproject.toml | $(PY)
+	$(drop_old_name)
 	$(PY) -m pip install -q -e .
 	touch $@
 
 $(VENV)/.installed-dev: pyproject.toml | $(PY)
+	$(drop_old_name)
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $@ $(VENV)/.installed-base
 
 $(VENV)/.installed-bench: pyproject.toml | $(PY)
+	$(drop_old_name)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	touch $@ $(VENV)/.installed-dev $(VENV)/.installed-base
 

@@ -32,8 +32,16 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
         ],
         check=True,
     )
-    (built,) = out.glob("morl-*.whl")
+    (built,) = out.glob("morl_lab-*.whl")
     return built
+
+
+def test_distribution_is_named_morl_lab(wheel: Path) -> None:
+    # `morl` on the package index is an unrelated project; the import name stays `morl`.
+    names = zipfile.ZipFile(wheel).namelist()
+    metadata = next(n for n in names if n.endswith(".dist-info/METADATA"))
+    headers = zipfile.ZipFile(wheel).read(metadata).decode().splitlines()
+    assert "Name: morl-lab" in headers
 
 
 def test_wheel_holds_subpackages_under_morl(wheel: Path) -> None:

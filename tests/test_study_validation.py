@@ -155,6 +155,19 @@ def test_invalid_yaml_names_its_line(tmp_path, capsys):
     assert err.startswith("study.yaml: 1 error in the study file\nstudy.yaml:17: not valid YAML:")
 
 
+def test_a_duplicate_key_is_rejected_naming_both_lines(tmp_path, capsys):
+    # YAML loaders keep the last value; the study must not run with either silently.
+    text = VALID.replace("steps: 2000\n", "steps: 2000\nsteps: 5000\n").replace(
+        "    overrides: {learning_rate: 0.0005}",
+        "    overrides: {learning_rate: 0.0005, learning_rate: 0.001}",
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 2 errors in the study file
+        study.yaml:7: agents[0].overrides.learning_rate: duplicate key 'learning_rate' twice on line 7; a key may appear once in each mapping: keep one of them
+        study.yaml:18: steps: duplicate key 'steps' on lines 17 and 18; a key may appear once in each mapping: keep one of them
+        """)
+
+
 def test_sweep_needs_exactly_one_generator(tmp_path, capsys):
     text = VALID.replace(
         "      axis: {base: [5, 0, 1, 1], axis: leg_first, values: [0, 50]}",

@@ -117,6 +117,48 @@ def compose_yaml(text: str) -> yaml.Node | None:
     return yaml.compose(text, Loader=yaml.SafeLoader)
 
 
+def duplicate_keys(root: yaml.Node | None) -> tuple[list[StudyIssue], list[int]]:
+    """Every key that appears more than once in one mapping of the YAML tree, with its line.
+
+    YAML loaders keep the last of two equal keys without a word, so a study with ``steps:``
+    twice would silently run with the second value. Each issue names both lines.
+    """
+    issues: list[StudyIssue] = []
+    lines: list[int] = []
+
+    def visit(node: yaml.Node, location: Location) -> None:
+        if isinstance(node, yaml.MappingNode):
+            first_line: dict[str, int] = {}
+            for key_node, value_node in node.value:
+                key = str(key_node.value)
+                line = key_node.start_mark.line + 1
+                if key in first_line:
+                    earlier = first_line[key]
+                    where = (
+                        f"twice on line {line}"
+                        if earlier == line
+                        else f"on lines {earlier} and {line}"
+                    )
+                    issues.append(
+                        StudyIssue(
+                            (*location, key),
+                            f"duplicate key {key!r} {where}; a key may appear once in each "
+                            "mapping: keep one of them",
+                        )
+                    )
+                    lines.append(line)
+                else:
+                    first_line[key] = line
+                visit(value_node, (*location, key))
+        elif isinstance(node, yaml.SequenceNode):
+            for index, item in enumerate(node.value):
+                visit(item, (*location, index))
+
+    if root is not None:
+        visit(root, ())
+    return issues, lines
+
+
 def raise_issues(source: str | Path, root: yaml.Node | None, issues: Sequence[StudyIssue]) -> None:
     """Raise a :class:`StudyValidationError` for ``issues`` when there are any."""
     if issues:

@@ -21,6 +21,7 @@ from morl.study.errors import (
     StudyIssue,
     StudyValidationError,
     compose_yaml,
+    duplicate_keys,
     raise_issues,
     suggest,
     unknown_name,
@@ -80,6 +81,9 @@ def load_study_text(text: str, source: str = "<study>") -> LoadedStudy:
         raise StudyValidationError(
             source, [StudyIssue((), f"not valid YAML: {problem}")], [line]
         ) from None
+    duplicates, duplicate_lines = duplicate_keys(root)
+    if duplicates:
+        raise StudyValidationError(source, duplicates, duplicate_lines)
     if not isinstance(data, dict):
         raise StudyValidationError(
             source,
