@@ -17,8 +17,11 @@ Another project uses one on its own arrays in five lines:
     >>> int(tlo.best(q))  # action 1: its objective 1 meets the threshold, action 0's does not
     1
 
+A scalarizer called on values is its utility: ``s(v)`` is ``s.utility(v)``.
+
 ``get``, ``available``, ``from_config`` and ``parse`` find scalarizers by name, including
-third-party ones from the entry-point group ``morl.scalarizers``; ``simplex_grid``,
+third-party ones from the entry-point group ``morl.scalarizers``; ``get`` takes a name with
+keyword parameters or a whole spec such as ``"linear:[1,0,1,1]"``, as the CLI does; ``simplex_grid``,
 ``dirichlet_weights`` and ``axis_sweep`` make weights for sweeps. Torch versions of ``utility``
 and ``best`` are in ``morl.torch_scalarize``; a gymnasium wrapper in ``morl.envs.wrappers``.
 """

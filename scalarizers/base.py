@@ -71,6 +71,15 @@ class Scalarizer:
             f"scalarizer {self.name!r} ranks actions but has no utility; use best(q) instead"
         )
 
+    def __call__(self, v: Any) -> Any:
+        """``s(v)`` is ``s.utility(v)``, as indicator objects are called on what they measure.
+
+        Raises:
+            NoUtilityError: the scalarizer only ranks actions (lexicographic); use ``best(q)``.
+        """
+        # Through self.utility, so a subclass's utility (or its NoUtilityError) is what runs.
+        return self.utility(v)
+
     def best(self, q: Any) -> Any:
         """Greedy action ``argmax_a u(q[..., a, :])`` for ``q[..., A, d]``: an int array ``[...]``.
 

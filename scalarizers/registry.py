@@ -76,8 +76,12 @@ def register(name: str, factory: Factory, *, replace: bool = False) -> None:
         raise ValueError(f"name={name!r} is a built-in scalarizer and cannot be registered again")
     if name in _REGISTERED and not replace:
         raise ValueError(f"name={name!r} is registered already; pass replace=True to replace it")
-    if not callable(factory):
-        raise ValueError(f"factory={describe(factory)} is not callable")
+    # A Scalarizer instance is callable (its utility) but is not a factory of scalarizers.
+    if isinstance(factory, Scalarizer) or not callable(factory):
+        raise ValueError(
+            f"factory={describe(factory)} is not allowed; expected a Scalarizer subclass or a "
+            "callable returning a Scalarizer"
+        )
     _REGISTERED[name] = factory
 
 
@@ -121,7 +125,7 @@ def _plugin_factory(name: str) -> Factory:
                 f"scalarizer plugin {name!r} ({entry_point.value}, entry-point group "
                 f"{ENTRY_POINT_GROUP!r}) failed to load: {error}"
             ) from error
-        if not callable(factory):
+        if isinstance(factory, Scalarizer) or not callable(factory):
             raise TypeError(
                 f"scalarizer plugin {name!r} ({entry_point.value}) is {describe(factory)}; expected "
                 "a Scalarizer subclass or a callable returning a Scalarizer"
@@ -179,13 +183,27 @@ def _accepts_any_keyword(factory: Factory) -> bool:
 
 
 def get(name: str, /, **params: Any) -> Scalarizer:
-    """The scalarizer ``name`` built with ``params``: ``get("linear", weights=[1, 0, 1, 1])``.
+    """The scalarizer ``name`` built with ``params``, or the scalarizer of a whole spec string.
+
+    ``get("linear", weights=[1, 0, 1, 1])``, ``get("linear:[1,0,1,1]")`` and
+    ``get("linear:weights=[1,0,1,1]")`` are the same scalarizer: a name holding ``:`` is read with
+    the grammar of ``parse`` (the one the CLI and study files use), and then takes no ``params``.
 
     Raises:
         UnknownScalarizerError: no scalarizer has that name (the message lists the available ones
             and suggests the closest).
         ValueError: a parameter is unknown, missing or has a value that is not allowed.
     """
+    # No registered name holds ':' (register refuses one), so a ':' always means a spec string.
+    if isinstance(name, str) and ":" in name:
+        if params:
+            raise ValueError(
+                f"scalarizer spec {name.strip()!r} already gives its parameters; pass "
+                f"{', '.join(sorted(params))} inside the spec or use get(NAME, **params), not both"
+            )
+        return parse(name)
+    if isinstance(name, str) and name != name.strip():
+        name = name.strip()  # " thesis" from a config file is the spec "thesis", as in parse
     factory, source = _factory(name)
     parameters = _parameters(factory)
     if not _accepts_any_keyword(factory):

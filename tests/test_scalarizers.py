@@ -398,3 +398,40 @@ def test_a_parameter_called_name_reaches_the_factory():
         assert labelled == Linear([1], objectives=["x"])
     finally:
         scalarizers.unregister("labelled")
+
+
+# -- one spec grammar, and scalarizers called as their utility ----------------------------------
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [
+        ("linear:[1,2,3,4]", Linear([1, 2, 3, 4])),
+        ("linear:weights=[1,0,1,1]", Linear([1, 0, 1, 1])),
+        (" thesis ", scalarizers.get("thesis")),
+        ("chebyshev:[1,1];reference=[0,-1]", Chebyshev([1, 1], [0, -1])),
+        ('lexicographic:order=[1,0];thresholds={"1":0.5}', Lexicographic([1, 0], {1: 0.5})),
+    ],
+)
+def test_get_accepts_every_spec_that_parse_accepts(spec, expected):
+    assert scalarizers.get(spec) == expected == scalarizers.parse(spec)
+
+
+def test_get_with_keywords_still_works_and_refuses_params_given_twice():
+    assert scalarizers.get("linear", weights=[1, 2]) == Linear([1, 2])
+    with pytest.raises(ValueError, match=r"'linear:\[1,2\]' already gives its parameters"):
+        scalarizers.get("linear:[1,2]", objectives=["a", "b"])
+    with pytest.raises(ValueError, match="expected ';' between parameters"):
+        scalarizers.get("linear:weights=1,0")
+
+
+def test_a_scalarizer_called_on_values_is_its_utility():
+    v = np.array([[-100.0, 1.0, 2.0, -0.3], [10.0, 0.0, 0.0, 0.0]])
+    for scalarizer in (Linear([1, 0, 1, 1]), Chebyshev([1, 2, 1, 1], [0, 0, 0, 0])):
+        np.testing.assert_array_equal(scalarizer(v), scalarizer.utility(v))
+    assert scalarizers.get("thesis")([1, 1, 0, 0]) == 55.0
+    with pytest.raises(NoUtilityError, match=r"'lexicographic' ranks actions .* use best\(q\)"):
+        Lexicographic([1, 0])(np.zeros(2))
+
+
+def test_a_scalarizer_instance_is_not_taken_for_a_factory():
+    with pytest.raises(ValueError, match="expected a Scalarizer subclass or a callable"):
+        scalarizers.register("an_instance", Linear([1]))
