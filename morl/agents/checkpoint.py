@@ -1,17 +1,54 @@
-"""Agent checkpoints as bytes: weights, optimiser, config, counters, random state, replay."""
+"""Agent checkpoints as bytes: weights, optimiser, config, counters, random state, replay.
+
+A checkpoint is opened with ``torch.load(..., weights_only=True)``, so opening one never runs
+code, whoever wrote it: it may hold only tensors, numbers, strings, bytes and plain containers.
+Numpy arrays and scalars (replay contents, n-step windows) are stored as tensors inside a small
+marker dict and come back as numpy with their exact dtype, so a restored learner continues
+bit-identically.
+"""
 
 from __future__ import annotations
 
 import io
 import os
+import pickle
+import re
+import warnings
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from morl.agents.config import AgentConfig
 from morl.agents.learner import OffPolicyLearner
 from morl.io import atomic_write_bytes
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "CheckpointError",
+    "checkpoint_bytes",
+    "load_learner",
+    "read_checkpoint",
+    "save_checkpoint",
+    "upgrade_trusted_checkpoint",
+]
+
+CHECKPOINT_FORMAT = 2
+"""The layout written now. Format 1 (no ``checkpoint_format`` key) pickled numpy objects and
+could only be opened with code execution allowed; it is refused."""
+
+_ARRAY = "__morl_ndarray__"  # marks a numpy array stored as a tensor
+_SCALAR = "__morl_npscalar__"  # marks a numpy scalar (a 0-d array) stored as a tensor
+_AGENT_KEYS = ("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is corrupt, truncated, unsafe to open or of a format this morl cannot read.
+
+    The message is one line: which checkpoint, what is wrong with it, and what to do.
+    """
 
 
 def checkpoint_bytes(
@@ -20,8 +57,13 @@ def checkpoint_bytes(
     include_replay: bool = False,
 ) -> bytes:
     """Serialise the learner's state (and JSON-able ``metadata``, e.g. the run config)."""
+    payload = {
+        "checkpoint_format": CHECKPOINT_FORMAT,
+        "agent": _encode(learner.state_dict(include_replay), "agent"),
+        "metadata": _encode(metadata or {}, "metadata"),
+    }
     buffer = io.BytesIO()
-    torch.save({"agent": learner.state_dict(include_replay), "metadata": metadata or {}}, buffer)
+    torch.save(payload, buffer)
     return buffer.getvalue()
 
 
@@ -36,18 +78,58 @@ def save_checkpoint(
 
 
 def read_checkpoint(source: bytes | str | os.PathLike[str]) -> dict[str, Any]:
-    """The raw checkpoint dict ({"agent": ..., "metadata": ...}) from bytes or a file."""
-    if isinstance(source, bytes | bytearray):
-        handle: Any = io.BytesIO(source)
-    else:
-        path = Path(source)
-        if path.is_dir():
-            path = path / "checkpoint.pt"
-        if not path.is_file():
-            raise FileNotFoundError(f"no checkpoint at {path}")
-        handle = path
-    # The checkpoint holds numpy random state and plain containers besides tensors.
-    return torch.load(handle, map_location="cpu", weights_only=False)
+    """The checkpoint dict ``{"agent": ..., "metadata": ...}`` from bytes, a file or a run folder.
+
+    Raises:
+        FileNotFoundError: there is no checkpoint at the path.
+        CheckpointError: the checkpoint is corrupt, truncated, of an old or unknown format, or
+            holds objects whose unpickling could run code (nothing of it is run).
+    """
+    handle, where = _open(source)
+    try:
+        with warnings.catch_warnings():
+            # torch warns about foreign pickle protocols before refusing them; the refusal says it.
+            warnings.filterwarnings("ignore", message="Detected pickle protocol")
+            raw = torch.load(handle, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        raise _refusal(where, error) from None
+    except Exception as error:  # a truncated zip, a stray file: torch raises many kinds
+        raise CheckpointError(
+            f"checkpoint {where} is corrupt or truncated and cannot be read ({_first_line(error)}); "
+            "write it again (rerun the training)"
+        ) from None
+    return _checked(raw, where)
+
+
+def upgrade_trusted_checkpoint(
+    path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None
+) -> Path:
+    """Rewrite a format-1 checkpoint in the current format (in place unless ``out`` is given).
+
+    Format 1 can only be opened by unpickling arbitrary objects, which runs whatever code the
+    file holds: call this only on a file you wrote yourself or otherwise trust.
+    """
+    source = Path(path)
+    if source.is_dir():
+        source = source / "checkpoint.pt"
+    if not source.is_file():
+        raise FileNotFoundError(f"no checkpoint at {source}")
+    # The one deliberate unsafe load, on the caller's word that the file is trusted.
+    raw = torch.load(source, map_location="cpu", weights_only=False)
+    if isinstance(raw, dict) and raw.get("checkpoint_format") == CHECKPOINT_FORMAT:
+        raise CheckpointError(f"checkpoint {source} is in the current format already")
+    if not isinstance(raw, dict) or not isinstance(raw.get("agent"), dict):
+        raise CheckpointError(
+            f"{source} is not a morl checkpoint (expected a dict with 'agent' and 'metadata')"
+        )
+    payload = {
+        "checkpoint_format": CHECKPOINT_FORMAT,
+        "agent": _encode(raw["agent"], "agent"),
+        "metadata": _encode(raw.get("metadata") or {}, "metadata"),
+    }
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    return atomic_write_bytes(Path(out) if out is not None else source, buffer.getvalue())
 
 
 def load_learner(
@@ -59,25 +141,171 @@ def load_learner(
 
     ``continue_episodes``: see ``OffPolicyLearner.load_state_dict`` (by default the saved
     partial n-step windows end as truncations, for training on freshly reset envs).
+
+    Raises:
+        CheckpointError: the checkpoint cannot be read (see ``read_checkpoint``) or does not
+            hold a learner that can be rebuilt.
     """
-    raw = source if isinstance(source, dict) else read_checkpoint(source)
-    state = raw["agent"]
+    if isinstance(source, dict):
+        raw, where = source, "(in memory)"
+    else:
+        raw, where = read_checkpoint(source), _describe_source(source)
+    state = raw.get("agent")
+    missing = [key for key in _AGENT_KEYS if not isinstance(state, dict) or key not in state]
+    if missing:
+        raise CheckpointError(
+            f"checkpoint {where} holds no complete learner state (missing {', '.join(missing)})"
+        )
     from morl import scalarizers
 
-    scalarizer = scalarizers.from_config(state["scalarizer"])
-    config = AgentConfig.from_dict(state["config"])
-    learner = OffPolicyLearner(
-        config,
-        tuple(state["obs_shape"]),
-        state["num_actions"],
-        state["reward_dim"],
-        scalarizer,
-        total_steps=state["total_steps"],
-        num_envs=state["num_envs"],
-        seed=state["seed"],
-        device=device,
-    )
-    if learner.vector_mode != state["vector_mode"]:
-        raise ValueError("checkpoint's vector_mode does not match its config")
-    learner.load_state_dict(state, continue_episodes=continue_episodes)
+    try:
+        scalarizer = scalarizers.from_config(state["scalarizer"])
+        config = AgentConfig.from_dict(state["config"])
+        learner = OffPolicyLearner(
+            config,
+            tuple(state["obs_shape"]),
+            state["num_actions"],
+            state["reward_dim"],
+            scalarizer,
+            total_steps=state["total_steps"],
+            num_envs=state["num_envs"],
+            seed=state["seed"],
+            device=device,
+        )
+        if learner.vector_mode != state["vector_mode"]:
+            raise ValueError("its vector_mode does not match its config")
+        learner.load_state_dict(state, continue_episodes=continue_episodes)
+    except CheckpointError:
+        raise
+    except (KeyError, TypeError, ValueError, RuntimeError, IndexError) as error:
+        # torch's shape-mismatch errors span many lines; the first says what is wrong.
+        raise CheckpointError(
+            f"checkpoint {where} does not hold a usable learner: {_first_line(error)}"
+        ) from None
     return learner, raw.get("metadata", {})
+
+
+# -- safe encoding ---------------------------------------------------------------------------
+def _encode(value: Any, path: str) -> Any:
+    """``value`` with numpy arrays and scalars as marked tensors; anything else not plain refused.
+
+    Refusing at save time keeps an unreadable checkpoint from ever being written.
+    """
+    if value is None or isinstance(value, bool | int | float | str | bytes | torch.Tensor):
+        return value
+    if isinstance(value, np.ndarray):
+        return {_ARRAY: _as_tensor(value, path)}
+    if isinstance(value, np.generic):
+        return {_SCALAR: _as_tensor(np.asarray(value), path)}
+    if isinstance(value, dict):
+        encoded = {key: _encode(item, f"{path}[{key!r}]") for key, item in value.items()}
+        return OrderedDict(encoded) if isinstance(value, OrderedDict) else encoded
+    if isinstance(value, list | tuple):
+        items = [_encode(item, f"{path}[{index}]") for index, item in enumerate(value)]
+        return items if isinstance(value, list) else tuple(items)
+    raise CheckpointError(
+        f"cannot store {path}, a {type(value).__name__}, in a checkpoint; allowed: tensors, "
+        "numpy arrays and scalars, numbers, strings, bytes, None, dicts, lists and tuples"
+    )
+
+
+def _as_tensor(array: np.ndarray, path: str) -> torch.Tensor:
+    try:
+        # A copy, so that the checkpoint never aliases the live replay buffer.
+        return torch.from_numpy(np.array(array, copy=True, order="C"))
+    except TypeError:
+        raise CheckpointError(
+            f"cannot store {path}, a numpy array of dtype {array.dtype}, in a checkpoint; "
+            "allowed: numeric and bool dtypes in native byte order"
+        ) from None
+
+
+def _decode(value: Any) -> Any:
+    """Inverse of ``_encode``: marked tensors become numpy arrays and scalars again."""
+    if isinstance(value, dict):
+        if len(value) == 1 and isinstance(next(iter(value.values())), torch.Tensor):
+            (key, tensor) = next(iter(value.items()))
+            if key == _ARRAY:
+                return tensor.numpy()
+            if key == _SCALAR:
+                return tensor.numpy()[()]
+        decoded = {key: _decode(item) for key, item in value.items()}
+        return OrderedDict(decoded) if isinstance(value, OrderedDict) else decoded
+    if isinstance(value, list):
+        return [_decode(item) for item in value]
+    if isinstance(value, tuple):
+        return tuple(_decode(item) for item in value)
+    return value
+
+
+# -- reading -----------------------------------------------------------------------------------
+def _open(source: bytes | str | os.PathLike[str]) -> tuple[Any, str]:
+    if isinstance(source, bytes | bytearray):
+        return io.BytesIO(source), "(bytes)"
+    path = Path(source)
+    if path.is_dir():
+        path = path / "checkpoint.pt"
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    return path, str(path)
+
+
+def _describe_source(source: bytes | str | os.PathLike[str]) -> str:
+    if isinstance(source, bytes | bytearray):
+        return "(bytes)"
+    path = Path(source)
+    return str(path / "checkpoint.pt" if path.is_dir() else path)
+
+
+def _refusal(where: str, error: Exception) -> CheckpointError:
+    """The one-line error for a checkpoint that the safe unpickler would not open."""
+    text = str(error)
+    found = re.search(r"GLOBAL ([\w.]+)", text)
+    if found is None:
+        # torch's message opens with advice to load unsafely; the reason comes after this tag.
+        reason = re.search(r"WeightsUnpickler error:\s*(\S[^\n]*)", text)
+        return CheckpointError(
+            f"checkpoint {where} is corrupt or not a morl checkpoint (the safe unpickler stopped: "
+            f"{reason.group(1).strip() if reason else _first_line(error)}); nothing of it was run; "
+            "write it again (rerun the training)"
+        )
+    name = found.group(1)
+    if name.startswith("numpy."):
+        return CheckpointError(
+            f"checkpoint {where} holds pickled numpy objects ({name}), as morl's old checkpoint "
+            "format 1 did; it was not opened, because unpickling could run code: rerun the "
+            "training to write it again, or, if you trust the file, convert it once with "
+            "morl.agents.checkpoint.upgrade_trusted_checkpoint(path)"
+        )
+    return CheckpointError(
+        f"checkpoint {where} would import {name} when opened, which no morl checkpoint does; "
+        "refused unopened (a checkpoint may hold only tensors, numbers, strings and containers)"
+    )
+
+
+def _checked(raw: Any, where: str) -> dict[str, Any]:
+    if not isinstance(raw, dict) or not isinstance(raw.get("agent"), dict):
+        found = sorted(map(str, raw)) if isinstance(raw, dict) else type(raw).__name__
+        raise CheckpointError(
+            f"{where} is not a morl checkpoint (expected a dict with 'agent' and 'metadata'; "
+            f"found {found})"
+        )
+    version = raw.get("checkpoint_format")
+    if version is None:
+        raise CheckpointError(
+            f"checkpoint {where} is in morl's old checkpoint format 1, which is no longer read "
+            "because opening it needed code execution; rerun the training to write it again, "
+            "or, if you trust the file, convert it once with "
+            "morl.agents.checkpoint.upgrade_trusted_checkpoint(path)"
+        )
+    if version != CHECKPOINT_FORMAT:
+        raise CheckpointError(
+            f"checkpoint {where} has checkpoint_format={version!r}; this morl reads format "
+            f"{CHECKPOINT_FORMAT} (a newer morl may have written it)"
+        )
+    return {"agent": _decode(raw["agent"]), "metadata": _decode(raw.get("metadata") or {})}
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip() or type(error).__name__
+    return text.splitlines()[0].strip()
