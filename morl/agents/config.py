@@ -26,8 +26,44 @@ def _doc(text: str, **kwargs: Any) -> Any:
     return field(metadata={"doc": text}, **kwargs)
 
 
+class Hyperparameters:
+    """What every algorithm's config dataclass shares: documented fields, and overrides by name
+    with the types checked and CLI strings parsed."""
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Names of every hyperparameter, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        """Each hyperparameter's documentation, by name."""
+        return {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Any:
+        """A copy with ``overrides`` applied; strings (from the CLI) are parsed as JSON values."""
+        unknown = sorted(set(overrides) - set(self.names()))
+        if unknown:
+            raise UnknownHyperparameterError(
+                f"unknown agent hyperparameter(s) {unknown}; valid names: {', '.join(self.names())}"
+            )
+        kinds = {f.name: str(f.type) for f in dataclasses.fields(self)}
+        values = {name: _coerce(name, raw, kinds[name]) for name, raw in overrides.items()}
+        return dataclasses.replace(self, **values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict of every hyperparameter (tuples become lists)."""
+        out = dataclasses.asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Any:
+        """Inverse of ``to_dict`` (unknown keys are an error that lists the valid names)."""
+        return cls().with_overrides(data)
+
+
 @dataclass(frozen=True)
-class AgentConfig:
+class AgentConfig(Hyperparameters):
     """Hyperparameters of the off-policy learner; the defaults are the thesis's lander settings."""
 
     hidden_sizes: tuple[int, ...] = _doc(
@@ -216,38 +252,6 @@ class AgentConfig:
                 "(an ordering such as lexicographic only ranks; allowed: 'norm' or 'auto')"
             )
         return None
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Names of every hyperparameter, in declaration order."""
-        return tuple(f.name for f in dataclasses.fields(cls))
-
-    @classmethod
-    def describe(cls) -> dict[str, str]:
-        """Each hyperparameter's documentation, by name."""
-        return {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
-
-    def with_overrides(self, overrides: dict[str, Any]) -> AgentConfig:
-        """A copy with ``overrides`` applied; strings (from the CLI) are parsed as JSON values."""
-        unknown = sorted(set(overrides) - set(self.names()))
-        if unknown:
-            raise UnknownHyperparameterError(
-                f"unknown agent hyperparameter(s) {unknown}; valid names: {', '.join(self.names())}"
-            )
-        kinds = {f.name: str(f.type) for f in dataclasses.fields(self)}
-        values = {name: _coerce(name, raw, kinds[name]) for name, raw in overrides.items()}
-        return dataclasses.replace(self, **values)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able dict of every hyperparameter."""
-        out = dataclasses.asdict(self)
-        out["hidden_sizes"] = list(self.hidden_sizes)
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> AgentConfig:
-        """Inverse of ``to_dict`` (unknown keys are an error that lists the valid names)."""
-        return cls().with_overrides(data)
 
 
 # What each annotation accepts, in words and with an example (for error messages).

@@ -1,0 +1,411 @@
+"""The one on-policy actor-critic learner; A2C, PPO and the course report's variants are options.
+
+Each update uses one rollout of ``n_steps`` steps from each of ``num_envs`` envs:
+
+1. advantages, by ``advantage``: GAE(lambda) (A2C is lambda = 1, one-step TD lambda = 0), an
+   n-step bootstrapped return, or the full Monte-Carlo return to the episode's end;
+2. ``epochs`` passes of ``minibatches`` minibatches, each one gradient step on
+   ``policy_loss + value_coef * value_loss - entropy_coef * entropy``, where the policy loss is
+   the plain policy gradient or, with ``clip_range``, PPO's clipped surrogate.
+
+Multi-objective rewards: in scalar mode the critic learns the linearly scalarized return; in
+vector mode it has one value head per objective, the advantages are computed per objective, and
+the policy follows w . A. Both need a linear scalarizer (see ``OnPolicyConfig``).
+
+A truncated episode bootstraps from the value of its true last observation, which is why every
+step stores ``next_obs``: the critic values all of them in one batch at update time.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from gymnasium import spaces
+
+from morl.agents.advantages import gae, n_step_returns
+from morl.agents.learner import NonFiniteLossError
+from morl.agents.on_policy_config import OnPolicyConfig
+from morl.agents.policy_networks import ActorCriticNetwork
+
+
+class OnPolicyLearner:
+    """Actor-critic agent over ``num_envs`` envs: ``act`` on [n, *obs_shape], then ``observe``
+    the matching [n, ...] arrays of the vector step that those actions produced."""
+
+    def __init__(
+        self,
+        config: OnPolicyConfig,
+        obs_shape: tuple[int, ...],
+        action_space: spaces.Space,
+        reward_dim: int,
+        scalarizer: Any,
+        *,
+        total_steps: int,
+        num_envs: int = 1,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        self.config = config
+        self.obs_shape = tuple(int(s) for s in obs_shape)
+        if len(self.obs_shape) != 1:
+            raise ValueError(f"the MLP actor-critic needs flat observations, got {obs_shape}")
+        self.action_space = action_space
+        self.reward_dim = int(reward_dim)
+        self.scalarizer = scalarizer
+        self.total_steps = int(total_steps)
+        self.num_envs = int(num_envs)
+        self.seed = int(seed)
+        self.device = torch.device(device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
+        problem = config.scalarizer_problem(scalarizer)
+        if problem is not None:
+            raise ValueError(problem)
+        if config.advantage == "full_return" and self.num_envs != 1:
+            raise ValueError(
+                f"advantage='full_return' trains on whole episodes of one env, got num_envs="
+                f"{self.num_envs} (allowed: num_envs=1, or advantage='gae' / 'n_step')"
+            )
+        self.weights = np.asarray(scalarizer.weights, dtype=np.float64)
+        if self.weights.shape != (self.reward_dim,):
+            raise ValueError(
+                f"scalarizer weights {self.weights.tolist()} do not match the reward's "
+                f"{self.reward_dim} objectives"
+            )
+        self.vector_mode = bool(config.vector_mode)
+        if isinstance(action_space, spaces.Discrete):
+            self.discrete = True
+            action_kwargs: dict[str, int] = {"num_actions": int(action_space.n)}
+            self._action_shape: tuple[int, ...] = ()
+        elif isinstance(action_space, spaces.Box) and len(action_space.shape) == 1:
+            self.discrete = False
+            action_kwargs = {"action_dim": int(action_space.shape[0])}
+            self._action_shape = tuple(action_space.shape)
+            self._low = action_space.low.astype(np.float32)
+            self._high = action_space.high.astype(np.float32)
+        else:
+            raise ValueError(
+                f"action space {action_space} is not supported by on-policy agents "
+                "(allowed: Discrete, or a one-dimensional Box)"
+            )
+
+        torch.set_num_threads(config.torch_threads)
+        self.network = ActorCriticNetwork(
+            self.obs_shape[0],
+            value_dim=self.reward_dim if self.vector_mode else 1,
+            actor_hidden_sizes=config.actor_hidden_sizes,
+            critic_hidden_sizes=config.critic_hidden_sizes,
+            shared_trunk=config.shared_trunk,
+            activation=config.activation,
+            log_std_init=config.log_std_init,
+            generator=torch.Generator().manual_seed(self.seed),
+            **action_kwargs,
+        ).to(self.device)
+        if config.optimizer == "adam":
+            self.optimizer: torch.optim.Optimizer = torch.optim.Adam(
+                self.network.parameters(), lr=config.learning_rate, eps=config.adam_eps
+            )
+        else:
+            self.optimizer = torch.optim.RMSprop(
+                self.network.parameters(),
+                lr=config.learning_rate,
+                alpha=config.rmsprop_alpha,
+                eps=config.rmsprop_eps,
+            )
+        self.rng = np.random.default_rng(self.seed)
+        self.steps = 0
+        self.updates = 0
+        self._allocate(config.n_steps)
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    # ----------------------------------------------------------------------------- storage
+    def _allocate(self, capacity: int) -> None:
+        n, value_dim = self.num_envs, self.reward_dim if self.vector_mode else 1
+        self._capacity = capacity
+        self._length = 0
+        self._obs = np.zeros((capacity, n, *self.obs_shape), dtype=np.float32)
+        self._next_obs = np.zeros_like(self._obs)
+        action_dtype = np.int64 if self.discrete else np.float32
+        self._actions = np.zeros((capacity, n, *self._action_shape), dtype=action_dtype)
+        self._log_probs = np.zeros((capacity, n), dtype=np.float32)
+        self._values = np.zeros((capacity, n, value_dim), dtype=np.float32)
+        self._rewards = np.zeros((capacity, n, value_dim), dtype=np.float64)
+        self._terminated = np.zeros((capacity, n), dtype=bool)
+        self._truncated = np.zeros((capacity, n), dtype=bool)
+
+    def _grow(self) -> None:
+        # Only full-return rollouts outgrow n_steps: they run to the episode's end.
+        old = {k: getattr(self, k) for k in self._rollout_fields()}
+        length = self._length
+        self._allocate(2 * self._capacity)
+        for name, array in old.items():
+            getattr(self, name)[:length] = array[:length]
+        self._length = length
+
+    @staticmethod
+    def _rollout_fields() -> tuple[str, ...]:
+        return (
+            "_obs",
+            "_next_obs",
+            "_actions",
+            "_log_probs",
+            "_values",
+            "_rewards",
+            "_terminated",
+            "_truncated",
+        )
+
+    # ----------------------------------------------------------------------------- acting
+    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(array, dtype=torch.float32, device=self.device)
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Actions for a batch of observations: sampled from the policy, or its mode.
+
+        Continuous actions are sampled unclipped (that is what the log-probability is of) and
+        clipped to the action space only in what is returned for the env.
+        """
+        obs = np.asarray(obs, dtype=np.float32)
+        with torch.inference_mode():
+            obs_t = self._tensor(obs)
+            if not explore:
+                greedy = self.network.greedy(obs_t).cpu().numpy()
+                return greedy if self.discrete else np.clip(greedy, self._low, self._high)
+            trunk = self.network.actor_trunk(obs_t)
+            head = self.network.policy_head(trunk).cpu().numpy().astype(np.float64)
+            if self.discrete:
+                logits = head - head.max(axis=1, keepdims=True)
+                probs = np.exp(logits)
+                probs /= probs.sum(axis=1, keepdims=True)
+                draws = self.rng.random((obs.shape[0], 1))
+                raw = (probs.cumsum(axis=1) < draws).sum(axis=1).clip(max=probs.shape[1] - 1)
+                log_probs = logits[np.arange(obs.shape[0]), raw] - np.log(
+                    np.exp(logits).sum(axis=1)
+                )
+                env_actions = raw
+            else:
+                log_std = self.network.log_std.detach().cpu().numpy().astype(np.float64)
+                noise = self.rng.standard_normal(head.shape)
+                raw = head + np.exp(log_std) * noise
+                log_probs = (-0.5 * noise**2 - log_std - 0.5 * np.log(2 * np.pi)).sum(axis=1)
+                env_actions = np.clip(raw, self._low, self._high).astype(np.float32)
+            values = self.network.value(obs_t).cpu().numpy()
+        self._pending = (raw, log_probs, values)
+        return env_actions
+
+    def policy(self) -> Callable[[np.ndarray], Any]:
+        """The greedy policy for one (unbatched) observation, for evaluation and rendering."""
+
+        def act_greedily(obs: np.ndarray) -> Any:
+            action = self.act(np.asarray(obs, dtype=np.float32)[None], explore=False)[0]
+            return int(action) if self.discrete else action
+
+        return act_greedily
+
+    # ----------------------------------------------------------------------------- learning
+    def observe(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+    ) -> dict[str, float]:
+        """Store the vector step that the last ``act`` produced; update when a rollout is full.
+
+        ``next_obs`` must be each episode's true last observation where it ended. Returns the
+        update's metrics, or an empty dict when no update was due.
+        """
+        if self._pending is None:
+            raise RuntimeError("observe() needs the act() call whose actions made this step")
+        raw, log_probs, values = self._pending
+        self._pending = None
+        if self._length == self._capacity:
+            self._grow()
+        t = self._length
+        self._obs[t] = obs
+        self._next_obs[t] = next_obs
+        self._actions[t] = raw
+        self._log_probs[t] = log_probs
+        self._values[t] = values
+        rewards = np.asarray(rewards, dtype=np.float64)
+        self._rewards[t] = rewards if self.vector_mode else (rewards @ self.weights)[:, None]
+        self._terminated[t] = terminated
+        self._truncated[t] = truncated
+        self._length += 1
+        self.steps += self.num_envs
+        if self._update_due():
+            return self.update()
+        return {}
+
+    def _update_due(self) -> bool:
+        if self.config.advantage != "full_return":
+            return self._length == self.config.n_steps
+        t = self._length - 1
+        episode_over = bool(self._terminated[t, 0] or self._truncated[t, 0])
+        return episode_over and self._length >= self.config.n_steps
+
+    def _advantages(self) -> tuple[np.ndarray, np.ndarray]:
+        """(advantages, critic targets) of the stored rollout, per value head."""
+        length, config = self._length, self.config
+        with torch.inference_mode():
+            flat_next = self._tensor(self._next_obs[:length].reshape(-1, *self.obs_shape))
+            next_values = self.network.value(flat_next).cpu().numpy()
+        next_values = next_values.reshape(self._values[:length].shape)
+        rewards, values = self._rewards[:length], self._values[:length]
+        terminated, truncated = self._terminated[:length], self._truncated[:length]
+        if config.advantage == "n_step":
+            returns = n_step_returns(
+                rewards, next_values, terminated, truncated, config.gamma, config.return_steps
+            )
+            return returns - values, returns
+        lam = 1.0 if config.advantage == "full_return" else config.gae_lambda
+        return gae(rewards, values, next_values, terminated, truncated, config.gamma, lam)
+
+    def update(self) -> dict[str, float]:
+        """Learn from the stored rollout and start a new one; returns the update's metrics."""
+        config = self.config
+        advantages, returns = self._advantages()
+        length = self._length
+        batch = length * self.num_envs
+        scalar_advantages = (
+            advantages @ self.weights if self.vector_mode else advantages[..., 0]
+        ).reshape(batch)
+        tensors = {
+            "obs": self._tensor(self._obs[:length].reshape(batch, *self.obs_shape)),
+            "actions": torch.as_tensor(
+                self._actions[:length].reshape(batch, *self._action_shape), device=self.device
+            ),
+            "log_probs": self._tensor(self._log_probs[:length].reshape(batch)),
+            "values": self._tensor(self._values[:length].reshape(batch, -1)),
+            "advantages": self._tensor(scalar_advantages),
+            "returns": self._tensor(returns.reshape(batch, -1)),
+        }
+        if config.anneal_learning_rate:
+            updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
+            fraction = max(0.0, 1.0 - self.updates / updates_in_run)
+            for group in self.optimizer.param_groups:
+                group["lr"] = config.learning_rate * fraction
+        size = max(1, batch // config.minibatches)
+        totals: dict[str, float] = {}
+        count = 0
+        for _ in range(config.epochs):
+            order = self.rng.permutation(batch) if config.minibatches > 1 else np.arange(batch)
+            for start in range(0, size * config.minibatches, size):
+                index = torch.as_tensor(order[start : start + size], device=self.device)
+                metrics = self._gradient_step({k: v[index] for k, v in tensors.items()})
+                for key, value in metrics.items():
+                    totals[key] = totals.get(key, 0.0) + value
+                count += 1
+            if config.target_kl is not None and metrics["approx_kl"] > config.target_kl:
+                break
+        self.updates += 1
+        self._length = 0
+        if self._capacity != config.n_steps:
+            self._allocate(config.n_steps)
+        out = {key: value / count for key, value in totals.items()}
+        out["learning_rate"] = float(self.optimizer.param_groups[0]["lr"])
+        return out
+
+    def _gradient_step(self, mb: dict[str, torch.Tensor]) -> dict[str, float]:
+        config = self.config
+        distribution = self.network.distribution(mb["obs"])
+        log_probs = distribution.log_prob(mb["actions"])
+        entropy = distribution.entropy().mean()
+        advantages = mb["advantages"]
+        if config.normalize_advantage and advantages.numel() > 1:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        log_ratio = log_probs - mb["log_probs"]
+        ratio = log_ratio.exp()
+        if config.clip_range is None:
+            policy_loss = -(advantages * log_probs).mean()
+        else:
+            policy_loss = clipped_surrogate_loss(ratio, advantages, config.clip_range)
+        values = self.network.value(mb["obs"])
+        if config.clip_range_value is not None:
+            values = mb["values"] + (values - mb["values"]).clamp(
+                -config.clip_range_value, config.clip_range_value
+            )
+        value_loss = F.mse_loss(values, mb["returns"])
+        loss = policy_loss + config.value_coef * value_loss - config.entropy_coef * entropy
+        if not torch.isfinite(loss):
+            raise NonFiniteLossError(self.steps, self.updates, float(loss))
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        parameters = list(self.network.parameters())
+        if config.max_grad_norm is not None:
+            grad_norm = torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
+        else:
+            grad_norm = torch.linalg.vector_norm(
+                torch.stack([p.grad.norm() for p in parameters if p.grad is not None])
+            )
+        self.optimizer.step()
+        with torch.no_grad():
+            approx_kl = ((ratio - 1) - log_ratio).mean()
+            clip_fraction = (
+                ((ratio - 1).abs() > config.clip_range).float().mean()
+                if config.clip_range is not None
+                else torch.zeros(())
+            )
+        return {
+            "loss": loss.item(),
+            "policy_loss": policy_loss.item(),
+            "value_loss": value_loss.item(),
+            "entropy": entropy.item(),
+            "approx_kl": float(approx_kl),
+            "clip_fraction": float(clip_fraction),
+            "grad_norm": float(grad_norm),
+        }
+
+    # ----------------------------------------------------------------------------- state
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly: weights, optimiser, counters, random state
+        and the rollout collected so far (as tensors and plain types)."""
+        length = self._length
+        # Copies: torch hands out live tensors, which training would go on changing (and an
+        # optimiser loading them would share its moments with this one).
+        return {
+            "config": self.config.to_dict(),
+            "network": copy.deepcopy(self.network.state_dict()),
+            "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+            "rng": self.rng.bit_generator.state,
+            "steps": self.steps,
+            "updates": self.updates,
+            "rollout": {
+                name: torch.from_numpy(getattr(self, name)[:length].copy())
+                for name in self._rollout_fields()
+            },
+        }
+
+    def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
+        """Restore ``state_dict``'s output. The partial rollout is kept only with
+        ``continue_episodes`` (the same episodes go on); on fresh envs it is dropped."""
+        self.network.load_state_dict(state["network"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.rng.bit_generator.state = state["rng"]
+        self.steps = int(state["steps"])
+        self.updates = int(state["updates"])
+        self._allocate(self.config.n_steps)
+        if continue_episodes:
+            rollout = state["rollout"]
+            length = int(rollout["_obs"].shape[0])
+            while self._capacity < length:
+                self._grow()
+            for name in self._rollout_fields():
+                getattr(self, name)[:length] = rollout[name].numpy()
+            self._length = length
+
+
+def clipped_surrogate_loss(
+    ratio: torch.Tensor, advantages: torch.Tensor, clip_range: float
+) -> torch.Tensor:
+    """PPO's loss: the mean of -min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A)."""
+    unclipped = ratio * advantages
+    clipped = ratio.clamp(1.0 - clip_range, 1.0 + clip_range) * advantages
+    return -torch.minimum(unclipped, clipped).mean()

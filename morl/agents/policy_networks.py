@@ -1,0 +1,93 @@
+"""Actor-critic networks: a categorical or diagonal-Gaussian policy and a scalar or vector critic.
+
+Weights are orthogonal with gain sqrt(2) in hidden layers, 0.01 on the policy head (near-uniform
+first actions) and 1 on the value head, the usual initialisation of A2C and PPO.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+
+
+def _mlp(
+    width: int, hidden_sizes: tuple[int, ...], activation: str, generator: torch.Generator
+) -> tuple[nn.Sequential, int]:
+    layers: list[nn.Module] = []
+    for size in hidden_sizes:
+        linear = nn.Linear(width, size)
+        _init(linear, math.sqrt(2.0), generator)
+        layers += [linear, _ACTIVATIONS[activation]()]
+        width = size
+    return nn.Sequential(*layers), width
+
+
+def _init(linear: nn.Linear, gain: float, generator: torch.Generator) -> None:
+    nn.init.orthogonal_(linear.weight, gain=gain, generator=generator)
+    nn.init.zeros_(linear.bias)
+
+
+class ActorCriticNetwork(nn.Module):
+    """Policy and value function over a flat observation.
+
+    ``num_actions`` set: a categorical policy over that many actions (logits out).
+    ``action_dim`` set: a diagonal Gaussian with a state-independent log standard deviation.
+    The critic has ``value_dim`` outputs: 1 for a scalarized return, d in vector mode.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        *,
+        num_actions: int | None = None,
+        action_dim: int | None = None,
+        value_dim: int = 1,
+        actor_hidden_sizes: tuple[int, ...] = (64, 64),
+        critic_hidden_sizes: tuple[int, ...] = (64, 64),
+        shared_trunk: bool = False,
+        activation: str = "tanh",
+        log_std_init: float = 0.0,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        if (num_actions is None) == (action_dim is None):
+            raise ValueError("give exactly one of num_actions (discrete) or action_dim (Box)")
+        generator = generator if generator is not None else torch.Generator().manual_seed(0)
+        self.discrete = num_actions is not None
+        self.shared_trunk = bool(shared_trunk)
+        self.actor_trunk, actor_width = _mlp(obs_dim, actor_hidden_sizes, activation, generator)
+        if self.shared_trunk:
+            self.critic_trunk, critic_width = self.actor_trunk, actor_width
+        else:
+            self.critic_trunk, critic_width = _mlp(
+                obs_dim, critic_hidden_sizes, activation, generator
+            )
+        outputs = int(num_actions) if self.discrete else int(action_dim)
+        self.policy_head = nn.Linear(actor_width, outputs)
+        _init(self.policy_head, 0.01, generator)
+        self.value_head = nn.Linear(critic_width, int(value_dim))
+        _init(self.value_head, 1.0, generator)
+        self.log_std = (
+            None if self.discrete else nn.Parameter(torch.full((outputs,), float(log_std_init)))
+        )
+
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        """V(s): [B, value_dim]."""
+        return self.value_head(self.critic_trunk(obs))
+
+    def distribution(self, obs: torch.Tensor) -> torch.distributions.Distribution:
+        """The policy at ``obs``; a Gaussian's log-prob and entropy sum over action dims."""
+        head = self.policy_head(self.actor_trunk(obs))
+        if self.discrete:
+            return torch.distributions.Categorical(logits=head)
+        std = self.log_std.exp().expand_as(head)
+        return torch.distributions.Independent(torch.distributions.Normal(head, std), 1)
+
+    def greedy(self, obs: torch.Tensor) -> torch.Tensor:
+        """The policy's mode: the most likely action, or the Gaussian's mean."""
+        head = self.policy_head(self.actor_trunk(obs))
+        return head.argmax(dim=-1) if self.discrete else head

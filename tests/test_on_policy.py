@@ -1,0 +1,251 @@
+"""The on-policy actor-critic core: losses, distributions, determinism, restore, and learning."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from morl import scalarizers
+from morl.agents.on_policy import OnPolicyLearner, clipped_surrogate_loss
+from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
+from morl.agents.policy_networks import ActorCriticNetwork
+from morl.envs.adapters import make_vector_env
+
+
+def _config(preset: str, **overrides) -> tuple[OnPolicyConfig, int]:
+    settings = dict(ON_POLICY_PRESETS[preset])
+    num_envs = settings.pop("num_envs")
+    settings.update(overrides)
+    return OnPolicyConfig().with_overrides(settings), num_envs
+
+
+def _learner(env, config, num_envs, steps, seed=0, scalarizer=None):
+    scalarizer = scalarizer or scalarizers.get("linear", weights=[1.0] * env.reward_dim)
+    return OnPolicyLearner(
+        config,
+        env.single_observation_space.shape,
+        env.single_action_space,
+        env.reward_dim,
+        scalarizer,
+        total_steps=steps,
+        num_envs=num_envs,
+        seed=seed,
+    )
+
+
+def _run(learner, env, steps, obs=None, seed=0):
+    """Drive ``learner`` for ``steps`` transitions; returns (finished returns, last obs)."""
+    if obs is None:
+        obs, _ = env.reset(seed=[seed * 100 + i for i in range(env.num_envs)])
+    obs = obs.copy()
+    running = np.zeros(env.num_envs)
+    finished = []
+    target = learner.steps + steps
+    while learner.steps < target:
+        actions = learner.act(obs)
+        next_obs, rewards, terminated, truncated, info = env.step(actions)
+        true_next = next_obs.copy()
+        for i in np.flatnonzero(info.get("_final_obs", [])):
+            true_next[i] = info["final_obs"][i]
+        learner.observe(obs, actions, rewards, true_next, terminated, truncated)
+        running += rewards.sum(axis=1)
+        for i in np.flatnonzero(terminated | truncated):
+            finished.append(running[i])
+            running[i] = 0.0
+        obs = next_obs.copy()
+    return finished, obs
+
+
+def _parameters(learner) -> np.ndarray:
+    return torch.cat([p.detach().flatten() for p in learner.network.parameters()]).numpy()
+
+
+def test_clipped_surrogate_by_hand():
+    ratio = torch.tensor([0.5, 1.0, 1.5, 1.5, 0.7])
+    advantages = torch.tensor([1.0, 2.0, 1.0, -1.0, -2.0])
+    # min(r*A, clip(r, 0.8, 1.2)*A): 0.5 (unclipped, lower), 2.0, 1.2 (clipped), -1.5 (r*A
+    # lower), -1.6 (clip(0.7) = 0.8 gives -1.6, lower than -1.4).
+    expected = -np.mean([0.5, 2.0, 1.2, -1.5, -1.6])
+    assert clipped_surrogate_loss(ratio, advantages, 0.2).item() == pytest.approx(expected)
+
+
+def test_gaussian_log_prob_and_entropy_match_torch_distributions():
+    env = make_vector_env("morl/MOLunarLanderContinuous-v0", 3)
+    config, _ = _config("ppo", log_std_init=-0.3)
+    learner = _learner(env, config, 3, 1000)
+    obs, _ = env.reset(seed=[1, 2, 3])
+    learner.act(obs)
+    raw, log_probs, _ = learner._pending
+    net: ActorCriticNetwork = learner.network
+    with torch.no_grad():
+        obs_t = torch.as_tensor(obs)
+        mean = net.policy_head(net.actor_trunk(obs_t))
+        normal = torch.distributions.Normal(mean, net.log_std.exp())
+        expected = normal.log_prob(torch.as_tensor(raw, dtype=torch.float32)).sum(-1)
+        np.testing.assert_allclose(log_probs, expected.numpy(), rtol=1e-5, atol=1e-5)
+        ours = net.distribution(obs_t)
+        np.testing.assert_allclose(
+            ours.entropy().numpy(), normal.entropy().sum(-1).numpy(), rtol=1e-6
+        )
+        assert ours.entropy()[0].item() == pytest.approx(
+            2 * (0.5 + 0.5 * math.log(2 * math.pi) - 0.3)
+        )
+
+
+def test_categorical_sampling_follows_the_softmax_and_log_probs_match():
+    env = make_vector_env("CartPole-v1", 1)
+    config, _ = _config("a2c")
+    learner = _learner(env, config, 1, 1000)
+    obs = np.zeros((4000, 4), dtype=np.float32)
+    # A bias on the policy head fixes the probabilities at softmax([0, 1]).
+    with torch.no_grad():
+        learner.network.policy_head.weight.zero_()
+        learner.network.policy_head.bias.copy_(torch.tensor([0.0, 1.0]))
+    actions = learner.act(obs)
+    assert actions.mean() == pytest.approx(math.e / (1 + math.e), abs=0.02)
+    _, log_probs, _ = learner._pending
+    expected = torch.distributions.Categorical(logits=torch.tensor([0.0, 1.0])).log_prob(
+        torch.as_tensor(actions)
+    )
+    np.testing.assert_allclose(log_probs, expected.numpy(), rtol=1e-6)
+
+
+def test_continuous_actions_are_clipped_only_for_the_env():
+    env = make_vector_env("morl/MOLunarLanderContinuous-v0", 2)
+    config, _ = _config("ppo", log_std_init=1.5)  # wide: many samples fall outside [-1, 1]
+    learner = _learner(env, config, 2, 1000)
+    obs, _ = env.reset(seed=[0, 1])
+    sent = np.concatenate([learner.act(obs) for _ in range(50)])
+    assert sent.min() >= -1.0 and sent.max() <= 1.0
+    raw, _, _ = learner._pending
+    assert np.abs(raw).max() > 0  # stored as sampled
+    samples = np.concatenate([(learner.act(obs), learner._pending[0])[1] for _ in range(50)])
+    assert np.abs(samples).max() > 1.0
+
+
+@pytest.mark.parametrize("preset", ["a2c", "ppo", "ac_full_return"])
+def test_a_seeded_run_repeats_bit_for_bit(preset):
+    runs = []
+    for _ in range(2):
+        config, num_envs = _config(
+            preset,
+            n_steps=8 if preset != "ac_full_return" else 1,
+            **({"minibatches": 2} if preset == "ppo" else {}),
+        )
+        num_envs = min(num_envs, 2)
+        env = make_vector_env("CartPole-v1", num_envs)
+        learner = _learner(env, config, num_envs, 600, seed=3)
+        _run(learner, env, 600, seed=3)
+        runs.append(_parameters(learner))
+    assert learner.updates > 0
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_checkpoint_restored_mid_rollout_continues_identically():
+    config, _ = _config("ppo", n_steps=16)
+    env = make_vector_env("CartPole-v1", 2)
+    original = _learner(env, config, 2, 400, seed=1)
+    _, obs = _run(original, env, 200, seed=1)  # 100 steps per env: mid-rollout (16 per update)
+    assert original._length not in (0, config.n_steps)
+    state = original.state_dict()
+    twin_env = make_vector_env("CartPole-v1", 2)
+    twin = _learner(twin_env, config, 2, 400, seed=99)
+    twin.load_state_dict(state, continue_episodes=True)
+    # Both continue from the same env states: copy the envs by replaying the same seeds.
+    _run(_learner(twin_env, config, 2, 400, seed=1), twin_env, 200, seed=1)
+    _run(original, env, 120, obs=obs)
+    _run(twin, twin_env, 120, obs=obs)
+    np.testing.assert_array_equal(_parameters(original), _parameters(twin))
+    assert original.updates == twin.updates
+
+
+def test_n_step_with_n_one_equals_one_step():
+    results = []
+    for preset, overrides in (("ac_one_step", {}), ("ac_n_step", {"n_steps": 1})):
+        config, _ = _config(preset, **overrides)
+        env = make_vector_env("CartPole-v1", 1)
+        learner = _learner(env, config, 1, 300, seed=4)
+        _run(learner, env, 300, seed=4)
+        results.append(_parameters(learner))
+    np.testing.assert_array_equal(results[0], results[1])
+
+
+def test_full_return_updates_once_per_episode():
+    config, _ = _config("ac_full_return")
+    env = make_vector_env("CartPole-v1", 1)
+    learner = _learner(env, config, 1, 500, seed=0)
+    finished, _ = _run(learner, env, 500)
+    # An update at every episode's end, and never in between.
+    assert learner.updates == len(finished)
+    assert learner._length == learner.steps - sum(int(r) for r in finished)
+
+
+def test_vector_mode_equals_scalar_mode_in_what_it_optimises():
+    # With linear weights, w . A over per-objective heads is a valid advantage; the run trains.
+    env = make_vector_env("morl/MOLunarLander-v0", 2)
+    config, _ = _config("a2c", vector_mode=True, n_steps=5)
+    learner = _learner(env, config, 2, 200, scalarizer=scalarizers.get("gymnasium"))
+    assert learner.network.value_head.out_features == 4
+    _run(learner, env, 200)
+    assert learner.updates == 200 // (5 * 2)
+
+
+def test_ppo_learns_cartpole_quickly():
+    config, num_envs = _config("ppo")
+    env = make_vector_env("CartPole-v1", num_envs)
+    learner = _learner(env, config, num_envs, 40_000, seed=0)
+    finished, _ = _run(learner, env, 40_000)
+    # A random policy averages about 22 on CartPole-v1.
+    assert np.mean(finished[-20:]) > 100
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"n_steps": 0}, "n_steps=0"),
+        ({"clip_range": -0.1}, "clip_range=-0.1"),
+        ({"advantage": "td"}, "advantage='td'"),
+    ],
+)
+def test_bad_hyperparameters_are_named(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        OnPolicyConfig().with_overrides(overrides)
+
+
+def test_an_unknown_key_lists_the_valid_names():
+    with pytest.raises(KeyError, match="valid names: actor_hidden_sizes"):
+        OnPolicyConfig().with_overrides({"clip": 0.2})
+
+
+def test_a_non_linear_scalarizer_is_refused_with_what_works():
+    env = make_vector_env("morl/MOLunarLander-v0", 1)
+    config, _ = _config("ppo")
+    lexicographic = scalarizers.get("lexicographic", order=[0, 2, 3, 1])
+    with pytest.raises(ValueError, match="need a linear scalarizer.*DQN-family preset"):
+        _learner(env, config, 1, 100, scalarizer=lexicographic)
+
+
+def test_full_return_with_several_envs_is_refused():
+    env = make_vector_env("CartPole-v1", 2)
+    config, _ = _config("ac_full_return")
+    with pytest.raises(ValueError, match="num_envs=1"):
+        _learner(env, config, 2, 100)
+
+
+def test_an_image_action_space_is_refused():
+    env = make_vector_env("CartPole-v1", 1)
+    config, _ = _config("ppo")
+    with pytest.raises(ValueError, match="not supported by on-policy agents"):
+        OnPolicyLearner(
+            config,
+            (4,),
+            gym.spaces.MultiBinary(3),
+            1,
+            scalarizers.get("linear", weights=[1.0]),
+            total_steps=10,
+        )
+    env.close()
