@@ -8,12 +8,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from morl.envs.adapters import make_vector_env
 
 from morl import scalarizers
 from morl.agents.on_policy import OnPolicyLearner, clipped_surrogate_loss
 from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
-from morl.envs.adapters import make_vector_env
 
 
 def _config(preset: str, **overrides) -> tuple[OnPolicyConfig, int]:
