@@ -189,3 +189,72 @@ def test_debris_of_a_killed_write_is_removed_and_nothing_else(tmp_path):
     assert sorted(layout.remove_debris()) == sorted(debris)
     left = sorted(p.relative_to(layout.root).as_posix() for p in layout.root.rglob("*"))
     assert left == ["figures", "runs", "runs/abc", "runs/abc/config.json", "summary.parquet"]
+
+
+CHANGING = """\
+name: changing
+output: {output}
+envs:
+  - id: CartPole-v1
+agents:
+  - preset: dqn
+  - preset: double_dqn
+scalarizers:
+  - name: linear
+    params: {{weights: [1]}}
+seeds: [0]
+steps: 300
+evaluation: {{every: 0, episodes: 1}}
+pareto:
+  reference: [0]
+"""
+
+
+def test_a_changed_preset_default_reruns_its_runs_and_says_so(tmp_path, monkeypatch, capsys):
+    import morl.agents.presets as presets
+
+    output = tmp_path / "results"
+    study = tmp_path / "changing.yaml"
+    study.write_text(CHANGING.format(output=output))
+    runs = output / "changing" / "runs"
+    command = ["study", str(study), "--no-progress", "--workers", "2"]
+    assert main([*command, "--no-analysis"]) == 0
+    first = capsys.readouterr().out
+    assert "no longer match" not in first
+    before = {run_id: _files(runs / run_id) for run_id in _done(runs)}
+    assert len(before) == 2
+    by_preset = {json.loads(files["config.json"])["agent"]: rid for rid, files in before.items()}
+
+    # The YAML is the same; the dqn preset's default learning rate is not.
+    changed = {**presets.PRESETS, "dqn": {"learning_rate": 5e-4}}
+    monkeypatch.setattr(presets, "PRESETS", changed)
+    assert main(command) == 0
+    second = capsys.readouterr().out
+    new_ids = _done(runs) - set(before)
+    assert len(new_ids) == 1
+    (new_id,) = new_ids
+    old_id = by_preset["dqn"]
+    assert "changing: 2 runs, 1 already done, 1 to run" in second
+    assert (
+        f"1 earlier run no longer matches this study (their resolved settings changed) and will "
+        f"not be reused: ids {old_id} (now {new_id}: learning_rate 0.001 -> 0.0005)" in second
+    )
+    # The old run is kept as it was; the new one trained with the resolved settings it hashes.
+    for run_id, files in before.items():
+        assert _files(runs / run_id) == files
+    rerun = runs / new_id
+    assert json.loads((rerun / "config.json").read_text()) == json.loads(
+        before[old_id]["config.json"]
+    )
+    hyperparameters = json.loads((rerun / "run.json").read_text())["agent_hyperparameters"]
+    assert hyperparameters["learning_rate"] == 5e-4
+    assert (
+        json.loads((rerun / DONE_MARKER).read_text())["identity"]["hyperparameters"][
+            "learning_rate"
+        ]
+        == 5e-4
+    )
+    # Only the study's current runs are analysed.
+    summary = pd.read_parquet(output / "changing" / "summary.parquet")
+    done = set(summary.loc[summary["status"] == "done", "run_id"])
+    assert done == {new_id, by_preset["double_dqn"]}

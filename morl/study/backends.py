@@ -37,14 +37,26 @@ class RunOutcome:
         return self.result is not None
 
 
-def execute_run(run_id: str, config: dict[str, Any]) -> RunOutcome:
-    """Train one run in this process and return its outcome; exceptions become failed outcomes."""
+def execute_run(
+    run_id: str, config: dict[str, Any], hyperparameters: dict[str, Any] | None = None
+) -> RunOutcome:
+    """Train one run in this process and return its outcome; exceptions become failed outcomes.
+
+    ``hyperparameters``: every agent hyperparameter as the driver resolved them (RunSpec's). The
+    run trains exactly these, whatever this worker's presets say, because the run id hashes
+    them; ``config.json`` still holds ``config``, the study's own words.
+    """
     _one_thread()
     start = time.perf_counter()
     try:
         from morl.train import TrainConfig, train
 
-        result = train(TrainConfig.from_dict(config), progress=False)
+        given = TrainConfig.from_dict(config)
+        training = given
+        if hyperparameters:
+            training = TrainConfig.from_dict({**config, "overrides": dict(hyperparameters)})
+        result = train(training, progress=False)
+        result.config = given
     except Exception as error:  # a failed run is recorded, the study goes on
         return RunOutcome(
             run_id,
@@ -125,7 +137,7 @@ class LocalBackend:
 
     def submit(self, run: RunSpec, attempt: int = 0) -> None:
         """Start a run in the pool."""
-        future = self._pool.submit(execute_run, run.run_id, run.config)
+        future = self._pool.submit(execute_run, run.run_id, run.config, run.hyperparameters)
         self._in_flight[future] = (run, attempt)
 
     def wait(self, timeout: float) -> list[RunOutcome]:
@@ -201,7 +213,7 @@ class RayBackend:
 
     def submit(self, run: RunSpec) -> None:
         """Start a run as a Ray task."""
-        self._in_flight[self._task.remote(run.run_id, run.config)] = run
+        self._in_flight[self._task.remote(run.run_id, run.config, run.hyperparameters)] = run
 
     def wait(self, timeout: float) -> list[RunOutcome]:
         """Runs whose tasks finished; a task that failed after its retries becomes a failure."""

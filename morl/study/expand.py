@@ -1,18 +1,30 @@
 """Expand a validated study into its runs: envs x agents x scalarizers (sweeps spread) x seeds.
 
-Each run's id is a hash of its resolved training config, so the id is the same on every machine
-and in every session, and a run whose config changes gets a new id instead of overwriting one.
+Each run's id is a hash of what its results depend on, resolved: the agent's hyperparameters as
+its preset and overrides give them today, the scalarizer's weights, the env, seed and budget, and
+the results format. So the id is the same on every machine and in every session, and a run whose
+resolved settings change (a preset's default, say) gets a new id instead of being mixed with
+results of the old settings. Settings that only say how a run executes (device, backend, torch
+threads) are left out: a run moved to a GPU is still the same run.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from morl.study.schema import Study
 from morl.study.validate import LoadedStudy
+
+RESULTS_FORMAT = 2
+"""Version of what a run folder holds and how its id is made; bump it when either changes.
+
+Format 1 hashed the unresolved preset name and overrides."""
+
+EXECUTION_ONLY = ("backend", "device", "torch_threads")
+"""Agent hyperparameters (and run settings) that change how a run executes, not its results."""
 
 
 @dataclass(frozen=True)
@@ -25,16 +37,71 @@ class RunSpec:
     scalarizer_label: str
     seed: int
     env_label: str  # the env's label: its id, unless the study names or tells apart entries
+    # Every agent hyperparameter as the driver resolves it; workers train exactly these.
+    hyperparameters: dict[str, Any] = field(default_factory=dict)
 
     @property
     def env_id(self) -> str:
         """The run's env id."""
         return self.config["env_id"]
 
+    @property
+    def identity(self) -> dict[str, Any]:
+        """What the run id hashes (see ``run_identity``)."""
+        return run_identity(self.config, self.hyperparameters or None)
 
-def run_id(config: dict[str, Any]) -> str:
-    """A stable id: the first 12 hex digits of the SHA-256 of the config's canonical JSON."""
-    canonical = json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+def resolved_hyperparameters(config: dict[str, Any]) -> dict[str, Any]:
+    """Every agent hyperparameter of a run config: its preset's values with its overrides."""
+    from morl.agents import make_config
+
+    return make_config(config["agent"], config.get("overrides") or {}).to_dict()
+
+
+def run_identity(
+    config: dict[str, Any], hyperparameters: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """What a run's results depend on, resolved, as canonical JSON values; its id hashes this.
+
+    ``config`` is a TrainConfig dict; ``hyperparameters`` its resolved agent hyperparameters
+    (resolved here when not given).
+    """
+    from morl import scalarizers
+
+    resolved = resolved_hyperparameters(config) if hyperparameters is None else hyperparameters
+    scalarizer = config.get("scalarizer")
+    weights = None
+    if scalarizer is not None:
+        built = scalarizers.from_config(scalarizer)
+        # A preset such as "thesis" has no params; its weights are what the run optimises.
+        weights = None if built.weights is None else [float(w) for w in built.weights]
+    identity = {
+        key: value for key, value in config.items() if key not in ("overrides", *EXECUTION_ONLY)
+    }
+    identity.update(
+        {
+            "results_format": RESULTS_FORMAT,
+            # The names overridden keep two entries apart that resolve alike (``dqn`` and
+            # ``dqn`` with a default repeated as an override): each has its own label and runs.
+            "overridden": sorted(
+                key for key in (config.get("overrides") or {}) if key not in EXECUTION_ONLY
+            ),
+            "hyperparameters": {
+                key: value for key, value in resolved.items() if key not in EXECUTION_ONLY
+            },
+            "scalarizer_weights": weights,
+        }
+    )
+    return identity
+
+
+def run_id(config: dict[str, Any], hyperparameters: dict[str, Any] | None = None) -> str:
+    """A stable id: the first 12 hex digits of the SHA-256 of the run identity's canonical JSON.
+
+    Canonical JSON (sorted keys, no spaces, no NaN) hashes alike in every process and session.
+    """
+    identity = run_identity(config, hyperparameters)
+    canonical = json.dumps(identity, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()[:12]
 
 
@@ -127,9 +194,12 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
             for label, config in scalarizers
         ]
     )
+    from morl.agents import make_config
+
     runs: dict[str, RunSpec] = {}
     for env, env_label in zip(study.envs, env_labels(study), strict=True):
         for agent, agent_label in zip(study.agents, agent_labels(study), strict=True):
+            hyperparameters = make_config(agent.preset, dict(agent.overrides)).to_dict()
             for label, (_, scalarizer) in zip(scalarizer_labels, scalarizers, strict=True):
                 for seed in study.seeds:
                     config = {
@@ -145,7 +215,15 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
                         "num_envs": study.num_envs,
                         "device": study.device,
                     }
-                    spec = RunSpec(run_id(config), config, agent_label, label, seed, env_label)
+                    spec = RunSpec(
+                        run_id(config, hyperparameters),
+                        config,
+                        agent_label,
+                        label,
+                        seed,
+                        env_label,
+                        hyperparameters,
+                    )
                     # Overlapping sweeps can name one config twice; it runs once.
                     runs.setdefault(spec.run_id, spec)
     return list(runs.values())

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
+import json
 import os
 import time
 from collections.abc import Iterator
@@ -112,8 +113,37 @@ class ResultsLayout:
             path.unlink()
         return debris
 
-    def record_success(self, run_id: str, result: Any) -> None:
-        """Write a finished run: its files through RunResult.save, then the done marker last."""
+    def recorded_config(self, run_id: str) -> dict[str, Any] | None:
+        """The TrainConfig dict a run folder was made for (config.json, else error.json's)."""
+        directory = self.run_dir(run_id)
+        for name, key in (("config.json", None), (ERROR_RECORD, "config")):
+            try:
+                data = json.loads((directory / name).read_text())
+            except (OSError, ValueError):
+                continue
+            if key is not None:
+                data = data.get(key) if isinstance(data, dict) else None
+            if isinstance(data, dict):
+                return data
+        return None
+
+    def recorded_identity(self, run_id: str) -> dict[str, Any] | None:
+        """The run identity a finished run's done.json holds (None before results format 2)."""
+        try:
+            marker = json.loads((self.run_dir(run_id) / DONE_MARKER).read_text())
+        except (OSError, ValueError):
+            return None
+        identity = marker.get("identity") if isinstance(marker, dict) else None
+        return identity if isinstance(identity, dict) else None
+
+    def record_success(
+        self, run_id: str, result: Any, identity: dict[str, Any] | None = None
+    ) -> None:
+        """Write a finished run: its files through RunResult.save, then the done marker last.
+
+        ``identity`` (what the run id hashes) goes into done.json, so that a later version of
+        the study can say which resolved settings of an old run changed.
+        """
         directory = self.run_dir(run_id)
         result.save(directory)
         self.error_of(run_id).unlink(missing_ok=True)
@@ -132,6 +162,7 @@ class ResultsLayout:
                 "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                 "wall_seconds": float(result.wall_seconds),
                 "sha256": digests,
+                **({} if identity is None else {"identity": identity}),
             },
         )
 

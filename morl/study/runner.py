@@ -7,17 +7,18 @@ still in flight; running the study again picks up where it stopped.
 
 from __future__ import annotations
 
+import json
 import sys
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from tqdm.auto import tqdm
 
 from morl.study.backends import Backend, RunOutcome, default_workers, make_backend
 from morl.study.errors import StudyValidationError
-from morl.study.expand import RunSpec, expand
+from morl.study.expand import EXECUTION_ONLY, RunSpec, expand
 from morl.study.layout import ResultsLayout, fresh_root
 from morl.study.validate import LoadedStudy, load_study
 
@@ -50,6 +51,8 @@ def run_study(
     layout = ResultsLayout(Path(loaded.study.output) / loaded.study.name)
     if dry_run:
         print(format_run_table(runs, layout), file=out)
+        for line in describe_earlier_runs(runs, layout):
+            print(line, file=out)
         print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
         return 0
     with layout.lock():
@@ -135,7 +138,7 @@ def execute_runs(
                 run = by_id[outcome.run_id]
                 finished += 1
                 if outcome.ok:
-                    layout.record_success(run.run_id, outcome.result)
+                    layout.record_success(run.run_id, outcome.result, run.identity)
                 else:
                     layout.record_failure(
                         run.run_id,
@@ -160,17 +163,88 @@ def execute_runs(
 
 
 def _mention_earlier_runs(runs: Sequence[RunSpec], layout: ResultsLayout, out: TextIO) -> None:
-    # Runs of an earlier version of the study file stay on disk, untouched, outside the analysis.
+    for line in describe_earlier_runs(runs, layout):
+        print(line, file=out)
+
+
+def describe_earlier_runs(runs: Sequence[RunSpec], layout: ResultsLayout) -> list[str]:
+    """Lines about run folders that no planned run uses; such folders are never reused or deleted.
+
+    A folder made for the same study entry as a planned run (the same config as the file gives
+    it) but under another id is a run whose resolved settings changed since, e.g. a preset's
+    default: it is named, with what changed where its done.json says, because its run goes
+    again under the new id. Other folders belong to an earlier version of the study file.
+    Neither kind is part of the analysis, which reads only the planned runs.
+    """
     if not layout.runs.is_dir():
-        return
-    current = {run.run_id for run in runs}
-    earlier = [d.name for d in layout.runs.iterdir() if d.is_dir() and d.name not in current]
-    if earlier:
-        print(
-            f"{len(earlier)} run folder(s) in {layout.runs} belong to an earlier version of "
-            "the study; they are kept and left out of the analysis",
-            file=out,
+        return []
+    planned = {run.run_id for run in runs}
+    by_entry = {_entry(run.config): run for run in runs}
+    changed: list[tuple[str, RunSpec]] = []
+    unrelated = 0
+    for directory in sorted(layout.runs.iterdir()):
+        if not directory.is_dir() or directory.name in planned:
+            continue
+        config = layout.recorded_config(directory.name)
+        match = by_entry.get(_entry(config)) if config is not None else None
+        if match is None:
+            unrelated += 1
+        else:
+            changed.append((directory.name, match))
+    lines = []
+    if changed:
+        shown = [
+            f"{old} (now {run.run_id}: {_what_changed(layout.recorded_identity(old), run)})"
+            for old, run in changed[:_LISTED]
+        ]
+        if len(changed) > _LISTED:
+            shown.append(f"and {len(changed) - _LISTED} more")
+        runs_word = "run no longer matches" if len(changed) == 1 else "runs no longer match"
+        lines.append(
+            f"{len(changed)} earlier {runs_word} this study (their resolved settings changed) "
+            f"and will not be reused: ids {', '.join(shown)}; the old folders stay in "
+            f"{layout.runs}, out of the analysis, and these runs run again under the new ids"
         )
+    if unrelated:
+        lines.append(
+            f"{unrelated} run folder(s) in {layout.runs} belong to an earlier version of "
+            "the study; they are kept and left out of the analysis"
+        )
+    return lines
+
+
+_LISTED = 10  # old ids named in full; a long list would bury the rest of the output
+
+
+def _entry(config: dict[str, Any] | None) -> str:
+    # A run as the study file states it (preset name, overrides as written), without the
+    # settings that never change results and so never change ids.
+    if not isinstance(config, dict):
+        return ""
+    entry = {key: value for key, value in config.items() if key not in EXECUTION_ONLY}
+    overrides = entry.get("overrides")
+    if isinstance(overrides, dict):
+        entry["overrides"] = {k: v for k, v in overrides.items() if k not in EXECUTION_ONLY}
+    return json.dumps(entry, sort_keys=True, default=str)
+
+
+def _what_changed(old: dict[str, Any] | None, run: RunSpec) -> str:
+    if old is None:
+        return "written before results format 2, whose ids hashed unresolved settings"
+    new = run.identity
+    differences = []
+    if old.get("results_format") != new["results_format"]:
+        differences.append(f"results format {old.get('results_format')} -> {new['results_format']}")
+    before, after = old.get("hyperparameters") or {}, new["hyperparameters"]
+    for name in sorted(set(before) | set(after)):
+        if before.get(name, "unset") != after.get(name, "unset"):
+            differences.append(f"{name} {before.get(name, 'unset')} -> {after.get(name, 'unset')}")
+    for name in sorted(set(old) | set(new)):
+        if name not in ("hyperparameters", "results_format") and old.get(name) != new.get(name):
+            differences.append(f"{name} {old.get(name)} -> {new.get(name)}")
+    if not differences:
+        return "its resolved settings differ"
+    return "; ".join(differences[:3]) + ("; ..." if len(differences) > 3 else "")
 
 
 def _finished_line(run: RunSpec, outcome: RunOutcome, index: int, total: int) -> str:

@@ -1,0 +1,117 @@
+"""Run ids hash the resolved settings of a run, not the names that stand for them."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from types import MappingProxyType
+
+import morl.scalarizers.presets as scalarizer_presets
+
+import morl.agents.presets as agent_presets
+from morl.study.expand import RESULTS_FORMAT, expand, run_id, run_identity
+from morl.study.validate import load_study_text
+
+STUDY = """\
+name: ids
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+  - preset: pdqn
+scalarizers:
+  - name: thesis
+  - name: linear
+    params: {{weights: [1, 0, 1, 1]}}
+seeds: [0, 1]
+steps: 2000
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+CONFIG = {
+    "env_id": "CartPole-v1",
+    "env_kwargs": {},
+    "agent": "dqn",
+    "overrides": {"batch_size": 32},
+    "scalarizer": {"name": "linear", "params": {"weights": [1.0]}},
+    "seed": 3,
+    "steps": 1000,
+    "eval_every": 0,
+    "eval_episodes": 2,
+    "num_envs": 1,
+    "device": "cpu",
+}
+
+
+def _ids(tmp_path) -> dict[tuple[str, str, int], str]:
+    loaded = load_study_text(STUDY.format(output=tmp_path / "results"))
+    return {(r.agent, r.scalarizer_label, r.seed): r.run_id for r in expand(loaded)}
+
+
+def _with(config: dict, **changes) -> dict:
+    return {**config, **changes}
+
+
+def test_a_changed_preset_default_changes_the_ids_of_that_preset_only(tmp_path, monkeypatch):
+    before = _ids(tmp_path)
+    changed = {**agent_presets.PRESETS, "dqn": MappingProxyType({"learning_rate": 5e-4})}
+    monkeypatch.setattr(agent_presets, "PRESETS", MappingProxyType(changed))
+    after = _ids(tmp_path)
+    assert before.keys() == after.keys()
+    for key, old in before.items():
+        assert (after[key] != old) == (key[0] == "dqn"), key
+
+
+def test_a_changed_scalarizer_preset_changes_its_ids(tmp_path, monkeypatch):
+    before = _ids(tmp_path)
+    monkeypatch.setattr(scalarizer_presets, "THESIS_WEIGHTS", (5.0, 25.0, 1.0, 1.0))
+    after = _ids(tmp_path)
+    for key, old in before.items():
+        assert (after[key] != old) == (key[1] == "thesis"), key
+
+
+def test_execution_only_settings_do_not_change_the_id():
+    base = run_id(CONFIG)
+    assert run_id(_with(CONFIG, device="cuda")) == base
+    for name, value in (("backend", "torch"), ("torch_threads", 4)):
+        assert run_id(_with(CONFIG, overrides={**CONFIG["overrides"], name: value})) == base
+    # What changes results changes the id; an override written as a CLI string resolves alike.
+    assert run_id(_with(CONFIG, overrides={"batch_size": 64})) != base
+    assert run_id(_with(CONFIG, overrides={"batch_size": "32"})) == base
+    # Writing out a default keeps a separate study entry apart (it has its own label).
+    default = {"batch_size": 32, "learning_rate": 1e-3}
+    assert run_id(_with(CONFIG, overrides=default)) != base
+
+
+def test_the_id_hashes_the_resolved_identity_with_the_results_format():
+    identity = run_identity(CONFIG)
+    assert identity["results_format"] == RESULTS_FORMAT == 2
+    assert identity["hyperparameters"]["batch_size"] == 32
+    assert identity["hyperparameters"]["learning_rate"] == 1e-3  # a preset default, resolved
+    assert not {"backend", "torch_threads"} & set(identity["hyperparameters"])
+    assert "device" not in identity
+    canonical = json.dumps(identity, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    assert run_id(CONFIG) == hashlib.sha256(canonical.encode()).hexdigest()[:12]
+
+
+def test_ids_are_the_same_in_other_processes():
+    code = (
+        "import json, sys; from morl.study.expand import run_id; "
+        "print(run_id(json.loads(sys.argv[1])))"
+    )
+    # Another string-hash seed than this process's: nothing in the id may depend on it.
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    other = subprocess.run(
+        [sys.executable, "-c", code, json.dumps(CONFIG)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        timeout=120,
+    )
+    assert other.stdout.strip() == run_id(CONFIG)
