@@ -8,9 +8,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from morl.envs.adapters import make_vector_env
 
 from morl import scalarizers
+from morl.agents.numpy_policy import NumpyActorCritic
 from morl.agents.on_policy import OnPolicyLearner, clipped_surrogate_loss
 from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
@@ -249,3 +252,52 @@ def test_an_image_action_space_is_refused():
             total_steps=10,
         )
     env.close()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    obs_dim=st.integers(1, 9),
+    actor=st.lists(st.integers(1, 33), min_size=1, max_size=3),
+    critic=st.lists(st.integers(1, 33), min_size=1, max_size=3),
+    shared=st.booleans(),
+    activation=st.sampled_from(["tanh", "relu"]),
+    discrete=st.booleans(),
+    outputs=st.integers(1, 5),
+    value_dim=st.integers(1, 4),
+    batch=st.integers(1, 17),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_numpy_acting_matches_the_torch_forward(
+    obs_dim, actor, critic, shared, activation, discrete, outputs, value_dim, batch, seed
+):
+    network = ActorCriticNetwork(
+        obs_dim,
+        num_actions=outputs if discrete else None,
+        action_dim=None if discrete else outputs,
+        value_dim=value_dim,
+        actor_hidden_sizes=tuple(actor),
+        critic_hidden_sizes=tuple(critic),
+        shared_trunk=shared,
+        activation=activation,
+        generator=torch.Generator().manual_seed(seed),
+    )
+    fast = NumpyActorCritic(network)
+    obs = np.random.default_rng(seed).normal(size=(batch, obs_dim)).astype(np.float32)
+    # The views follow the parameters as an optimiser changes them in place.
+    with torch.no_grad():
+        for parameter in network.parameters():
+            parameter.mul_(1.5).add_(0.01)
+    head, value = fast.head_and_value(obs)
+    with torch.no_grad():
+        obs_t = torch.as_tensor(obs)
+        expected_head = network.policy_head(network.actor_trunk(obs_t)).numpy()
+        expected_value = network.value(obs_t).numpy()
+    np.testing.assert_allclose(head, expected_head, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(value, expected_value, rtol=1e-5, atol=1e-5)
+
+
+def test_numpy_acting_refuses_a_layout_it_does_not_implement():
+    network = ActorCriticNetwork(4, num_actions=2)
+    network.actor_trunk[1] = torch.nn.GELU()
+    with pytest.raises(ValueError, match="not Linear \\+ GELU"):
+        NumpyActorCritic(network)

@@ -29,6 +29,7 @@ from gymnasium import spaces
 
 from morl.agents.advantages import gae, n_step_returns
 from morl.agents.learner import NonFiniteLossError
+from morl.agents.numpy_policy import NumpyActorCritic
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
 
@@ -107,8 +108,13 @@ class OnPolicyLearner:
             **action_kwargs,
         ).to(self.device)
         if config.optimizer == "adam":
+            # The fused kernel updates every parameter in one call, a fraction of the cost of
+            # the per-tensor loop for networks this small.
             self.optimizer: torch.optim.Optimizer = torch.optim.Adam(
-                self.network.parameters(), lr=config.learning_rate, eps=config.adam_eps
+                self.network.parameters(),
+                lr=config.learning_rate,
+                eps=config.adam_eps,
+                fused=True,
             )
         else:
             self.optimizer = torch.optim.RMSprop(
@@ -117,6 +123,9 @@ class OnPolicyLearner:
                 alpha=config.rmsprop_alpha,
                 eps=config.rmsprop_eps,
             )
+        # Acting runs once per vector step on a few observations: numpy on the CPU avoids
+        # torch's per-operator overhead (see morl.agents.numpy_policy).
+        self._numpy = NumpyActorCritic(self.network) if self.device.type == "cpu" else None
         self.rng = np.random.default_rng(self.seed)
         self.steps = 0
         self.updates = 0
@@ -171,30 +180,34 @@ class OnPolicyLearner:
         clipped to the action space only in what is returned for the env.
         """
         obs = np.asarray(obs, dtype=np.float32)
-        with torch.inference_mode():
-            obs_t = self._tensor(obs)
-            if not explore:
-                greedy = self.network.greedy(obs_t).cpu().numpy()
-                return greedy if self.discrete else np.clip(greedy, self._low, self._high)
-            trunk = self.network.actor_trunk(obs_t)
-            head = self.network.policy_head(trunk).cpu().numpy().astype(np.float64)
+        if self._numpy is not None:
+            head32, values = self._numpy.head_and_value(obs)
+        else:
+            with torch.inference_mode():
+                obs_t = self._tensor(obs)
+                head32 = self.network.policy_head(self.network.actor_trunk(obs_t)).cpu().numpy()
+                values = self.network.value(obs_t).cpu().numpy()
+        if not explore:
             if self.discrete:
-                logits = head - head.max(axis=1, keepdims=True)
-                probs = np.exp(logits)
-                probs /= probs.sum(axis=1, keepdims=True)
-                draws = self.rng.random((obs.shape[0], 1))
-                raw = (probs.cumsum(axis=1) < draws).sum(axis=1).clip(max=probs.shape[1] - 1)
-                log_probs = logits[np.arange(obs.shape[0]), raw] - np.log(
-                    np.exp(logits).sum(axis=1)
-                )
-                env_actions = raw
-            else:
-                log_std = self.network.log_std.detach().cpu().numpy().astype(np.float64)
-                noise = self.rng.standard_normal(head.shape)
-                raw = head + np.exp(log_std) * noise
-                log_probs = (-0.5 * noise**2 - log_std - 0.5 * np.log(2 * np.pi)).sum(axis=1)
-                env_actions = np.clip(raw, self._low, self._high).astype(np.float32)
-            values = self.network.value(obs_t).cpu().numpy()
+                return head32.argmax(axis=1)
+            return np.clip(head32, self._low, self._high)
+        head = head32.astype(np.float64)
+        if self.discrete:
+            logits = head - head.max(axis=1, keepdims=True)
+            probs = np.exp(logits)
+            total = probs.sum(axis=1, keepdims=True)
+            probs /= total
+            draws = self.rng.random((obs.shape[0], 1))
+            # Inverse-CDF sampling; the clip guards against a cumulative sum just below 1.
+            raw = (probs.cumsum(axis=1) < draws).sum(axis=1).clip(max=probs.shape[1] - 1)
+            log_probs = logits[np.arange(obs.shape[0]), raw] - np.log(total[:, 0])
+            env_actions = raw
+        else:
+            log_std = self.network.log_std.detach().cpu().numpy().astype(np.float64)
+            noise = self.rng.standard_normal(head.shape)
+            raw = head + np.exp(log_std) * noise
+            log_probs = (-0.5 * noise**2 - log_std - 0.5 * np.log(2 * np.pi)).sum(axis=1)
+            env_actions = np.clip(raw, self._low, self._high).astype(np.float32)
         self._pending = (raw, log_probs, values)
         return env_actions
 

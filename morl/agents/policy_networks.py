@@ -86,8 +86,3 @@ class ActorCriticNetwork(nn.Module):
             return torch.distributions.Categorical(logits=head)
         std = self.log_std.exp().expand_as(head)
         return torch.distributions.Independent(torch.distributions.Normal(head, std), 1)
-
-    def greedy(self, obs: torch.Tensor) -> torch.Tensor:
-        """The policy's mode: the most likely action, or the Gaussian's mean."""
-        head = self.policy_head(self.actor_trunk(obs))
-        return head.argmax(dim=-1) if self.discrete else head
