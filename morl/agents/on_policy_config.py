@@ -65,7 +65,9 @@ class OnPolicyConfig(Hyperparameters):
     value_coef: float = _doc("Weight of the critic's loss.", default=0.5)
     entropy_coef: float = _doc("Weight of the entropy bonus.", default=0.001)
     max_grad_norm: float | None = _doc(
-        "Clip the gradient's global L2 norm to this value; None disables clipping.", default=0.5
+        "Clip the gradient's global L2 norm to this value; None disables clipping (the thesis "
+        "names no clipping).",
+        default=None,
     )
     normalize_advantage: bool = _doc(
         "Standardise the advantages of each minibatch (PPO's habit; off for A2C).", default=False

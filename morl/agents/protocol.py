@@ -1,0 +1,64 @@
+"""The one protocol every algorithm implements, and the vector step it observes.
+
+The training loop knows nothing else of an agent: it asks for actions on a batch of
+observations, hands back the vector step those actions produced, and reads the metrics an
+update returns. Checkpoints go through ``state_dict`` / ``load_state_dict``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass
+class VectorStep:
+    """One step of ``n`` envs, as arrays of leading size ``n``.
+
+    ``next_obs`` is each episode's true last observation where it ended (not the first
+    observation of the next one). ``terminated`` and ``truncated`` keep their gymnasium meaning:
+    a truncated transition is bootstrapped, a terminated one is not.
+    """
+
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray  # [n, reward_dim]
+    next_obs: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """What the collector, evaluation, checkpoints and studies need of an algorithm."""
+
+    steps: int  # environment transitions observed so far, over all envs
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Actions for a batch of observations ([n, *obs_shape])."""
+        ...
+
+    def observe(self, step: VectorStep) -> dict[str, float]:
+        """Take in the step that the last ``act`` produced; returns the metrics of any update
+        it caused (an empty dict when none was due)."""
+        ...
+
+    def policy(self) -> Callable[[np.ndarray], Any]:
+        """The greedy policy for one unbatched observation (evaluation and rendering)."""
+        ...
+
+    def progress(self) -> dict[str, float]:
+        """A few numbers worth showing on a progress bar (e.g. epsilon or entropy)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue: weights, optimiser, counters, random state."""
+        ...
+
+    def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
+        """Restore ``state_dict``'s output; ``continue_episodes`` keeps partial rollouts or
+        n-step windows for the same, still running episodes."""
+        ...

@@ -1,0 +1,211 @@
+"""Every algorithm behind one flat namespace of preset names, as scalarizers are by name.
+
+An ``Algorithm`` is a config dataclass, its named presets, the agent class and what it supports
+(action spaces, and whether it needs a linear scalarizer). ``make_config`` resolves a preset
+with overrides; ``make_agent`` builds the agent for an env's spaces, a scalarizer, a seed and a
+device; ``algorithm_of`` says which algorithm a preset (or a checkpoint) belongs to.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gymnasium import spaces
+
+from morl.agents.config import AgentConfig, Hyperparameters
+from morl.agents.on_policy_config import OnPolicyConfig
+
+
+class UnknownPresetError(KeyError):
+    """A preset name that does not exist; the message lists the presets."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One learner core, its presets, and what it can train on."""
+
+    name: str
+    description: str
+    config_class: type[Hyperparameters]
+    presets: Callable[[], Mapping[str, Mapping[str, Any]]]  # read at call time (tests patch it)
+    descriptions: Callable[[], Mapping[str, str]]
+    action_spaces: tuple[type[spaces.Space], ...]
+    build: Callable[..., Any]  # (config, observation_space, action_space, reward_dim, scalarizer,
+    #                              total_steps=, num_envs=, seed=, device=) -> Agent
+
+    def supports(self, action_space: spaces.Space) -> bool:
+        """Whether this algorithm can act in ``action_space``."""
+        if not isinstance(action_space, self.action_spaces):
+            return False
+        return not isinstance(action_space, spaces.Box) or len(action_space.shape) == 1
+
+    def spaces_in_words(self) -> str:
+        """The action spaces it supports, e.g. ``Discrete or Box (1-D)``."""
+        return " or ".join(
+            "Box (1-D)" if kind is spaces.Box else kind.__name__ for kind in self.action_spaces
+        )
+
+
+# Run settings a preset may recommend beside its hyperparameters (e.g. A2C's 16 envs).
+RUN_SETTINGS = ("num_envs",)
+
+
+def _dqn_presets() -> Mapping[str, Mapping[str, Any]]:
+    from morl.agents import presets
+
+    return presets.PRESETS
+
+
+def _dqn_descriptions() -> Mapping[str, str]:
+    from morl.agents import presets
+
+    return presets.PRESET_DESCRIPTIONS
+
+
+def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
+    from morl.agents.learner import OffPolicyLearner
+
+    return OffPolicyLearner(
+        config, observation_space.shape, int(action_space.n), reward_dim, scalarizer, **kwargs
+    )
+
+
+def _on_policy_presets() -> Mapping[str, Mapping[str, Any]]:
+    from morl.agents import on_policy_config
+
+    return on_policy_config.ON_POLICY_PRESETS
+
+
+def _on_policy_descriptions() -> Mapping[str, str]:
+    from morl.agents import on_policy_config
+
+    return on_policy_config.ON_POLICY_DESCRIPTIONS
+
+
+def _build_on_policy(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
+    from morl.agents.on_policy import OnPolicyLearner
+
+    return OnPolicyLearner(
+        config, observation_space.shape, action_space, reward_dim, scalarizer, **kwargs
+    )
+
+
+ALGORITHMS: dict[str, Algorithm] = {
+    "dqn_family": Algorithm(
+        name="dqn_family",
+        description="off-policy DQN family: replay, target network, double, dueling, PER, n-step",
+        config_class=AgentConfig,
+        presets=_dqn_presets,
+        descriptions=_dqn_descriptions,
+        action_spaces=(spaces.Discrete,),
+        build=_build_dqn,
+    ),
+    "actor_critic": Algorithm(
+        name="actor_critic",
+        description="on-policy actor-critic: A2C, PPO, one-step / n-step / full-return",
+        config_class=OnPolicyConfig,
+        presets=_on_policy_presets,
+        descriptions=_on_policy_descriptions,
+        action_spaces=(spaces.Discrete, spaces.Box),
+        build=_build_on_policy,
+    ),
+}
+
+
+def preset_names() -> tuple[str, ...]:
+    """Every preset, in registry order (DQN family first)."""
+    return tuple(name for algorithm in ALGORITHMS.values() for name in algorithm.presets())
+
+
+def available_presets() -> dict[str, str]:
+    """Preset names and what each one is."""
+    out: dict[str, str] = {}
+    for algorithm in ALGORITHMS.values():
+        out.update(algorithm.descriptions())
+    return out
+
+
+def algorithm_of(preset: str) -> Algorithm:
+    """The algorithm a preset belongs to; an unknown name lists the presets."""
+    for algorithm in ALGORITHMS.values():
+        if preset in algorithm.presets():
+            return algorithm
+    raise UnknownPresetError(
+        f"unknown agent preset {preset!r}; available: {', '.join(preset_names())}"
+    )
+
+
+def _split(preset: str) -> tuple[Algorithm, dict[str, Any], dict[str, Any]]:
+    algorithm = algorithm_of(preset)
+    settings = dict(algorithm.presets()[preset])
+    run = {key: settings.pop(key) for key in RUN_SETTINGS if key in settings}
+    return algorithm, settings, run
+
+
+def make_config(preset: str = "dqn", overrides: dict[str, Any] | None = None) -> Any:
+    """The config of ``preset`` (an ``AgentConfig``, ``OnPolicyConfig``, ...) with ``overrides``
+    (hyperparameters by name, strings parsed as on the command line) applied."""
+    algorithm, settings, _ = _split(preset)
+    settings.update(overrides or {})
+    return algorithm.config_class().with_overrides(settings)
+
+
+def recommended_num_envs(preset: str) -> int:
+    """How many parallel envs the preset is meant for (1 unless it says otherwise)."""
+    _, _, run = _split(preset)
+    return int(run.get("num_envs", 1))
+
+
+def unsupported_action_space(preset: str, action_space: spaces.Space) -> str | None:
+    """Why ``preset`` cannot act in ``action_space`` (with what can), or None if it can."""
+    algorithm = algorithm_of(preset)
+    if algorithm.supports(action_space):
+        return None
+    others = [
+        name
+        for other in ALGORITHMS.values()
+        if other.supports(action_space)
+        for name in other.presets()
+    ]
+    alternative = f"; presets that can: {', '.join(others)}" if others else ""
+    return (
+        f"agent {preset!r} ({algorithm.name}) needs a {algorithm.spaces_in_words()} action "
+        f"space, not {action_space}{alternative}"
+    )
+
+
+def make_agent(
+    preset: str,
+    overrides: dict[str, Any] | None,
+    observation_space: spaces.Space,
+    action_space: spaces.Space,
+    reward_dim: int,
+    scalarizer: Any,
+    *,
+    total_steps: int,
+    num_envs: int = 1,
+    seed: int = 0,
+    device: str = "cpu",
+) -> Any:
+    """Build the agent of ``preset`` for an env's spaces; raise ValueError with what works."""
+    problem = unsupported_action_space(preset, action_space)
+    if problem is not None:
+        raise ValueError(problem)
+    algorithm = algorithm_of(preset)
+    config = make_config(preset, overrides)
+    return algorithm.build(
+        config,
+        observation_space,
+        action_space,
+        int(reward_dim),
+        scalarizer,
+        total_steps=total_steps,
+        num_envs=num_envs,
+        seed=seed,
+        device=device,
+    )
