@@ -13,9 +13,12 @@ slides from one terrain segment onto the next, and its discrete heuristic, belie
 airborne, then brakes with its engines; this row shows how much of the difference between the
 two landers that accounts for.
 
-A drop test comes first: each lander, at rest with its legs on their stops, is released at a
-range of heights above the pad with its engines off; where it starts to crash measures how
-hard a landing the legs absorb.
+A drop test comes first: each lander, level and at rest with its legs on their stops, is
+released at a range of heights above the pad with its engines off; where it starts to crash
+measures how hard a landing the legs absorb. Then the first observations of seeds 0..9 (the
+reset's push, and with wind on the wind's first force added to it) are compared, component by
+component, against ``FIRST_OBSERVATION_TOLERANCE``; the tests hold the lander to the same
+tolerances.
 
 Controllers: Gymnasium's own ``heuristic`` (imported from gymnasium, discrete and continuous),
 uniformly random actions (seeded), and no-op. Needs the ``bench`` extra (``gymnasium[box2d]``).
@@ -26,11 +29,13 @@ uniformly random actions (seeded), and no-op. Needs the ``bench`` extra (``gymna
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+if __name__ == "__main__":  # not when a test imports the tolerances
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import gymnasium as gym  # noqa: E402
 import morl.envs  # noqa: E402, F401  (registers the ids)
@@ -142,7 +147,15 @@ def summarize(episodes: list[Episode]) -> dict[str, float]:
     }
 
 
-DROP_HEIGHTS = tuple(round(0.6 + 0.05 * i, 2) for i in range(9))  # origin above the pad, m
+DROP_HEIGHTS = tuple(round(0.8 + 0.01 * i, 2) for i in range(16))  # origin above the pad, m
+
+# Largest difference allowed between the two landers' first observations (x, y, vx, vy, angle,
+# angular velocity, leg contacts; Gymnasium's normalised units). Positions and velocities agree
+# within 0.002. Box2D's first step snaps the legs from their initial pose, 0.05 rad outside
+# their stops, onto the stops; the kick turns the body by a few milliradians and sets it
+# spinning at up to 0.07 (normalised) more than pymunk's legs, which start on their stops.
+FIRST_OBSERVATION_TOLERANCE = (0.002, 0.002, 0.002, 0.002, 0.01, 0.1, 0.0, 0.0)
+FIRST_OBSERVATION_SEEDS = tuple(range(10))
 
 
 OPTION_VARIANTS = (
@@ -152,17 +165,37 @@ OPTION_VARIANTS = (
 )
 
 
+def first_observation_differences(enable_wind: bool) -> np.ndarray:
+    """|Gymnasium's first observation - morl's| per seed of FIRST_OBSERVATION_SEEDS, shape (n, 8)."""
+    differences = []
+    for seed in FIRST_OBSERVATION_SEEDS:
+        reference, _ = LunarLander(enable_wind=enable_wind).reset(seed=seed)
+        ours, _ = morl.envs.MOLunarLander(enable_wind=enable_wind).reset(seed=seed)
+        differences.append(np.abs(reference.astype(np.float64) - ours))
+    return np.array(differences)
+
+
 def drop_outcome(lander: str, height: float, seed: int = 3) -> str:
-    """Release the lander at rest, legs at their stops, ``height`` m above the pad; no engines."""
+    """Release the lander level and at rest, legs at their stops, ``height`` m above the pad;
+    no engines."""
     if lander == "gymnasium":
         env = LunarLander()
         env.reset(seed=seed)
         for _ in range(30):  # let the legs swing onto their stops
             env.step(0)
+        # The push has tilted the body a little; a tilted lander lands on one leg first and
+        # crashes from lower down, so it is turned level, legs and all, like morl's below.
         pad_surface = 0.99 * env.helipad_y
-        drop = env.lander.position[1] - (pad_surface + height)
+        origin_x, origin_y = env.lander.position
+        turn = -env.lander.angle
+        cos, sin = math.cos(turn), math.sin(turn)
         for body in (env.lander, *env.legs):
-            body.position = (body.position[0], body.position[1] - drop)
+            dx, dy = body.position[0] - origin_x, body.position[1] - origin_y
+            body.position = (
+                origin_x + cos * dx - sin * dy,
+                pad_surface + height + sin * dx + cos * dy,
+            )
+            body.angle = body.angle + turn
             body.linearVelocity = (0.0, 0.0)
             body.angularVelocity = 0.0
     else:
@@ -206,12 +239,27 @@ def main() -> None:
                 ]
                 rows.append((mode, name, label, summarize(episodes)))
 
-    print("Drop test: released at rest, legs at their stops, origin h metres above the pad")
+    print("Drop test: released level and at rest, legs at their stops, origin h metres above")
+    print("the pad (l: lands at rest, c: crashes)")
     print("| h (m) | " + " | ".join(f"{h:.2f}" for h in DROP_HEIGHTS) + " |")
     print("|---" * (len(DROP_HEIGHTS) + 1) + "|")
     for lander in ("gymnasium", "morl"):
-        outcomes = [drop_outcome(lander, h) for h in DROP_HEIGHTS]
+        outcomes = [drop_outcome(lander, h)[0] for h in DROP_HEIGHTS]
         print(f"| {lander} | " + " | ".join(outcomes) + " |")
+    print()
+    seeds = FIRST_OBSERVATION_SEEDS
+    print(f"First observations, seeds {seeds[0]}..{seeds[-1]}: largest |gymnasium - morl|")
+    print("| wind | x | y | vx | vy | angle | angular velocity | legs | within tolerance |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for enable_wind in (False, True):
+        largest = first_observation_differences(enable_wind).max(axis=0)
+        within = bool(np.all(largest <= np.array(FIRST_OBSERVATION_TOLERANCE)))
+        cells = " | ".join(f"{value:.4f}" for value in largest[:6])
+        print(
+            f"| {'on' if enable_wind else 'off'} | {cells} | {largest[6:].max():.0f} | {within} |"
+        )
+    tolerance = ", ".join(f"{value:g}" for value in FIRST_OBSERVATION_TOLERANCE[:6])
+    print(f"(tolerance: {tolerance}; legs exact)")
     print()
     print("Gymnasium's heuristic under the options (discrete actions, same seeds):")
     print("| options | env | mean score (std) | mean length | landed | crashed | time limit |")

@@ -32,10 +32,13 @@ LEG_DENSITY = 1.0
 LEG_SPRING_TORQUE = 40.0
 LEG_MOTOR_SPEED = 0.3  # rad/s, towards the leg's outer limit
 # Hinge limits of (leg angle - body angle) for the leg on the +x side; the -x leg mirrors them.
-# Gymnasium sets (0.4, 0.9), but Box2D's motor pushes the leg past its lower stop by the solver's
-# angular slop and more: in LunarLander-v3 the legs settle at 0.348 rad, in flight and at rest.
-# The effective stop is used, so that the lander stands as high as Gymnasium's.
-LEG_LIMITS_RIGHT = (0.348, 0.9)
+# Gymnasium sets the joint limits (0.4, 0.9), but Box2D measures a joint's angle from the pose the
+# bodies had when the joint was made, and the leg starts turned by 0.05 rad, so the limits sit at
+# (0.35, 0.85) of the physical angle. The motor then holds the leg slightly past either stop: in
+# LunarLander-v3 the leg settles at 0.348 rad on the lower stop (in flight and at rest) and at
+# 0.852 rad on the upper one (its motor reversed, at its own speed). These effective stops are
+# used, so that the lander stands as high as Gymnasium's and its legs fold as far.
+LEG_LIMITS_RIGHT = (0.348, 0.852)
 
 SIDE_ENGINE_HEIGHT = 14
 SIDE_ENGINE_AWAY = 12

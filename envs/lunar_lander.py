@@ -15,8 +15,14 @@ ported to pymunk 7. The reward is a vector of four objectives:
   3   fuel        -(0.3 * main throttle + 0.03 * side throttle)
 ====  ==========  ==========================================================================
 
-Weights (1, 0, 1, 1) give Gymnasium's scalar reward, except on the final step, where Gymnasium
-replaces the whole reward by +-100; ``info["gymnasium_reward"]`` carries that scalar.
+Weights (1, 0, 1, 1) give Gymnasium's scalar reward at every step, which
+``info["gymnasium_reward"]`` also carries. On the step that ends an episode (a crash, leaving the
+screen, at rest) Gymnasium replaces its whole reward by +-100, so shaping and fuel are 0 there.
+MO-Gymnasium's lander keeps that step's shaping and fuel; ``terminal_shaping_and_fuel=True``
+follows its convention.
+
+An env can be pickled or deep-copied at any step; the copy continues on a bit-identical
+trajectory (see ``MOLunarLander.__getstate__``).
 
 Integration order. Box2D updates velocities (forces, gravity, joints, contacts) and then moves
 the bodies; pymunk moves the bodies first and then updates velocities. Over a run of steps the
@@ -370,6 +376,65 @@ class _World:
         ]
         self.obs_y_offset = terrain.pad_y + C.LEG_DOWN / C.SCALE
 
+    def place(
+        self, x: float, y: float, angle: float, vx: float, vy: float, angular_velocity: float
+    ) -> None:
+        """Move the lander, legs and all as one rigid piece (see ``MOLunarLander.place_lander``)."""
+        lander = self.lander
+        origin, turn = lander.position, angle - lander.angle
+        target = pymunk.Vec2d(x, y)
+        velocity = pymunk.Vec2d(vx, vy)
+        for body in (lander, *self.legs):
+            body.position = target + (body.position - origin).rotated(turn)
+            body.angle = body.angle + turn
+            # Velocities are rigid-body velocities about the lander's centre of mass.
+            com = lander.local_to_world(LANDER_COG)
+            offset = body.local_to_world(body.center_of_gravity) - com
+            body.velocity = velocity + offset.perpendicular() * angular_velocity
+            body.angular_velocity = angular_velocity
+            self.space.reindex_shapes_for_body(body)
+
+    def replay(self, log: list[tuple[float, ...]]) -> None:
+        """Repeat an episode's operations on the space since its reset: steps, given as
+        (force x, force y, torque, solver iterations), and placements, as ``place``'s six
+        arguments. Chipmunk is deterministic, so the space ends bit-identical to the one that
+        produced ``log``: contacts, warm-start impulses and spatial indexes included."""
+        cp = _cp
+        space, lander = self.space_ptr, self.lander_ptr
+        for entry in log:
+            if len(entry) != 4:
+                self.place(*entry)
+                continue
+            force_x, force_y, torque, iterations = entry
+            if force_x or force_y:
+                cp.cpBodySetForce(lander, (force_x, force_y))
+            if torque:
+                cp.cpBodySetTorque(lander, torque)
+            if iterations != self.iterations:
+                cp.cpSpaceSetIterations(space, iterations)
+                self.iterations = iterations
+            cp.cpSpaceStep(space, _DT)
+
+    def body_states(self) -> tuple[tuple[float, ...], ...]:
+        """Position, angle and velocities of the three bodies; the contact counters, the crash
+        flag and the solver's iteration count."""
+        states = []
+        for body in (self.lander_ptr, *self.leg_ptrs):
+            position = _cp.cpBodyGetPosition(body)
+            velocity = _cp.cpBodyGetVelocity(body)
+            states.append(
+                (
+                    position.x,
+                    position.y,
+                    _cp.cpBodyGetAngle(body),
+                    velocity.x,
+                    velocity.y,
+                    _cp.cpBodyGetAngularVelocity(body),
+                )
+            )
+        states.append((*self.leg_contacts, self.crashed, self.iterations))
+        return tuple(states)
+
     def _on_crash(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         self.crashed = True
 
@@ -390,6 +455,10 @@ class MOLunarLander(gym.Env):
         enable_wind: apply Gymnasium's wind and turbulence while no leg touches the ground.
         wind_power: largest wind force (recommended 0 to 20).
         turbulence_power: largest turbulence torque (recommended 0 to 2).
+        terminal_shaping_and_fuel: keep the shaping and fuel of the step that ends an episode
+            in the reward vector, as MO-Gymnasium's lander does. By default they are 0 on that
+            step, where Gymnasium's reward is exactly +-100, so that weights (1, 0, 1, 1) give
+            Gymnasium's reward at every step.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": C.FPS}
@@ -404,6 +473,7 @@ class MOLunarLander(gym.Env):
         enable_wind: bool = False,
         wind_power: float = 15.0,
         turbulence_power: float = 1.5,
+        terminal_shaping_and_fuel: bool = False,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -427,6 +497,7 @@ class MOLunarLander(gym.Env):
         self.enable_wind = bool(enable_wind)
         self.wind_power = float(wind_power)
         self.turbulence_power = float(turbulence_power)
+        self.terminal_shaping_and_fuel = bool(terminal_shaping_and_fuel)
 
         self.observation_space = spaces.Box(_OBS_LOW, _OBS_HIGH, dtype=np.float32)
         if self.continuous:
@@ -448,6 +519,7 @@ class MOLunarLander(gym.Env):
         self._renderer: Any = None
         self._dispersion: list[float] = []
         self._dispersion_index = _DISPERSION_BLOCK
+        self._physics_log: list[tuple[float, ...]] = []
         if render_mode is not None:
             from morl.envs.rendering import LanderRenderer
 
@@ -475,10 +547,9 @@ class MOLunarLander(gym.Env):
             self._torque_index = int(rng.integers(-9999, 9999))
         self._dispersion = []
         self._dispersion_index = _DISPERSION_BLOCK  # drawn at the first step
+        self._physics_log = []
 
         lander_ptr = self._world.lander_ptr
-        # Gymnasium applies the push as a force at the centre of mass during its first step.
-        _cp.cpBodySetForce(lander_ptr, push)
         position = _cp.cpBodyGetPosition(lander_ptr)
         self._x, self._y, self._angle = position.x, position.y, 0.0
         self._tip = (0.0, 1.0)  # (sin, cos) of the angle
@@ -490,8 +561,9 @@ class MOLunarLander(gym.Env):
         self._contact = (False, False)
         if self._renderer is not None:
             self._renderer.reset()
-        # Like Gymnasium, the first observation is that of one no-op step.
-        observation, _, _, _, info = self._advance(self._world, 0.0, 0.0, 0)
+        # Like Gymnasium, the first observation is that of one no-op step, during which the push
+        # acts as a force at the centre of mass, added to the wind's.
+        observation, _, _, _, info = self._advance(self._world, 0.0, 0.0, 0, *push)
         if self.render_mode == "human":
             self.render()
         return observation, info
@@ -575,16 +647,23 @@ class MOLunarLander(gym.Env):
         return self._dispersion
 
     def _advance(
-        self, world: _World, main: float, side: float, direction: int
+        self,
+        world: _World,
+        main: float,
+        side: float,
+        direction: int,
+        push_x: float = 0.0,
+        push_y: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
         # The per-step hot path: chipmunk's functions are called directly, module constants
         # and math functions are bound to globals, and no pymunk object is created.
         cp = _cp
         lander_ptr = world.lander_ptr
 
-        # Engines, wind and turbulence become one force and torque on the lander for this step
-        # (an impulse J is a force J / dt); see the module notes on the integration order.
-        force_x = force_y = torque = 0.0
+        # The initial push (reset's step only), engines, wind and turbulence add up to one force
+        # and torque on the lander for this step, as Box2D accumulates ApplyForce calls (an
+        # impulse J is a force J / dt); see the module notes on the integration order.
+        force_x, force_y, torque = push_x, push_y, 0.0
         if self.enable_wind and not (self._contact[0] or self._contact[1]):
             wind = _tanh(_sin(0.02 * self._wind_index) + _sin(_PI * 0.01 * self._wind_index))
             turbulence = _tanh(
@@ -592,8 +671,8 @@ class MOLunarLander(gym.Env):
             )
             self._wind_index += 1
             self._torque_index += 1
-            force_x = wind * self.wind_power
-            torque = turbulence * self.turbulence_power
+            force_x += wind * self.wind_power
+            torque += turbulence * self.turbulence_power
 
         # Gymnasium draws two dispersion values every step, whether an engine fires or not.
         dispersion, index = self._dispersion, self._dispersion_index
@@ -658,6 +737,8 @@ class MOLunarLander(gym.Env):
         # bodies' masses (ours are fixed constants) and guards against collision callbacks that
         # change the space (ours never do), so the simulation is stepped directly.
         cp.cpSpaceStep(world.space_ptr, _DT)
+        # What a snapshot needs to rebuild this space (see __getstate__).
+        self._physics_log.append((force_x, force_y, torque, iterations))
 
         # Box2D's pose: where pymunk's next position update puts the body (see _update_pose).
         position = cp.cpBodyGetPosition(lander_ptr)
@@ -737,9 +818,15 @@ class MOLunarLander(gym.Env):
         landing = 0.0
         gymnasium_reward = shaping + fuel
         if world.crashed or off_screen:
-            terminated, landing, gymnasium_reward = True, -100.0, -100.0
+            terminated, landing = True, -100.0
         if self._rest_steps >= REST_STEPS:  # Gymnasium lets "at rest" win over a crash
-            terminated, landing, gymnasium_reward = True, 100.0, 100.0
+            terminated, landing = True, 100.0
+        if terminated:
+            # Gymnasium replaces the whole reward of this step by +-100. Zeroing shaping and fuel
+            # keeps weights (1, 0, 1, 1) equal to its reward; MO-Gymnasium keeps them.
+            gymnasium_reward = landing
+            if not self.terminal_shaping_and_fuel:
+                shaping = fuel = 0.0
 
         observation = _array(
             (
@@ -810,23 +897,52 @@ class MOLunarLander(gym.Env):
                 f"velocity={velocity!r}, angular_velocity={angular_velocity!r}"
             )
         world = self._world
-        lander = world.lander
-        origin, turn = lander.position, angle - lander.angle
-        target = pymunk.Vec2d(x, y)
-        for body in (lander, *world.legs):
-            body.position = target + (body.position - origin).rotated(turn)
-            body.angle = body.angle + turn
-            # Velocities are rigid-body velocities about the lander's centre of mass.
-            com = lander.local_to_world(LANDER_COG)
-            offset = body.local_to_world(body.center_of_gravity) - com
-            body.velocity = pymunk.Vec2d(*velocity) + offset.perpendicular() * angular_velocity
-            body.angular_velocity = angular_velocity
-            world.space.reindex_shapes_for_body(body)
+        placement = tuple(float(v) for v in values)
+        world.place(*placement)
+        self._physics_log.append(placement)
         # Box2D's pose is the pose pymunk's next position update produces (see the notes).
         lander_ptr = world.lander_ptr
         self._update_pose(lander_ptr)
         self._prev_potential = None
         self._rest_steps = 0
+
+    # --------------------------------------------------------------- snapshots
+    def __getstate__(self) -> dict[str, Any]:
+        """The env's state for ``pickle`` and ``copy.deepcopy``.
+
+        The pymunk space holds C objects that neither can copy, and rebuilding it from its
+        bodies' poses would lose what chipmunk carries between steps (cached contacts with
+        their warm-start impulses, the joints' accumulated impulses, the order of its spatial
+        indexes), so the copy would drift from the original. Instead the state holds the
+        episode's log of operations on the space since its reset; ``__setstate__`` builds a
+        new space, resets it (bit-identical to any reset space) and replays the log, which
+        gives a bit-identical space. Everything else (random generators, counters, the
+        terrain) is copied as it is. Changes made to the space by hand, other than through
+        ``place_lander``, are not in the log; ``__setstate__`` detects them and refuses.
+        """
+        state = self.__dict__.copy()
+        world = state.pop("_world")
+        state["_world_states"] = None if world is None else world.body_states()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the env from ``__getstate__``'s state (see there)."""
+        state = dict(state)
+        expected = state.pop("_world_states")
+        self.__dict__.update(state)
+        self._world = None
+        if expected is None:
+            return
+        world = _World()
+        world.reset(self.terrain, self.gravity)
+        world.replay(self._physics_log)
+        if world.body_states() != expected:
+            raise RuntimeError(
+                "the lander's snapshot does not reproduce its pymunk space: the space was "
+                "changed outside step(), reset() and place_lander(), which a snapshot cannot "
+                "record; make such changes through place_lander()"
+            )
+        self._world = world
 
     # ---------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:

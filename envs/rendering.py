@@ -115,6 +115,13 @@ class LanderRenderer:
         self._terrain_key: int | None = None
         self._background: np.ndarray | None = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """The flames, for a snapshot of the env; a window or cached background is not copied
+        (a copy opens its own window when it shows a frame)."""
+        state = self.__dict__.copy()
+        state.update(_window=None, _clock=None, _terrain_key=None, _background=None)
+        return state
+
     def reset(self) -> None:
         """Forget the flames of the previous episode."""
         self._particles.clear()

@@ -55,8 +55,7 @@ def test_linear_reward_with_gymnasium_weights_matches_the_scalar_reward():
         _, reward, terminated, truncated, info = env.step(int(rng.integers(4)))
         assert np.ndim(reward) == 0
         np.testing.assert_allclose(reward, GYMNASIUM_WEIGHTS @ info["vector_reward"], rtol=1e-6)
-        if not terminated:
-            assert reward == pytest.approx(info["gymnasium_reward"], abs=1e-4)
+        assert reward == pytest.approx(info["gymnasium_reward"], abs=1e-4)
         if terminated or truncated:
             env.reset()
 

@@ -196,17 +196,17 @@ def test_engines_push_the_right_way():
     assert obs_left[5] > 0.1 and obs_right[5] < -0.1
 
 
-def test_gymnasium_weights_reproduce_the_scalar_reward_before_the_last_step():
+def test_gymnasium_weights_reproduce_the_scalar_reward_at_every_step():
     env = make()
     rng = np.random.default_rng(1)
     weights = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(500):
         _, reward, terminated, _, info = env.step(int(rng.integers(4)))
+        assert float(weights @ reward) == pytest.approx(info["gymnasium_reward"], abs=1e-4)
         if terminated:
             assert info["gymnasium_reward"] == reward[LANDING]
+            assert reward[SHAPING] == reward[FUEL] == 0.0  # Gymnasium replaces the reward
             env.reset()
-            continue
-        assert float(weights @ reward) == pytest.approx(info["gymnasium_reward"], abs=1e-4)
 
 
 def test_same_seed_and_actions_give_bit_identical_episodes():
