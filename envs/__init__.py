@@ -2,11 +2,15 @@
 
 Importing this package registers ``morl/MOLunarLander-v0`` (``Discrete(4)`` actions) and
 ``morl/MOLunarLanderContinuous-v0`` (``Box(-1, 1, (2,))`` actions), each limited to 1000 steps.
+``gymnasium.make`` makes them without the passive env checker (as MO-Gymnasium's ``make``
+does): it expects scalar rewards and would warn at every step. ``gymnasium.make_vec(id,
+num_envs=n)`` returns a :class:`VectorRewardSyncVectorEnv`, whose rewards have shape (n, 4).
 """
 
 from __future__ import annotations
 
 import gymnasium
+from morl.envs.adapters import VectorRewardSyncVectorEnv
 from morl.envs.lunar_lander import OBJECTIVES, InvalidActionError, MOLunarLander
 
 __all__ = [
@@ -15,6 +19,7 @@ __all__ = [
     "OBJECTIVES",
     "InvalidActionError",
     "MOLunarLander",
+    "VectorRewardSyncVectorEnv",
 ]
 
 DISCRETE_ID = "morl/MOLunarLander-v0"
@@ -31,7 +36,9 @@ def _register() -> None:
         gymnasium.register(
             id=env_id,
             entry_point="morl.envs.lunar_lander:MOLunarLander",
+            vector_entry_point="morl.envs.adapters:lander_vector_env",
             max_episode_steps=MAX_EPISODE_STEPS,
+            disable_env_checker=True,
             reward_threshold=REWARD_THRESHOLD,
             kwargs={"continuous": continuous},
         )

@@ -3,15 +3,70 @@
 ``make_env`` returns the morl lander with its reward unchanged, and wraps any single-objective
 gymnasium environment so that its reward is a float32 vector of shape (1,), with
 ``reward_dim == 1``, ``objectives == ("reward",)`` and a ``reward_space``.
+
+MO-Gymnasium's ids (``mo-lunar-lander-v3``, ``mo-mountaincar-v0``, ...) work wherever an id is
+accepted when mo-gymnasium is installed: it is imported, which registers them, only when an id
+is not registered otherwise (importing it also imports pygame). Their objectives get the names
+MO-Gymnasium's documentation gives them, where this module knows the env (``MO_GYMNASIUM_OBJECTIVES``),
+else ``objective_0``, ``objective_1``, ...
+
+``VectorRewardSyncVectorEnv`` is Gymnasium's ``SyncVectorEnv`` with rewards of shape
+``(num_envs, reward_dim)``; ``gymnasium.make_vec("morl/MOLunarLander-v0", num_envs=n)`` returns
+one (through ``lander_vector_env``, the ids' ``vector_entry_point``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+
+def _mountain_car_objectives(env: Any) -> tuple[str, ...]:
+    # MOMountainCar's options remove, merge or add objectives; the names follow its step().
+    names = ["time_penalty"]
+    if not env.remove_move_penalty:
+        names += (
+            ["move_penalty"] if env.merge_move_penalty else ["reverse_penalty", "forward_penalty"]
+        )
+    if env.add_speed_objective:
+        names.append("speed")
+    return tuple(names)
+
+
+# Objective names of MO-Gymnasium's envs, which define none themselves, from their docstrings:
+# "module.Class" of the unwrapped env -> its names, or a function of the env that gives them.
+MO_GYMNASIUM_OBJECTIVES: dict[str, tuple[str, ...] | Callable[[Any], tuple[str, ...]]] = {
+    "mo_gymnasium.envs.lunar_lander.lunar_lander.MOLunarLander": (
+        "landed",
+        "shaping",
+        "main_fuel",
+        "side_fuel",
+    ),
+    "mo_gymnasium.envs.mountain_car.mountain_car.MOMountainCar": _mountain_car_objectives,
+    "mo_gymnasium.envs.continuous_mountain_car.continuous_mountain_car.MOContinuousMountainCar": (
+        "time_penalty",
+        "fuel",
+    ),
+    "mo_gymnasium.envs.deep_sea_treasure.deep_sea_treasure.DeepSeaTreasure": (
+        "treasure",
+        "time_penalty",
+    ),
+}
+
+
+def objective_names(env: gym.Env) -> tuple[str, ...] | None:
+    """The objective names of a vector-reward env: its own ``objectives``, else those of
+    ``MO_GYMNASIUM_OBJECTIVES``, else None."""
+    base = env.unwrapped
+    names = getattr(base, "objectives", None)
+    if names is None:
+        known = MO_GYMNASIUM_OBJECTIVES.get(f"{type(base).__module__}.{type(base).__qualname__}")
+        names = known(base) if callable(known) else known
+    return None if names is None else tuple(str(name) for name in names)
 
 
 class VectorRewardEnv(gym.Wrapper):
@@ -40,8 +95,10 @@ class VectorRewardEnv(gym.Wrapper):
         else:
             self.reward_space = reward_space
             self.reward_dim = int(getattr(base, "reward_dim", reward_space.shape[0]))
-            default_names = tuple(f"objective_{i}" for i in range(self.reward_dim))
-            self.objectives = tuple(getattr(base, "objectives", default_names))
+            names = objective_names(env)
+            if names is None or len(names) != self.reward_dim:
+                names = tuple(f"objective_{i}" for i in range(self.reward_dim))
+            self.objectives = names
             self._scalar_reward = False
 
     def step(self, action: Any):
@@ -51,37 +108,76 @@ class VectorRewardEnv(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
+def _mo_gymnasium_installed() -> bool:
+    from importlib.util import find_spec
+
+    return find_spec("mo_gymnasium") is not None
+
+
+def ensure_registered(env_id: str) -> None:
+    """Register MO-Gymnasium's ids if ``env_id`` is not registered and mo-gymnasium is
+    installed; the morl ids are always registered. Ids that name their module
+    (``"module:id"``) are left to gymnasium."""
+    import morl.envs  # noqa: F401  (registers the morl environments)
+
+    if ":" in env_id or env_id in gym.registry or not _mo_gymnasium_installed():
+        return
+    import mo_gymnasium  # noqa: F401  (registers MO-Gymnasium's environments)
+
+
+def env_ids() -> tuple[str, ...]:
+    """Every id ``make_env`` accepts: gymnasium's registry, with the morl ids and, where
+    mo-gymnasium is installed, MO-Gymnasium's (this imports mo-gymnasium)."""
+    import morl.envs  # noqa: F401  (registers the morl environments)
+
+    if _mo_gymnasium_installed():
+        import mo_gymnasium  # noqa: F401  (registers MO-Gymnasium's environments)
+    return tuple(sorted(gym.registry))
+
+
 def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with a vector reward (see the module docstring).
 
-    The passive environment checker is off by default (``disable_env_checker=True``): it warns
-    about vector rewards and costs time on every step; pass ``disable_env_checker=False`` to
-    keep it.
+    MO-Gymnasium's ids work when mo-gymnasium is installed. The passive environment checker is
+    off by default (``disable_env_checker=True``): it warns about vector rewards and costs time
+    on every step; pass ``disable_env_checker=False`` to keep it.
     """
-    import morl.envs  # noqa: F401  (registers the morl environments)
-
+    ensure_registered(env_id)
     kwargs.setdefault("disable_env_checker", True)
     try:
         env = gym.make(env_id, **kwargs)
     except gym.error.Error as error:
-        raise ValueError(f"cannot make environment {env_id!r}: {error}") from error
+        hint = ""
+        if isinstance(error, gym.error.NameNotFound) and not _mo_gymnasium_installed():
+            hint = " (MO-Gymnasium's ids need mo-gymnasium: pip install mo-gymnasium)"
+        raise ValueError(f"cannot make environment {env_id!r}: {error}{hint}") from error
     return VectorRewardEnv(env)
 
 
 class VectorRewardSyncVectorEnv(SyncVectorEnv):
     """gymnasium's SyncVectorEnv with rewards of shape [num_envs, reward_dim].
 
-    It runs in same-step autoreset mode: an episode's last observation arrives in
+    Gymnasium's own SyncVectorEnv keeps one float per env for the rewards and fails on vector
+    rewards. The envs must have a vector reward (``reward_dim``, as ``make_env``'s do).
+
+    By default it runs in same-step autoreset mode: an episode's last observation arrives in
     ``info["final_obs"]`` (masked by ``info["_final_obs"]``) and the returned observation is
-    already the next episode's first, so no reset transition is ever produced.
+    already the next episode's first, so no reset transition is ever produced. Gymnasium's
+    other modes are available through ``autoreset_mode``; in ``NEXT_STEP`` mode the reset
+    step's rewards are zero vectors.
     """
 
-    def __init__(self, env_fns, copy: bool = False) -> None:
-        super().__init__(env_fns, copy=copy, autoreset_mode=AutoresetMode.SAME_STEP)
+    def __init__(
+        self,
+        env_fns: Sequence[Callable[[], gym.Env]],
+        copy: bool = False,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+    ) -> None:
+        super().__init__(env_fns, copy=copy, autoreset_mode=autoreset_mode)
         first = self.envs[0]
-        self.reward_dim = first.reward_dim
-        self.objectives = first.objectives
-        self.reward_space = first.reward_space
+        self.reward_dim = int(first.get_wrapper_attr("reward_dim"))
+        self.objectives = tuple(first.get_wrapper_attr("objectives"))
+        self.reward_space = first.get_wrapper_attr("reward_space")
         self._rewards = np.zeros((self.num_envs, self.reward_dim), dtype=np.float32)
 
 
@@ -90,3 +186,31 @@ def make_vector_env(env_id: str, num_envs: int, **kwargs: Any) -> VectorRewardSy
     if num_envs < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
     return VectorRewardSyncVectorEnv([lambda: make_env(env_id, **kwargs) for _ in range(num_envs)])
+
+
+def lander_vector_env(
+    num_envs: int = 1,
+    *,
+    continuous: bool = False,
+    autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+    copy: bool = True,
+    **kwargs: Any,
+) -> VectorRewardSyncVectorEnv:
+    """The lander ids' ``vector_entry_point``: ``gymnasium.make_vec(id, num_envs=n)``.
+
+    ``n`` landers, each made as ``gymnasium.make`` makes it (time limit included), in a
+    :class:`VectorRewardSyncVectorEnv` whose rewards have shape ``(n, 4)``. The autoreset mode
+    and ``copy`` default to those of Gymnasium's ``make_vec`` (``NEXT_STEP``, copied
+    observations); both can be passed to ``make_vec`` as keyword arguments. Other keyword
+    arguments (``render_mode``, ``enable_wind``, ``max_episode_steps``, ...) go to each env.
+    """
+    from morl.envs import CONTINUOUS_ID, DISCRETE_ID
+
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+    env_id = CONTINUOUS_ID if continuous else DISCRETE_ID
+    return VectorRewardSyncVectorEnv(
+        [lambda: make_env(env_id, **kwargs) for _ in range(num_envs)],
+        copy=copy,
+        autoreset_mode=autoreset_mode,
+    )
