@@ -78,13 +78,15 @@ def _run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add the ``rollout`` subcommand."""
+    from morl.cli import int_at_least
+
     parser = subparsers.add_parser(
         "rollout",
         help="roll out the lander; print the vector return per objective, write an animation",
         description=__doc__.replace("\n", " "),
     )
-    parser.add_argument("--episodes", type=int, default=5, help="episodes to run (default 5)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--episodes", type=int_at_least(1), default=5, help="episodes to run")
+    parser.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the first episode")
     parser.add_argument("--policy", choices=POLICIES, default="random")
     parser.add_argument("--continuous", action="store_true", help="continuous actions")
     parser.add_argument(
