@@ -415,9 +415,32 @@ def register(subparsers: Any) -> None:
     )
 
 
+def require_finished_runs(results: str | Path) -> None:
+    """Raise ``CommandError`` (one line) when a study's results folder has no finished run:
+    its fronts, indicators and figures would be empty tables, not an answer. Writes nothing."""
+    from morl.cli import CommandError
+    from morl.study.expand import expand
+    from morl.study.layout import ResultsLayout
+    from morl.study.validate import load_study
+
+    layout = ResultsLayout(results)
+    if not layout.study_file.is_file():
+        raise FileNotFoundError(f"{layout.root} is not a study's results folder (no study.yaml)")
+    runs = expand(load_study(layout.study_file))
+    if any(layout.is_done(run.run_id) for run in runs):
+        return
+    failed = sum(layout.error_of(run.run_id).is_file() for run in runs)
+    raise CommandError(
+        f"{layout.root} has no finished run yet ({len(runs)} planned: {failed} failed, "
+        f"{len(runs) - failed} not run); allowed: a results folder with at least one finished "
+        "run (run the study with morl study FILE first)"
+    )
+
+
 def _print_analysis(results: str) -> int:
     import pandas as pd
 
+    require_finished_runs(results)
     analysis = analyse(results)
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(f"Pareto front ({', '.join(analysis.objectives)}; maximised):")

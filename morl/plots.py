@@ -36,10 +36,10 @@ CURVE_BINS = 20
 
 
 def _plotting() -> tuple[Any, Any, Any]:
-    """pyplot, seaborn and pandas, imported on first use: ``morl --help`` must stay quick."""
-    import matplotlib
+    """pyplot, seaborn and pandas, imported on first use: ``morl --help`` must stay quick.
 
-    matplotlib.use("Agg")  # files only: no display is needed or wanted
+    The backend is the caller's (a notebook keeps its own); the ``morl`` command line picks a
+    file-only one (``morl.cli.main``)."""
     import matplotlib.pyplot as plt
     import pandas as pd
     import seaborn as sns
@@ -529,6 +529,9 @@ def register(subparsers: Any) -> None:
 
 
 def _print_plots(results: str) -> int:
+    from morl.pareto import require_finished_runs
+
+    require_finished_runs(results)
     written = plot_results(results)
     for path in written:
         print(path)

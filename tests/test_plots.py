@@ -153,3 +153,26 @@ def test_report_warns_when_no_run_beats_the_reference_point(tmp_path, summary):
     warning = "Every hypervolume is 0: no run is better than the reference point [500.0, 5.0]"
     assert warning in report((500.0, 5.0))
     assert "Every hypervolume is 0" not in report((-500.0, -5.0))
+
+
+def test_plotting_keeps_the_callers_matplotlib_backend(tmp_path, summary):
+    import subprocess
+    import sys
+
+    # A fresh interpreter: this test process may already have a backend chosen.
+    frame = tmp_path / "summary.pkl"
+    summary.to_pickle(frame)
+    script = (
+        "import sys, matplotlib, pandas as pd\n"
+        "matplotlib.use('svg')  # a caller's own choice, as a notebook makes one\n"
+        "from morl import plots\n"
+        f"plots.plot_final_returns(pd.read_pickle({str(frame)!r}), {list(OBJECTIVES)!r}, "
+        f"{str(tmp_path / 'final.png')!r})\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "svg"
+    _assert_png(tmp_path / "final.png", "final_returns")
