@@ -5,20 +5,35 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 
-def evaluate_policy(
+@dataclass(frozen=True)
+class Evaluation:
+    """What greedy (or random) evaluation episodes gave.
+
+    ``returns``: the vector return of each episode, [episodes, d]. ``gymnasium_scores``: each
+    episode's sum of ``info["gymnasium_reward"]`` (Gymnasium's own scalar reward, which the
+    morl lander reports at every step), so that figures compare with published LunarLander
+    scores; None for an env that does not report it.
+    """
+
+    returns: np.ndarray
+    gymnasium_scores: np.ndarray | None
+
+
+def evaluate_episodes(
     env_id: str,
     env_kwargs: dict[str, Any] | None,
     policy: Callable[[np.ndarray], Any] | None,
     episodes: int,
     seed: int,
-) -> np.ndarray:
-    """Vector returns [episodes, d] of ``policy`` on a fresh env.
+) -> Evaluation:
+    """Play ``episodes`` evaluation episodes of ``policy`` on a fresh env (see ``Evaluation``).
 
     Episode k is reset with the k-th evaluation seed derived from ``seed``
     (``morl.seeding.derive_seeds``), so runs with different seeds draw unrelated episodes,
@@ -38,17 +53,37 @@ def evaluate_policy(
         if policy is None:
             env.action_space.seed(action_seed)
         returns = np.zeros((episodes, env.reward_dim), dtype=np.float64)
+        scores = np.zeros(episodes, dtype=np.float64)
+        # A score is only meaningful if every step reported its part of it.
+        reported = True
         for k, episode_seed in enumerate(episode_seeds):
             obs, _ = env.reset(seed=episode_seed)
             done = False
             while not done:
                 action = env.action_space.sample() if policy is None else policy(obs)
-                obs, reward, terminated, truncated, _ = env.step(action)
+                obs, reward, terminated, truncated, info = env.step(action)
                 returns[k] += reward
+                step_score = info.get("gymnasium_reward")
+                if step_score is None:
+                    reported = False
+                else:
+                    scores[k] += step_score
                 done = terminated or truncated
-        return returns
+        return Evaluation(returns, scores if reported else None)
     finally:
         env.close()
+
+
+def evaluate_policy(
+    env_id: str,
+    env_kwargs: dict[str, Any] | None,
+    policy: Callable[[np.ndarray], Any] | None,
+    episodes: int,
+    seed: int,
+) -> np.ndarray:
+    """Vector returns [episodes, d] of ``policy`` on a fresh env: ``evaluate_episodes``'s
+    ``returns`` (same seeding, same episodes)."""
+    return evaluate_episodes(env_id, env_kwargs, policy, episodes, seed).returns
 
 
 def _load(checkpoint: str, device: str):
@@ -56,31 +91,40 @@ def _load(checkpoint: str, device: str):
     from morl.train import TrainConfig
 
     learner, metadata = load_learner(checkpoint, device=device)
+    if "train_config" not in metadata:
+        raise ValueError(
+            f"{checkpoint}: the checkpoint holds no training config, so its env is unknown "
+            "(allowed: a checkpoint written by morl train, or its run folder)"
+        )
     config = TrainConfig.from_dict(metadata["train_config"])
     return learner, config, tuple(metadata["objectives"])
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``eval`` and ``render`` subcommands."""
+    from morl.cli import int_at_least
+
     eval_parser = subparsers.add_parser(
         "eval",
         help="evaluate a checkpoint greedily",
-        description="Run the greedy policy of a checkpoint; print mean and std per objective.",
+        description="Run the greedy policy of a checkpoint; print mean and std per objective, "
+        "the utility, and Gymnasium's score where the env reports it (the morl lander does).",
     )
     eval_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
     eval_parser.add_argument(
         "--episodes",
-        type=int,
+        type=int_at_least(1),
         default=None,
-        help="default: as many as the run's evaluations (with the default seed, the same ones)",
+        help="episodes to play (default: as many as the run's evaluations; with the default "
+        "seed, the same ones)",
     )
     eval_parser.add_argument(
         "--seed",
-        type=int,
+        type=int_at_least(0),
         default=None,
-        help="default: the run's seed (its own evaluation episodes)",
+        help="seed of the evaluation episodes (default: the run's seed, its own episodes)",
     )
-    eval_parser.add_argument("--device", default="cpu")
+    eval_parser.add_argument("--device", default="cpu", help="torch device: cpu, cuda or cuda:N")
     eval_parser.set_defaults(func=_eval_command)
 
     render_parser = subparsers.add_parser(
@@ -89,10 +133,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Record one greedy episode as a GIF or MP4 (by the --out suffix).",
     )
     render_parser.add_argument("checkpoint", help="checkpoint.pt, or a run folder holding one")
-    render_parser.add_argument("--out", default="lander.gif")
-    render_parser.add_argument("--seed", type=int, default=0)
-    render_parser.add_argument("--max-steps", type=int, default=1000)
-    render_parser.add_argument("--device", default="cpu")
+    render_parser.add_argument("--out", default="lander.gif", help="the animation (.gif or .mp4)")
+    render_parser.add_argument(
+        "--seed", type=int_at_least(0), default=0, help="seed of the episode's reset"
+    )
+    render_parser.add_argument(
+        "--max-steps", type=int_at_least(1), default=1000, help="steps to record at most"
+    )
+    render_parser.add_argument("--device", default="cpu", help="torch device: cpu, cuda or cuda:N")
     render_parser.set_defaults(func=_render_command)
 
 
@@ -103,19 +151,25 @@ def _eval_command(args: argparse.Namespace) -> int:
         learner, config, objectives = _load(args.checkpoint, args.device)
         seed = config.seed if args.seed is None else args.seed
         episodes = config.eval_episodes if args.episodes is None else args.episodes
-        returns = evaluate_policy(
+        evaluation = evaluate_episodes(
             config.env_id, config.env_kwargs, learner.policy(), episodes, seed
         )
+    # CheckpointError (a corrupt or unsafe file) is a ValueError with a one-line message.
     except (FileNotFoundError, ValueError, KeyError) as error:
         print(f"morl eval: {error}", file=sys.stderr)
         return 2
+    returns = evaluation.returns
     print(f"{config.env_id}, agent {config.agent}, {episodes} episodes, seed {seed}")
-    width = max(len(name) for name in (*objectives, "utility"))
+    width = max(len(name) for name in (*objectives, "utility", "gymnasium score"))
     for name, mean, std in zip(objectives, returns.mean(0), returns.std(0), strict=True):
         print(f"{name:<{width}}  mean {mean:10.3f}  std {std:9.3f}")
     utilities = np.array([_utility(learner.scalarizer, row) for row in returns])
     if not np.isnan(utilities).all():
         print(f"{'utility':<{width}}  mean {utilities.mean():10.3f}  std {utilities.std():9.3f}")
+    scores = evaluation.gymnasium_scores
+    if scores is not None:
+        label = "gymnasium score"
+        print(f"{label:<{width}}  mean {scores.mean():10.3f}  std {scores.std():9.3f}")
     return 0
 
 

@@ -1,4 +1,6 @@
+import dataclasses
 import json
+from pathlib import Path
 
 import mo_gymnasium  # noqa: F401  (registers the mo-* environments)
 import numpy as np
@@ -229,7 +231,8 @@ def test_vector_mode_on_a_multi_objective_env():
         steps=800,
         env_kwargs={"max_episode_steps": 200},
     )
-    assert result.objectives == ("objective_0", "objective_1", "objective_2")
+    # Three objectives (their names are the adapter's business: MO-Gymnasium's or generic).
+    assert len(result.objectives) == 3 and len(set(result.objectives)) == 3
     assert len(result.episodes) == 4
     assert np.isfinite(result.final_evaluation["utility_mean"])
 
@@ -280,3 +283,128 @@ def test_ctrl_c_saves_a_checkpoint_and_the_logs(tmp_path):
     # episodes.csv is written only at the end of a run or by the interrupt handler.
     assert (out / "episodes.csv").read_text().startswith("step,episode,length")
     assert main(["eval", str(out), "--episodes", "1"]) == 0
+
+
+def _cli_train(out, *extra, steps=600, seed=3):
+    argv = ["train", "--env", "CartPole-v1", "--steps", str(steps), "--seed", str(seed)]
+    argv += ["--set", "learning_starts=64", "--eval-every", "300", "--eval-episodes", "2"]
+    return main([*argv, "--out", str(out), "--no-progress", *extra])
+
+
+def _files(folder):
+    return {path.name: path.read_bytes() for path in folder.iterdir() if path.is_file()}
+
+
+def test_an_earlier_run_is_refused_and_replaced_only_on_request(tmp_path, capsys):
+    out = tmp_path / "run"
+    (tmp_path / "run").mkdir()
+    (out / "notes.txt").write_text("mine")  # not a run's file: the folder is still free
+    assert _cli_train(out) == 0
+    before = _files(out)
+    capsys.readouterr()
+    assert _cli_train(out, seed=4) == 2
+    err = capsys.readouterr().err
+    assert f"--out {out} already holds a run (config.json" in err
+    assert "--resume" in err and "--overwrite" in err and len(err.splitlines()) == 1
+    assert _files(out) == before  # nothing touched
+
+    assert _cli_train(out, "--overwrite", seed=4, steps=300) == 0
+    assert json.loads((out / "config.json").read_text())["seed"] == 4
+    assert RunResult.load(out).final_evaluation["step"] == 300
+    assert (out / "notes.txt").read_text() == "mine"
+    assert main(["train", "--env", "CartPole-v1", "--overwrite"]) == 2
+    assert "--overwrite needs --out DIR" in capsys.readouterr().err
+
+
+def test_resume_continues_to_steps_with_the_logs_appended(tmp_path, capsys):
+    import shutil
+
+    from morl.agents.checkpoint import read_checkpoint
+
+    out = tmp_path / "run"
+    assert _cli_train(out, "--metrics-every", "40") == 0
+    first = RunResult.load(out)
+    # The checkpoint keeps the replay, so that the resumed run learns from the same memory.
+    replay = read_checkpoint(out / "checkpoint.pt")["agent"]["replay"]
+    assert replay is not None and replay["size"] == 600
+    twin = tmp_path / "twin"
+    shutil.copytree(out, twin)
+    capsys.readouterr()
+    assert _cli_train(out, "--resume", "--metrics-every", "40", steps=1200) == 0
+    assert "resuming at step 600 of 1200" in capsys.readouterr().err
+    resumed = RunResult.load(out)
+
+    assert resumed.episodes[: len(first.episodes)] == first.episodes
+    assert len(resumed.episodes) > len(first.episodes)
+    assert [e["episode"] for e in resumed.episodes] == list(range(len(resumed.episodes)))
+    assert sorted({e["step"] for e in resumed.evaluations}) == [300, 600, 900, 1200]
+    assert resumed.metrics[: len(first.metrics)] == first.metrics
+    updates = [row["update"] for row in resumed.metrics]
+    assert updates == sorted(set(updates)) and updates[-1] > first.metrics[-1]["update"]
+    assert resumed.final_evaluation["step"] == 1200
+    assert resumed.config == dataclasses.replace(first.config, steps=1200)
+    assert read_checkpoint(out / "checkpoint.pt")["agent"]["steps"] == 1200
+    assert resumed.wall_seconds > first.wall_seconds
+    (earlier,) = resumed.records["earlier_sessions"]
+    assert earlier["command"] == first.records["command"]
+    assert "--resume" in resumed.records["command"] and resumed.records["resumed_at_step"] == 600
+
+    # Resuming is deterministic: the same checkpoint continues the same way.
+    assert _cli_train(twin, "--resume", "--metrics-every", "40", steps=1200) == 0
+    again = RunResult.load(twin)
+    assert again.episodes == resumed.episodes
+    assert again.final_evaluation == resumed.final_evaluation
+
+
+def test_resume_refuses_another_configuration_naming_the_fields(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _cli_train(out, steps=300) == 0
+    before = _files(out)
+    capsys.readouterr()
+    assert _cli_train(out, "--resume", "--set", "learning_rate=0.01", seed=5) == 2
+    err = capsys.readouterr().err
+    assert "seed (saved 3, given 5)" in err and "learning_rate (saved 0.001, given 0.01)" in err
+    assert "only the steps may change" in err and len(err.splitlines()) == 1
+    # The same setting spelt differently is the same configuration.
+    assert _cli_train(out, "--resume", "--set", "learning_starts=6.4e1", steps=300) == 2
+    assert "already at step 300" in capsys.readouterr().err
+    assert _files(out) == before
+
+
+def test_train_without_out_writes_a_new_folder_under_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = ["train", "--env", "CartPole-v1", "--steps", "200", "--eval-episodes", "1"]
+    assert main([*argv, "--no-progress"]) == 0
+    (folder,) = (tmp_path / "runs").iterdir()
+    assert folder.name.startswith("CartPole-v1-dqn-seed0-")
+    assert f"wrote {Path('runs') / folder.name}" in capsys.readouterr().out
+    assert RunResult.load(folder).final_evaluation["step"] == 200
+    assert main([*argv, "--no-progress"]) == 0  # a second run gets a folder of its own
+    assert len(list((tmp_path / "runs").iterdir())) == 2
+
+
+def test_run_result_repr_is_a_one_line_summary():
+    result = short_run(steps=300)
+    text = repr(result)
+    assert "\n" not in text and len(text) < 300
+    assert text.startswith("RunResult(env_id='CartPole-v1', agent='dqn', seed=7, steps=300")
+    assert f"checkpoint=<{len(result.checkpoint)} bytes>" in text
+
+
+def test_lander_evaluations_report_gymnasium_score(tmp_path, capsys):
+    out = tmp_path / "lander"
+    argv = ["train", "--env", "morl/MOLunarLander-v0", "--scalarizer", "gymnasium"]
+    argv += ["--steps", "200", "--eval-episodes", "2", "--set", "learning_starts=64"]
+    assert main([*argv, "--out", str(out), "--no-progress"]) == 0
+    assert "Gymnasium score" in capsys.readouterr().out
+    final = json.loads((out / "final_evaluation.json").read_text())
+    # Weights (1, 0, 1, 1) are Gymnasium's reward: its score is the utility (float32 sums).
+    assert final["gymnasium_score_mean"] == pytest.approx(final["utility_mean"], rel=1e-5)
+    assert len(final["gymnasium_scores"]) == 2
+    rows = RunResult.load(out).evaluations
+    assert [r["gymnasium_score"] for r in rows] == pytest.approx(final["gymnasium_scores"])
+    assert main(["eval", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert f"gymnasium score  mean {final['gymnasium_score_mean']:10.3f}" in printed
+    # An env without it (CartPole) has no such column.
+    assert "gymnasium_score" not in short_run(steps=200).final_evaluation

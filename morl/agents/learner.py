@@ -160,6 +160,15 @@ class OffPolicyLearner:
         self.steps = 0  # environment transitions seen
         self.updates = 0  # gradient steps taken
         self.last_loss = float("nan")
+        # Per-update metrics, read by ``take_metrics``. The loss is summed at every update
+        # (it is computed anyway); the batch's mean Q and the gradient norm only at the first
+        # update after each reading, so the hot loop pays for one norm per row of the metrics
+        # log, not per update. Reading them changes nothing the learner computes.
+        self._sample_next = True
+        self._loss_sum = 0.0
+        self._loss_count = 0
+        self._sampled_q_mean = float("nan")
+        self._sampled_grad_norm = float("nan")
         self.weights = None
         if is_linear:
             self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
@@ -408,15 +417,49 @@ class OffPolicyLearner:
         grad_q = np.zeros_like(q)
         grad_q[rows, actions] = slope * scale
         self._online_math.backward(cache, grad_q)
+        sample, self._sample_next = self._sample_next, False
         if config.max_grad_norm is not None:
-            self.optimizer.clip_grad_norm(config.max_grad_norm)
+            norm = self.optimizer.clip_grad_norm(config.max_grad_norm)  # the norm before clipping
+            if sample:
+                self._sampled_grad_norm = norm
+        elif sample:
+            grads = self._online_flat.grads
+            self._sampled_grad_norm = float(np.sqrt(np.dot(grads, grads)))
+        if sample:
+            self._sampled_q_mean = float(q_taken.mean())
         self.optimizer.step()
         self.updates += 1
         self.last_loss = value
+        self._loss_sum += value
+        self._loss_count += 1
         if config.prioritized:
             priorities = self._numpy_priorities(-diff, q_taken, targets)
             self.replay.update_priorities(batch.indices, priorities)
         return value
+
+    def take_metrics(self) -> dict[str, float]:
+        """Training metrics since the previous call (which they are reset from).
+
+        ``loss``: the mean TD loss of the gradient updates since then (NaN if there were
+        none). ``q_mean`` (mean Q(s, a) of the replayed batch, over the objectives too in vector
+        mode) and ``grad_norm`` (the gradient's global L2 norm before any clipping): those of
+        the first update since then (a sample: one norm per call is cheap, one per update is
+        not); NaN if there was none. ``epsilon``: the current exploration rate. ``step`` and
+        ``update``: the counters now.
+        """
+        count = self._loss_count
+        metrics = {
+            "step": self.steps,
+            "update": self.updates,
+            "loss": self._loss_sum / count if count else float("nan"),
+            "q_mean": self._sampled_q_mean,
+            "grad_norm": self._sampled_grad_norm,
+            "epsilon": self.epsilon,
+        }
+        self._loss_sum, self._loss_count = 0.0, 0
+        self._sampled_q_mean = self._sampled_grad_norm = float("nan")
+        self._sample_next = True
+        return metrics
 
     def train_step(self) -> float:
         """One gradient step on a replayed minibatch; returns the loss."""
@@ -441,11 +484,21 @@ class OffPolicyLearner:
             raise NonFiniteLossError(self.steps, self.updates, value)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        sample, self._sample_next = self._sample_next, False
         if config.max_grad_norm is not None:
-            torch.nn.utils.clip_grad_norm_(self.online.parameters(), config.max_grad_norm)
+            norm = torch.nn.utils.clip_grad_norm_(self.online.parameters(), config.max_grad_norm)
+            if sample:
+                self._sampled_grad_norm = float(norm)  # the norm before clipping
+        elif sample:
+            grads = [p.grad for p in self.online.parameters() if p.grad is not None]
+            self._sampled_grad_norm = float(torch.nn.utils.get_total_norm(grads))
+        if sample:
+            self._sampled_q_mean = float(q_taken.detach().mean())
         self.optimizer.step()
         self.updates += 1
         self.last_loss = value
+        self._loss_sum += value
+        self._loss_count += 1
         if config.prioritized:
             with torch.no_grad():
                 q_detached = q_taken.detach()

@@ -1,0 +1,188 @@
+"""Every command on bad input: a non-zero exit and one line that says what is wrong, where and
+what is allowed; no traceback, and no file left behind.
+
+The cases run the real command line (``morl.cli.main``) in one child interpreter, each in a
+folder of its own: a child per case would spend ten times as long importing torch and
+gymnasium again. The child catches nothing but ``SystemExit``; anything else is printed as the
+traceback that a user would see.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+TINY_STUDY = """\
+name: tiny
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+scalarizers:
+  - name: gymnasium
+seeds: [0]
+steps: 100
+evaluation:
+  every: 0
+  episodes: 1
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-150, -1.5]
+"""
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    argv: list[str]
+    says: list[str]  # fragments of the message: what, where, what is allowed
+    files: dict[str, bytes] = field(default_factory=dict)  # the folder's contents beforehand
+
+
+CORRUPT = bytes(range(256)) * 2  # not a zip, not a pickle: any byte soup
+
+CASES = [
+    Case(
+        "train: env keyword typo",
+        ["train", "--env", "morl/MOLunarLander-v0", "--env-set", "gravty=-5", "--steps", "10"],
+        ["--env-set gravty=-5", "morl/MOLunarLander-v0", "did you mean 'gravity'", "allowed:"],
+    ),
+    Case(
+        "train: zero steps",
+        ["train", "--env", "CartPole-v1", "--steps", "0"],
+        ["argument --steps", "0 is not allowed", "integer >= 1"],
+    ),
+    Case(
+        "train: unknown preset",
+        ["train", "--env", "CartPole-v1", "--agent", "dqm", "--steps", "10"],
+        ["'dqm'", "available:", "pdqn"],
+    ),
+    Case(
+        "train: an earlier run in --out",
+        ["train", "--env", "CartPole-v1", "--steps", "10", "--out", "run"],
+        ["--out run already holds a run", "config.json", "--resume", "--overwrite"],
+        {"run/config.json": b"{}", "run/checkpoint.pt": CORRUPT},
+    ),
+    Case(
+        "train: resume without a checkpoint",
+        ["train", "--env", "CartPole-v1", "--steps", "10", "--out", "run", "--resume"],
+        ["cannot resume run", "no checkpoint.pt", "allowed:"],
+        {"run/notes.txt": b"mine"},
+    ),
+    Case(
+        "eval: corrupt checkpoint",
+        ["eval", "bad.pt"],
+        ["bad.pt", "corrupt"],
+        {"bad.pt": CORRUPT},
+    ),
+    Case(
+        "eval: zero episodes",
+        ["eval", "bad.pt", "--episodes", "0"],
+        ["argument --episodes", "integer >= 1"],
+        {"bad.pt": CORRUPT},
+    ),
+    Case(
+        "render: corrupt checkpoint",
+        ["render", "bad.pt", "--out", "policy.gif"],
+        ["bad.pt", "corrupt"],
+        {"bad.pt": CORRUPT},
+    ),
+    Case(
+        "rollout: negative episodes",
+        ["rollout", "--episodes", "-1"],
+        ["argument --episodes", "-1 is not allowed", "integer >= 1"],
+    ),
+    Case(
+        "study: no workers",
+        ["study", "tiny.yaml", "--workers", "0"],
+        ["--workers", "at least 1", "got 0"],
+        {"tiny.yaml": TINY_STUDY.encode()},
+    ),
+    Case(
+        "pareto: no finished runs",
+        ["pareto", "results/tiny"],
+        ["results/tiny", "no finished run", "1 not run", "allowed:"],
+        {"results/tiny/study.yaml": TINY_STUDY.encode()},
+    ),
+    Case(
+        "plot: not a results folder",
+        ["plot", "results/none"],
+        ["results/none", "not a study's results folder", "no study.yaml"],
+    ),
+    Case(
+        "list: unknown kind",
+        ["list", "algorithms"],
+        ["argument kind", "'algorithms'", "agents", "scalarizers", "envs"],
+    ),
+]
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {
+        str(path.relative_to(folder)): path.read_bytes()
+        for path in sorted(folder.rglob("*"))
+        if path.is_file()
+    }
+
+
+HARNESS = """
+import contextlib, io, json, os, sys, traceback
+from morl.cli import main
+results = []
+for folder, argv in json.loads(sys.argv[1]):
+    os.chdir(folder)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as stop:
+            code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+        except BaseException:
+            traceback.print_exc()
+            code = 1
+    results.append({"code": code, "stdout": out.getvalue(), "stderr": err.getvalue()})
+print(json.dumps(results))
+"""
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory) -> dict[str, tuple[Path, dict, dict]]:
+    prepared = []
+    for index, case in enumerate(CASES):
+        folder = tmp_path_factory.mktemp(f"case{index}")
+        for name, data in case.files.items():
+            (folder / name).parent.mkdir(parents=True, exist_ok=True)
+            (folder / name).write_bytes(data)
+        prepared.append((folder, _tree(folder)))
+    table = json.dumps(
+        [[str(folder), case.argv] for case, (folder, _) in zip(CASES, prepared, strict=True)]
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", HARNESS, table], capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    results = json.loads(done.stdout.splitlines()[-1])
+    return {
+        case.name: (folder, result, before)
+        for case, (folder, before), result in zip(CASES, prepared, results, strict=True)
+    }
+
+
+@pytest.mark.parametrize("case", CASES, ids=[case.name for case in CASES])
+def test_bad_input_gives_one_line_and_leaves_nothing(case, outcomes):
+    folder, done, before = outcomes[case.name]
+    err = done["stderr"]
+    assert done["code"] != 0, (done["stdout"], err)
+    assert "Traceback" not in err, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    command = case.argv[0]
+    assert lines[0].startswith(f"morl {command}"), err
+    for fragment in case.says:
+        assert fragment in lines[0], (fragment, err)
+    assert _tree(folder) == before, "files were written or changed"
