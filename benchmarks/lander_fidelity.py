@@ -211,11 +211,49 @@ def drop_outcome(lander: str, height: float, seed: int = 3) -> str:
     return "still moving"
 
 
+def print_options_table(episodes: int, first_seed: int) -> None:
+    """Gymnasium's discrete heuristic on both landers (and Gymnasium's with counted contacts)
+    under each of OPTION_VARIANTS."""
+    seeds = range(first_seed, first_seed + episodes)
+    print(
+        f"Gymnasium's heuristic under the options (discrete actions, seeds "
+        f"{seeds[0]}..{seeds[-1]}):"
+    )
+    print("| options | env | mean score (std) | mean length | landed | crashed | time limit |")
+    print("|---|---|---|---|---|---|---|")
+    for options in OPTION_VARIANTS:
+        label = ", ".join(f"{key}={value}" for key, value in options.items())
+        for name, env in (
+            ("gymnasium", gym.make("LunarLander-v3", disable_env_checker=True, **options)),
+            (
+                "gymnasium, contacts counted",
+                gym.wrappers.TimeLimit(
+                    CountedContactsLunarLander(**options), max_episode_steps=1000
+                ),
+            ),
+            ("morl", gym.make("morl/MOLunarLander-v0", disable_env_checker=True, **options)),
+        ):
+            stats = summarize([run_episode(env, heuristic_controller, seed) for seed in seeds])
+            print(
+                f"| {label} | {name} | {stats['score']:.1f} ({stats['score_std']:.1f}) "
+                f"| {stats['length']:.1f} | {stats['landed']:.0%} | {stats['crashed']:.0%} "
+                f"| {stats['time limit']:.0%} |"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument(
+        "--options-only",
+        action="store_true",
+        help="run only the table of the heuristic under the options (gravity, wind)",
+    )
     args = parser.parse_args()
+    if args.options_only:
+        print_options_table(args.episodes, args.seed)
+        return
 
     pairs = {
         "discrete": ("LunarLander-v3", {}, "morl/MOLunarLander-v0"),
@@ -261,22 +299,7 @@ def main() -> None:
     tolerance = ", ".join(f"{value:g}" for value in FIRST_OBSERVATION_TOLERANCE[:6])
     print(f"(tolerance: {tolerance}; legs exact)")
     print()
-    print("Gymnasium's heuristic under the options (discrete actions, same seeds):")
-    print("| options | env | mean score (std) | mean length | landed | crashed | time limit |")
-    print("|---|---|---|---|---|---|---|")
-    for options in OPTION_VARIANTS:
-        label = ", ".join(f"{key}={value}" for key, value in options.items())
-        for name, env in (
-            ("gymnasium", gym.make("LunarLander-v3", disable_env_checker=True, **options)),
-            ("morl", gym.make("morl/MOLunarLander-v0", disable_env_checker=True, **options)),
-        ):
-            seeds = range(args.seed, args.seed + args.episodes)
-            stats = summarize([run_episode(env, heuristic_controller, seed) for seed in seeds])
-            print(
-                f"| {label} | {name} | {stats['score']:.1f} ({stats['score_std']:.1f}) "
-                f"| {stats['length']:.1f} | {stats['landed']:.0%} | {stats['crashed']:.0%} "
-                f"| {stats['time limit']:.0%} |"
-            )
+    print_options_table(args.episodes, args.seed)
     print()
     print(f"{args.episodes} episodes per row, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print()
