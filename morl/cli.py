@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 COMMAND_MODULES: tuple[str, ...] = (
-    "morl.train",  # train
+    "morl.train_cli",  # train
     "morl.evaluate",  # eval, render
     "morl.envs.rollout",  # rollout
     "morl.study",  # study
@@ -147,7 +147,7 @@ def _version() -> str:
 def listing(kind: str) -> list[str]:
     """The lines of ``morl list KIND``: one per agent, scalarizer or environment."""
     if kind == "agents":
-        from morl.agents.presets import available_presets
+        from morl.agents import available_presets
 
         presets = available_presets()
         width = max(map(len, presets))

@@ -87,10 +87,10 @@ def evaluate_policy(
 
 
 def _load(checkpoint: str, device: str):
-    from morl.agents.checkpoint import load_learner
-    from morl.train import TrainConfig
+    from morl.agents.checkpoint import load_agent
+    from morl.runs import TrainConfig
 
-    learner, metadata = load_learner(checkpoint, device=device)
+    learner, metadata = load_agent(checkpoint, device=device)
     if "train_config" not in metadata:
         raise ValueError(
             f"{checkpoint}: the checkpoint holds no training config, so its env is unknown "
@@ -145,7 +145,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _eval_command(args: argparse.Namespace) -> int:
-    from morl.train import _utility
+    from morl.runs import episode_utility
 
     try:
         learner, config, objectives = _load(args.checkpoint, args.device)
@@ -163,7 +163,7 @@ def _eval_command(args: argparse.Namespace) -> int:
     width = max(len(name) for name in (*objectives, "utility", "gymnasium score"))
     for name, mean, std in zip(objectives, returns.mean(0), returns.std(0), strict=True):
         print(f"{name:<{width}}  mean {mean:10.3f}  std {std:9.3f}")
-    utilities = np.array([_utility(learner.scalarizer, row) for row in returns])
+    utilities = np.array([episode_utility(learner.scalarizer, row) for row in returns])
     if not np.isnan(utilities).all():
         print(f"{'utility':<{width}}  mean {utilities.mean():10.3f}  std {utilities.std():9.3f}")
     scores = evaluation.gymnasium_scores

@@ -14,11 +14,12 @@ from morl.agents import AgentConfig, OffPolicyLearner
 from morl.agents.checkpoint import (
     CheckpointError,
     checkpoint_bytes,
-    load_learner,
+    load_agent,
     read_checkpoint,
     save_checkpoint,
     upgrade_trusted_checkpoint,
 )
+from morl.agents.protocol import VectorStep
 
 OBS, ACTIONS, D = 4, 3, 2
 
@@ -36,12 +37,14 @@ def _feed(agent: OffPolicyLearner, steps: int, seed: int) -> None:
     for _ in range(steps):
         obs = rng.standard_normal((1, OBS)).astype(np.float32)
         agent.observe(
-            obs,
-            agent.act(obs),
-            rng.standard_normal((1, D)).astype(np.float32),
-            rng.standard_normal((1, OBS)).astype(np.float32),
-            np.array([rng.random() < 0.1]),
-            np.zeros(1, bool),
+            VectorStep(
+                obs,
+                agent.act(obs),
+                rng.standard_normal((1, D)).astype(np.float32),
+                rng.standard_normal((1, OBS)).astype(np.float32),
+                np.array([rng.random() < 0.1]),
+                np.zeros(1, bool),
+            )
         )
 
 
@@ -75,7 +78,7 @@ def test_a_checkpoint_whose_pickle_runs_code_is_refused_and_nothing_runs(tmp_pat
             read_checkpoint(source)
         assert "would import exec" in _one_line(error) and "refused unopened" in str(error.value)
         with pytest.raises(CheckpointError):
-            load_learner(source)
+            load_agent(source)
     assert not marker.exists()
     # The crafted file is genuinely hostile: an unrestricted load runs its code.
     torch.load(crafted, weights_only=False)
@@ -103,7 +106,7 @@ def test_truncated_and_foreign_files_are_refused_in_one_line(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"not a checkpoint at all")
     with pytest.raises(CheckpointError, match=str(path)) as error:
-        load_learner(path)
+        load_agent(path)
     _one_line(error)
     tensor_only = io.BytesIO()
     torch.save(torch.zeros(3), tensor_only)
@@ -117,14 +120,14 @@ def test_truncated_and_foreign_files_are_refused_in_one_line(tmp_path):
     incomplete = io.BytesIO()
     torch.save({"checkpoint_format": 2, "agent": {"config": {}}, "metadata": {}}, incomplete)
     with pytest.raises(CheckpointError, match="missing obs_shape, num_actions"):
-        load_learner(incomplete.getvalue())
+        load_agent(incomplete.getvalue())
 
 
 def test_a_checkpoint_of_the_wrong_shape_is_refused_in_one_line():
     state = _learner().state_dict()
     state["online"] = {name: value[..., :1] for name, value in state["online"].items()}
     with pytest.raises(CheckpointError, match="does not hold a usable learner") as error:
-        load_learner({"agent": state, "metadata": {}})
+        load_agent({"agent": state, "metadata": {}})
     _one_line(error)
 
 
@@ -136,7 +139,7 @@ def test_an_old_format_checkpoint_is_refused_with_what_to_do_and_can_be_upgraded
     # Format 1 as it was written before: numpy arrays pickled as numpy objects, no format key.
     torch.save({"agent": agent.state_dict(include_replay=True), "metadata": {"m": 1}}, old)
     with pytest.raises(CheckpointError) as error:
-        load_learner(old.parent)
+        load_agent(old.parent)
     message = _one_line(error)
     assert "old checkpoint format 1" in message
     assert "rerun the training" in message and "upgrade_trusted_checkpoint" in message
@@ -146,7 +149,7 @@ def test_an_old_format_checkpoint_is_refused_with_what_to_do_and_can_be_upgraded
         read_checkpoint(without_arrays)
 
     upgrade_trusted_checkpoint(old.parent)
-    clone, metadata = load_learner(old, continue_episodes=True)
+    clone, metadata = load_agent(old, continue_episodes=True)
     assert metadata == {"m": 1}
     assert len(clone.replay) == len(agent.replay)
     assert clone.train_step() == agent.train_step()
@@ -159,7 +162,7 @@ def test_bytes_round_trip_with_replay_continues_bit_identically(tmp_path, backen
     agent = _learner(prioritized=True, n_step=3, dueling=True, backend=backend)
     _feed(agent, 80, seed=1)
     path = save_checkpoint(tmp_path / "checkpoint.pt", agent, {"run": "x"}, include_replay=True)
-    clone, metadata = load_learner(path, continue_episodes=True)
+    clone, metadata = load_agent(path, continue_episodes=True)
     assert metadata == {"run": "x"}
     assert clone.rng.bit_generator.state == agent.rng.bit_generator.state
     saved, restored = agent.replay.state_dict(), clone.replay.state_dict()

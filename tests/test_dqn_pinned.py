@@ -13,7 +13,7 @@ import hashlib
 import pytest
 import torch
 
-from morl.agents.checkpoint import load_learner
+from morl.agents.checkpoint import load_agent
 from morl.train import TrainConfig, train
 
 
@@ -36,7 +36,7 @@ def test_a_short_seeded_dqn_run_ends_on_pinned_parameters(agent, num_envs, check
         num_envs=num_envs,
     )
     result = train(config, progress=False)
-    learner, _ = load_learner(result.checkpoint)
+    learner, _ = load_agent(result.checkpoint)
     parameters = torch.cat([p.detach().flatten() for p in learner.online.parameters()]).numpy()
     assert hashlib.sha256(parameters.tobytes()).hexdigest()[:16] == checksum
     assert result.final_evaluation["utility_mean"] == utility

@@ -12,7 +12,8 @@ from morl.agents import (
     epsilon_at,
     make_config,
 )
-from morl.agents.checkpoint import checkpoint_bytes, load_learner
+from morl.agents.checkpoint import checkpoint_bytes, load_agent
+from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch
 
 OBS, ACTIONS, D = 5, 3, 3
@@ -113,9 +114,9 @@ def test_target_updates_hard_and_soft():
     reward = np.zeros((1, D), np.float32)
     no = np.zeros(1, bool)
     for _ in range(4):
-        hard.observe(obs, np.zeros(1, np.int64), reward, obs, no, no)
+        hard.observe(VectorStep(obs, np.zeros(1, np.int64), reward, obs, no, no))
     assert not torch.equal(hard.target.head.bias, hard.online.head.bias)
-    hard.observe(obs, np.zeros(1, np.int64), reward, obs, no, no)  # the 5th transition
+    hard.observe(VectorStep(obs, np.zeros(1, np.int64), reward, obs, no, no))  # the 5th transition
     assert torch.equal(hard.target.head.bias, hard.online.head.bias)
 
 
@@ -127,12 +128,14 @@ def feed(agent, steps, seed=0):
         reward = rng.standard_normal((1, D)).astype(np.float32)
         done = np.array([rng.random() < 0.05])
         agent.observe(
-            obs,
-            action,
-            reward,
-            rng.standard_normal((1, OBS)).astype(np.float32),
-            done,
-            np.zeros(1, bool),
+            VectorStep(
+                obs,
+                action,
+                reward,
+                rng.standard_normal((1, OBS)).astype(np.float32),
+                done,
+                np.zeros(1, bool),
+            )
         )
 
 
@@ -172,7 +175,7 @@ def test_non_linear_scalarizer_refuses_scalar_mode():
 def test_checkpoint_round_trip_continues_identically():
     agent = learner(prioritized=True, dueling=True, double_q=True)
     feed(agent, 200)
-    clone, metadata = load_learner(
+    clone, metadata = load_agent(
         {"agent": agent.state_dict(include_replay=True), "metadata": {"note": 1}}
     )
     assert metadata == {"note": 1}
@@ -183,7 +186,7 @@ def test_checkpoint_round_trip_continues_identically():
     assert clone.train_step() == agent.train_step()
     np.testing.assert_array_equal(clone.q_values(obs), agent.q_values(obs))
     # The bytes form loads too (weights only by default).
-    again, _ = load_learner(checkpoint_bytes(agent))
+    again, _ = load_agent(checkpoint_bytes(agent))
     np.testing.assert_array_equal(again.q_values(obs), agent.q_values(obs))
     assert len(again.replay) == 0
 
@@ -245,10 +248,10 @@ def test_checkpoint_keeps_partial_n_step_windows():
     assert windows[0] > 0  # the checkpoint is taken mid-window
     saved = {"agent": agent.state_dict(include_replay=True), "metadata": {}}
     # By default a restored learner goes on from fresh resets: open windows end as truncations.
-    fresh, _ = load_learner(saved)
+    fresh, _ = load_agent(saved)
     assert len(fresh.replay) == len(agent.replay) + windows[0]
     assert all(len(window) == 0 for window in fresh.nstep.windows)
-    clone, _ = load_learner(saved, continue_episodes=True)
+    clone, _ = load_agent(saved, continue_episodes=True)
     for copy in (agent, clone):
         feed(copy, 30, seed=2)
     assert len(clone.replay) == len(agent.replay) == 78 - len(agent.nstep.windows[0])
@@ -262,12 +265,14 @@ def test_end_episodes_flushes_windows_as_truncations():
     rng = np.random.default_rng(0)
     for _ in range(2):  # two steps of one episode that has not ended
         agent.observe(
-            rng.standard_normal((1, OBS)).astype(np.float32),
-            np.array([1]),
-            np.ones((1, D), np.float32),
-            rng.standard_normal((1, OBS)).astype(np.float32),
-            np.array([False]),
-            np.array([False]),
+            VectorStep(
+                rng.standard_normal((1, OBS)).astype(np.float32),
+                np.array([1]),
+                np.ones((1, D), np.float32),
+                rng.standard_normal((1, OBS)).astype(np.float32),
+                np.array([False]),
+                np.array([False]),
+            )
         )
     assert len(agent.replay) == 0
     agent.end_episodes()
@@ -327,6 +332,6 @@ def test_cuda_device_trains_and_its_checkpoint_loads_on_the_cpu():
     assert agent.backend == "torch"
     feed(agent, 60)
     assert agent.updates > 5 and np.isfinite(agent.last_loss)
-    clone, _ = load_learner(checkpoint_bytes(agent), device="cpu")
+    clone, _ = load_agent(checkpoint_bytes(agent), device="cpu")
     obs = np.random.default_rng(2).standard_normal((4, OBS)).astype(np.float32)
     np.testing.assert_allclose(clone.q_values(obs), agent.q_values(obs), rtol=1e-5, atol=1e-6)

@@ -17,6 +17,7 @@ from morl.agents.numpy_policy import NumpyActorCritic
 from morl.agents.on_policy import OnPolicyLearner, clipped_surrogate_loss
 from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
+from morl.agents.protocol import VectorStep
 
 
 def _config(preset: str, **overrides) -> tuple[OnPolicyConfig, int]:
@@ -54,7 +55,7 @@ def _run(learner, env, steps, obs=None, seed=0):
         true_next = next_obs.copy()
         for i in np.flatnonzero(info.get("_final_obs", [])):
             true_next[i] = info["final_obs"][i]
-        learner.observe(obs, actions, rewards, true_next, terminated, truncated)
+        learner.observe(VectorStep(obs, actions, rewards, true_next, terminated, truncated))
         running += rewards.sum(axis=1)
         for i in np.flatnonzero(terminated | truncated):
             finished.append(running[i])

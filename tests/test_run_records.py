@@ -18,7 +18,8 @@ import pytest
 import morl
 from morl.agents import OffPolicyLearner, make_config
 from morl.cli import main
-from morl.train import METRICS_COLUMNS, RunResult, TrainConfig, resolve_scalarizer, train
+from morl.runs import METRICS_COLUMNS, resolve_scalarizer
+from morl.train import RunResult, TrainConfig, train
 
 REPO = Path(__file__).resolve().parent.parent
 ARGV = ["train", "--env", "CartPole-v1", "--steps", "800", "--seed", "2", "--eval-every", "400"]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from morl.agents import PRESETS
+from morl.agents import OnPolicyConfig, preset_names
 from morl.agents.config import AgentConfig
 from morl.cli import main
 from morl.study.errors import line_of, suggest
@@ -58,7 +58,8 @@ def test_valid_file_loads_and_resolves(tmp_path):
     assert loaded.envs[0].objectives == ("landing", "leg_first", "shaping", "fuel")
     assert loaded.envs[0].reward_threshold == 200.0
     resolved = loaded.resolved()
-    assert resolved["num_envs"] == 1 and resolved["device"] == "cpu"
+    # num_envs is left to each preset (1 for the DQN family) unless the file sets it.
+    assert resolved.get("num_envs") is None and resolved["device"] == "cpu"
     assert resolved["pareto"]["objectives"] == ["landing", "leg_first"]
     assert resolved["scalarizers"][2]["sweep"] == {
         "axis": {"base": [5.0, 0.0, 1.0, 1.0], "axis": "leg_first", "values": [0.0, 50.0]}
@@ -131,7 +132,9 @@ def test_unknown_names_suggest_the_closest(tmp_path, capsys):
         .replace("learning_rate:", "learning_rat:")
         .replace("name: gymnasium", "name: thesys")
     )
-    presets = ", ".join(sorted(PRESETS))
+    presets = ", ".join(sorted(preset_names()))
+    # The preset is unknown, so an override may name a hyperparameter of any algorithm.
+    every_hyperparameter = sorted({*AgentConfig.names(), *OnPolicyConfig.names()})
     err = _check(tmp_path, capsys, text)
     assert err.splitlines()[:4] == [
         "study.yaml: 4 errors in the study file",
@@ -141,7 +144,7 @@ def test_unknown_names_suggest_the_closest(tmp_path, capsys):
         f"study.yaml:6: agents[0].preset: unknown agent preset 'pdqm'; did you mean 'pdqn'? "
         f"(allowed: {presets})",
         "study.yaml:7: agents[0].overrides.learning_rat: unknown hyperparameter 'learning_rat'; "
-        f"did you mean 'learning_rate'? (allowed: {', '.join(sorted(AgentConfig.names()))})",
+        f"did you mean 'learning_rate'? (allowed: {', '.join(every_hyperparameter)})",
     ]
     assert err.splitlines()[4].startswith(
         "study.yaml:9: scalarizers[0].name: unknown scalarizer 'thesys'; did you mean 'thesis'? "
@@ -205,8 +208,32 @@ def test_an_env_the_agents_cannot_act_in(tmp_path, capsys):
     text = VALID.replace("id: morl/MOLunarLander-v0", "id: morl/MOLunarLanderContinuous-v0")
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:4: envs[0].id: morl/MOLunarLanderContinuous-v0 has the action space Box(-1.0, 1.0, (2,), float32), but the DQN-family agents need a Discrete one (the discrete lander is morl/MOLunarLander-v0)
+        study.yaml:6: agents[0].preset: morl/MOLunarLanderContinuous-v0: agent 'dqn' (dqn_family) needs a Discrete action space, not Box(-1.0, 1.0, (2,), float32); presets that can: a2c, ac_one_step, ac_n_step, ac_full_return, ppo
         """)
+
+
+def test_an_actor_critic_preset_takes_its_own_hyperparameters_and_a_box_env():
+    text = (
+        VALID.replace("id: morl/MOLunarLander-v0", "id: morl/MOLunarLanderContinuous-v0")
+        .replace(
+            "  - preset: dqn\n    overrides: {learning_rate: 0.0005}",
+            "  - preset: ppo\n    overrides: {clip_range: 0.1}",
+        )
+        .replace("{output}", "results")
+    )
+    loaded = load_study_text(text)
+    assert loaded.study.agents[0].preset == "ppo"
+
+
+def test_mo_gymnasium_ids_are_accepted():
+    text = (
+        VALID.replace("id: morl/MOLunarLander-v0", "id: mo-lunar-lander-v3")
+        .replace("axis: leg_first", "axis: shaping")
+        .replace("objectives: [landing, leg_first]", "objectives: [landed, shaping]")
+        .replace("{output}", "results")
+    )
+    loaded = load_study_text(text)
+    assert loaded.envs[0].objectives == ("landed", "shaping", "main_fuel", "side_fuel")
 
 
 def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, capsys):
@@ -219,7 +246,7 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, render_mode, turbulence_power, wind_power)
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
         """)
     # With the env right, the scalarizer's own check names the mistyped objective.
     assert _check(tmp_path, capsys, text.replace("gravty", "gravity")) == textwrap.dedent("""\

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from morl.agents import NonFiniteLossError
+from morl.agents.protocol import VectorStep
 from morl.cli import main
 from morl.evaluate import evaluate_policy
 from morl.train import RunResult, TrainConfig, train
@@ -45,10 +46,11 @@ def test_episode_log_matches_the_steps():
 @pytest.mark.parametrize("num_envs", [1, 4])
 def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs):
     from morl.agents import OffPolicyLearner, make_config
-    from morl.train import _Envs, resolve_scalarizer
+    from morl.env_batch import EnvBatch
+    from morl.runs import resolve_scalarizer
 
     # A 12-step time limit makes truncations common beside CartPole's terminations.
-    envs = _Envs("CartPole-v1", {"max_episode_steps": 12}, num_envs, seed=0)
+    envs = EnvBatch("CartPole-v1", {"max_episode_steps": 12}, num_envs, list(range(num_envs)))
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
     config = make_config("dqn", {"learning_starts": 10**9})
     agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
@@ -58,7 +60,9 @@ def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs)
         actions = agent.act(envs.obs)
         envs.step(actions)
         agent.observe(
-            envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
+            VectorStep(
+                envs.obs, actions, envs.rewards, envs.next_obs, envs.terminated, envs.truncated
+            )
         )
         truncations += int((envs.truncated & ~envs.terminated).sum())
         episode_ends.append(bool(envs.terminated[0] or envs.truncated[0]))

@@ -21,15 +21,13 @@ from typing import Any
 import numpy as np
 import torch
 
-from morl.agents.config import AgentConfig
-from morl.agents.learner import OffPolicyLearner
 from morl.io import atomic_write_bytes
 
 __all__ = [
     "CHECKPOINT_FORMAT",
     "CheckpointError",
     "checkpoint_bytes",
-    "load_learner",
+    "load_agent",
     "read_checkpoint",
     "save_checkpoint",
     "upgrade_trusted_checkpoint",
@@ -41,7 +39,6 @@ could only be opened with code execution allowed; it is refused."""
 
 _ARRAY = "__morl_ndarray__"  # marks a numpy array stored as a tensor
 _SCALAR = "__morl_npscalar__"  # marks a numpy scalar (a 0-d array) stored as a tensor
-_AGENT_KEYS = ("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online")
 
 
 class CheckpointError(ValueError):
@@ -52,14 +49,18 @@ class CheckpointError(ValueError):
 
 
 def checkpoint_bytes(
-    learner: OffPolicyLearner,
+    agent: Any,
     metadata: dict[str, Any] | None = None,
     include_replay: bool = False,
 ) -> bytes:
-    """Serialise the learner's state (and JSON-able ``metadata``, e.g. the run config)."""
+    """Serialise an agent's state, the algorithm that made it, and JSON-able ``metadata``
+    (e.g. the run config)."""
+    from morl.agents.registry import algorithm_of_agent
+
     payload = {
         "checkpoint_format": CHECKPOINT_FORMAT,
-        "agent": _encode(learner.state_dict(include_replay), "agent"),
+        "algorithm": algorithm_of_agent(agent).name,
+        "agent": _encode(agent.state_dict(include_replay), "agent"),
         "metadata": _encode(metadata or {}, "metadata"),
     }
     buffer = io.BytesIO()
@@ -69,12 +70,12 @@ def checkpoint_bytes(
 
 def save_checkpoint(
     path: str | os.PathLike[str],
-    learner: OffPolicyLearner,
+    agent: Any,
     metadata: dict[str, Any] | None = None,
     include_replay: bool = False,
 ) -> Path:
     """Write a checkpoint atomically: a crash mid-write leaves the previous one intact."""
-    return atomic_write_bytes(path, checkpoint_bytes(learner, metadata, include_replay))
+    return atomic_write_bytes(path, checkpoint_bytes(agent, metadata, include_replay))
 
 
 def read_checkpoint(source: bytes | str | os.PathLike[str]) -> dict[str, Any]:
@@ -132,49 +133,46 @@ def upgrade_trusted_checkpoint(
     return atomic_write_bytes(Path(out) if out is not None else source, buffer.getvalue())
 
 
-def load_learner(
+def load_agent(
     source: bytes | str | os.PathLike[str] | dict[str, Any],
     device: str = "cpu",
     continue_episodes: bool = False,
-) -> tuple[OffPolicyLearner, dict[str, Any]]:
-    """Rebuild a learner from a checkpoint; returns it and the checkpoint's metadata.
+) -> tuple[Any, dict[str, Any]]:
+    """Rebuild an agent of whichever algorithm made the checkpoint; returns it and the
+    checkpoint's metadata.
 
-    ``continue_episodes``: see ``OffPolicyLearner.load_state_dict`` (by default the saved
-    partial n-step windows end as truncations, for training on freshly reset envs).
+    ``continue_episodes``: see the agent's ``load_state_dict`` (by default, partial n-step
+    windows or rollouts are closed or dropped, for training on freshly reset envs).
 
     Raises:
         CheckpointError: the checkpoint cannot be read (see ``read_checkpoint``) or does not
-            hold a learner that can be rebuilt.
+            hold an agent that can be rebuilt.
     """
+    from morl.agents.registry import ALGORITHMS
+
     if isinstance(source, dict):
         raw, where = source, "(in memory)"
     else:
         raw, where = read_checkpoint(source), _describe_source(source)
+    name = raw.get("algorithm", "dqn_family")
+    algorithm = ALGORITHMS.get(name)
+    if algorithm is None:
+        raise CheckpointError(
+            f"checkpoint {where} was made by algorithm {name!r}, which this morl does not have "
+            f"(it has: {', '.join(ALGORITHMS)})"
+        )
     state = raw.get("agent")
-    missing = [key for key in _AGENT_KEYS if not isinstance(state, dict) or key not in state]
+    missing = [
+        key for key in algorithm.state_keys if not isinstance(state, dict) or key not in state
+    ]
     if missing:
         raise CheckpointError(
             f"checkpoint {where} holds no complete learner state (missing {', '.join(missing)})"
         )
-    from morl import scalarizers
-
     try:
-        scalarizer = scalarizers.from_config(state["scalarizer"])
-        config = AgentConfig.from_dict(state["config"])
-        learner = OffPolicyLearner(
-            config,
-            tuple(state["obs_shape"]),
-            state["num_actions"],
-            state["reward_dim"],
-            scalarizer,
-            total_steps=state["total_steps"],
-            num_envs=state["num_envs"],
-            seed=state["seed"],
-            device=device,
+        agent = algorithm.agent_class.from_state_dict(
+            state, device=device, continue_episodes=continue_episodes
         )
-        if learner.vector_mode != state["vector_mode"]:
-            raise ValueError("its vector_mode does not match its config")
-        learner.load_state_dict(state, continue_episodes=continue_episodes)
     except CheckpointError:
         raise
     except (KeyError, TypeError, ValueError, RuntimeError, IndexError) as error:
@@ -182,7 +180,7 @@ def load_learner(
         raise CheckpointError(
             f"checkpoint {where} does not hold a usable learner: {_first_line(error)}"
         ) from None
-    return learner, raw.get("metadata", {})
+    return agent, raw.get("metadata", {})
 
 
 # -- safe encoding ---------------------------------------------------------------------------

@@ -29,6 +29,7 @@ from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
 from morl.agents.prioritized import PrioritizedReplayBuffer
+from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch, ReplayBuffer
 
 
@@ -257,35 +258,39 @@ class OffPolicyLearner:
         return act_greedily
 
     # ----------------------------------------------------------------------------- learning
-    def observe(
-        self,
-        obs: np.ndarray,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_obs: np.ndarray,
-        terminated: np.ndarray,
-        truncated: np.ndarray,
-    ) -> None:
-        """Store one vector step and learn when due.
+    def observe(self, step: VectorStep) -> dict[str, float]:
+        """Store one vector step and learn when due; returns ``{"loss": ...}`` (the mean TD
+        loss of the gradient steps it took) or an empty dict when none was due.
 
-        ``next_obs`` must be each episode's real last observation where it ended (not the reset
-        observation of the next episode), and ``terminated``/``truncated`` keep their gymnasium
-        meaning: a truncated transition is bootstrapped, a terminated one is not.
+        ``step.next_obs`` must be each episode's real last observation where it ended (not the
+        reset observation of the next episode), and ``terminated``/``truncated`` keep their
+        gymnasium meaning: a truncated transition is bootstrapped, a terminated one is not.
         """
+        obs, actions, rewards = step.obs, step.actions, step.rewards
+        next_obs, terminated, truncated = step.next_obs, step.terminated, step.truncated
         push = self.nstep.push
         for i in range(obs.shape[0]):
             push(i, obs[i], actions[i], rewards[i], next_obs[i], terminated[i], truncated[i])
         before = self.steps
         self.steps = after = before + obs.shape[0]
         config = self.config
+        metrics: dict[str, float] = {}
         if after >= config.learning_starts and len(self.replay) >= config.batch_size:
             due = after // config.train_every - before // config.train_every
-            for _ in range(due * config.gradient_steps):
-                self.train_step()
+            if due:
+                total = 0.0
+                for _ in range(due * config.gradient_steps):
+                    total += self.train_step()
+                metrics["loss"] = total / (due * config.gradient_steps)
         if self.target is not None:
             period = config.target_update_every
             if after // period != before // period:
                 self.update_target()
+        return metrics
+
+    def progress(self) -> dict[str, float]:
+        """For a progress bar: the exploration rate."""
+        return {"eps": self.epsilon}
 
     @torch.no_grad()
     def update_target(self) -> None:
@@ -559,6 +564,29 @@ class OffPolicyLearner:
             self.nstep.load_state_dict(state["nstep"])
             if not continue_episodes:
                 self.end_episodes()
+
+    @classmethod
+    def from_state_dict(
+        cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
+    ) -> OffPolicyLearner:
+        """Rebuild a learner from ``state_dict``'s output (see ``load_state_dict``)."""
+        from morl import scalarizers
+
+        learner = cls(
+            AgentConfig.from_dict(state["config"]),
+            tuple(state["obs_shape"]),
+            state["num_actions"],
+            state["reward_dim"],
+            scalarizers.from_config(state["scalarizer"]),
+            total_steps=state["total_steps"],
+            num_envs=state["num_envs"],
+            seed=state["seed"],
+            device=device,
+        )
+        if learner.vector_mode != state["vector_mode"]:
+            raise ValueError("its vector_mode does not match its config")
+        learner.load_state_dict(state, continue_episodes=continue_episodes)
+        return learner
 
     def end_episodes(self) -> None:
         """Treat every env's current episode as truncated here (e.g. before continuing a

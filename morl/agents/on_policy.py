@@ -32,6 +32,18 @@ from morl.agents.learner import NonFiniteLossError
 from morl.agents.numpy_policy import NumpyActorCritic
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
+from morl.agents.protocol import VectorStep
+
+_METRIC_NAMES = (
+    "loss",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clip_fraction",
+    "grad_norm",
+    "learning_rate",
+)
 
 
 class OnPolicyLearner:
@@ -131,6 +143,9 @@ class OnPolicyLearner:
         self.updates = 0
         self._allocate(config.n_steps)
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._metric_sums: dict[str, float] = {}
+        self._metric_count = 0
+        self._last_metrics: dict[str, float] = {}
 
     # ----------------------------------------------------------------------------- storage
     def _allocate(self, capacity: int) -> None:
@@ -221,19 +236,11 @@ class OnPolicyLearner:
         return act_greedily
 
     # ----------------------------------------------------------------------------- learning
-    def observe(
-        self,
-        obs: np.ndarray,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_obs: np.ndarray,
-        terminated: np.ndarray,
-        truncated: np.ndarray,
-    ) -> dict[str, float]:
+    def observe(self, step: VectorStep) -> dict[str, float]:
         """Store the vector step that the last ``act`` produced; update when a rollout is full.
 
-        ``next_obs`` must be each episode's true last observation where it ended. Returns the
-        update's metrics, or an empty dict when no update was due.
+        ``step.next_obs`` must be each episode's true last observation where it ended. Returns
+        the update's metrics, or an empty dict when no update was due.
         """
         if self._pending is None:
             raise RuntimeError("observe() needs the act() call whose actions made this step")
@@ -242,20 +249,39 @@ class OnPolicyLearner:
         if self._length == self._capacity:
             self._grow()
         t = self._length
-        self._obs[t] = obs
-        self._next_obs[t] = next_obs
+        self._obs[t] = step.obs
+        self._next_obs[t] = step.next_obs
         self._actions[t] = raw
         self._log_probs[t] = log_probs
         self._values[t] = values
-        rewards = np.asarray(rewards, dtype=np.float64)
+        rewards = np.asarray(step.rewards, dtype=np.float64)
         self._rewards[t] = rewards if self.vector_mode else (rewards @ self.weights)[:, None]
-        self._terminated[t] = terminated
-        self._truncated[t] = truncated
+        self._terminated[t] = step.terminated
+        self._truncated[t] = step.truncated
         self._length += 1
         self.steps += self.num_envs
         if self._update_due():
-            return self.update()
+            metrics = self.update()
+            for key, value in metrics.items():
+                self._metric_sums[key] = self._metric_sums.get(key, 0.0) + value
+            self._metric_count += 1
+            self._last_metrics = metrics
+            return metrics
         return {}
+
+    def take_metrics(self) -> dict[str, float]:
+        """The mean of each update metric since the previous call (which resets them), with
+        the ``step`` and ``update`` counters now; NaN where no update happened."""
+        count = self._metric_count
+        names = self._metric_sums or dict.fromkeys(_METRIC_NAMES, 0.0)
+        out: dict[str, float] = {"step": self.steps, "update": self.updates}
+        out.update({k: v / count if count else float("nan") for k, v in names.items()})
+        self._metric_sums, self._metric_count = {}, 0
+        return out
+
+    def progress(self) -> dict[str, float]:
+        """For a progress bar: the policy's entropy at the last update."""
+        return {"entropy": self._last_metrics.get("entropy", float("nan"))}
 
     def _update_due(self) -> bool:
         if self.config.advantage != "full_return":
@@ -377,14 +403,32 @@ class OnPolicyLearner:
         }
 
     # ----------------------------------------------------------------------------- state
-    def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue exactly: weights, optimiser, counters, random state
-        and the rollout collected so far (as tensors and plain types)."""
+    def state_dict(self, include_replay: bool = False) -> dict[str, Any]:
+        """Everything needed to rebuild the agent and continue exactly: weights, optimiser,
+        counters, random state and the rollout collected so far (as tensors and plain types).
+        ``include_replay`` is for the protocol's sake: an on-policy agent has no replay, and
+        its partial rollout is always kept."""
         length = self._length
+        space = self.action_space
+        if self.discrete:
+            action_space: dict[str, Any] = {"kind": "discrete", "n": int(space.n)}
+        else:
+            action_space = {
+                "kind": "box",
+                "low": space.low.astype(float).tolist(),
+                "high": space.high.astype(float).tolist(),
+            }
         # Copies: torch hands out live tensors, which training would go on changing (and an
         # optimiser loading them would share its moments with this one).
         return {
             "config": self.config.to_dict(),
+            "obs_shape": list(self.obs_shape),
+            "action_space": action_space,
+            "reward_dim": self.reward_dim,
+            "scalarizer": self.scalarizer.to_config(),
+            "total_steps": self.total_steps,
+            "num_envs": self.num_envs,
+            "seed": self.seed,
             "network": copy.deepcopy(self.network.state_dict()),
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "rng": self.rng.bit_generator.state,
@@ -395,6 +439,34 @@ class OnPolicyLearner:
                 for name in self._rollout_fields()
             },
         }
+
+    @classmethod
+    def from_state_dict(
+        cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
+    ) -> OnPolicyLearner:
+        """Rebuild an agent from ``state_dict``'s output (see ``load_state_dict``)."""
+        from morl import scalarizers
+
+        described = state["action_space"]
+        if described["kind"] == "discrete":
+            action_space: spaces.Space = spaces.Discrete(int(described["n"]))
+        else:
+            low = np.asarray(described["low"], dtype=np.float32)
+            high = np.asarray(described["high"], dtype=np.float32)
+            action_space = spaces.Box(low, high, dtype=np.float32)
+        learner = cls(
+            OnPolicyConfig.from_dict(state["config"]),
+            tuple(state["obs_shape"]),
+            action_space,
+            state["reward_dim"],
+            scalarizers.from_config(state["scalarizer"]),
+            total_steps=state["total_steps"],
+            num_envs=state["num_envs"],
+            seed=state["seed"],
+            device=device,
+        )
+        learner.load_state_dict(state, continue_episodes=continue_episodes)
+        return learner
 
     def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
         """Restore ``state_dict``'s output. The partial rollout is kept only with

@@ -1,11 +1,11 @@
-"""Named agent presets: each is a set of options of the one learner core."""
+"""Named presets of the DQN family: each is a set of options of the one off-policy learner.
+
+The flat namespace of every algorithm's presets is ``morl.agents.registry``."""
 
 from __future__ import annotations
 
 from types import MappingProxyType
 from typing import Any
-
-from morl.agents.config import AgentConfig
 
 # The thesis's settings are AgentConfig's defaults; a preset names only what it changes.
 PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
@@ -29,26 +29,3 @@ PRESET_DESCRIPTIONS: MappingProxyType[str, str] = MappingProxyType(
         "n_step_dqn": "dqn with 3-step returns",
     }
 )
-
-
-class UnknownPresetError(KeyError):
-    """A preset name that does not exist; the message lists the presets."""
-
-    def __str__(self) -> str:
-        return str(self.args[0]) if self.args else ""
-
-
-def available_presets() -> dict[str, str]:
-    """Preset names and what each one is."""
-    return dict(PRESET_DESCRIPTIONS)
-
-
-def make_config(preset: str = "dqn", overrides: dict[str, Any] | None = None) -> AgentConfig:
-    """The AgentConfig of ``preset`` with ``overrides`` (hyperparameters by name) applied."""
-    if preset not in PRESETS:
-        raise UnknownPresetError(
-            f"unknown agent preset {preset!r}; available: {', '.join(PRESETS)}"
-        )
-    merged = dict(PRESETS[preset])
-    merged.update(overrides or {})
-    return AgentConfig().with_overrides(merged)

@@ -15,6 +15,8 @@ from typing import Any
 from gymnasium import spaces
 
 from morl.agents.config import AgentConfig, Hyperparameters
+from morl.agents.learner import OffPolicyLearner
+from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig
 
 
@@ -35,6 +37,8 @@ class Algorithm:
     presets: Callable[[], Mapping[str, Mapping[str, Any]]]  # read at call time (tests patch it)
     descriptions: Callable[[], Mapping[str, str]]
     action_spaces: tuple[type[spaces.Space], ...]
+    agent_class: type  # with from_state_dict(state, device=, continue_episodes=)
+    state_keys: tuple[str, ...]  # what a checkpoint's state must hold
     build: Callable[..., Any]  # (config, observation_space, action_space, reward_dim, scalarizer,
     #                              total_steps=, num_envs=, seed=, device=) -> Agent
 
@@ -68,8 +72,6 @@ def _dqn_descriptions() -> Mapping[str, str]:
 
 
 def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    from morl.agents.learner import OffPolicyLearner
-
     return OffPolicyLearner(
         config, observation_space.shape, int(action_space.n), reward_dim, scalarizer, **kwargs
     )
@@ -88,8 +90,6 @@ def _on_policy_descriptions() -> Mapping[str, str]:
 
 
 def _build_on_policy(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    from morl.agents.on_policy import OnPolicyLearner
-
     return OnPolicyLearner(
         config, observation_space.shape, action_space, reward_dim, scalarizer, **kwargs
     )
@@ -103,6 +103,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         presets=_dqn_presets,
         descriptions=_dqn_descriptions,
         action_spaces=(spaces.Discrete,),
+        agent_class=OffPolicyLearner,
+        state_keys=("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online"),
         build=_build_dqn,
     ),
     "actor_critic": Algorithm(
@@ -112,9 +114,19 @@ ALGORITHMS: dict[str, Algorithm] = {
         presets=_on_policy_presets,
         descriptions=_on_policy_descriptions,
         action_spaces=(spaces.Discrete, spaces.Box),
+        agent_class=OnPolicyLearner,
+        state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "network"),
         build=_build_on_policy,
     ),
 }
+
+
+def algorithm_of_agent(agent: Any) -> Algorithm:
+    """The algorithm whose agent class ``agent`` is an instance of."""
+    for algorithm in ALGORITHMS.values():
+        if isinstance(agent, algorithm.agent_class):
+            return algorithm
+    raise ValueError(f"{type(agent).__name__} is the agent of no registered algorithm")
 
 
 def preset_names() -> tuple[str, ...]:

@@ -78,6 +78,10 @@ def run_identity(
     identity = {
         key: value for key, value in config.items() if key not in ("overrides", *EXECUTION_ONLY)
     }
+    if identity.get("num_envs") is None:  # the preset's choice, which may change
+        from morl.agents import recommended_num_envs
+
+        identity["num_envs"] = recommended_num_envs(config["agent"])
     identity.update(
         {
             "results_format": RESULTS_FORMAT,

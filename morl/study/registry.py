@@ -6,13 +6,12 @@ a plugin scalarizer or a newly registered env is accepted without touching the s
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Any
 
 
-@lru_cache(maxsize=1)
 def env_ids() -> tuple[str, ...]:
-    """Every env id registered with gymnasium, the morl envs included."""
+    """Every env id registered with gymnasium, the morl envs included (MO-Gymnasium's once
+    ``env_known`` has registered them)."""
     import gymnasium
 
     import morl.envs  # noqa: F401 - registers the morl envs
@@ -20,20 +19,27 @@ def env_ids() -> tuple[str, ...]:
     return tuple(sorted(gymnasium.envs.registry.keys()))
 
 
-def env_facts(
-    env_id: str, kwargs: dict[str, Any]
-) -> tuple[tuple[str, ...], float | None, str | None]:
-    """The objective names, the solved threshold (spec reward_threshold) and, for an action
-    space that is not Discrete (which the DQN-family agents need), that space in words."""
-    from gymnasium.spaces import Discrete
+def env_known(env_id: str) -> bool:
+    """Whether ``make_env`` accepts ``env_id``: a registered id, or one of MO-Gymnasium's
+    where mo-gymnasium is installed (registered on demand, as ``make_env`` does)."""
+    import gymnasium
 
+    from morl.envs.adapters import ensure_registered
+
+    ensure_registered(env_id)
+    return env_id in gymnasium.envs.registry
+
+
+def env_facts(env_id: str, kwargs: dict[str, Any]) -> tuple[tuple[str, ...], float | None, Any]:
+    """The objective names, the solved threshold (spec reward_threshold) and the action
+    space."""
     from morl.envs.adapters import make_env
 
     env = make_env(env_id, **kwargs)
     try:
         objectives = tuple(str(name) for name in env.get_wrapper_attr("objectives"))
         threshold = env.spec.reward_threshold if env.spec is not None else None
-        space = None if isinstance(env.action_space, Discrete) else str(env.action_space)
+        space = env.action_space
     finally:
         env.close()
     return objectives, None if threshold is None else float(threshold), space
@@ -47,8 +53,9 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
     import gymnasium
     from gymnasium.envs.registration import load_env_creator
 
-    import morl.envs  # noqa: F401 - registers the morl envs
+    from morl.envs.adapters import ensure_registered
 
+    ensure_registered(env_id)
     spec = gymnasium.spec(env_id)
     creator = spec.entry_point
     try:
@@ -69,17 +76,28 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
 
 
 def agent_presets() -> tuple[str, ...]:
-    """The names of the agent presets."""
-    from morl.agents import PRESETS
+    """The names of the agent presets, of every algorithm."""
+    from morl.agents import preset_names
 
-    return tuple(sorted(PRESETS))
+    return tuple(sorted(preset_names()))
 
 
-def agent_hyperparameters() -> tuple[str, ...]:
-    """Every hyperparameter an agent override may name."""
-    from morl.agents.config import AgentConfig
+def agent_hyperparameters(preset: str | None) -> tuple[str, ...]:
+    """Every hyperparameter an override of ``preset`` may name (its algorithm's); for None,
+    those of every algorithm."""
+    from morl.agents import ALGORITHMS, algorithm_of
 
-    return AgentConfig.names()
+    if preset is not None:
+        return algorithm_of(preset).config_class.names()
+    names = {name for algorithm in ALGORITHMS.values() for name in algorithm.config_class.names()}
+    return tuple(sorted(names))
+
+
+def agent_action_space_problem(preset: str, action_space: Any) -> str | None:
+    """Why ``preset`` cannot act in ``action_space`` (with the presets that can), or None."""
+    from morl.agents.registry import unsupported_action_space
+
+    return unsupported_action_space(preset, action_space)
 
 
 def agent_problem(preset: str, overrides: dict[str, Any]) -> str | None:

@@ -180,7 +180,8 @@ class Study(_Strict):
     seeds: Annotated[list[int], Field(min_length=1)] = Field(description="one run per seed")
     steps: Annotated[int, Field(gt=0)] = Field(description="env steps per run")
     evaluation: Evaluation = Field(default_factory=Evaluation)
-    num_envs: Annotated[int, Field(gt=0)] = 1
+    # None: each agent preset's own number of parallel envs (1 for the DQN family).
+    num_envs: Annotated[int, Field(gt=0)] | None = None
     device: Annotated[str, Field(pattern=r"^(cpu|cuda(:[0-9]+)?)$")] = Field(
         default="cpu", description="the torch device of every run: cpu, cuda or cuda:N"
     )

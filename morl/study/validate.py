@@ -37,6 +37,7 @@ class EnvInfo:
     kwargs: dict[str, Any]
     objectives: tuple[str, ...]
     reward_threshold: float | None
+    action_space: Any = None
 
 
 @dataclass(frozen=True)
@@ -122,7 +123,6 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
         _check_env(index, spec.id, spec.kwargs, issues) for index, spec in enumerate(study.envs)
     ]
     presets = registry.agent_presets()
-    hyperparameters = registry.agent_hyperparameters()
     for index, agent in enumerate(study.agents):
         if agent.preset not in presets:
             issues.append(
@@ -130,6 +130,9 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
                     ("agents", index, "preset"), unknown_name("agent preset", agent.preset, presets)
                 )
             )
+        hyperparameters = registry.agent_hyperparameters(
+            agent.preset if agent.preset in presets else None
+        )
         unknown = [key for key in agent.overrides if key not in hyperparameters]
         for key in unknown:
             issues.append(
@@ -138,10 +141,16 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
                     unknown_name("hyperparameter", key, hyperparameters),
                 )
             )
-        if agent.preset in presets and not unknown:
+        if agent.preset not in presets:
+            continue
+        if not unknown:
             problem = registry.agent_problem(agent.preset, agent.overrides)
             if problem is not None:
                 issues.append(StudyIssue(("agents", index, "overrides"), problem))
+        for env in envs:
+            problem = env and registry.agent_action_space_problem(agent.preset, env.action_space)
+            if problem:
+                issues.append(StudyIssue(("agents", index, "preset"), f"{env.env_id}: {problem}"))
     known_envs = [env for env in envs if env is not None]
     params = tuple(_with_objective_names(spec, known_envs) for spec in study.scalarizers)
     weights = tuple(
@@ -221,8 +230,8 @@ def _mentions(value: Any, names: set[str]) -> bool:
 def _check_env(
     index: int, env_id: str, kwargs: dict[str, Any], issues: list[StudyIssue]
 ) -> EnvInfo | None:
-    ids = registry.env_ids()
-    if env_id not in ids:
+    if not registry.env_known(env_id):
+        ids = registry.env_ids()
         morl_ids = [name for name in ids if name.startswith("morl/")]
         issues.append(
             StudyIssue(
@@ -244,7 +253,7 @@ def _check_env(
     if unknown:
         return None
     try:
-        objectives, threshold, continuous = registry.env_facts(env_id, kwargs)
+        objectives, threshold, action_space = registry.env_facts(env_id, kwargs)
     except Exception as error:  # any failure to build the env is the user's to see
         issues.append(
             StudyIssue(
@@ -252,16 +261,7 @@ def _check_env(
             )
         )
         return None
-    if continuous is not None:
-        issues.append(
-            StudyIssue(
-                ("envs", index, "id"),
-                f"{env_id} has the action space {continuous}, but the DQN-family agents need "
-                "a Discrete one (the discrete lander is morl/MOLunarLander-v0)",
-            )
-        )
-        return None
-    return EnvInfo(env_id, dict(kwargs), objectives, threshold)
+    return EnvInfo(env_id, dict(kwargs), objectives, threshold, action_space)
 
 
 def _check_scalarizer(
