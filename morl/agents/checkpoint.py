@@ -301,7 +301,11 @@ def _checked(raw: Any, where: str) -> dict[str, Any]:
             f"checkpoint {where} has checkpoint_format={version!r}; this morl reads format "
             f"{CHECKPOINT_FORMAT} (a newer morl may have written it)"
         )
-    return {"agent": _decode(raw["agent"]), "metadata": _decode(raw.get("metadata") or {})}
+    return {
+        "algorithm": str(raw.get("algorithm", "dqn_family")),
+        "agent": _decode(raw["agent"]),
+        "metadata": _decode(raw.get("metadata") or {}),
+    }
 
 
 def _first_line(error: BaseException) -> str:
