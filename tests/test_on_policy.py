@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 from morl.envs.adapters import make_vector_env
 
 from morl import scalarizers
-from morl.agents.numpy_policy import NumpyActorCritic
-from morl.agents.on_policy import OnPolicyLearner, clipped_surrogate_loss
+from morl.agents.numpy_mlp import FlatParameters
+from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
+from morl.agents.on_policy import OnPolicyLearner, actor_critic_loss, clipped_surrogate_loss
 from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
 from morl.agents.protocol import VectorStep
@@ -255,7 +256,7 @@ def test_an_image_action_space_is_refused():
     env.close()
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     obs_dim=st.integers(1, 9),
     actor=st.lists(st.integers(1, 33), min_size=1, max_size=3),
@@ -266,10 +267,27 @@ def test_an_image_action_space_is_refused():
     outputs=st.integers(1, 5),
     value_dim=st.integers(1, 4),
     batch=st.integers(1, 17),
+    clip_range=st.sampled_from([None, 0.1, 0.3]),
+    clip_range_value=st.sampled_from([None, 0.05, 1.0]),
+    normalize=st.booleans(),
+    coefs=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 0.1)),
     seed=st.integers(0, 2**31 - 1),
 )
-def test_numpy_acting_matches_the_torch_forward(
-    obs_dim, actor, critic, shared, activation, discrete, outputs, value_dim, batch, seed
+def test_numpy_forward_and_gradient_match_torch_autograd(
+    obs_dim,
+    actor,
+    critic,
+    shared,
+    activation,
+    discrete,
+    outputs,
+    value_dim,
+    batch,
+    clip_range,
+    clip_range_value,
+    normalize,
+    coefs,
+    seed,
 ):
     network = ActorCriticNetwork(
         obs_dim,
@@ -280,25 +298,102 @@ def test_numpy_acting_matches_the_torch_forward(
         critic_hidden_sizes=tuple(critic),
         shared_trunk=shared,
         activation=activation,
+        log_std_init=-0.5,
         generator=torch.Generator().manual_seed(seed),
     )
-    fast = NumpyActorCritic(network)
-    obs = np.random.default_rng(seed).normal(size=(batch, obs_dim)).astype(np.float32)
-    # The views follow the parameters as an optimiser changes them in place.
-    with torch.no_grad():
-        for parameter in network.parameters():
-            parameter.mul_(1.5).add_(0.01)
+    flat = FlatParameters(network)
+    fast = NumpyActorCritic(network, flat)
+    rng = np.random.default_rng(seed)
+    # Larger weights than the initialisation's, so that ratios leave the clip range.
+    flat.values += rng.normal(scale=0.3, size=flat.values.shape).astype(np.float32)
+    obs = rng.normal(size=(batch, obs_dim)).astype(np.float32)
+    if discrete:
+        actions = rng.integers(outputs, size=batch)
+    else:
+        actions = rng.normal(size=(batch, outputs)).astype(np.float32)
+    arrays = {
+        "obs": obs,
+        "actions": actions,
+        "log_probs": rng.normal(-1.0, 0.3, size=batch).astype(np.float32),
+        "values": rng.normal(size=(batch, value_dim)).astype(np.float32),
+        "advantages": rng.normal(size=batch).astype(np.float32),
+        "returns": rng.normal(size=(batch, value_dim)).astype(np.float32),
+    }
+    value_coef, entropy_coef = coefs
+    config = OnPolicyConfig(
+        clip_range=clip_range,
+        clip_range_value=clip_range_value,
+        normalize_advantage=normalize,
+        value_coef=value_coef,
+        entropy_coef=entropy_coef,
+    )
     head, value = fast.head_and_value(obs)
     with torch.no_grad():
         obs_t = torch.as_tensor(obs)
         expected_head = network.policy_head(network.actor_trunk(obs_t)).numpy()
-        expected_value = network.value(obs_t).numpy()
-    np.testing.assert_allclose(head, expected_head, rtol=1e-5, atol=1e-5)
-    np.testing.assert_allclose(value, expected_value, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(head, expected_head, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(value, network.value(obs_t).numpy(), rtol=1e-5, atol=1e-5)
+
+    parts = actor_critic_gradient(
+        fast,
+        LossTerms(
+            obs=obs,
+            actions=actions,
+            old_log_probs=arrays["log_probs"],
+            old_values=arrays["values"],
+            advantages=arrays["advantages"],
+            returns=arrays["returns"],
+            clip_range=clip_range,
+            clip_range_value=clip_range_value,
+            normalize_advantage=normalize,
+            value_coef=value_coef,
+            entropy_coef=entropy_coef,
+        ),
+    )
+    ours = flat.grads.copy()
+    tensors = {k: torch.as_tensor(v) for k, v in arrays.items()}
+    loss, expected_parts = actor_critic_loss(network, tensors, config)
+    network.zero_grad(set_to_none=True)
+    loss.backward()
+    reference = torch.cat([p.grad.flatten() for p in network.parameters()]).numpy()
+    np.testing.assert_allclose(ours, reference, rtol=1e-4, atol=1e-5)
+    for key, value in expected_parts.items():
+        assert parts[key] == pytest.approx(value, rel=1e-4, abs=1e-5), key
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "rmsprop"])
+def test_the_numpy_backend_trains_like_the_torch_backend(optimizer):
+    parameters = []
+    for backend in ("numpy", "torch"):
+        config, _ = _config("ppo", n_steps=16, backend=backend, optimizer=optimizer)
+        env = make_vector_env("CartPole-v1", 2)
+        learner = _learner(env, config, 2, 160, seed=5)
+        _run(learner, env, 160, seed=5)
+        parameters.append(_parameters(learner))
+    # Same arithmetic, other rounding: 5 updates of 16 minibatch steps stay close.
+    np.testing.assert_allclose(parameters[0], parameters[1], rtol=1e-3, atol=1e-4)
 
 
 def test_numpy_acting_refuses_a_layout_it_does_not_implement():
     network = ActorCriticNetwork(4, num_actions=2)
     network.actor_trunk[1] = torch.nn.GELU()
     with pytest.raises(ValueError, match="not Linear \\+ GELU"):
-        NumpyActorCritic(network)
+        NumpyActorCritic(network, FlatParameters(network))
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_written_out_log_probs_and_entropy_match_torch_distributions(discrete):
+    network = ActorCriticNetwork(
+        5,
+        num_actions=3 if discrete else None,
+        action_dim=None if discrete else 3,
+        log_std_init=-0.4,
+    )
+    obs = torch.randn(7, 5, generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        network.policy_head.weight.normal_(generator=torch.Generator().manual_seed(1))
+        distribution = network.distribution(obs)
+        actions = distribution.sample()
+        log_probs, entropy = network.log_prob_and_entropy(obs, actions)
+        np.testing.assert_allclose(log_probs, distribution.log_prob(actions), rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(entropy, distribution.entropy(), rtol=1e-5, atol=1e-6)

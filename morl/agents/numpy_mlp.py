@@ -211,3 +211,81 @@ class NumpyAdam:
         if len(steps) != 1:
             raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
         self.step_count = steps.pop()
+
+
+class NumpyRMSprop:
+    """torch.optim.RMSprop (no momentum, not centred, no weight decay) on flat arrays, with
+    torch's state layout; ``clip_grad_norm`` as NumpyAdam's."""
+
+    clip_grad_norm = NumpyAdam.clip_grad_norm
+
+    def __init__(self, flat: FlatParameters, lr: float, alpha: float = 0.99, eps: float = 1e-8):
+        self.flat = flat
+        self.lr = float(lr)
+        self.alpha = float(alpha)
+        self.eps = float(eps)
+        self.step_count = 0
+        self.square_avg = np.zeros_like(flat.values)
+        self._scratch = np.zeros_like(flat.values)
+
+    def step(self) -> None:
+        self.step_count += 1
+        g, v, scratch = self.flat.grads, self.square_avg, self._scratch
+        v *= np.float32(self.alpha)
+        np.multiply(g, g, out=scratch)
+        scratch *= np.float32(1.0 - self.alpha)
+        v += scratch
+        np.sqrt(v, out=scratch)
+        scratch += np.float32(self.eps)
+        np.divide(g, scratch, out=scratch)
+        scratch *= np.float32(self.lr)
+        self.flat.values -= scratch
+
+    def state_dict(self) -> dict[str, Any]:
+        """In torch.optim.RMSprop's format, so checkpoints load into either implementation."""
+        state = {}
+        offset = 0
+        for index, view in enumerate(self.flat.value_views):
+            n = view.size
+            state[index] = {
+                "step": torch.tensor(float(self.step_count)),
+                "square_avg": torch.from_numpy(
+                    self.square_avg[offset : offset + n].reshape(view.shape).copy()
+                ),
+            }
+            offset += n
+        group = {
+            "lr": self.lr,
+            "alpha": self.alpha,
+            "eps": self.eps,
+            "weight_decay": 0,
+            "momentum": 0,
+            "centered": False,
+            "capturable": False,
+            "foreach": None,
+            "maximize": False,
+            "differentiable": False,
+            "params": list(range(len(self.flat.value_views))),
+        }
+        return {"state": state, "param_groups": [group]}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        state = state_dict["state"]
+        offset = 0
+        steps = set()
+        for index, view in enumerate(self.flat.value_views):
+            n = view.size
+            entry = state.get(index)
+            if entry is None:
+                self.square_avg[offset : offset + n] = 0.0
+                steps.add(0)
+            else:
+                self.square_avg[offset : offset + n] = (
+                    entry["square_avg"].detach().cpu().reshape(-1).numpy()
+                )
+                steps.add(int(float(entry["step"])))
+            offset += n
+        if len(steps) != 1:
+            raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
+        self.step_count = steps.pop()
+        self.lr = float(state_dict["param_groups"][0]["lr"])

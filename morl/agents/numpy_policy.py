@@ -1,65 +1,260 @@
-"""The actor-critic's forward pass in numpy, for acting.
+"""The actor-critic's forward and backward pass in numpy, on memory shared with the torch module.
 
-An on-policy agent runs its networks once per vector step, on a handful of observations; torch
-spends most of such a call in per-operator dispatch. The forward pass here reads the torch
-parameters through numpy views of the same memory (the optimiser updates them in place), so it
-always sees the current weights and nothing needs copying after an update. A test holds it to
-torch's forward over many layouts; a layout it does not implement is refused.
+An on-policy agent runs its networks once per vector step on a handful of observations, and PPO
+takes hundreds of gradient steps on minibatches of 64 per rollout; for 64-64 networks torch
+spends most of each call in per-operator dispatch and autograd bookkeeping. The parameters live
+in one flat float32 array (``FlatParameters``, whose views the torch parameters become), so
+``state_dict``, checkpoints and torch forwards keep working, and the optimisers update them in
+place. ``NumpyActorCritic`` computes the policy head and values, and the gradient of the
+actor-critic loss (``actor_critic_gradient``) by hand. Tests hold both to torch autograd over
+many layouts; a layout this module does not implement is refused.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 from torch import nn
 
+from morl.agents.numpy_mlp import FlatParameters
 from morl.agents.policy_networks import ActorCriticNetwork
 
-_ACTIVATIONS = {nn.Tanh: np.tanh, nn.ReLU: lambda x: np.maximum(x, 0.0)}
+_HALF_LOG_2PI = np.float32(0.5 * math.log(2.0 * math.pi))
 
 
-def _layers(trunk: nn.Sequential) -> list[tuple[np.ndarray, np.ndarray, object]]:
-    modules = list(trunk)
-    if len(modules) % 2:
-        raise ValueError("numpy acting needs a trunk of (Linear, activation) pairs")
-    layers = []
-    for linear, activation in zip(modules[::2], modules[1::2], strict=True):
-        if not isinstance(linear, nn.Linear) or type(activation) not in _ACTIVATIONS:
-            raise ValueError(
-                f"numpy acting implements Linear layers with {sorted(a.__name__ for a in _ACTIVATIONS)} "
-                f"activations, not {type(linear).__name__} + {type(activation).__name__}"
-            )
-        layers.append((_view(linear.weight).T, _view(linear.bias), _ACTIVATIONS[type(activation)]))
-    return layers
-
-
-def _view(parameter: nn.Parameter) -> np.ndarray:
-    if parameter.device.type != "cpu":
-        raise ValueError("numpy acting needs the network on the CPU")
-    return parameter.detach().numpy()
+@dataclass
+class _Layer:
+    weight: np.ndarray  # [out, in], a view of the flat parameters
+    bias: np.ndarray
+    grad_weight: np.ndarray  # views of the flat gradient
+    grad_bias: np.ndarray
+    tanh: bool  # tanh, else ReLU
 
 
 class NumpyActorCritic:
-    """``ActorCriticNetwork``'s policy head and value, computed in numpy (float32)."""
+    """``ActorCriticNetwork``'s arithmetic in numpy, on the parameters of ``flat``."""
 
-    def __init__(self, network: ActorCriticNetwork) -> None:
+    def __init__(self, network: ActorCriticNetwork, flat: FlatParameters) -> None:
         if not isinstance(network, ActorCriticNetwork):
             raise ValueError(f"numpy acting implements ActorCriticNetwork, not {type(network)}")
-        self.actor = _layers(network.actor_trunk)
-        self.critic = self.actor if network.shared_trunk else _layers(network.critic_trunk)
-        self.policy_head = (_view(network.policy_head.weight).T, _view(network.policy_head.bias))
-        self.value_head = (_view(network.value_head.weight).T, _view(network.value_head.bias))
-        self.shared_trunk = network.shared_trunk
+        views = {
+            id(p): (value, grad)
+            for p, value, grad in zip(
+                network.parameters(), flat.value_views, flat.grad_views, strict=True
+            )
+        }
 
+        def linear(module: nn.Linear) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+            (w, gw), (b, gb) = views[id(module.weight)], views[id(module.bias)]
+            return w, b, gw, gb
+
+        def layers(trunk: nn.Sequential) -> list[_Layer]:
+            modules = list(trunk)
+            if len(modules) % 2:
+                raise ValueError("numpy acting needs a trunk of (Linear, activation) pairs")
+            out = []
+            for module, activation in zip(modules[::2], modules[1::2], strict=True):
+                if not isinstance(module, nn.Linear) or type(activation) not in (nn.Tanh, nn.ReLU):
+                    raise ValueError(
+                        "numpy acting implements Linear layers with Tanh or ReLU activations, "
+                        f"not Linear + {type(activation).__name__}"
+                    )
+                out.append(_Layer(*linear(module), tanh=isinstance(activation, nn.Tanh)))
+            return out
+
+        self.flat = flat
+        self.discrete = network.discrete
+        self.shared_trunk = network.shared_trunk
+        self.actor = layers(network.actor_trunk)
+        self.critic = self.actor if self.shared_trunk else layers(network.critic_trunk)
+        self.policy_head = _Layer(*linear(network.policy_head), tanh=False)
+        self.value_head = _Layer(*linear(network.value_head), tanh=False)
+        self.log_std = None if self.discrete else views[id(network.log_std)]
+
+    # ----------------------------------------------------------------------------- forward
     @staticmethod
-    def _trunk(layers: list, x: np.ndarray) -> np.ndarray:
-        for weight, bias, activation in layers:
-            x = activation(x @ weight + bias)
+    def _trunk(layers: list[_Layer], x: np.ndarray, cache: list | None) -> np.ndarray:
+        for layer in layers:
+            z = x @ layer.weight.T
+            z += layer.bias
+            h = np.tanh(z) if layer.tanh else np.maximum(z, 0.0)
+            if cache is not None:
+                cache.append((x, h))
+            x = h
         return x
 
-    def head_and_value(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def head_and_value(
+        self, obs: np.ndarray, cache: dict | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(logits or Gaussian mean [B, A], values [B, value_dim]) for float32 ``obs``."""
-        features = self._trunk(self.actor, obs)
-        head = features @ self.policy_head[0] + self.policy_head[1]
-        critic_features = features if self.shared_trunk else self._trunk(self.critic, obs)
-        value = critic_features @ self.value_head[0] + self.value_head[1]
+        actor_cache = None if cache is None else []
+        features = self._trunk(self.actor, obs, actor_cache)
+        head = features @ self.policy_head.weight.T + self.policy_head.bias
+        if self.shared_trunk:
+            critic_features, critic_cache = features, None
+        else:
+            critic_cache = None if cache is None else []
+            critic_features = self._trunk(self.critic, obs, critic_cache)
+        value = critic_features @ self.value_head.weight.T + self.value_head.bias
+        if cache is not None:
+            cache.update(
+                actor=actor_cache,
+                critic=critic_cache,
+                actor_features=features,
+                critic_features=critic_features,
+            )
         return head, value
+
+    # ----------------------------------------------------------------------------- backward
+    @staticmethod
+    def _backward_trunk(
+        layers: list[_Layer], cache: list, grad_h: np.ndarray, accumulate: bool
+    ) -> None:
+        for i in range(len(layers) - 1, -1, -1):
+            layer = layers[i]
+            x, h = cache[i]
+            grad_z = grad_h * (1.0 - h * h) if layer.tanh else grad_h * (h > 0.0)
+            if accumulate:
+                layer.grad_weight += grad_z.T @ x
+                layer.grad_bias += grad_z.sum(axis=0)
+            else:
+                np.matmul(grad_z.T, x, out=layer.grad_weight)
+                layer.grad_bias[...] = grad_z.sum(axis=0)
+            if i > 0:
+                grad_h = grad_z @ layer.weight
+
+    def backward(
+        self,
+        cache: dict,
+        grad_head: np.ndarray,
+        grad_value: np.ndarray,
+        grad_log_std: np.ndarray | None,
+    ) -> None:
+        """Write d loss / d parameters into the flat gradient, given d loss / d head [B, A],
+        d loss / d values [B, value_dim] and, for a Gaussian, d loss / d log_std [A]."""
+        features, critic_features = cache["actor_features"], cache["critic_features"]
+        head, value = self.policy_head, self.value_head
+        np.matmul(grad_head.T, features, out=head.grad_weight)
+        head.grad_bias[...] = grad_head.sum(axis=0)
+        np.matmul(grad_value.T, critic_features, out=value.grad_weight)
+        value.grad_bias[...] = grad_value.sum(axis=0)
+        grad_actor = grad_head @ head.weight
+        grad_critic = grad_value @ value.weight
+        if self.shared_trunk:
+            self._backward_trunk(self.actor, cache["actor"], grad_actor + grad_critic, False)
+        else:
+            self._backward_trunk(self.actor, cache["actor"], grad_actor, False)
+            self._backward_trunk(self.critic, cache["critic"], grad_critic, False)
+        if self.log_std is not None:
+            self.log_std[1][...] = grad_log_std
+
+
+@dataclass
+class LossTerms:
+    """What one gradient step needs besides the network: the minibatch and the loss's options."""
+
+    obs: np.ndarray  # [B, obs_dim] float32
+    actions: np.ndarray  # [B] int64 or [B, A] float32
+    old_log_probs: np.ndarray  # [B]
+    old_values: np.ndarray  # [B, value_dim]
+    advantages: np.ndarray  # [B], already scalarized
+    returns: np.ndarray  # [B, value_dim]
+    clip_range: float | None
+    clip_range_value: float | None
+    normalize_advantage: bool
+    value_coef: float
+    entropy_coef: float
+
+
+def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str, float]:
+    """Fill the flat gradient with d loss / d parameters of the actor-critic loss
+    ``policy_loss + value_coef * value_loss - entropy_coef * entropy`` (the same arithmetic as
+    ``OnPolicyLearner``'s torch step) and return the loss's parts."""
+    f32 = np.float32
+    cache: dict = {}
+    head, values = math_.head_and_value(terms.obs, cache)
+    batch = head.shape[0]
+    if math_.discrete:
+        shifted = head - head.max(axis=1, keepdims=True)
+        exp = np.exp(shifted)
+        total = exp.sum(axis=1, keepdims=True)
+        probs = exp / total
+        log_probs_all = shifted - np.log(total)
+        rows = np.arange(batch)
+        log_probs = log_probs_all[rows, terms.actions]
+        entropies = -(probs * log_probs_all).sum(axis=1)
+    else:
+        log_std = math_.log_std[0]
+        inv_std = np.exp(-log_std)
+        z = (terms.actions - head) * inv_std
+        log_probs = (-0.5 * z * z - log_std - _HALF_LOG_2PI).sum(axis=1)
+        entropies = np.full(batch, (f32(0.5) + _HALF_LOG_2PI + log_std).sum(), dtype=np.float32)
+    entropy = entropies.mean()
+
+    advantages = terms.advantages
+    if terms.normalize_advantage and batch > 1:
+        # torch's std is the unbiased one.
+        advantages = (advantages - advantages.mean()) / (advantages.std(ddof=1) + f32(1e-8))
+    log_ratio = log_probs - terms.old_log_probs
+    ratio = np.exp(log_ratio)
+    if terms.clip_range is None:
+        policy_loss = -(advantages * log_probs).mean()
+        grad_log_probs = -advantages / f32(batch)
+    else:
+        low, high = f32(1.0 - terms.clip_range), f32(1.0 + terms.clip_range)
+        unclipped = ratio * advantages
+        clipped = np.clip(ratio, low, high) * advantages
+        policy_loss = -np.minimum(unclipped, clipped).mean()
+        inside = ((ratio >= low) & (ratio <= high)).astype(np.float32)
+        # torch's minimum splits the gradient evenly between equal arguments.
+        grad_ratio = np.where(
+            unclipped < clipped,
+            advantages,
+            np.where(unclipped > clipped, advantages * inside, 0.5 * advantages * (1.0 + inside)),
+        )
+        grad_log_probs = -grad_ratio * ratio / f32(batch)
+
+    value_dim = values.shape[1]
+    predicted, value_mask = values, None
+    if terms.clip_range_value is not None:
+        delta = values - terms.old_values
+        limit = f32(terms.clip_range_value)
+        predicted = terms.old_values + np.clip(delta, -limit, limit)
+        value_mask = ((delta >= -limit) & (delta <= limit)).astype(np.float32)
+    error = predicted - terms.returns
+    value_loss = (error * error).mean()
+    grad_value = f32(2.0 * terms.value_coef / (batch * value_dim)) * error
+    if value_mask is not None:
+        grad_value *= value_mask
+    loss = policy_loss + f32(terms.value_coef) * value_loss - f32(terms.entropy_coef) * entropy
+
+    entropy_scale = f32(terms.entropy_coef / batch)
+    grad_log_std = None
+    if math_.discrete:
+        one_hot = np.zeros_like(probs)
+        one_hot[rows, terms.actions] = 1.0
+        grad_head = grad_log_probs[:, None] * (one_hot - probs)
+        # d(-c * mean H)/d logits = (c / B) * p * (log p + H).
+        grad_head += entropy_scale * probs * (log_probs_all + entropies[:, None])
+    else:
+        grad_head = grad_log_probs[:, None] * z * inv_std
+        grad_log_std = (grad_log_probs[:, None] * (z * z - 1.0)).sum(axis=0) - f32(
+            terms.entropy_coef
+        )
+    math_.backward(cache, grad_head.astype(np.float32), grad_value.astype(np.float32), grad_log_std)
+    approx_kl = ((ratio - 1.0) - log_ratio).mean()
+    clip_fraction = (
+        float((np.abs(ratio - 1.0) > terms.clip_range).mean())
+        if terms.clip_range is not None
+        else 0.0
+    )
+    return {
+        "loss": float(loss),
+        "policy_loss": float(policy_loss),
+        "value_loss": float(value_loss),
+        "entropy": float(entropy),
+        "approx_kl": float(approx_kl),
+        "clip_fraction": clip_fraction,
+    }

@@ -29,7 +29,8 @@ from gymnasium import spaces
 
 from morl.agents.advantages import gae, n_step_returns
 from morl.agents.learner import NonFiniteLossError
-from morl.agents.numpy_policy import NumpyActorCritic
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop
+from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
 from morl.agents.protocol import VectorStep
@@ -119,10 +120,34 @@ class OnPolicyLearner:
             generator=torch.Generator().manual_seed(self.seed),
             **action_kwargs,
         ).to(self.device)
-        if config.optimizer == "adam":
+        backend = config.backend
+        if backend == "auto":
+            backend = "numpy" if self.device.type == "cpu" else "torch"
+        if backend == "numpy" and self.device.type != "cpu":
+            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        self.backend = backend
+        # On the CPU the parameters live in one flat array that numpy reads and writes in
+        # place: acting (once per vector step, on a few observations) and, with the numpy
+        # backend, the gradient steps avoid torch's per-operator overhead.
+        self._numpy: NumpyActorCritic | None = None
+        if self.device.type == "cpu":
+            self._flat = FlatParameters(self.network)
+            self._numpy = NumpyActorCritic(self.network, self._flat)
+        self.optimizer: Any
+        if backend == "numpy":
+            if config.optimizer == "adam":
+                self.optimizer = NumpyAdam(self._flat, config.learning_rate, eps=config.adam_eps)
+            else:
+                self.optimizer = NumpyRMSprop(
+                    self._flat,
+                    config.learning_rate,
+                    alpha=config.rmsprop_alpha,
+                    eps=config.rmsprop_eps,
+                )
+        elif config.optimizer == "adam":
             # The fused kernel updates every parameter in one call, a fraction of the cost of
             # the per-tensor loop for networks this small.
-            self.optimizer: torch.optim.Optimizer = torch.optim.Adam(
+            self.optimizer = torch.optim.Adam(
                 self.network.parameters(),
                 lr=config.learning_rate,
                 eps=config.adam_eps,
@@ -135,9 +160,6 @@ class OnPolicyLearner:
                 alpha=config.rmsprop_alpha,
                 eps=config.rmsprop_eps,
             )
-        # Acting runs once per vector step on a few observations: numpy on the CPU avoids
-        # torch's per-operator overhead (see morl.agents.numpy_policy).
-        self._numpy = NumpyActorCritic(self.network) if self.device.type == "cpu" else None
         self.rng = np.random.default_rng(self.seed)
         self.steps = 0
         self.updates = 0
@@ -316,29 +338,43 @@ class OnPolicyLearner:
         scalar_advantages = (
             advantages @ self.weights if self.vector_mode else advantages[..., 0]
         ).reshape(batch)
-        tensors = {
-            "obs": self._tensor(self._obs[:length].reshape(batch, *self.obs_shape)),
-            "actions": torch.as_tensor(
-                self._actions[:length].reshape(batch, *self._action_shape), device=self.device
-            ),
-            "log_probs": self._tensor(self._log_probs[:length].reshape(batch)),
-            "values": self._tensor(self._values[:length].reshape(batch, -1)),
-            "advantages": self._tensor(scalar_advantages),
-            "returns": self._tensor(returns.reshape(batch, -1)),
+        arrays = {
+            "obs": self._obs[:length].reshape(batch, *self.obs_shape),
+            "actions": self._actions[:length].reshape(batch, *self._action_shape),
+            "log_probs": self._log_probs[:length].reshape(batch),
+            "values": self._values[:length].reshape(batch, -1),
+            "advantages": scalar_advantages.astype(np.float32),
+            "returns": returns.reshape(batch, -1).astype(np.float32),
         }
+        if self.backend == "numpy":
+            step: Callable[[dict], dict[str, float]] = self._numpy_gradient_step
+            data: dict[str, Any] = arrays
+        else:
+            step = self._gradient_step
+            data = {
+                key: torch.as_tensor(
+                    value, dtype=None if key == "actions" else torch.float32, device=self.device
+                )
+                for key, value in arrays.items()
+            }
         if config.anneal_learning_rate:
             updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
             fraction = max(0.0, 1.0 - self.updates / updates_in_run)
-            for group in self.optimizer.param_groups:
-                group["lr"] = config.learning_rate * fraction
+            self._set_learning_rate(config.learning_rate * fraction)
         size = max(1, batch // config.minibatches)
         totals: dict[str, float] = {}
         count = 0
         for _ in range(config.epochs):
-            order = self.rng.permutation(batch) if config.minibatches > 1 else np.arange(batch)
+            order = self.rng.permutation(batch) if config.minibatches > 1 else None
             for start in range(0, size * config.minibatches, size):
-                index = torch.as_tensor(order[start : start + size], device=self.device)
-                metrics = self._gradient_step({k: v[index] for k, v in tensors.items()})
+                if order is None:
+                    minibatch = data
+                else:
+                    index = order[start : start + size]
+                    if self.backend != "numpy":
+                        index = torch.as_tensor(index, device=self.device)
+                    minibatch = {k: v[index] for k, v in data.items()}
+                metrics = step(minibatch)
                 for key, value in metrics.items():
                     totals[key] = totals.get(key, 0.0) + value
                 count += 1
@@ -349,30 +385,54 @@ class OnPolicyLearner:
         if self._capacity != config.n_steps:
             self._allocate(config.n_steps)
         out = {key: value / count for key, value in totals.items()}
-        out["learning_rate"] = float(self.optimizer.param_groups[0]["lr"])
+        out["learning_rate"] = self._learning_rate()
         return out
+
+    def _learning_rate(self) -> float:
+        if self.backend == "numpy":
+            return float(self.optimizer.lr)
+        return float(self.optimizer.param_groups[0]["lr"])
+
+    def _set_learning_rate(self, rate: float) -> None:
+        if self.backend == "numpy":
+            self.optimizer.lr = rate
+        else:
+            for group in self.optimizer.param_groups:
+                group["lr"] = rate
+
+    def _numpy_gradient_step(self, mb: dict[str, np.ndarray]) -> dict[str, float]:
+        """The torch step's arithmetic in numpy (morl.agents.numpy_policy)."""
+        config = self.config
+        metrics = actor_critic_gradient(
+            self._numpy,
+            LossTerms(
+                obs=mb["obs"],
+                actions=mb["actions"],
+                old_log_probs=mb["log_probs"],
+                old_values=mb["values"],
+                advantages=mb["advantages"],
+                returns=mb["returns"],
+                clip_range=config.clip_range,
+                clip_range_value=config.clip_range_value,
+                normalize_advantage=config.normalize_advantage,
+                value_coef=config.value_coef,
+                entropy_coef=config.entropy_coef,
+            ),
+        )
+        if not np.isfinite(metrics["loss"]):
+            raise NonFiniteLossError(self.steps, self.updates, metrics["loss"])
+        if config.max_grad_norm is not None:
+            grad_norm = self.optimizer.clip_grad_norm(config.max_grad_norm)
+        else:
+            grads = self._flat.grads
+            grad_norm = float(np.sqrt(np.dot(grads, grads)))
+        self.optimizer.step()
+        metrics["grad_norm"] = grad_norm
+        return metrics
 
     def _gradient_step(self, mb: dict[str, torch.Tensor]) -> dict[str, float]:
         config = self.config
-        distribution = self.network.distribution(mb["obs"])
-        log_probs = distribution.log_prob(mb["actions"])
-        entropy = distribution.entropy().mean()
-        advantages = mb["advantages"]
-        if config.normalize_advantage and advantages.numel() > 1:
-            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-        log_ratio = log_probs - mb["log_probs"]
-        ratio = log_ratio.exp()
-        if config.clip_range is None:
-            policy_loss = -(advantages * log_probs).mean()
-        else:
-            policy_loss = clipped_surrogate_loss(ratio, advantages, config.clip_range)
-        values = self.network.value(mb["obs"])
-        if config.clip_range_value is not None:
-            values = mb["values"] + (values - mb["values"]).clamp(
-                -config.clip_range_value, config.clip_range_value
-            )
-        value_loss = F.mse_loss(values, mb["returns"])
-        loss = policy_loss + config.value_coef * value_loss - config.entropy_coef * entropy
+        loss, parts = actor_critic_loss(self.network, mb, config)
         if not torch.isfinite(loss):
             raise NonFiniteLossError(self.steps, self.updates, float(loss))
         self.optimizer.zero_grad(set_to_none=True)
@@ -381,26 +441,9 @@ class OnPolicyLearner:
         if config.max_grad_norm is not None:
             grad_norm = torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
         else:
-            grad_norm = torch.linalg.vector_norm(
-                torch.stack([p.grad.norm() for p in parameters if p.grad is not None])
-            )
+            grad_norm = torch.nn.utils.get_total_norm([p.grad for p in parameters])
         self.optimizer.step()
-        with torch.no_grad():
-            approx_kl = ((ratio - 1) - log_ratio).mean()
-            clip_fraction = (
-                ((ratio - 1).abs() > config.clip_range).float().mean()
-                if config.clip_range is not None
-                else torch.zeros(())
-            )
-        return {
-            "loss": loss.item(),
-            "policy_loss": policy_loss.item(),
-            "value_loss": value_loss.item(),
-            "entropy": entropy.item(),
-            "approx_kl": float(approx_kl),
-            "clip_fraction": float(clip_fraction),
-            "grad_norm": float(grad_norm),
-        }
+        return {**parts, "grad_norm": float(grad_norm)}
 
     # ----------------------------------------------------------------------------- state
     def state_dict(self, include_replay: bool = False) -> dict[str, Any]:
@@ -494,3 +537,48 @@ def clipped_surrogate_loss(
     unclipped = ratio * advantages
     clipped = ratio.clamp(1.0 - clip_range, 1.0 + clip_range) * advantages
     return -torch.minimum(unclipped, clipped).mean()
+
+
+def actor_critic_loss(
+    network: ActorCriticNetwork, mb: dict[str, torch.Tensor], config: OnPolicyConfig
+) -> tuple[torch.Tensor, dict[str, float]]:
+    """``policy_loss + value_coef * value_loss - entropy_coef * entropy`` on a minibatch (the
+    autograd reference of ``morl.agents.numpy_policy.actor_critic_gradient``), and its parts.
+
+    The policy loss is the plain policy gradient -mean(A log pi), or PPO's clipped surrogate
+    with ``clip_range``; the value loss is the mean squared error of the (optionally clipped)
+    values; the advantages are standardised per minibatch with ``normalize_advantage``.
+    """
+    log_probs, entropies = network.log_prob_and_entropy(mb["obs"], mb["actions"])
+    entropy = entropies.mean()
+    advantages = mb["advantages"]
+    if config.normalize_advantage and advantages.numel() > 1:
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    log_ratio = log_probs - mb["log_probs"]
+    ratio = log_ratio.exp()
+    if config.clip_range is None:
+        policy_loss = -(advantages * log_probs).mean()
+    else:
+        policy_loss = clipped_surrogate_loss(ratio, advantages, config.clip_range)
+    values = network.value(mb["obs"])
+    if config.clip_range_value is not None:
+        values = mb["values"] + (values - mb["values"]).clamp(
+            -config.clip_range_value, config.clip_range_value
+        )
+    value_loss = F.mse_loss(values, mb["returns"])
+    loss = policy_loss + config.value_coef * value_loss - config.entropy_coef * entropy
+    with torch.no_grad():
+        approx_kl = ((ratio - 1) - log_ratio).mean()
+        clip_fraction = (
+            ((ratio - 1).abs() > config.clip_range).float().mean().item()
+            if config.clip_range is not None
+            else 0.0
+        )
+    return loss, {
+        "loss": loss.item(),
+        "policy_loss": policy_loss.item(),
+        "value_loss": value_loss.item(),
+        "entropy": entropy.item(),
+        "approx_kl": approx_kl.item(),
+        "clip_fraction": clip_fraction,
+    }

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from morl.agents.config import Hyperparameters, _doc
+from morl.agents.config import BACKENDS, Hyperparameters, _doc
 
 ADVANTAGES = ("gae", "n_step", "full_return")
 OPTIMIZERS = ("adam", "rmsprop")
@@ -96,6 +96,13 @@ class OnPolicyConfig(Hyperparameters):
         "the critic learns the linearly scalarized return.",
         default=False,
     )
+    backend: str = _doc(
+        f"Gradient-step implementation, one of {BACKENDS}. 'numpy': the loss, its gradient and "
+        "the optimiser in numpy on memory shared with the torch module (CPU only; several "
+        "times faster for small networks). 'torch': autograd and torch.optim (any device). "
+        "'auto': numpy on the CPU, torch elsewhere.",
+        default="auto",
+    )
     torch_threads: int = _doc(
         "torch.set_num_threads for the run; small nets are fastest on one thread.", default=1
     )
@@ -134,6 +141,7 @@ class OnPolicyConfig(Hyperparameters):
         need(self.epochs >= 1, "epochs", ">= 1")
         need(self.minibatches >= 1, "minibatches", ">= 1")
         need(self.target_kl is None or self.target_kl > 0, "target_kl", "None or > 0")
+        need(self.backend in BACKENDS, "backend", str(BACKENDS))
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))

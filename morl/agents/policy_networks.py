@@ -12,6 +12,7 @@ import torch
 from torch import nn
 
 _ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+_HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 def _mlp(
@@ -86,3 +87,21 @@ class ActorCriticNetwork(nn.Module):
             return torch.distributions.Categorical(logits=head)
         std = self.log_std.exp().expand_as(head)
         return torch.distributions.Independent(torch.distributions.Normal(head, std), 1)
+
+    def log_prob_and_entropy(
+        self, obs: torch.Tensor, actions: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """log pi(a|s) [B] and the policy's entropy [B], written out rather than through
+        ``torch.distributions``, whose argument checks and object set-up cost more than the
+        arithmetic for networks this small (a test holds the two to the same values)."""
+        head = self.policy_head(self.actor_trunk(obs))
+        if self.discrete:
+            log_probs = head.log_softmax(dim=-1)
+            taken = log_probs.gather(1, actions.long().unsqueeze(1)).squeeze(1)
+            entropy = -(log_probs.exp() * log_probs).sum(dim=-1)
+            return taken, entropy
+        log_std = self.log_std
+        z = (actions - head) * (-log_std).exp()
+        taken = (-0.5 * z.pow(2) - log_std - _HALF_LOG_2PI).sum(dim=-1)
+        entropy = (0.5 + _HALF_LOG_2PI + log_std).sum().expand(head.shape[0])
+        return taken, entropy
