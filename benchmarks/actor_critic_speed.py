@@ -142,7 +142,7 @@ def profile(case: str, env_id: str, steps: int, seed: int) -> None:
         key = {
             ("env_batch.py", "step"): "env batch step (envs, wrappers)",
             ("on_policy.py", "act"): "act (numpy forward, sampling)",
-            ("on_policy.py", "observe"): "observe (storage)",
+            ("on_policy.py", "observe"): "observe (storage, and the updates it triggers)",
             ("on_policy.py", "update"): "update (advantages, gradient steps)",
         }.get((os.path.basename(path), name))
         if key is not None:

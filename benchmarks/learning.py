@@ -15,6 +15,7 @@ import json
 import os
 import statistics
 import time
+from typing import NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -89,6 +90,156 @@ def _lander_case(agent: str, overrides: dict, eval_every: int, eval_episodes: in
 # replay at one step per transition re-fits its highest-priority transitions until it diverges.
 TUNED_LANDER = {**ZOO_LANDER, "gradient_steps": 1}
 
+
+class Case(NamedTuple):
+    """One learning benchmark: an env, an agent preset with overrides, a budget and a target."""
+
+    env_id: str
+    agent: str
+    scalarizer: str | None
+    steps: int
+    overrides: dict
+    eval_every: int
+    eval_episodes: int
+    target: float | None
+    num_envs: int | None = None  # None: the preset's own
+    reference: str | None = None  # the published figure this case is compared with
+
+
+# rl-baselines3-zoo's A2C for LunarLander-v2 (200k steps; published 155.8 +- 80.4).
+ZOO_A2C_LANDER = {
+    "n_steps": 5,
+    "gamma": 0.995,
+    "learning_rate": 8.3e-4,
+    "anneal_learning_rate": True,
+    "optimizer": "rmsprop",
+    "entropy_coef": 1e-5,
+    "max_grad_norm": 0.5,
+}
+# rl-baselines3-zoo's PPO for LunarLander-v2 and LunarLanderContinuous-v2 (1M steps, 16 envs;
+# published 242.1 +- 31.8 and 270.9 +- 32.1), with SB3's PPO defaults for the rest.
+ZOO_PPO_LANDER = {
+    "n_steps": 1024,
+    "minibatches": 16 * 1024 // 64,
+    "epochs": 4,
+    "learning_rate": 3e-4,
+    "anneal_learning_rate": False,
+    "gae_lambda": 0.98,
+    "gamma": 0.999,
+    "entropy_coef": 0.01,
+    "adam_eps": 1e-5,
+}
+GYM_LANDER = "LunarLander-v3"
+CONTINUOUS_LANDER = "morl/MOLunarLanderContinuous-v0"
+
+ON_POLICY_CASES = {
+    # CleanRL's PPO table (500k steps): CartPole-v1 488.75, Acrobot-v1 -82.48, MountainCar -200.
+    "ppo_cartpole": Case(
+        "CartPole-v1",
+        "ppo",
+        None,
+        500_000,
+        {},
+        50_000,
+        10,
+        488.0,
+        reference="CleanRL PPO 488.75 +- 18.40 at 500k",
+    ),
+    "ppo_acrobot": Case(
+        "Acrobot-v1",
+        "ppo",
+        None,
+        500_000,
+        {},
+        50_000,
+        10,
+        -86.0,
+        reference="CleanRL PPO -82.48 +- 5.93 at 500k",
+    ),
+    "ppo_mountaincar": Case(
+        "MountainCar-v0",
+        "ppo",
+        None,
+        500_000,
+        {},
+        50_000,
+        10,
+        None,
+        reference="CleanRL PPO -200 at 500k",
+    ),
+    "a2c_lander_zoo": Case(
+        LANDER,
+        "a2c",
+        "gymnasium",
+        200_000,
+        ZOO_A2C_LANDER,
+        20_000,
+        10,
+        None,
+        8,
+        "rl-zoo A2C 155.8 +- 80.4 at 200k",
+    ),
+    "a2c_gym_lander_zoo": Case(
+        GYM_LANDER,
+        "a2c",
+        None,
+        200_000,
+        ZOO_A2C_LANDER,
+        20_000,
+        10,
+        None,
+        8,
+        "rl-zoo A2C 155.8 +- 80.4 at 200k",
+    ),
+    "ppo_lander_zoo": Case(
+        LANDER,
+        "ppo",
+        "gymnasium",
+        1_000_000,
+        ZOO_PPO_LANDER,
+        100_000,
+        10,
+        None,
+        16,
+        "rl-zoo PPO 242.1 +- 31.8 at 1M",
+    ),
+    "ppo_gym_lander_zoo": Case(
+        GYM_LANDER,
+        "ppo",
+        None,
+        1_000_000,
+        ZOO_PPO_LANDER,
+        100_000,
+        10,
+        None,
+        16,
+        "rl-zoo PPO 242.1 +- 31.8 at 1M",
+    ),
+    "ppo_lander_continuous_zoo": Case(
+        CONTINUOUS_LANDER,
+        "ppo",
+        "gymnasium",
+        1_000_000,
+        ZOO_PPO_LANDER,
+        100_000,
+        10,
+        None,
+        16,
+        "rl-zoo PPO 270.9 +- 32.1 at 1M",
+    ),
+    # The thesis's A2C (16 envs, 10-step rollouts) on the lander at 150k, in both weightings.
+    "a2c_lander_thesis_gymnasium": Case(LANDER, "a2c", "gymnasium", 150_000, {}, 15_000, 10, 200.0),
+    "a2c_lander_thesis_thesis": Case(LANDER, "a2c", "thesis", 150_000, {}, 15_000, 10, None),
+    # The course report's variants on CartPole-v1 (one env; see variants_table).
+    "ac_one_step_cartpole": Case(
+        "CartPole-v1", "ac_one_step", None, 100_000, {}, 10_000, 10, 475.0
+    ),
+    "ac_n_step_cartpole": Case("CartPole-v1", "ac_n_step", None, 100_000, {}, 10_000, 10, 475.0),
+    "ac_full_return_cartpole": Case(
+        "CartPole-v1", "ac_full_return", None, 100_000, {}, 10_000, 10, 475.0
+    ),
+}
+
 CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
     "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
@@ -109,6 +260,7 @@ CASES = {
     "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
     "mountaincar_thesis": ("MountainCar-v0", "dqn", None, 120_000, {}, 10_000, 10, None),
 }
+CASES = {name: Case(*case) for name, case in CASES.items()} | ON_POLICY_CASES
 
 
 def _seed_record(seed: int, curve: dict[int, float], target: float | None, seconds: float) -> dict:
@@ -124,9 +276,30 @@ def _seed_record(seed: int, curve: dict[int, float], target: float | None, secon
     }
 
 
+def _episode_figures(episodes: list[dict], target: float | None) -> dict:
+    """Training-episode figures of the course report: the episodes until the mean return of
+    the last 100 training episodes first reaches ``target`` ("episodes to solve"), and the
+    standard deviation of the training returns over the run's last 100 episodes."""
+    utilities = [row["utility"] for row in episodes]
+    solved = None
+    if target is not None:
+        for k in range(100, len(utilities) + 1):
+            if statistics.fmean(utilities[k - 100 : k]) >= target:
+                solved = k
+                break
+    last = utilities[-100:]
+    return {
+        "episodes": len(utilities),
+        "episodes_to_solve": solved,
+        "last100_mean": round(statistics.fmean(last), 1) if last else None,
+        "last100_std": round(statistics.pstdev(last), 1) if len(last) > 1 else None,
+    }
+
+
 def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
     """The case's medians over its seeds."""
-    env_id, _, _, steps, _, _, _, target = CASES[name]
+    case = CASES[name]
+    env_id, steps, target = case.env_id, case.steps, case.target
     return {
         "case": name,
         "env": env_id,
@@ -136,6 +309,8 @@ def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
         "median_final": statistics.median(r["final"] for r in per_seed),
         "median_best": statistics.median(r["best"] for r in per_seed),
         "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
+        "reference": case.reference,
+        "median_seconds": statistics.median(r["seconds"] for r in per_seed),
         **extra,
     }
 
@@ -151,7 +326,8 @@ def run_case(
     from morl import scalarizers
     from morl.train import TrainConfig, train
 
-    env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    case = CASES[name]
+    env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = case[:8]
     steps = case_steps if steps is None else steps
     overrides = {**overrides, **(extra_overrides or {})}
     scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
@@ -166,6 +342,7 @@ def run_case(
             overrides=overrides,
             eval_every=eval_every,
             eval_episodes=eval_episodes,
+            num_envs=case.num_envs,
         )
         start = time.perf_counter()
         result = train(config, progress=progress)
@@ -174,6 +351,7 @@ def run_case(
             by_step.setdefault(row["step"], []).append(row["utility"])
         curve = {step: statistics.fmean(values) for step, values in sorted(by_step.items())}
         per_seed.append(_seed_record(seed, curve, target, time.perf_counter() - start))
+        per_seed[-1].update(_episode_figures(result.episodes, target))
         print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
     return _summary(
         name, per_seed, agent=agent, scalarizer=spec, steps=steps, overrides=extra_overrides or {}
@@ -198,7 +376,7 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
     from morl.evaluate import evaluate_policy
 
     torch.set_num_threads(1)
-    env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name]
+    env_id, agent, spec, steps, overrides, eval_every, eval_episodes, target = CASES[name][:8]
     if agent != "dqn":
         raise SystemExit(f"case {name!r}: only the dqn preset has an SB3 counterpart")
     config = make_config(agent, overrides)
@@ -270,7 +448,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.list or not args.cases:
         for name, case in CASES.items():
-            print(name, case[:4], case[4] or "thesis defaults")
+            print(name, tuple(case[:4]), case.overrides or "preset defaults")
         return
     if args.steps is not None and args.steps < 1:
         raise SystemExit(f"--steps must be at least 1, got {args.steps}")

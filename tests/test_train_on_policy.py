@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shlex
+import sys
 
 import numpy as np
 import pytest
@@ -119,3 +121,7 @@ pareto:
     runs = list((tmp_path / "results" / "mixed" / "runs").iterdir())
     algorithms = sorted(read_checkpoint(run / "checkpoint.pt")["algorithm"] for run in runs)
     assert algorithms == ["actor_critic", "dqn_family"]
+    # Each run records the study driver's command line, not its worker's.
+    for run in runs:
+        records = json.loads((run / "run.json").read_text())["records"]
+        assert records["command"] == shlex.join(sys.argv)

@@ -10,7 +10,9 @@ import concurrent.futures as futures
 import ctypes
 import multiprocessing
 import os
+import shlex
 import signal
+import sys
 import time
 import traceback
 from dataclasses import dataclass
@@ -38,13 +40,17 @@ class RunOutcome:
 
 
 def execute_run(
-    run_id: str, config: dict[str, Any], hyperparameters: dict[str, Any] | None = None
+    run_id: str,
+    config: dict[str, Any],
+    hyperparameters: dict[str, Any] | None = None,
+    command: str | None = None,
 ) -> RunOutcome:
     """Train one run in this process and return its outcome; exceptions become failed outcomes.
 
     ``hyperparameters``: every agent hyperparameter as the driver resolved them (RunSpec's). The
     run trains exactly these, whatever this worker's presets say, because the run id hashes
-    them; ``config.json`` still holds ``config``, the study's own words.
+    them; ``config.json`` still holds ``config``, the study's own words. ``command``: the
+    study driver's command line, for the run's records (a worker's own argv says nothing).
     """
     _one_thread()
     start = time.perf_counter()
@@ -55,7 +61,7 @@ def execute_run(
         training = given
         if hyperparameters:
             training = TrainConfig.from_dict({**config, "overrides": dict(hyperparameters)})
-        result = train(training, progress=False)
+        result = train(training, progress=False, command=command)
         result.config = given
     except Exception as error:  # a failed run is recorded, the study goes on
         return RunOutcome(
@@ -66,6 +72,11 @@ def execute_run(
             time.perf_counter() - start,
         )
     return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
+
+
+def driver_command() -> str:
+    """The command line of this (the driver's) process, as run records keep it."""
+    return shlex.join(sys.argv)
 
 
 def default_workers() -> int:
@@ -137,7 +148,9 @@ class LocalBackend:
 
     def submit(self, run: RunSpec, attempt: int = 0) -> None:
         """Start a run in the pool."""
-        future = self._pool.submit(execute_run, run.run_id, run.config, run.hyperparameters)
+        future = self._pool.submit(
+            execute_run, run.run_id, run.config, run.hyperparameters, driver_command()
+        )
         self._in_flight[future] = (run, attempt)
 
     def wait(self, timeout: float) -> list[RunOutcome]:
@@ -213,7 +226,8 @@ class RayBackend:
 
     def submit(self, run: RunSpec) -> None:
         """Start a run as a Ray task."""
-        self._in_flight[self._task.remote(run.run_id, run.config, run.hyperparameters)] = run
+        task = self._task.remote(run.run_id, run.config, run.hyperparameters, driver_command())
+        self._in_flight[task] = run
 
     def wait(self, timeout: float) -> list[RunOutcome]:
         """Runs whose tasks finished; a task that failed after its retries becomes a failure."""
