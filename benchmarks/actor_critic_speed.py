@@ -22,6 +22,9 @@ import torch  # noqa: E402
 
 torch.set_num_threads(1)
 
+# The rl-zoo settings as morl overrides, shared with the learning benchmark.
+from learning import ZOO_A2C_LANDER, ZOO_PPO_LANDER  # noqa: E402
+
 # name: (morl preset, num_envs, morl overrides, SB3 class, SB3 keyword arguments)
 CASES = {
     # rl-baselines3-zoo's A2C for LunarLander: 8 envs, 5 steps, RMSprop, gamma 0.995,
@@ -29,15 +32,7 @@ CASES = {
     "a2c_zoo": (
         "a2c",
         8,
-        {
-            "n_steps": 5,
-            "gamma": 0.995,
-            "learning_rate": 8.3e-4,
-            "anneal_learning_rate": True,
-            "optimizer": "rmsprop",
-            "entropy_coef": 1e-5,
-            "max_grad_norm": 0.5,
-        },
+        ZOO_A2C_LANDER,
         "A2C",
         {"n_steps": 5, "gamma": 0.995, "learning_rate": "lin_8.3e-4", "ent_coef": 1e-5},
     ),
@@ -62,17 +57,7 @@ CASES = {
     "ppo_zoo": (
         "ppo",
         16,
-        {
-            "n_steps": 1024,
-            "minibatches": 16 * 1024 // 64,
-            "epochs": 4,
-            "learning_rate": 3e-4,
-            "anneal_learning_rate": False,
-            "gae_lambda": 0.98,
-            "gamma": 0.999,
-            "entropy_coef": 0.01,
-            "adam_eps": 1e-5,
-        },
+        ZOO_PPO_LANDER,
         "PPO",
         {
             "n_steps": 1024,

@@ -150,8 +150,11 @@ def test_a_seeded_run_repeats_bit_for_bit(preset):
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_a_checkpoint_restored_mid_rollout_continues_identically():
-    config, _ = _config("ppo", n_steps=16)
+@pytest.mark.parametrize(
+    ("optimizer", "backend"), [("adam", "numpy"), ("rmsprop", "numpy"), ("adam", "torch")]
+)
+def test_a_checkpoint_restored_mid_rollout_continues_identically(optimizer, backend):
+    config, _ = _config("ppo", n_steps=16, optimizer=optimizer, backend=backend)
     env = make_vector_env("CartPole-v1", 2)
     original = _learner(env, config, 2, 400, seed=1)
     _, obs = _run(original, env, 200, seed=1)  # 100 steps per env: mid-rollout (16 per update)

@@ -30,6 +30,16 @@ class Hyperparameters:
     """What every algorithm's config dataclass shares: documented fields, and overrides by name
     with the types checked and CLI strings parsed."""
 
+    def _checker(self) -> tuple[list[str], Any]:
+        """A list of problems and ``need(ok, name, allowed)``, which adds one when not ok."""
+        problems: list[str] = []
+
+        def need(ok: bool, name: str, allowed: str) -> None:
+            if not ok:
+                problems.append(f"{name}={getattr(self, name)!r} (allowed: {allowed})")
+
+        return problems, need
+
     @classmethod
     def names(cls) -> tuple[str, ...]:
         """Names of every hyperparameter, in declaration order."""
@@ -163,12 +173,7 @@ class AgentConfig(Hyperparameters):
     )
 
     def __post_init__(self) -> None:
-        problems = []
-
-        def need(ok: bool, name: str, allowed: str) -> None:
-            if not ok:
-                problems.append(f"{name}={getattr(self, name)!r} (allowed: {allowed})")
-
+        problems, need = self._checker()
         need(
             len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes),
             "hidden_sizes",

@@ -158,20 +158,6 @@ class NumpyAdam:
 
     def state_dict(self) -> dict[str, Any]:
         """In torch.optim.Adam's format, so checkpoints load into either implementation."""
-        state = {}
-        offset = 0
-        for index, view in enumerate(self.flat.value_views):
-            n = view.size
-            state[index] = {
-                "step": torch.tensor(float(self.step_count)),
-                "exp_avg": torch.from_numpy(
-                    self.exp_avg[offset : offset + n].reshape(view.shape).copy()
-                ),
-                "exp_avg_sq": torch.from_numpy(
-                    self.exp_avg_sq[offset : offset + n].reshape(view.shape).copy()
-                ),
-            }
-            offset += n
         group = {
             "lr": self.lr,
             "betas": (self.beta1, self.beta2),
@@ -184,33 +170,51 @@ class NumpyAdam:
             "differentiable": False,
             "fused": None,
             "decoupled_weight_decay": False,
-            "params": list(range(len(self.flat.value_views))),
         }
-        return {"state": state, "param_groups": [group]}
+        moments = {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq}
+        return _torch_layout(self.flat, self.step_count, moments, group)
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        state = state_dict["state"]
-        offset = 0
-        steps = set()
-        for index, view in enumerate(self.flat.value_views):
-            n = view.size
-            entry = state.get(index)
+        moments = {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq}
+        self.step_count = _load_torch_layout(self.flat, state_dict, moments)
+
+
+def _torch_layout(
+    flat: FlatParameters, step: int, moments: dict[str, np.ndarray], group: dict[str, Any]
+) -> dict[str, Any]:
+    """A torch optimiser's state dict for per-element ``moments`` over ``flat``'s parameters."""
+    state = {}
+    offset = 0
+    for index, view in enumerate(flat.value_views):
+        n = view.size
+        entry: dict[str, Any] = {"step": torch.tensor(float(step))}
+        for name, values in moments.items():
+            entry[name] = torch.from_numpy(values[offset : offset + n].reshape(view.shape).copy())
+        state[index] = entry
+        offset += n
+    return {"state": state, "param_groups": [{**group, "params": list(range(len(state)))}]}
+
+
+def _load_torch_layout(
+    flat: FlatParameters, state_dict: dict[str, Any], moments: dict[str, np.ndarray]
+) -> int:
+    """Fill ``moments`` from a torch optimiser's state dict; returns its step count."""
+    state = state_dict["state"]
+    offset = 0
+    steps = set()
+    for index, view in enumerate(flat.value_views):
+        n = view.size
+        entry = state.get(index)
+        for name, values in moments.items():
             if entry is None:
-                self.exp_avg[offset : offset + n] = 0.0
-                self.exp_avg_sq[offset : offset + n] = 0.0
-                steps.add(0)
+                values[offset : offset + n] = 0.0
             else:
-                self.exp_avg[offset : offset + n] = (
-                    entry["exp_avg"].detach().cpu().reshape(-1).numpy()
-                )
-                self.exp_avg_sq[offset : offset + n] = (
-                    entry["exp_avg_sq"].detach().cpu().reshape(-1).numpy()
-                )
-                steps.add(int(float(entry["step"])))
-            offset += n
-        if len(steps) != 1:
-            raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
-        self.step_count = steps.pop()
+                values[offset : offset + n] = entry[name].detach().cpu().reshape(-1).numpy()
+        steps.add(0 if entry is None else int(float(entry["step"])))
+        offset += n
+    if len(steps) != 1:
+        raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
+    return steps.pop()
 
 
 class NumpyRMSprop:
@@ -243,17 +247,6 @@ class NumpyRMSprop:
 
     def state_dict(self) -> dict[str, Any]:
         """In torch.optim.RMSprop's format, so checkpoints load into either implementation."""
-        state = {}
-        offset = 0
-        for index, view in enumerate(self.flat.value_views):
-            n = view.size
-            state[index] = {
-                "step": torch.tensor(float(self.step_count)),
-                "square_avg": torch.from_numpy(
-                    self.square_avg[offset : offset + n].reshape(view.shape).copy()
-                ),
-            }
-            offset += n
         group = {
             "lr": self.lr,
             "alpha": self.alpha,
@@ -265,27 +258,9 @@ class NumpyRMSprop:
             "foreach": None,
             "maximize": False,
             "differentiable": False,
-            "params": list(range(len(self.flat.value_views))),
         }
-        return {"state": state, "param_groups": [group]}
+        return _torch_layout(self.flat, self.step_count, {"square_avg": self.square_avg}, group)
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        state = state_dict["state"]
-        offset = 0
-        steps = set()
-        for index, view in enumerate(self.flat.value_views):
-            n = view.size
-            entry = state.get(index)
-            if entry is None:
-                self.square_avg[offset : offset + n] = 0.0
-                steps.add(0)
-            else:
-                self.square_avg[offset : offset + n] = (
-                    entry["square_avg"].detach().cpu().reshape(-1).numpy()
-                )
-                steps.add(int(float(entry["step"])))
-            offset += n
-        if len(steps) != 1:
-            raise ValueError(f"optimiser state has different step counts per parameter: {steps}")
-        self.step_count = steps.pop()
-        self.lr = float(state_dict["param_groups"][0]["lr"])
+        moments = {"square_avg": self.square_avg}
+        self.step_count = _load_torch_layout(self.flat, state_dict, moments)

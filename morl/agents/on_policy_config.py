@@ -108,12 +108,7 @@ class OnPolicyConfig(Hyperparameters):
     )
 
     def __post_init__(self) -> None:
-        problems = []
-
-        def need(ok: bool, name: str, allowed: str) -> None:
-            if not ok:
-                problems.append(f"{name}={getattr(self, name)!r} (allowed: {allowed})")
-
+        problems, need = self._checker()
         for name in ("actor_hidden_sizes", "critic_hidden_sizes"):
             sizes = getattr(self, name)
             need(len(sizes) > 0 and all(int(h) > 0 for h in sizes), name, "positive ints")
