@@ -400,3 +400,21 @@ def test_written_out_log_probs_and_entropy_match_torch_distributions(discrete):
         log_probs, entropy = network.log_prob_and_entropy(obs, actions)
         np.testing.assert_allclose(log_probs, distribution.log_prob(actions), rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(entropy, distribution.entropy(), rtol=1e-5, atol=1e-6)
+
+
+def test_target_kl_stops_a_rollouts_passes_early_and_the_rate_anneals():
+    env = make_vector_env("CartPole-v1", 2)
+    counts = []
+    for target_kl in (None, 1e-12):
+        config, _ = _config("ppo", n_steps=16, epochs=4, minibatches=2, target_kl=target_kl)
+        learner = _learner(env, config, 2, 64, seed=0)
+        _run(learner, env, 64)
+        counts.append(learner.optimizer.step_count)
+    # 2 updates: 4 passes of 2 minibatches each, or 1 pass each once the KL bound is crossed.
+    assert counts == [16, 4]
+    config, _ = _config("ppo", n_steps=16)
+    learner = _learner(env, config, 2, 128, seed=0)
+    _run(learner, env, 128)
+    # Annealed linearly to 0 over the run's 4 updates (full, 3/4, 1/2, 1/4): their mean.
+    mean_rate = learner.take_metrics()["learning_rate"]
+    assert mean_rate == pytest.approx(config.learning_rate * (1 + 0.75 + 0.5 + 0.25) / 4)
