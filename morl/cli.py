@@ -31,8 +31,8 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 DESCRIPTION = (
-    "morl: multi-objective reinforcement learning. Train DQN-family agents on the vector-reward "
-    "lunar lander (or any Gymnasium env), run studies over scalarizer weights and seeds, and "
+    "morl: multi-objective reinforcement learning. Train DQN-family and actor-critic agents on "
+    "the vector-reward lunar lander (or any Gymnasium env), run studies over scalarizer weights and seeds, and "
     "analyse their Pareto fronts."
 )
 
@@ -192,8 +192,9 @@ def _env_lines() -> list[str]:
         finally:
             env.close()
     lines.append(
-        "any other registered Gymnasium id with Discrete actions trains too, e.g. CartPole-v1 "
-        "(one objective, 'reward')"
+        "any other registered Gymnasium id trains too (Discrete actions: every preset; Box: "
+        "the actor-critic ones), e.g. CartPole-v1 (one objective, 'reward'); MO-Gymnasium's "
+        "ids where mo-gymnasium is installed"
     )
     return lines
 

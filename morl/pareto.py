@@ -218,6 +218,9 @@ def _run_row(layout: ResultsLayout, env: EnvInfo, run: RunSpec) -> dict[str, Any
             row[f"std_{objective}"] = float(std)
         row["utility_mean"] = _float(final.get("utility_mean"))
         row["utility_std"] = _float(final.get("utility_std"))
+        # Gymnasium's own score of the lander, comparable with published LunarLander figures.
+        row["gymnasium_score_mean"] = _float(final.get("gymnasium_score_mean"))
+        row["gymnasium_score_std"] = _float(final.get("gymnasium_score_std"))
         done = json.loads((directory / "done.json").read_text())
         row["wall_seconds"] = float(done.get("wall_seconds", math.nan))
         if env.reward_threshold is not None:
@@ -240,6 +243,8 @@ def _row(info: EnvInfo, /, *, run_id: str, status: str, **config: Any) -> dict[s
         "env_kwargs": json.dumps(info.kwargs, sort_keys=True),
         "utility_mean": math.nan,
         "utility_std": math.nan,
+        "gymnasium_score_mean": math.nan,
+        "gymnasium_score_std": math.nan,
         "wall_seconds": math.nan,
         "reward_threshold": math.nan if info.reward_threshold is None else info.reward_threshold,
         "solved_step": math.nan,

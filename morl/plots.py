@@ -491,6 +491,11 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         "seed",
         *[mean_column(o) for o in analysis.all_objectives if mean_column(o) in summary],
         "utility_mean",
+        *(
+            ["gymnasium_score_mean"]
+            if "gymnasium_score_mean" in summary and summary["gymnasium_score_mean"].notna().any()
+            else []
+        ),
         "solved_step",
         "wall_seconds",
     ]

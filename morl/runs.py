@@ -94,15 +94,15 @@ RUN_FILES = (
 )
 TENSORBOARD_DIR = "tensorboard"
 EXISTING = ("refuse", "overwrite", "resume")  # what train() does with an earlier run in out_dir
-DEFAULT_METRICS_EVERY = 250  # gradient updates per row of metrics.csv
+DEFAULT_METRICS_EVERY = 250  # agent updates per row of metrics.csv
 
 
 @dataclass(repr=False)
 class RunResult:
     """What a run returns: its logs, final evaluation and checkpoint (written by ``save``).
 
-    ``metrics`` is the per-update metrics log (``metrics.csv``: loss, mean Q, gradient norm,
-    epsilon, steps per second) and ``records`` the run's provenance (morl's version, the git
+    ``metrics`` is the per-update metrics log (``metrics.csv``: the agent's own metrics, e.g.
+    loss, mean Q, gradient norm and epsilon for the DQN family, and steps per second) and ``records`` the run's provenance (morl's version, the git
     commit, the versions of Python and the main libraries, the command line; see
     ``run_records``).
     """

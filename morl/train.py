@@ -598,7 +598,5 @@ def _summary_writer_class() -> Any:
 
 
 def _distribution() -> str:
-    from importlib import metadata
-
-    names = metadata.packages_distributions().get("morl") or ["morl-lab"]
-    return names[0]
+    # The distribution's own name: `morl` on the package index is another project.
+    return "morl-lab"

@@ -17,11 +17,12 @@ from morl.train import MissingExtraError, TrainingInterrupted, train
 RUNS_FOLDER = "runs"  # where `morl train` without --out puts a new run folder
 
 REPLAY_NOTE = (
-    "Checkpoints in the run folder include the replay buffer, so that --resume continues "
+    "A DQN-family run's checkpoints include the replay buffer, so that --resume continues "
     "learning from the same memory as an uninterrupted run would (at the cost of disk: about "
     "(2 x observation + reward + 16) bytes per stored transition); the episodes in progress "
     "are not saved, and a resumed run starts from freshly reset envs, with the replay capacity "
-    "and prioritized-replay beta schedule of its first start."
+    "and prioritized-replay beta schedule of its first start; an actor-critic run drops its "
+    "partial rollout."
 )
 
 
@@ -135,7 +136,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--metrics-every",
         type=int_at_least(1),
         default=DEFAULT_METRICS_EVERY,
-        help="gradient updates per row of metrics.csv",
+        help="updates per row of metrics.csv (gradient steps for the DQN family, rollouts "
+        "for the actor-critic agents)",
     )
     parser.add_argument(
         "--tensorboard",

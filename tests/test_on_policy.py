@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from morl.envs.adapters import make_vector_env
 
 from morl import scalarizers
+from morl.agents.checkpoint import checkpoint_bytes, load_agent
 from morl.agents.numpy_mlp import FlatParameters
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy import OnPolicyLearner, actor_critic_loss, clipped_surrogate_loss
@@ -159,10 +160,9 @@ def test_a_checkpoint_restored_mid_rollout_continues_identically(optimizer, back
     original = _learner(env, config, 2, 400, seed=1)
     _, obs = _run(original, env, 200, seed=1)  # 100 steps per env: mid-rollout (16 per update)
     assert original._length not in (0, config.n_steps)
-    state = original.state_dict()
+    # Through a checkpoint's bytes, opened with weights_only=True, as a file would be.
     twin_env = make_vector_env("CartPole-v1", 2)
-    twin = _learner(twin_env, config, 2, 400, seed=99)
-    twin.load_state_dict(state, continue_episodes=True)
+    twin, _ = load_agent(checkpoint_bytes(original), continue_episodes=True)
     # Both continue from the same env states: copy the envs by replaying the same seeds.
     _run(_learner(twin_env, config, 2, 400, seed=1), twin_env, 200, seed=1)
     _run(original, env, 120, obs=obs)
@@ -190,6 +190,52 @@ def test_full_return_updates_once_per_episode():
     # An update at every episode's end, and never in between.
     assert learner.updates == len(finished)
     assert learner._length == learner.steps - sum(int(r) for r in finished)
+
+
+def test_scalar_mode_learns_w_dot_r_and_vector_mode_each_objective():
+    weights = [5.0, 50.0, 1.0, 1.0]
+    env = make_vector_env("morl/MOLunarLander-v0", 2)
+    thesis = scalarizers.get("linear", weights=weights)
+    for vector_mode in (True, False):
+        config, _ = _config("a2c", vector_mode=vector_mode, n_steps=5)
+        learner = _learner(env, config, 2, 10, scalarizer=thesis)
+        obs, _ = env.reset(seed=[0, 1])
+        rewards_seen = []
+        for _ in range(4):  # one step short of the update, so the rollout is still stored
+            actions = learner.act(obs)
+            next_obs, rewards, terminated, truncated, _ = env.step(actions)
+            rewards_seen.append(rewards.copy())
+            learner.observe(VectorStep(obs, actions, rewards, next_obs, terminated, truncated))
+            obs = next_obs.copy()
+        stored = learner._rewards[:4]
+        if vector_mode:
+            np.testing.assert_array_equal(stored, np.stack(rewards_seen))
+            assert learner.network.value_head.out_features == 4
+        else:  # the critic's targets are of the scalarized reward w . r
+            np.testing.assert_allclose(stored[..., 0], np.stack(rewards_seen) @ weights, rtol=1e-6)
+            assert learner.network.value_head.out_features == 1
+
+
+def test_vector_mode_scalarizes_per_objective_advantages_with_the_weights():
+    weights = np.array([5.0, 50.0, 1.0, 1.0])
+    env = make_vector_env("morl/MOLunarLander-v0", 2)
+    config, _ = _config("a2c", vector_mode=True, n_steps=5)
+    learner = _learner(env, config, 2, 10, scalarizer=scalarizers.get("linear", weights=weights))
+    seen = []
+    original_step = learner._numpy_gradient_step
+
+    def spy(minibatch):
+        # What the policy gradient is given, beside what the critic heads give per objective.
+        per_objective, _ = learner._advantages()
+        seen.append((minibatch["advantages"].copy(), per_objective.reshape(-1, 4)))
+        return original_step(minibatch)
+
+    learner._numpy_gradient_step = spy
+    _run(learner, env, 10)
+    assert learner.updates == 1
+    given, per_objective = seen[0]
+    np.testing.assert_allclose(given, per_objective @ weights, rtol=1e-5, atol=1e-4)
+    assert np.abs(per_objective).std(axis=0).min() > 0  # every head has its own advantages
 
 
 def test_vector_mode_equals_scalar_mode_in_what_it_optimises():

@@ -206,6 +206,9 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
                 "std": [1.0, 0.5, 2.0, 0.25],
                 "utility_mean": 7.5 if index != 1 else None,
                 "utility_std": 0.5 if index != 1 else None,
+                **(
+                    {"gymnasium_score_mean": 42.0, "gymnasium_score_std": 3.0} if index == 0 else {}
+                ),
             },
         )
         # 200 training episodes that score 250 on Gymnasium's weighting from episode 101 on.
@@ -230,6 +233,9 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
     thesis = summary.iloc[0]
     assert thesis[mean_column("landing")] == 100.0 and thesis["std_leg_first"] == 0.5
     assert thesis["utility_mean"] == 7.5 and thesis["eval_every"] == 0
+    # Gymnasium's own score travels with the run into the summary.
+    assert thesis["gymnasium_score_mean"] == 42.0 and thesis["gymnasium_score_std"] == 3.0
+    assert math.isnan(summary.loc[1, "gymnasium_score_mean"])
     assert [thesis[weight_column(o)] for o in ("landing", "leg_first", "shaping", "fuel")] == [
         5.0,
         50.0,

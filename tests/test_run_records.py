@@ -133,7 +133,10 @@ def test_tensorboard_missing_is_one_line_saying_to_install_the_extra(tmp_path):
     )
     assert done.returncode == 2
     assert "Traceback" not in done.stderr and len(done.stderr.splitlines()) == 1
-    assert "needs the tensorboard package" in done.stderr and "[tensorboard]" in done.stderr
+    assert (
+        "needs the tensorboard package" in done.stderr
+        and "pip install 'morl-lab[tensorboard]'" in done.stderr
+    )
     assert not (tmp_path / "tb").exists()
 
 

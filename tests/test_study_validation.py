@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -232,8 +234,17 @@ def test_mo_gymnasium_ids_are_accepted():
         .replace("objectives: [landing, leg_first]", "objectives: [landed, shaping]")
         .replace("{output}", "results")
     )
-    loaded = load_study_text(text)
-    assert loaded.envs[0].objectives == ("landed", "shaping", "main_fuel", "side_fuel")
+    # In a fresh interpreter: other test modules import mo_gymnasium, which registers its ids.
+    probe = (
+        "import sys, gymnasium\n"
+        "from morl.study.validate import load_study_text\n"
+        "assert 'mo-lunar-lander-v3' not in gymnasium.registry\n"
+        "print(load_study_text(sys.stdin.read()).envs[0].objectives)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], input=text, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "('landed', 'shaping', 'main_fuel', 'side_fuel')"
 
 
 def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, capsys):

@@ -258,7 +258,12 @@ def _finished_line(run: RunSpec, outcome: RunOutcome, index: int, total: int) ->
     means = "  ".join(
         f"{name}={mean:.4g}" for name, mean in zip(final["objectives"], final["mean"], strict=True)
     )
-    return f"{head}  {means}  utility={final['utility_mean']:.4g}  ({outcome.seconds:.0f} s)"
+    score = final.get("gymnasium_score_mean")
+    score_text = "" if score is None else f"  gymnasium_score={score:.4g}"
+    return (
+        f"{head}  {means}  utility={final['utility_mean']:.4g}{score_text}  "
+        f"({outcome.seconds:.0f} s)"
+    )
 
 
 def format_run_table(runs: Sequence[RunSpec], layout: ResultsLayout) -> str:
