@@ -147,11 +147,18 @@ def _version() -> str:
 def listing(kind: str) -> list[str]:
     """The lines of ``morl list KIND``: one per agent, scalarizer or environment."""
     if kind == "agents":
-        from morl.agents import available_presets
+        from morl.agents import algorithm_of, available_presets
 
         presets = available_presets()
         width = max(map(len, presets))
-        return [f"{name:<{width}}  {text}" for name, text in presets.items()]
+        lines = []
+        for name, text in presets.items():
+            algorithm = algorithm_of(name)
+            lines.append(
+                f"{name:<{width}}  {text} [{algorithm.name}: {algorithm.spaces_in_words()} "
+                f"actions; {algorithm.scalarizers}]"
+            )
+        return lines
     if kind == "scalarizers":
         from morl import scalarizers
 

@@ -125,3 +125,14 @@ pareto:
     for run in runs:
         records = json.loads((run / "run.json").read_text())["records"]
         assert records["command"] == shlex.join(sys.argv)
+
+
+def test_every_algorithm_implements_the_agent_protocol():
+    from morl.agents import ALGORITHMS, Agent
+
+    for preset, env_id in (("dqn", "CartPole-v1"), ("ppo", "morl/MOLunarLanderContinuous-v0")):
+        result = train(_config(agent=preset, env_id=env_id, steps=64, num_envs=1), progress=False)
+        agent, _ = load_agent(result.checkpoint)
+        assert isinstance(agent, Agent)
+    spaces = {name: algorithm.spaces_in_words() for name, algorithm in ALGORITHMS.items()}
+    assert spaces == {"dqn_family": "Discrete", "actor_critic": "Discrete or Box (1-D)"}

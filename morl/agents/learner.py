@@ -23,13 +23,14 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 
 from morl.agents.config import AgentConfig
 from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
 from morl.agents.prioritized import PrioritizedReplayBuffer
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import Supports, VectorStep
 from morl.agents.replay import Batch, ReplayBuffer
 
 
@@ -63,6 +64,13 @@ class OffPolicyLearner:
     Observations are batched over ``num_envs`` environments: ``act`` takes [n, *obs_shape] and
     ``observe`` takes the matching [n, ...] arrays of one vector step.
     """
+
+    supports = Supports(
+        action_spaces=(spaces.Discrete,),
+        non_linear=True,
+        without_utility=True,
+        note="any scalarizer: linear ones in scalar or vector mode, others in vector mode",
+    )
 
     def __init__(
         self,

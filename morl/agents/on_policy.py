@@ -33,7 +33,7 @@ from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import Supports, VectorStep
 
 _METRIC_NAMES = (
     "loss",
@@ -50,6 +50,13 @@ _METRIC_NAMES = (
 class OnPolicyLearner:
     """Actor-critic agent over ``num_envs`` envs: ``act`` on [n, *obs_shape], then ``observe``
     the matching [n, ...] arrays of the vector step that those actions produced."""
+
+    supports = Supports(
+        action_spaces=(spaces.Discrete, spaces.Box),
+        non_linear=False,
+        without_utility=False,
+        note="linear scalarizers (the policy follows w . A)",
+    )
 
     def __init__(
         self,

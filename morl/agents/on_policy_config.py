@@ -187,7 +187,8 @@ ON_POLICY_PRESETS: dict[str, dict[str, Any]] = {
 ON_POLICY_DESCRIPTIONS: dict[str, str] = {
     "a2c": "synchronous advantage actor-critic, the thesis's settings (16 envs, 10-step rollouts)",
     "ac_one_step": "one-step actor-critic: TD(0) critic target, an update every step",
-    "ac_n_step": "n-step actor-critic: n-step return (n = n_steps, default 5)",
+    "ac_n_step": "n-step actor-critic: an update every n = n_steps steps (default 5), each "
+    "step's return bootstrapped at the rollout's end (return_steps fixes the horizon instead)",
     "ac_full_return": "full-return actor-critic: REINFORCE with a learned baseline, per episode",
     "ppo": "PPO: clipped surrogate, GAE(0.95), 4 epochs of 4 minibatches (CleanRL's defaults)",
 }

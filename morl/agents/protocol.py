@@ -31,11 +31,28 @@ class VectorStep:
     truncated: np.ndarray
 
 
+@dataclass(frozen=True)
+class Supports:
+    """What an algorithm can train with: its action spaces, and which scalarizers.
+
+    ``non_linear``: whether scalarizers that are not linear (Chebyshev, lexicographic) work;
+    ``without_utility``: whether orderings without a utility (lexicographic) work. The config's
+    ``scalarizer_problem`` gives the exact reason for any one scalarizer.
+    """
+
+    action_spaces: tuple[type, ...]
+    non_linear: bool
+    without_utility: bool
+    note: str  # in words, for listings and messages
+
+
 @runtime_checkable
 class Agent(Protocol):
     """What the collector, evaluation, checkpoints and studies need of an algorithm."""
 
+    supports: Supports  # a class attribute
     steps: int  # environment transitions observed so far, over all envs
+    updates: int  # learning updates so far (gradient steps, or rollouts)
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """Actions for a batch of observations ([n, *obs_shape])."""
@@ -48,6 +65,10 @@ class Agent(Protocol):
 
     def policy(self) -> Callable[[np.ndarray], Any]:
         """The greedy policy for one unbatched observation (evaluation and rendering)."""
+        ...
+
+    def take_metrics(self) -> dict[str, float]:
+        """The training metrics since the previous call, with ``step`` and ``update``."""
         ...
 
     def progress(self) -> dict[str, float]:

@@ -36,11 +36,20 @@ class Algorithm:
     config_class: type[Hyperparameters]
     presets: Callable[[], Mapping[str, Mapping[str, Any]]]  # read at call time (tests patch it)
     descriptions: Callable[[], Mapping[str, str]]
-    action_spaces: tuple[type[spaces.Space], ...]
-    agent_class: type  # with from_state_dict(state, device=, continue_episodes=)
+    agent_class: type  # an Agent, with from_state_dict(state, device=, continue_episodes=)
     state_keys: tuple[str, ...]  # what a checkpoint's state must hold
     build: Callable[..., Any]  # (config, observation_space, action_space, reward_dim, scalarizer,
     #                              total_steps=, num_envs=, seed=, device=) -> Agent
+
+    @property
+    def action_spaces(self) -> tuple[type, ...]:
+        """The action-space types its agent can act in."""
+        return self.agent_class.supports.action_spaces
+
+    @property
+    def scalarizers(self) -> str:
+        """Which scalarizers it trains with, in words."""
+        return self.agent_class.supports.note
 
     def supports(self, action_space: spaces.Space) -> bool:
         """Whether this algorithm can act in ``action_space``."""
@@ -102,7 +111,6 @@ ALGORITHMS: dict[str, Algorithm] = {
         config_class=AgentConfig,
         presets=_dqn_presets,
         descriptions=_dqn_descriptions,
-        action_spaces=(spaces.Discrete,),
         agent_class=OffPolicyLearner,
         state_keys=("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online"),
         build=_build_dqn,
@@ -113,7 +121,6 @@ ALGORITHMS: dict[str, Algorithm] = {
         config_class=OnPolicyConfig,
         presets=_on_policy_presets,
         descriptions=_on_policy_descriptions,
-        action_spaces=(spaces.Discrete, spaces.Box),
         agent_class=OnPolicyLearner,
         state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "network"),
         build=_build_on_policy,
