@@ -115,3 +115,17 @@ def test_ids_are_the_same_in_other_processes():
         timeout=120,
     )
     assert other.stdout.strip() == run_id(CONFIG)
+
+
+def test_a_changed_env_default_changes_the_id(monkeypatch):
+    from morl.envs.lunar_lander import MOLunarLander
+
+    lander = _with(CONFIG, env_id="morl/MOLunarLander-v0", scalarizer=None)
+    before = run_id(lander)
+    assert run_identity(lander)["env_settings"]["terminal_shaping_and_fuel"] is False
+    # As if a release changed the last step's reward convention by default.
+    defaults = list(MOLunarLander.__init__.__defaults__)
+    defaults[-1] = True
+    monkeypatch.setattr(MOLunarLander.__init__, "__defaults__", tuple(defaults))
+    assert run_identity(lander)["env_settings"]["terminal_shaping_and_fuel"] is True
+    assert run_id(lander) != before

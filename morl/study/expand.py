@@ -78,6 +78,10 @@ def run_identity(
     identity = {
         key: value for key, value in config.items() if key not in ("overrides", *EXECUTION_ONLY)
     }
+    # The env's defaults too: a changed default (a reward convention, say) changes the results.
+    from morl.study.registry import env_settings
+
+    identity["env_settings"] = env_settings(config["env_id"], config.get("env_kwargs") or {})
     if identity.get("num_envs") is None:  # the preset's choice, which may change
         from morl.agents import recommended_num_envs
 

@@ -75,6 +75,46 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
     return tuple(sorted({*own, "max_episode_steps", "disable_env_checker"}))
 
 
+def env_settings(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Every keyword argument the env is made with: its constructor's defaults, then its
+    registration's kwargs, then ``kwargs``, keeping only JSON values. A run's results depend
+    on these, so a changed env default changes its run id (an entry point that cannot be
+    inspected gives what is known: the registration's and the given kwargs)."""
+    import inspect
+    import json
+
+    import gymnasium
+    from gymnasium.envs.registration import load_env_creator
+
+    from morl.envs.adapters import ensure_registered
+
+    ensure_registered(env_id)
+    try:
+        spec = gymnasium.spec(env_id)
+    except gymnasium.error.Error:
+        return dict(kwargs)
+    defaults: dict[str, Any] = {}
+    try:
+        creator = spec.entry_point
+        if isinstance(creator, str):
+            creator = load_env_creator(creator)
+        for parameter in inspect.signature(creator).parameters.values():
+            if parameter.default is not inspect.Parameter.empty:
+                defaults[parameter.name] = parameter.default
+    except (TypeError, ValueError, ImportError, AttributeError):
+        pass
+    merged = {**defaults, **dict(spec.kwargs), **kwargs}
+
+    def plain(value: Any) -> bool:
+        try:
+            json.dumps(value, allow_nan=False)
+        except (TypeError, ValueError):
+            return False
+        return True
+
+    return {key: value for key, value in sorted(merged.items()) if plain(value)}
+
+
 def agent_presets() -> tuple[str, ...]:
     """The names of the agent presets, of every algorithm."""
     from morl.agents import preset_names
