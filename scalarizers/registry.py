@@ -298,7 +298,14 @@ def from_config(config: Mapping[str, Any] | Scalarizer | str) -> Scalarizer:
 
 
 def parse(spec: str) -> Scalarizer:
-    """The scalarizer of a command-line spec: ``NAME`` or ``NAME:key=value;key=value``.
+    """The scalarizer of a command-line spec: ``NAME`` or ``NAME:key=value;key=value``
+    (see ``parse_spec``)."""
+    name, params = parse_spec(spec)
+    return get(name, **params)
+
+
+def parse_spec(spec: str) -> tuple[str, dict[str, Any]]:
+    """The name and the parameters a spec gives: ``NAME`` or ``NAME:key=value;key=value``.
 
     Values are JSON (``linear:weights=[1,0,1,1];objectives=["a","b","c","d"]``). A JSON value
     first, without ``key=``, is the scalarizer's first parameter: ``linear:[1,0,1,1]`` sets the
@@ -355,7 +362,7 @@ def parse(spec: str) -> Scalarizer:
             while position < len(text) and text[position].isspace():
                 position += 1
         first = False
-    return get(name, **params)
+    return name, params
 
 
 def _looks_like_key(text: str) -> bool:

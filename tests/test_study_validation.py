@@ -287,3 +287,16 @@ def test_an_agent_that_cannot_train_with_a_scalarizer(tmp_path, capsys):
         study.yaml: 1 error in the study file
         study.yaml:7: agents[0].overrides: agent 'dqn' cannot train with scalarizers[1]: scalar mode (vector_mode=false) needs a linear scalarizer; 'chebyshev' is not linear: use vector_mode=true
         """)
+
+
+def test_a_scalarizer_given_as_a_spec_string_means_its_name_and_params(tmp_path, capsys):
+    text = VALID.replace(
+        "  - name: linear\n    params:\n      weights: [1, 0, 1, 1]\n",
+        '  - name: "linear:[1,0,1,1]"\n',
+    )
+    loaded = load_study_text(text.replace("{output}", str(tmp_path / "results")))
+    assert loaded.study.scalarizers[1].name == "linear"
+    assert loaded.study.scalarizers[1].params == {"weights": [1.0, 0.0, 1.0, 1.0]}
+    bad = VALID.replace("  - name: gymnasium\n", '  - name: "linear:[1,0,1"\n')
+    err = _check(tmp_path, capsys, bad)
+    assert "scalarizers[0].name" in err.splitlines()[1] or "scalarizers[0]" in err

@@ -122,6 +122,32 @@ class ScalarizerSpec(_Strict):
     sweep: WeightSweep | None = Field(default=None, description="generates the weights parameter")
     label: str | None = Field(default=None, description="the name shown in tables and plots")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _spec_string(cls, data: Any) -> Any:
+        # ``name: "linear:[1,0,1,1]"`` is the command line's spec grammar; it means
+        # ``name: linear`` with ``params: {weights: [1,0,1,1]}``.
+        if not isinstance(data, dict) or not isinstance(data.get("name"), str):
+            return data
+        if ":" not in data["name"]:
+            return data
+        from morl import scalarizers
+
+        try:
+            name, params = scalarizers.parse_spec(data["name"])
+            config = {"name": name, "params": params}
+        except (ValueError, TypeError, KeyError) as error:
+            raise PydanticCustomError("study", "{problem}", {"problem": str(error)}) from None
+        given = dict(data.get("params") or {})
+        twice = sorted(set(given) & set(config["params"]))
+        if twice:
+            raise PydanticCustomError(
+                "study",
+                "{names} given both in the name's spec and in params; give each once",
+                {"names": ", ".join(twice)},
+            )
+        return {**data, "name": config["name"], "params": {**config["params"], **given}}
+
     @model_validator(mode="after")
     def _sweep_owns_weights(self) -> ScalarizerSpec:
         if self.sweep is not None and "weights" in self.params:
