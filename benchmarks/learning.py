@@ -430,13 +430,105 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
     return _summary(name, per_seed, peer="sb3")
 
 
+def sb3_on_policy_kwargs(agent: str, overrides: dict, num_envs: int) -> tuple[str, dict]:
+    """SB3's A2C or PPO with the settings of a morl actor-critic preset and overrides.
+
+    Both use 64-64 tanh actor and critic networks with orthogonal initialisation. A morl
+    config with clip_range is PPO; without, A2C. SB3 knows one optimiser per algorithm with
+    Adam or RMSprop for A2C, and a schedule for the annealed learning rate.
+    """
+    from stable_baselines3.common.utils import get_linear_fn
+
+    from morl.agents import make_config
+
+    config = make_config(agent, overrides)
+    rate = (
+        get_linear_fn(config.learning_rate, 0.0, 1.0)
+        if config.anneal_learning_rate
+        else config.learning_rate
+    )
+    common = {
+        "n_steps": config.n_steps,
+        "gamma": config.gamma,
+        "gae_lambda": config.gae_lambda,
+        "learning_rate": rate,
+        "ent_coef": config.entropy_coef,
+        "vf_coef": config.value_coef,
+        "max_grad_norm": config.max_grad_norm or 1e10,
+        "normalize_advantage": config.normalize_advantage,
+    }
+    if config.advantage != "gae" or config.shared_trunk:
+        raise SystemExit(f"{agent}: only GAE with separate networks has an SB3 counterpart")
+    if config.clip_range is None:
+        return "A2C", {**common, "use_rms_prop": config.optimizer == "rmsprop"}
+    return "PPO", {
+        **common,
+        "batch_size": num_envs * config.n_steps // config.minibatches,
+        "n_epochs": config.epochs,
+        "clip_range": config.clip_range,
+        "clip_range_vf": config.clip_range_value,
+        "target_kl": config.target_kl,
+    }
+
+
+def run_sb3_on_policy_case(name: str, seeds: list[int]) -> dict:
+    """The same actor-critic case with SB3's A2C or PPO on the same env, evaluated by the same
+    ``evaluate_policy`` (same seeds) with SB3's deterministic action. The morl lander is
+    scalarized for SB3 with ``ScalarizedReward``."""
+    import stable_baselines3
+    import torch
+    from morl.envs.adapters import make_env
+    from morl.envs.wrappers import ScalarizedReward
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from morl import scalarizers
+    from morl.agents import recommended_num_envs
+    from morl.evaluate import evaluate_policy
+
+    torch.set_num_threads(1)
+    case = CASES[name]
+    num_envs = case.num_envs or recommended_num_envs(case.agent)
+    algorithm, kwargs = sb3_on_policy_kwargs(case.agent, case.overrides, num_envs)
+    scalarizer = scalarizers.parse(case.scalarizer) if case.scalarizer else None
+    per_seed = []
+    for seed in seeds:
+        if scalarizer is None:
+            env = make_vec_env(case.env_id, n_envs=num_envs, seed=seed)
+        else:
+            env = make_vec_env(
+                lambda: ScalarizedReward(make_env(case.env_id), scalarizer),
+                n_envs=num_envs,
+                seed=seed,
+            )
+        model = getattr(stable_baselines3, algorithm)(
+            "MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs
+        )
+        start = time.perf_counter()
+        curve = {}
+        for done in range(case.eval_every, case.steps + 1, case.eval_every):
+            model.learn(case.eval_every, reset_num_timesteps=False)
+
+            def act(obs, model=model):
+                action = model.predict(obs, deterministic=True)[0]
+                return int(action) if action.ndim == 0 else action
+
+            returns = evaluate_policy(case.env_id, {}, act, case.eval_episodes, seed)
+            utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
+            curve[done] = float(utilities.mean())
+        per_seed.append(_seed_record(seed, curve, case.target, time.perf_counter() - start))
+        print(json.dumps({"case": name, "peer": "sb3", **per_seed[-1]}), flush=True)
+    return _summary(name, per_seed, peer=f"sb3 {algorithm}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("cases", nargs="*", help=f"any of: {', '.join(CASES)}")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--progress", action="store_true")
-    parser.add_argument("--sb3", action="store_true", help="run SB3's DQN on the same cases")
+    parser.add_argument(
+        "--sb3", action="store_true", help="run SB3's DQN, A2C or PPO on the same cases"
+    )
     parser.add_argument("--steps", type=int, default=None, help="shorter runs, for diagnostics")
     parser.add_argument(
         "--set",
@@ -458,7 +550,8 @@ def main() -> None:
         if args.sb3:
             if args.set or args.steps:
                 raise SystemExit("--set and --steps apply to morl runs only, not with --sb3")
-            print(json.dumps(run_sb3_case(name, args.seeds)), flush=True)
+            peer = run_sb3_on_policy_case if name in ON_POLICY_CASES else run_sb3_case
+            print(json.dumps(peer(name, args.seeds)), flush=True)
         else:
             bad = [item for item in args.set if "=" not in item]
             if bad:

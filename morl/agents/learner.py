@@ -30,7 +30,7 @@ from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
 from morl.agents.prioritized import PrioritizedReplayBuffer
-from morl.agents.protocol import Supports, VectorStep
+from morl.agents.protocol import Supports, VectorStep, set_run_settings
 from morl.agents.replay import Batch, ReplayBuffer
 
 
@@ -86,16 +86,10 @@ class OffPolicyLearner:
         device: str = "cpu",
     ) -> None:
         self.config = config
-        self.obs_shape = tuple(int(s) for s in obs_shape)
+        set_run_settings(
+            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
+        )
         self.num_actions = int(num_actions)
-        self.reward_dim = int(reward_dim)
-        self.scalarizer = scalarizer
-        self.total_steps = int(total_steps)
-        self.num_envs = int(num_envs)
-        self.seed = int(seed)
-        self.device = torch.device(device)
-        if self.device.type == "cuda" and not torch.cuda.is_available():
-            raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
         scalarizer_d = getattr(scalarizer, "num_objectives", None)
         if scalarizer_d is not None and int(scalarizer_d) != self.reward_dim:
             raise ValueError(

@@ -33,7 +33,7 @@ from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
-from morl.agents.protocol import Supports, VectorStep
+from morl.agents.protocol import Supports, VectorStep, set_run_settings
 
 _METRIC_NAMES = (
     "loss",
@@ -72,18 +72,12 @@ class OnPolicyLearner:
         device: str = "cpu",
     ) -> None:
         self.config = config
-        self.obs_shape = tuple(int(s) for s in obs_shape)
+        set_run_settings(
+            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
+        )
         if len(self.obs_shape) != 1:
             raise ValueError(f"the MLP actor-critic needs flat observations, got {obs_shape}")
         self.action_space = action_space
-        self.reward_dim = int(reward_dim)
-        self.scalarizer = scalarizer
-        self.total_steps = int(total_steps)
-        self.num_envs = int(num_envs)
-        self.seed = int(seed)
-        self.device = torch.device(device)
-        if self.device.type == "cuda" and not torch.cuda.is_available():
-            raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
         problem = config.scalarizer_problem(scalarizer)
         if problem is not None:
             raise ValueError(problem)

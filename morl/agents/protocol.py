@@ -46,6 +46,31 @@ class Supports:
     note: str  # in words, for listings and messages
 
 
+def set_run_settings(
+    agent: Any,
+    obs_shape: tuple[int, ...],
+    reward_dim: int,
+    scalarizer: Any,
+    total_steps: int,
+    num_envs: int,
+    seed: int,
+    device: str,
+) -> None:
+    """Store what every agent is built with (see ``morl.agents.registry.make_agent``) on
+    ``agent``, and refuse a CUDA device that torch does not see."""
+    import torch
+
+    agent.obs_shape = tuple(int(s) for s in obs_shape)
+    agent.reward_dim = int(reward_dim)
+    agent.scalarizer = scalarizer
+    agent.total_steps = int(total_steps)
+    agent.num_envs = int(num_envs)
+    agent.seed = int(seed)
+    agent.device = torch.device(device)
+    if agent.device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
+
+
 @runtime_checkable
 class Agent(Protocol):
     """What the collector, evaluation, checkpoints and studies need of an algorithm."""
