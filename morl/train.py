@@ -80,10 +80,24 @@ class Run:
     metrics: list[dict] = field(default_factory=list)
     # (step, Evaluation) of the last greedy evaluation, reused as the final one when current.
     last_evaluation: tuple[int, Any] | None = None
+    callbacks: list[Callback] = field(default_factory=list)
 
     def wall_seconds(self) -> float:
         """Seconds of training so far, earlier sessions of a resumed run included."""
         return self.earlier_seconds + time.perf_counter() - self.start_time
+
+    def notify(self, hook: str, *args: Any) -> None:
+        """Call ``hook`` (e.g. ``"on_episode"``) of every callback with this run and ``args``."""
+        for callback in self.callbacks:
+            getattr(callback, hook)(self, *args)
+
+    def returns_record(self, returns: np.ndarray, **head: Any) -> dict:
+        """A log row: ``head`` (step, episode, ...), the utility, then a return per objective."""
+        record = {**head, "utility": episode_utility(self.scalarizer, returns)}
+        record.update(
+            {f"return_{n}": float(v) for n, v in zip(self.objectives, returns, strict=True)}
+        )
+        return record
 
 
 class Callback:
@@ -106,6 +120,15 @@ class Callback:
     def on_interrupt(self, run: Run) -> None:
         """On Ctrl-C, between two steps, before the loop stops."""
 
+    def on_evaluation(self, run: Run, rows: list[dict]) -> None:
+        """After each greedy evaluation (its log rows, one per episode)."""
+
+    def on_metrics(self, run: Run, row: dict) -> None:
+        """After each row of the metrics log."""
+
+    def on_checkpoint(self, run: Run) -> None:
+        """After the logs and a checkpoint were written to the run folder."""
+
     def on_end(self, run: Run) -> None:
         """After the last step (also after an error or interrupt, to release resources)."""
 
@@ -119,9 +142,8 @@ class Evaluation(Callback):
     """Greedy evaluation episodes every ``every`` steps (0: only the final one, which
     ``final`` runs unless the last scheduled one is at the final step)."""
 
-    def __init__(self, every: int, on_evaluation: Callable[[Run, list[dict]], None]) -> None:
+    def __init__(self, every: int) -> None:
         self.every = every
-        self.on_evaluation = on_evaluation
 
     def evaluate(self, run: Run) -> Any:
         """Play the run's evaluation episodes now; log and return their ``Evaluation``."""
@@ -134,20 +156,13 @@ class Evaluation(Callback):
         scores = evaluation.gymnasium_scores
         rows = []
         for k, returns in enumerate(evaluation.returns):
-            record = {
-                "step": step,
-                "episode": k,
-                "utility": episode_utility(run.scalarizer, returns),
-            }
-            record.update(
-                {f"return_{n}": float(v) for n, v in zip(run.objectives, returns, strict=True)}
-            )
+            record = run.returns_record(returns, step=step, episode=k)
             if scores is not None:
                 record[GYMNASIUM_SCORE] = float(scores[k])
             rows.append(record)
         run.evaluations.extend(rows)
         run.last_evaluation = (step, evaluation)
-        self.on_evaluation(run, rows)
+        run.notify("on_evaluation", rows)
         return evaluation
 
     def on_step(self, run: Run, before: int) -> None:
@@ -165,9 +180,8 @@ class MetricsLog(Callback):
     """A row of the agent's training metrics every ``every`` updates (``take_metrics``), with
     the steps per second since the previous row; a shorter row closes the log."""
 
-    def __init__(self, every: int, on_row: Callable[[dict], None]) -> None:
+    def __init__(self, every: int) -> None:
         self.every = every
-        self.on_row = on_row
 
     def on_start(self, run: Run) -> None:
         self.logged_updates = run.agent.updates
@@ -185,7 +199,7 @@ class MetricsLog(Callback):
         self.clock = (agent.steps, now)
         self.logged_updates = agent.updates
         run.metrics.append(row)
-        self.on_row(row)
+        run.notify("on_metrics", row)
 
     def on_step(self, run: Run, before: int) -> None:
         if run.agent.updates // self.every != self.logged_updates // self.every:
@@ -200,10 +214,9 @@ class Checkpoints(Callback):
     Ctrl-C. Logs first, then the checkpoint: a kill in between leaves logs that run ahead of
     the checkpoint, which a resume cuts back to it (the other order would lose rows)."""
 
-    def __init__(self, every: int, metrics: MetricsLog, flush: Callable[[], None]) -> None:
+    def __init__(self, every: int, metrics: MetricsLog) -> None:
         self.every = every
         self.metrics = metrics
-        self.flush = flush
 
     def write(self, run: Run) -> None:
         """Write the run's progress so far."""
@@ -216,7 +229,7 @@ class Checkpoints(Callback):
         # The replay buffer too, so that a resumed run learns from the same memory.
         checkpoint = checkpoint_bytes(run.agent, run.metadata, include_replay=True)
         atomic_write_bytes(out / "checkpoint.pt", checkpoint)
-        self.flush()
+        run.notify("on_checkpoint")
 
     def on_step(self, run: Run, before: int) -> None:
         if _crossed(before, run.agent.steps, self.every):
@@ -238,21 +251,20 @@ class TensorBoardLog(Callback):
             if key not in ("step", "episode"):
                 self.writer.add_scalar(f"episode/{key}", value, record["step"])
 
-    def evaluation(self, run: Run, rows: list[dict]) -> None:
-        """Log the mean of each column of one evaluation."""
+    def on_evaluation(self, run: Run, rows: list[dict]) -> None:
+        # The mean of each column over the evaluation's episodes.
         for key in rows[0]:
             if key not in ("step", "episode"):
                 mean = float(np.mean([r[key] for r in rows]))
                 self.writer.add_scalar(f"evaluation/{key}_mean", mean, rows[0]["step"])
 
-    def metrics_row(self, row: dict) -> None:
-        """Log one row of the metrics log."""
+    def on_metrics(self, run: Run, row: dict) -> None:
         for name, value in row.items():
             if name not in ("step", "update"):
                 self.writer.add_scalar(f"train/{name}", value, row["step"])
 
-    def flush(self) -> None:
-        """Write the pending events to disk."""
+    def on_checkpoint(self, run: Run) -> None:
+        # Events on disk as far as the checkpoint: a resumed run appends to them.
         self.writer.flush()
 
     def on_end(self, run: Run) -> None:
@@ -341,7 +353,7 @@ class _InterruptAtStepBoundary:
 
 
 # ---------------------------------------------------------------------------- the collector
-def collect(run: Run, callbacks: Sequence[Callback]) -> None:
+def collect(run: Run) -> None:
     """Step the envs with the agent until ``run.config.steps``; the callbacks do the rest."""
     from morl.agents.protocol import VectorStep
 
@@ -356,8 +368,7 @@ def collect(run: Run, callbacks: Sequence[Callback]) -> None:
         while agent.steps < config.steps:
             if interrupt.requested:
                 # Between two steps: the agent, its memory and the logs agree with each other.
-                for callback in callbacks:
-                    callback.on_interrupt(run)
+                run.notify("on_interrupt")
                 raise TrainingInterrupted
             before = agent.steps
             step.actions = agent.act(envs.obs)
@@ -368,26 +379,18 @@ def collect(run: Run, callbacks: Sequence[Callback]) -> None:
             done = envs.terminated | envs.truncated
             if done.any():
                 for i in np.flatnonzero(done):
-                    record = {
-                        "step": agent.steps,
-                        "episode": len(run.episodes),
-                        "length": int(lengths[i]),
-                        "utility": episode_utility(run.scalarizer, returns[i]),
-                    }
-                    record.update(
-                        {
-                            f"return_{n}": float(v)
-                            for n, v in zip(run.objectives, returns[i], strict=True)
-                        }
+                    record = run.returns_record(
+                        returns[i],
+                        step=agent.steps,
+                        episode=len(run.episodes),
+                        length=int(lengths[i]),
                     )
                     run.episodes.append(record)
-                    for callback in callbacks:
-                        callback.on_episode(run, record)
+                    run.notify("on_episode", record)
                     returns[i] = 0.0
                     lengths[i] = 0
             envs.advance()
-            for callback in callbacks:
-                callback.on_step(run, before)
+            run.notify("on_step", before)
 
 
 def train(
@@ -509,7 +512,9 @@ def train(
     if checkpoint_every is None:
         checkpoint_every = config.eval_every or max(1, config.steps // 10)
 
-    board = None
+    metrics = MetricsLog(metrics_every)
+    evaluation = Evaluation(config.eval_every)
+    started: list[Callback] = []
     try:
         if out_path is not None:
             if existing == "overwrite":
@@ -517,37 +522,26 @@ def train(
             # The folder tells what it is from the start, should the run be killed.
             atomic_write_json(out_path / "config.json", config.to_dict())
             write_run_json(out_path, objectives, run.earlier_seconds, run.hyperparameters, records)
-            if tensorboard:
-                board = TensorBoardLog(out_path / TENSORBOARD_DIR)
-        metrics = MetricsLog(metrics_every, board.metrics_row if board else lambda row: None)
-        evaluation = Evaluation(
-            config.eval_every, board.evaluation if board else lambda run, rows: None
-        )
         built_in: list[Callback] = [metrics, evaluation]
         if out_path is not None:
-            built_in.append(
-                Checkpoints(checkpoint_every, metrics, board.flush if board else lambda: None)
-            )
-        if board is not None:
-            built_in.append(board)
+            built_in.append(Checkpoints(checkpoint_every, metrics))
+            if tensorboard:
+                built_in.append(TensorBoardLog(out_path / TENSORBOARD_DIR))
         built_in.append(ProgressBar(progress))
-        everything = [*built_in, *callbacks]
-        for callback in everything:
+        run.callbacks = [*built_in, *callbacks]
+        for callback in run.callbacks:
             callback.on_start(run)
+            started.append(callback)
         if on_start is not None:
             on_start(config, agent.steps)
-        try:
-            collect(run, everything)
-            metrics.log(run)  # the updates since the last full row
-            final = evaluation.final(run)
-        finally:
-            for callback in everything:
-                if callback is not board:
-                    callback.on_end(run)
+        collect(run)
+        metrics.log(run)  # the updates since the last full row
+        final = evaluation.final(run)
     finally:
+        # Only the callbacks that started have anything to end (a writer, a bar).
+        for callback in started:
+            callback.on_end(run)
         envs.close()
-        if board is not None:
-            board.on_end(run)
     result = RunResult(
         config=config,
         objectives=objectives,
