@@ -377,6 +377,7 @@ def test_numpy_forward_and_gradient_match_torch_autograd(
         entropy_coef=entropy_coef,
     )
     head, value = fast.head_and_value(obs)
+    np.testing.assert_array_equal(fast.head(obs), head)
     with torch.no_grad():
         obs_t = torch.as_tensor(obs)
         expected_head = network.policy_head(network.actor_trunk(obs_t)).numpy()

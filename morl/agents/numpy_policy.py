@@ -85,6 +85,12 @@ class NumpyActorCritic:
             x = h
         return x
 
+    def head(self, obs: np.ndarray) -> np.ndarray:
+        """The policy head alone (logits or Gaussian mean [B, A]): greedy acting needs no
+        critic."""
+        features = self._trunk(self.actor, obs, None)
+        return features @ self.policy_head.weight.T + self.policy_head.bias
+
     def head_and_value(
         self, obs: np.ndarray, cache: dict | None = None
     ) -> tuple[np.ndarray, np.ndarray]:

@@ -218,6 +218,14 @@ class OnPolicyLearner:
         clipped to the action space only in what is returned for the env.
         """
         obs = np.asarray(obs, dtype=np.float32)
+        if not explore:  # the policy's mode; the critic is not needed
+            if self._numpy is not None:
+                mode = self._numpy.head(obs)
+            else:
+                with torch.inference_mode():
+                    trunk = self.network.actor_trunk(self._tensor(obs))
+                    mode = self.network.policy_head(trunk).cpu().numpy()
+            return mode.argmax(axis=1) if self.discrete else np.clip(mode, self._low, self._high)
         if self._numpy is not None:
             head32, values = self._numpy.head_and_value(obs)
         else:
@@ -225,10 +233,6 @@ class OnPolicyLearner:
                 obs_t = self._tensor(obs)
                 head32 = self.network.policy_head(self.network.actor_trunk(obs_t)).cpu().numpy()
                 values = self.network.value(obs_t).cpu().numpy()
-        if not explore:
-            if self.discrete:
-                return head32.argmax(axis=1)
-            return np.clip(head32, self._low, self._high)
         head = head32.astype(np.float64)
         if self.discrete:
             logits = head - head.max(axis=1, keepdims=True)
