@@ -14,6 +14,7 @@ from typing import Any
 
 from gymnasium import spaces
 
+from morl.agents import on_policy_config, presets
 from morl.agents.config import AgentConfig, Hyperparameters
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.on_policy import OnPolicyLearner
@@ -64,38 +65,19 @@ class Algorithm:
         )
 
 
+def _read_at_call_time(module: Any, name: str) -> Callable[[], Any]:
+    # A module attribute looked up on each call, so that a patched preset table is seen.
+    return lambda: getattr(module, name)
+
+
 # Run settings a preset may recommend beside its hyperparameters (e.g. A2C's 16 envs).
 RUN_SETTINGS = ("num_envs",)
-
-
-def _dqn_presets() -> Mapping[str, Mapping[str, Any]]:
-    from morl.agents import presets
-
-    return presets.PRESETS
-
-
-def _dqn_descriptions() -> Mapping[str, str]:
-    from morl.agents import presets
-
-    return presets.PRESET_DESCRIPTIONS
 
 
 def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
     return OffPolicyLearner(
         config, observation_space.shape, int(action_space.n), reward_dim, scalarizer, **kwargs
     )
-
-
-def _on_policy_presets() -> Mapping[str, Mapping[str, Any]]:
-    from morl.agents import on_policy_config
-
-    return on_policy_config.ON_POLICY_PRESETS
-
-
-def _on_policy_descriptions() -> Mapping[str, str]:
-    from morl.agents import on_policy_config
-
-    return on_policy_config.ON_POLICY_DESCRIPTIONS
 
 
 def _build_on_policy(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
@@ -109,8 +91,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         name="dqn_family",
         description="off-policy DQN family: replay, target network, double, dueling, PER, n-step",
         config_class=AgentConfig,
-        presets=_dqn_presets,
-        descriptions=_dqn_descriptions,
+        presets=_read_at_call_time(presets, "PRESETS"),
+        descriptions=_read_at_call_time(presets, "PRESET_DESCRIPTIONS"),
         agent_class=OffPolicyLearner,
         state_keys=("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online"),
         build=_build_dqn,
@@ -119,8 +101,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         name="actor_critic",
         description="on-policy actor-critic: A2C, PPO, one-step / n-step / full-return",
         config_class=OnPolicyConfig,
-        presets=_on_policy_presets,
-        descriptions=_on_policy_descriptions,
+        presets=_read_at_call_time(on_policy_config, "ON_POLICY_PRESETS"),
+        descriptions=_read_at_call_time(on_policy_config, "ON_POLICY_DESCRIPTIONS"),
         agent_class=OnPolicyLearner,
         state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "network"),
         build=_build_on_policy,
