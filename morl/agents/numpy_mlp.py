@@ -117,11 +117,20 @@ class QNetworkMath:
 
 
 class NumpyAdam:
-    """torch.optim.Adam (no weight decay, no amsgrad) on flat arrays, with torch's state layout."""
+    """torch.optim.Adam (L2 weight decay as torch adds it to the gradient, no amsgrad) on flat
+    arrays, with torch's state layout."""
 
-    def __init__(self, flat: FlatParameters, lr: float, betas=(0.9, 0.999), eps: float = 1e-8):
+    def __init__(
+        self,
+        flat: FlatParameters,
+        lr: float,
+        betas=(0.9, 0.999),
+        eps: float = 1e-8,
+        weight_decay: float = 0.0,
+    ):
         self.flat = flat
         self.lr = float(lr)
+        self.weight_decay = float(weight_decay)
         self.beta1, self.beta2 = (float(b) for b in betas)
         self.eps = float(eps)
         self.step_count = 0
@@ -141,6 +150,8 @@ class NumpyAdam:
     def step(self) -> None:
         self.step_count += 1
         g = self.flat.grads
+        if self.weight_decay:
+            g += np.float32(self.weight_decay) * self.flat.values
         m, v, scratch = self.exp_avg, self.exp_avg_sq, self._scratch
         m += (g - m) * np.float32(1.0 - self.beta1)
         v *= np.float32(self.beta2)
@@ -162,7 +173,7 @@ class NumpyAdam:
             "lr": self.lr,
             "betas": (self.beta1, self.beta2),
             "eps": self.eps,
-            "weight_decay": 0,
+            "weight_decay": self.weight_decay,
             "amsgrad": False,
             "maximize": False,
             "foreach": None,

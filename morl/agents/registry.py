@@ -14,8 +14,10 @@ from typing import Any
 
 from gymnasium import spaces
 
-from morl.agents import on_policy_config, presets
+from morl.agents import ddpg_config, on_policy_config, presets
 from morl.agents.config import AgentConfig, Hyperparameters
+from morl.agents.ddpg import DDPGLearner
+from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig
@@ -86,6 +88,12 @@ def _build_on_policy(config, observation_space, action_space, reward_dim, scalar
     )
 
 
+def _build_ddpg(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
+    return DDPGLearner(
+        config, observation_space.shape, action_space, reward_dim, scalarizer, **kwargs
+    )
+
+
 ALGORITHMS: dict[str, Algorithm] = {
     "dqn_family": Algorithm(
         name="dqn_family",
@@ -106,6 +114,17 @@ ALGORITHMS: dict[str, Algorithm] = {
         agent_class=OnPolicyLearner,
         state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "network"),
         build=_build_on_policy,
+    ),
+    "ddpg_family": Algorithm(
+        name="ddpg_family",
+        description="off-policy deterministic actor-critic: DDPG, with TD3's twin critics, "
+        "target smoothing and delayed actor updates as options",
+        config_class=DDPGConfig,
+        presets=_read_at_call_time(ddpg_config, "DDPG_PRESETS"),
+        descriptions=_read_at_call_time(ddpg_config, "DDPG_DESCRIPTIONS"),
+        agent_class=DDPGLearner,
+        state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "actor"),
+        build=_build_ddpg,
     ),
 }
 

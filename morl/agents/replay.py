@@ -17,7 +17,7 @@ class Batch:
 
     indices: np.ndarray  # int64 [B]
     obs: np.ndarray  # [B, *obs_shape]
-    actions: np.ndarray  # int64 [B]
+    actions: np.ndarray  # [B, *action_shape]: int64 indices, or float32 continuous actions
     rewards: np.ndarray  # float32 [B, d] (vector rewards, summed discounted over the k steps)
     next_obs: np.ndarray  # [B, *obs_shape]
     discounts: np.ndarray  # float32 [B]
@@ -27,7 +27,8 @@ class Batch:
 class ReplayBuffer:
     """Ring buffer of transitions (obs, action, vector reward, next obs, discount).
 
-    Everything is allocated once; ``sample`` gathers into preallocated batch arrays, so the
+    Actions are int64 indices by default; ``action_shape`` and ``action_dtype`` store continuous
+    actions instead (e.g. ``(2,)`` and float32). Everything is allocated once; ``sample`` gathers into preallocated batch arrays, so the
     training loop allocates nothing per step.
     """
 
@@ -38,6 +39,8 @@ class ReplayBuffer:
         reward_dim: int,
         batch_size: int,
         obs_dtype: np.dtype | type = np.float32,
+        action_shape: tuple[int, ...] = (),
+        action_dtype: np.dtype | type = np.int64,
     ) -> None:
         if capacity < 1:
             raise ValueError(f"replay capacity must be >= 1, got {capacity}")
@@ -49,7 +52,8 @@ class ReplayBuffer:
         self.reward_dim = int(reward_dim)
         self.obs = np.zeros((self.capacity, *self.obs_shape), dtype=obs_dtype)
         self.next_obs = np.zeros_like(self.obs)
-        self.actions = np.zeros(self.capacity, dtype=np.int64)
+        self.action_shape = tuple(action_shape)
+        self.actions = np.zeros((self.capacity, *self.action_shape), dtype=action_dtype)
         self.rewards = np.zeros((self.capacity, self.reward_dim), dtype=np.float32)
         self.discounts = np.zeros(self.capacity, dtype=np.float32)
         self.position = 0
@@ -57,7 +61,7 @@ class ReplayBuffer:
         self.batch = Batch(
             indices=np.zeros(self.batch_size, dtype=np.int64),
             obs=np.zeros((self.batch_size, *self.obs_shape), dtype=obs_dtype),
-            actions=np.zeros(self.batch_size, dtype=np.int64),
+            actions=np.zeros((self.batch_size, *self.action_shape), dtype=action_dtype),
             rewards=np.zeros((self.batch_size, self.reward_dim), dtype=np.float32),
             next_obs=np.zeros((self.batch_size, *self.obs_shape), dtype=obs_dtype),
             discounts=np.zeros(self.batch_size, dtype=np.float32),
@@ -70,7 +74,7 @@ class ReplayBuffer:
     def add(
         self,
         obs: np.ndarray,
-        action: int,
+        action: int | np.ndarray,
         reward: np.ndarray,
         next_obs: np.ndarray,
         discount: float,
@@ -108,7 +112,7 @@ class ReplayBuffer:
         batch = self.batch
         batch.indices[:] = indices
         np.take(self.obs, indices, axis=0, out=batch.obs)
-        np.take(self.actions, indices, out=batch.actions)
+        np.take(self.actions, indices, axis=0, out=batch.actions)
         np.take(self.rewards, indices, axis=0, out=batch.rewards)
         np.take(self.next_obs, indices, axis=0, out=batch.next_obs)
         np.take(self.discounts, indices, out=batch.discounts)

@@ -1,0 +1,540 @@
+"""The one off-policy learner for continuous actions: DDPG, with TD3's refinements as options.
+
+Per transition (after ``learning_starts`` steps of uniformly random actions), every
+``train_every`` transitions, ``gradient_steps`` times:
+
+1. sample a minibatch from the replay (the DQN family's buffer, storing continuous actions);
+2. critic targets y = r + discount * Q'(s', a'), with a' = mu'(s') from the target actor;
+   - ``target_policy_noise``: a' gets clipped Gaussian noise (TD3's target smoothing);
+   - ``twin_critics``: two critics, and the smaller of their two target values (clipped double
+     Q); discount is gamma for a live or truncated next state and 0 for a terminal one;
+3. one Adam step on the critics' squared error (summed over the critics);
+4. every ``policy_delay`` critic steps: one Adam step of the actor on -Q1(s, mu(s)), then a
+   Polyak step of the target actor and critics (TD3's delayed updates).
+
+The actor's tanh output lives in [-1, 1]; the env gets it scaled to its Box bounds, so noise,
+replay and critics all work in that normalised space.
+
+Multi-objective rewards: in scalar mode the critic learns the linearly scalarized return. In
+vector mode every critic has one output per objective, the actor maximises w . Q1, and with twin
+critics each transition's target is the vector of the critic whose w . Q' is smaller. Both need
+a linear scalarizer (see ``DDPGConfig.scalarizer_problem``).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor, NumpyActor
+from morl.agents.ddpg_config import DDPGConfig
+from morl.agents.exploration import make_noise
+from morl.agents.learner import NonFiniteLossError
+from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam
+from morl.agents.protocol import Supports, VectorStep, set_run_settings
+from morl.agents.replay import ReplayBuffer
+
+_METRIC_NAMES = ("critic_loss", "actor_loss", "q_mean")
+
+
+def critic_targets(
+    rewards: torch.Tensor,
+    discounts: torch.Tensor,
+    next_q: torch.Tensor,
+    weights: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """TD targets [B, d] = rewards [B, d] + discounts [B] * the chosen next value.
+
+    ``next_q`` [E, B, d] are the target critics' values of (s', a'). With one critic that value
+    is taken; with several, per transition the critic of the smallest value (d = 1) or of the
+    smallest w . Q' (d > 1, ``weights`` [d]): its whole vector is taken, so the objectives of one
+    target come from one critic.
+    """
+    if next_q.shape[0] == 1:
+        chosen = next_q[0]
+    elif next_q.shape[2] == 1:
+        chosen = next_q.amin(dim=0)
+    else:
+        if weights is None:
+            raise ValueError("several vector-valued critics need the scalarizer's weights")
+        lowest = (next_q @ weights).argmin(dim=0)  # [B]
+        index = lowest.view(1, -1, 1).expand(1, -1, next_q.shape[2])
+        chosen = next_q.gather(0, index).squeeze(0)
+    return rewards + discounts.unsqueeze(1) * chosen
+
+
+@torch.no_grad()
+def polyak_update(target: list[torch.Tensor], online: list[torch.Tensor], tau: float) -> None:
+    """target <- tau * online + (1 - tau) * target, in place, for every pair of tensors."""
+    torch._foreach_lerp_(target, online, tau)
+
+
+class DDPGLearner:
+    """DDPG/TD3 agent over ``num_envs`` envs with a one-dimensional, bounded Box action space."""
+
+    supports = Supports(
+        action_spaces=(spaces.Box,),
+        non_linear=False,
+        without_utility=False,
+        note="linear scalarizers (the actor maximises w . Q)",
+    )
+
+    def __init__(
+        self,
+        config: DDPGConfig,
+        obs_shape: tuple[int, ...],
+        action_space: spaces.Space,
+        reward_dim: int,
+        scalarizer: Any,
+        *,
+        total_steps: int,
+        num_envs: int = 1,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        self.config = config
+        set_run_settings(
+            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
+        )
+        if len(self.obs_shape) != 1:
+            raise ValueError(f"the MLP actor and critic need flat observations, got {obs_shape}")
+        if not isinstance(action_space, spaces.Box) or len(action_space.shape) != 1:
+            raise ValueError(
+                f"DDPG/TD3 agents act in a one-dimensional Box action space, not {action_space} "
+                "(for Discrete actions use a DQN-family or actor-critic preset)"
+            )
+        low = np.asarray(action_space.low, dtype=np.float64)
+        high = np.asarray(action_space.high, dtype=np.float64)
+        if not (np.isfinite(low).all() and np.isfinite(high).all() and (high > low).all()):
+            raise ValueError(
+                f"DDPG/TD3 scale the actor's tanh output to the action bounds, which must be "
+                f"finite with low < high; got low={low.tolist()}, high={high.tolist()}"
+            )
+        problem = config.scalarizer_problem(scalarizer)
+        if problem is not None:
+            raise ValueError(problem)
+        self.action_space = action_space
+        self.action_dim = int(action_space.shape[0])
+        self._low32 = action_space.low.astype(np.float32)
+        self._high32 = action_space.high.astype(np.float32)
+        self._scale = (high - low) / 2.0
+        self._bias = (high + low) / 2.0
+        self.weights = np.asarray(scalarizer.weights, dtype=np.float64)
+        if self.weights.shape != (self.reward_dim,):
+            raise ValueError(
+                f"scalarizer weights {self.weights.tolist()} do not match the reward's "
+                f"{self.reward_dim} objectives"
+            )
+        self.vector_mode = bool(config.vector_mode)
+        value_dim = self.reward_dim if self.vector_mode else 1
+
+        torch.set_num_threads(config.torch_threads)
+        generator = torch.Generator().manual_seed(self.seed)
+        obs_dim = self.obs_shape[0]
+        self.actor = DeterministicActor(
+            obs_dim,
+            self.action_dim,
+            config.actor_hidden_sizes,
+            config.final_layer_init,
+            generator=generator,
+        ).to(self.device)
+        self.critic = CriticEnsemble(
+            2 if config.twin_critics else 1,
+            obs_dim,
+            self.action_dim,
+            value_dim,
+            config.critic_hidden_sizes,
+            config.critic_action_layer,
+            config.final_layer_init,
+            generator=generator,
+        ).to(self.device)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.backend = config.resolved_backend(self.device.type)
+        if self.backend == "numpy" and self.device.type != "cpu":
+            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        self.actor_optimizer: torch.optim.Optimizer | NumpyAdam
+        self.critic_optimizer: torch.optim.Optimizer | NumpyAdam
+        if self.backend == "numpy":
+            # Each network's parameters become views of one flat array, which numpy updates in
+            # place: the Polyak step is then one expression per network.
+            self._flats = [
+                FlatParameters(module)
+                for module in (self.actor, self.critic, self.actor_target, self.critic_target)
+            ]
+            actor_flat, critic_flat, actor_target_flat, critic_target_flat = self._flats
+            self._actor_math = NumpyActorMath(self.actor, actor_flat)
+            self._critic_math = NumpyCriticMath(self.critic, critic_flat)
+            self._actor_target_math = NumpyActorMath(self.actor_target, actor_target_flat)
+            self._critic_target_math = NumpyCriticMath(self.critic_target, critic_target_flat)
+            self.actor_optimizer = NumpyAdam(
+                actor_flat, config.actor_learning_rate, eps=config.adam_eps
+            )
+            self.critic_optimizer = NumpyAdam(
+                critic_flat,
+                config.critic_learning_rate,
+                eps=config.adam_eps,
+                weight_decay=config.critic_weight_decay,
+            )
+            self._weights32 = self.weights.astype(np.float32)
+        else:
+            fused = self.device.type in ("cpu", "cuda")
+            self.actor_optimizer = torch.optim.Adam(
+                self.actor.parameters(),
+                lr=config.actor_learning_rate,
+                eps=config.adam_eps,
+                fused=fused,
+            )
+            self.critic_optimizer = torch.optim.Adam(
+                self.critic.parameters(),
+                lr=config.critic_learning_rate,
+                eps=config.adam_eps,
+                weight_decay=config.critic_weight_decay,
+                fused=fused,
+            )
+        self._actor_params = list(self.actor.parameters())
+        self._critic_params = list(self.critic.parameters())
+        self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
+        self._online_params = [*self._actor_params, *self._critic_params]
+        self.numpy_actor = NumpyActor(self.actor) if self.device.type == "cpu" else None
+
+        self.rng = np.random.default_rng(self.seed)
+        self.noise = make_noise(config, self.num_envs, self.action_dim)
+        capacity = config.buffer_size or max(self.total_steps, config.batch_size)
+        self.replay = ReplayBuffer(
+            capacity,
+            self.obs_shape,
+            self.reward_dim,
+            config.batch_size,
+            action_shape=(self.action_dim,),
+            action_dtype=np.float32,
+        )
+        self._bind_batch_tensors()
+        self.steps = 0
+        self.updates = 0  # critic gradient steps
+        self.actor_updates = 0
+        self._pending: np.ndarray | None = None  # the normalised actions of the last act()
+        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
+        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
+        self._last_critic_loss = float("nan")
+
+    def _bind_batch_tensors(self) -> None:
+        """Tensors aliasing the replay's preallocated batch arrays (copied once per step on
+        CUDA), the weights, and the scalar-mode reward buffer."""
+        batch = self.replay.batch
+        host = {
+            "obs": torch.from_numpy(batch.obs),
+            "actions": torch.from_numpy(batch.actions),
+            "rewards": torch.from_numpy(batch.rewards),
+            "next_obs": torch.from_numpy(batch.next_obs),
+            "discounts": torch.from_numpy(batch.discounts),
+        }
+        self._host_batch = host
+        if self.device.type == "cpu":
+            self._batch = host
+        else:
+            self._batch = {k: torch.empty_like(v, device=self.device) for k, v in host.items()}
+        self._weights_t = torch.tensor(self.weights, dtype=torch.float32, device=self.device)
+
+    # ----------------------------------------------------------------------------- acting
+    def to_env_actions(self, normalised: np.ndarray) -> np.ndarray:
+        """Actions in [-1, 1] scaled to the Box's bounds (clipped, so never outside it)."""
+        scaled = self._bias + self._scale * np.asarray(normalised, dtype=np.float64)
+        return np.clip(scaled.astype(np.float32), self._low32, self._high32)
+
+    def from_env_actions(self, actions: np.ndarray) -> np.ndarray:
+        """The inverse of ``to_env_actions``, clipped to [-1, 1]."""
+        normalised = (np.asarray(actions, dtype=np.float64) - self._bias) / self._scale
+        return np.clip(normalised, -1.0, 1.0).astype(np.float32)
+
+    def actor_actions(self, obs: np.ndarray) -> np.ndarray:
+        """The actor's actions in [-1, 1] for observations [n, obs_dim]."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if self.numpy_actor is not None:
+            return self.numpy_actor(obs)
+        with torch.inference_mode():
+            tensor = torch.as_tensor(obs, device=self.device)
+            return self.actor(tensor).cpu().numpy()
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Actions for observations [n, obs_dim], in the env's bounds: uniformly random before
+        ``learning_starts``, then the actor's plus exploration noise (``explore``) or the
+        actor's alone."""
+        n = np.asarray(obs).shape[0]
+        if not explore:
+            return self.to_env_actions(self.actor_actions(obs))
+        if self.steps < self.config.learning_starts:
+            normalised = self.rng.uniform(-1.0, 1.0, size=(n, self.action_dim))
+        else:
+            normalised = self.actor_actions(obs) + self.noise.sample(self.rng, n)
+        normalised = np.clip(normalised, -1.0, 1.0).astype(np.float32)
+        self._pending = normalised
+        return self.to_env_actions(normalised)
+
+    def policy(self) -> Callable[[np.ndarray], np.ndarray]:
+        """The deterministic policy for one (unbatched) observation."""
+
+        def act_greedily(obs: np.ndarray) -> np.ndarray:
+            return self.act(np.asarray(obs, dtype=np.float32)[None], explore=False)[0]
+
+        return act_greedily
+
+    # ----------------------------------------------------------------------------- learning
+    def observe(self, step: VectorStep) -> dict[str, float]:
+        """Store one vector step and learn when due; returns the mean critic loss of the
+        gradient steps taken (``{"critic_loss": ...}``) or an empty dict when none was due.
+
+        The actions stored are the normalised ones of the last ``act``; a step that no ``act``
+        produced (e.g. logged data) has its env actions mapped back to [-1, 1].
+        """
+        actions = self._pending
+        self._pending = None
+        if actions is None or actions.shape[0] != step.obs.shape[0]:
+            actions = self.from_env_actions(step.actions)
+        gamma = self.config.gamma
+        terminated = np.asarray(step.terminated, dtype=bool)
+        add = self.replay.add
+        for i in range(step.obs.shape[0]):
+            discount = 0.0 if terminated[i] else gamma
+            add(step.obs[i], actions[i], step.rewards[i], step.next_obs[i], discount)
+        self.noise.reset(terminated | np.asarray(step.truncated, dtype=bool))
+        before = self.steps
+        self.steps = after = before + step.obs.shape[0]
+        config = self.config
+        if after < config.learning_starts or len(self.replay) < config.batch_size:
+            return {}
+        due = (after // config.train_every - before // config.train_every) * config.gradient_steps
+        if not due:
+            return {}
+        total = 0.0
+        for _ in range(due):
+            total += self.train_step()
+        return {"critic_loss": total / due}
+
+    def _record(self, name: str, value: float) -> None:
+        self._metric_sums[name] += value
+        self._metric_counts[name] += 1
+
+    def train_step(self) -> float:
+        """One critic gradient step (and, when due, an actor step and a target update) on a
+        replayed minibatch; returns the critic loss."""
+        config = self.config
+        self.replay.sample(self.rng)
+        if self.backend == "numpy":
+            return self._numpy_train_step()
+        if self.device.type != "cpu":
+            for key, host in self._host_batch.items():
+                self._batch[key].copy_(host, non_blocking=True)
+        batch = self._batch
+        obs, actions = batch["obs"], batch["actions"]
+        rewards = batch["rewards"] if self.vector_mode else (batch["rewards"] @ self._weights_t)
+        if not self.vector_mode:
+            rewards = rewards.unsqueeze(1)
+        with torch.no_grad():
+            next_actions = self.actor_target(batch["next_obs"])
+            if config.target_policy_noise > 0:
+                drawn = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
+                noise = torch.from_numpy(drawn).to(self.device) * config.target_policy_noise
+                clip = config.target_noise_clip
+                next_actions = (next_actions + noise.clamp(-clip, clip)).clamp(-1.0, 1.0)
+            next_q = self.critic_target(batch["next_obs"], next_actions)
+            targets = critic_targets(rewards, batch["discounts"], next_q, self._weights_t)
+        q = self.critic(obs, actions)
+        # The critics' mean squared errors, summed over the critics (as TD3 sums its two).
+        critic_loss = (q - targets).square().mean(dim=(1, 2)).sum()
+        value = float(critic_loss.detach())
+        if not np.isfinite(value):
+            raise NonFiniteLossError(self.steps, self.updates, value)
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        if config.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(self._critic_params, config.max_grad_norm)
+        self.critic_optimizer.step()
+        self.updates += 1
+        self._last_critic_loss = value
+        self._record("critic_loss", value)
+        if self._metric_counts["q_mean"] == 0:
+            self._record("q_mean", float(q.detach()[0].mean()))
+        if self.updates % config.policy_delay == 0:
+            self._actor_step(obs)
+            polyak_update(self._target_params, self._online_params, config.tau)
+        return value
+
+    def _numpy_train_step(self) -> float:
+        """``train_step``'s arithmetic in numpy (``morl.agents.numpy_ddpg``)."""
+        config = self.config
+        batch = self.replay.batch
+        obs, weights = batch.obs, self._weights32
+        rewards = batch.rewards if self.vector_mode else (batch.rewards @ weights)[:, None]
+        next_actions = self._actor_target_math.forward(batch.next_obs)
+        if config.target_policy_noise > 0:
+            noise = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
+            noise *= np.float32(config.target_policy_noise)
+            clip = np.float32(config.target_noise_clip)
+            np.clip(noise, -clip, clip, out=noise)
+            next_actions += noise
+            np.clip(next_actions, -1.0, 1.0, out=next_actions)
+        next_q = self._critic_target_math.forward(batch.next_obs, next_actions)
+        targets = numpy_critic_targets(rewards, batch.discounts, next_q, weights)
+        cache: list = []
+        q = self._critic_math.forward(obs, batch.actions, cache=cache)
+        diff = q - targets
+        value = float(np.square(diff).mean(axis=(1, 2)).sum())
+        if not np.isfinite(value):
+            raise NonFiniteLossError(self.steps, self.updates, value)
+        diff *= np.float32(2.0 / (diff.shape[1] * diff.shape[2]))
+        self._critic_math.backward(cache, diff)
+        if config.max_grad_norm is not None:
+            self.critic_optimizer.clip_grad_norm(config.max_grad_norm)
+        self.critic_optimizer.step()
+        self.updates += 1
+        self._last_critic_loss = value
+        self._record("critic_loss", value)
+        if self._metric_counts["q_mean"] == 0:
+            self._record("q_mean", float(q[0].mean()))
+        if self.updates % config.policy_delay == 0:
+            actor_cache: list = []
+            actions = self._actor_math.forward(obs, actor_cache)
+            critic_cache: list = []
+            q1 = self._critic_math.forward(obs, actions, first_only=True, cache=critic_cache)[0]
+            scalar_q = q1 @ weights if self.vector_mode else q1[:, 0]
+            actor_value = -float(scalar_q.mean())
+            if not np.isfinite(actor_value):
+                raise NonFiniteLossError(self.steps, self.updates, actor_value)
+            per_sample = weights if self.vector_mode else np.ones(1, dtype=np.float32)
+            grad_q = np.broadcast_to(-per_sample / np.float32(obs.shape[0]), (1, *q1.shape))
+            grad_actions = self._critic_math.backward(critic_cache, grad_q, weight_grads=False)
+            self._actor_math.backward(actor_cache, grad_actions)
+            if config.max_grad_norm is not None:
+                self.actor_optimizer.clip_grad_norm(config.max_grad_norm)
+            self.actor_optimizer.step()
+            self.actor_updates += 1
+            self._record("actor_loss", actor_value)
+            tau = np.float32(config.tau)
+            for target, online in ((2, 0), (3, 1)):
+                target_values, online_values = (
+                    self._flats[target].values,
+                    self._flats[online].values,
+                )
+                target_values += tau * (online_values - target_values)
+        return value
+
+    def _actor_step(self, obs: torch.Tensor) -> None:
+        # The critic's weights get no gradient from the actor's loss: switching them off skips
+        # the weight-gradient matmuls, a third of the backward pass through the critic.
+        for parameter in self._critic_params:
+            parameter.requires_grad_(False)
+        try:
+            q = self.critic(obs, self.actor(obs), first_only=True)[0]
+            scalar_q = q @ self._weights_t if self.vector_mode else q[:, 0]
+            actor_loss = -scalar_q.mean()
+            value = float(actor_loss.detach())
+            if not np.isfinite(value):
+                raise NonFiniteLossError(self.steps, self.updates, value)
+            self.actor_optimizer.zero_grad(set_to_none=True)
+            actor_loss.backward()
+        finally:
+            for parameter in self._critic_params:
+                parameter.requires_grad_(True)
+        if self.config.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(self._actor_params, self.config.max_grad_norm)
+        self.actor_optimizer.step()
+        self.actor_updates += 1
+        self._record("actor_loss", value)
+
+    def take_metrics(self) -> dict[str, float]:
+        """Means since the previous call (which resets them): ``critic_loss`` and
+        ``actor_loss`` over the updates, ``q_mean`` (mean Q1 of a replayed batch) of the first
+        update; NaN where there was none. With ``step`` and ``update`` (critic steps)."""
+        out: dict[str, float] = {"step": self.steps, "update": self.updates}
+        for name in _METRIC_NAMES:
+            count = self._metric_counts[name]
+            out[name] = self._metric_sums[name] / count if count else float("nan")
+        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
+        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
+        return out
+
+    def progress(self) -> dict[str, float]:
+        """For a progress bar: the last critic loss."""
+        return {"critic_loss": self._last_critic_loss}
+
+    # ----------------------------------------------------------------------------- state
+    def state_dict(self, include_replay: bool = False) -> dict[str, Any]:
+        """Everything needed to act and to continue training exactly (replay when asked)."""
+
+        def copied(module: torch.nn.Module) -> dict[str, torch.Tensor]:
+            return {k: v.detach().cpu().clone() for k, v in module.state_dict().items()}
+
+        return {
+            "config": self.config.to_dict(),
+            "obs_shape": list(self.obs_shape),
+            "action_space": {
+                "low": self.action_space.low.astype(float).tolist(),
+                "high": self.action_space.high.astype(float).tolist(),
+            },
+            "reward_dim": self.reward_dim,
+            "scalarizer": self.scalarizer.to_config(),
+            "total_steps": self.total_steps,
+            "num_envs": self.num_envs,
+            "seed": self.seed,
+            "steps": self.steps,
+            "updates": self.updates,
+            "actor_updates": self.actor_updates,
+            "rng": self.rng.bit_generator.state,
+            "actor": copied(self.actor),
+            "critic": copied(self.critic),
+            "actor_target": copied(self.actor_target),
+            "critic_target": copied(self.critic_target),
+            # Copies: a live optimiser state dict aliases its moment tensors.
+            "actor_optimizer": copy.deepcopy(self.actor_optimizer.state_dict()),
+            "critic_optimizer": copy.deepcopy(self.critic_optimizer.state_dict()),
+            "noise": self.noise.state_dict(),
+            "replay": self.replay.state_dict() if include_replay else None,
+        }
+
+    def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
+        """Restore ``state_dict``'s output. The exploration noise's state is kept only with
+        ``continue_episodes`` (the same episodes go on); fresh episodes start it at 0."""
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
+        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        self.rng.bit_generator.state = state["rng"]
+        self.steps = int(state["steps"])
+        self.updates = int(state["updates"])
+        self.actor_updates = int(state["actor_updates"])
+        if state.get("replay") is not None:
+            self.replay.load_state_dict(state["replay"])
+        if continue_episodes and state.get("noise"):
+            self.noise.load_state_dict(state["noise"])
+
+    @classmethod
+    def from_state_dict(
+        cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
+    ) -> DDPGLearner:
+        """Rebuild a learner from ``state_dict``'s output (see ``load_state_dict``)."""
+        from morl import scalarizers
+
+        low = np.asarray(state["action_space"]["low"], dtype=np.float32)
+        high = np.asarray(state["action_space"]["high"], dtype=np.float32)
+        learner = cls(
+            DDPGConfig.from_dict(state["config"]),
+            tuple(state["obs_shape"]),
+            spaces.Box(low, high, dtype=np.float32),
+            state["reward_dim"],
+            scalarizers.from_config(state["scalarizer"]),
+            total_steps=state["total_steps"],
+            num_envs=state["num_envs"],
+            seed=state["seed"],
+            device=device,
+        )
+        learner.load_state_dict(state, continue_episodes=continue_episodes)
+        return learner
