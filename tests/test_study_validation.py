@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from morl.agents import OnPolicyConfig, preset_names
+from morl.agents import DDPGConfig, OnPolicyConfig, preset_names
 from morl.agents.config import AgentConfig
 from morl.cli import main
 from morl.study.errors import line_of, suggest
@@ -136,7 +136,9 @@ def test_unknown_names_suggest_the_closest(tmp_path, capsys):
     )
     presets = ", ".join(sorted(preset_names()))
     # The preset is unknown, so an override may name a hyperparameter of any algorithm.
-    every_hyperparameter = sorted({*AgentConfig.names(), *OnPolicyConfig.names()})
+    every_hyperparameter = sorted(
+        {*AgentConfig.names(), *OnPolicyConfig.names(), *DDPGConfig.names()}
+    )
     err = _check(tmp_path, capsys, text)
     assert err.splitlines()[:4] == [
         "study.yaml: 4 errors in the study file",
@@ -210,7 +212,17 @@ def test_an_env_the_agents_cannot_act_in(tmp_path, capsys):
     text = VALID.replace("id: morl/MOLunarLander-v0", "id: morl/MOLunarLanderContinuous-v0")
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:6: agents[0].preset: morl/MOLunarLanderContinuous-v0: agent 'dqn' (dqn_family) needs a Discrete action space, not Box(-1.0, 1.0, (2,), float32); presets that can: a2c, ac_one_step, ac_n_step, ac_full_return, ppo
+        study.yaml:6: agents[0].preset: morl/MOLunarLanderContinuous-v0: agent 'dqn' (dqn_family) needs a Discrete action space, not Box(-1.0, 1.0, (2,), float32); presets that can: a2c, ac_one_step, ac_n_step, ac_full_return, ppo, ddpg, ddpg_lillicrap, td3, ddpg_zoo_lander, td3_zoo_lander, td3_lander
+        """)
+
+
+def test_a_continuous_agent_on_a_discrete_env_is_one_line_before_anything_runs(tmp_path, capsys):
+    text = VALID.replace(
+        "  - preset: dqn\n    overrides: {learning_rate: 0.0005}", "  - preset: td3"
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:6: agents[0].preset: morl/MOLunarLander-v0: agent 'td3' (ddpg_family) needs a Box (1-D) action space, not Discrete(4); presets that can: basic_dqn, dqn, double_dqn, dueling_dqn, pdqn, n_step_dqn, a2c, ac_one_step, ac_n_step, ac_full_return, ppo
         """)
 
 

@@ -130,9 +130,18 @@ pareto:
 def test_every_algorithm_implements_the_agent_protocol():
     from morl.agents import ALGORITHMS, Agent
 
-    for preset, env_id in (("dqn", "CartPole-v1"), ("ppo", "morl/MOLunarLanderContinuous-v0")):
+    cases = (
+        ("dqn", "CartPole-v1"),
+        ("ppo", "morl/MOLunarLanderContinuous-v0"),
+        ("td3", "morl/MOLunarLanderContinuous-v0"),
+    )
+    for preset, env_id in cases:
         result = train(_config(agent=preset, env_id=env_id, steps=64, num_envs=1), progress=False)
         agent, _ = load_agent(result.checkpoint)
         assert isinstance(agent, Agent)
     spaces = {name: algorithm.spaces_in_words() for name, algorithm in ALGORITHMS.items()}
-    assert spaces == {"dqn_family": "Discrete", "actor_critic": "Discrete or Box (1-D)"}
+    assert spaces == {
+        "dqn_family": "Discrete",
+        "actor_critic": "Discrete or Box (1-D)",
+        "ddpg_family": "Box (1-D)",
+    }

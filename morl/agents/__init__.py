@@ -1,7 +1,10 @@
-"""Agents: the DQN family (one off-policy learner core) and the on-policy actor-critic core
-(A2C, PPO and the course report's variants), behind one protocol and one registry of presets."""
+"""Agents: the DQN family (one off-policy learner core), the on-policy actor-critic core (A2C,
+PPO and the course report's variants) and the deterministic actor-critic core (DDPG, TD3),
+behind one protocol and one registry of presets."""
 
 from morl.agents.config import AgentConfig, UnknownHyperparameterError
+from morl.agents.ddpg import DDPGLearner
+from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
 from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, epsilon_at
 from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig
@@ -20,9 +23,12 @@ from morl.agents.registry import (
 
 __all__ = [
     "ALGORITHMS",
+    "DDPG_PRESETS",
     "PRESETS",
     "Agent",
     "AgentConfig",
+    "DDPGConfig",
+    "DDPGLearner",
     "NonFiniteLossError",
     "OffPolicyLearner",
     "OnPolicyConfig",

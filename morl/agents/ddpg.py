@@ -69,6 +69,12 @@ def critic_targets(
     return rewards + discounts.unsqueeze(1) * chosen
 
 
+def smoothed_target_actions(actions: Any, draws: Any, std: float, clip: float) -> Any:
+    """TD3's target policy smoothing: clip(actions + clip(std * draws, -clip, clip), -1, 1),
+    for numpy arrays or tensors; ``draws`` are standard normal."""
+    return (actions + (draws * std).clip(-clip, clip)).clip(-1.0, 1.0)
+
+
 @torch.no_grad()
 def polyak_update(target: list[torch.Tensor], online: list[torch.Tensor], tau: float) -> None:
     """target <- tau * online + (1 - tau) * target, in place, for every pair of tensors."""
@@ -339,10 +345,13 @@ class DDPGLearner:
         with torch.no_grad():
             next_actions = self.actor_target(batch["next_obs"])
             if config.target_policy_noise > 0:
-                drawn = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
-                noise = torch.from_numpy(drawn).to(self.device) * config.target_policy_noise
-                clip = config.target_noise_clip
-                next_actions = (next_actions + noise.clamp(-clip, clip)).clamp(-1.0, 1.0)
+                drawn = self.rng.standard_normal(tuple(next_actions.shape), dtype=np.float32)
+                next_actions = smoothed_target_actions(
+                    next_actions,
+                    torch.from_numpy(drawn).to(self.device),
+                    config.target_policy_noise,
+                    config.target_noise_clip,
+                )
             next_q = self.critic_target(batch["next_obs"], next_actions)
             targets = critic_targets(rewards, batch["discounts"], next_q, self._weights_t)
         q = self.critic(obs, actions)
@@ -374,12 +383,13 @@ class DDPGLearner:
         rewards = batch.rewards if self.vector_mode else (batch.rewards @ weights)[:, None]
         next_actions = self._actor_target_math.forward(batch.next_obs)
         if config.target_policy_noise > 0:
-            noise = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
-            noise *= np.float32(config.target_policy_noise)
-            clip = np.float32(config.target_noise_clip)
-            np.clip(noise, -clip, clip, out=noise)
-            next_actions += noise
-            np.clip(next_actions, -1.0, 1.0, out=next_actions)
+            drawn = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
+            next_actions = smoothed_target_actions(
+                next_actions,
+                drawn,
+                np.float32(config.target_policy_noise),
+                np.float32(config.target_noise_clip),
+            )
         next_q = self._critic_target_math.forward(batch.next_obs, next_actions)
         targets = numpy_critic_targets(rewards, batch.discounts, next_q, weights)
         cache: list = []
