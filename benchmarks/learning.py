@@ -240,6 +240,91 @@ ON_POLICY_CASES = {
     ),
 }
 
+GYM_CONTINUOUS_LANDER = "LunarLanderContinuous-v3"
+# rl-zoo's Pendulum-v1 settings for DDPG and TD3 (20k steps; published -152.1 +- 94.3 and
+# -151.9 +- 90.2), on 64-64 nets instead of 400-300, which the numpy step trains in seconds.
+ZOO_PENDULUM = {
+    "actor_hidden_sizes": [64, 64],
+    "critic_hidden_sizes": [64, 64],
+    "actor_learning_rate": 1e-3,
+    "critic_learning_rate": 1e-3,
+    "gamma": 0.98,
+    "buffer_size": 200_000,
+    "learning_starts": 10_000,
+    "exploration_noise": 0.1,
+}
+
+DDPG_CASES = {
+    # The continuous-lander goal: a final evaluation >= 200 within 150k steps.
+    "td3_lander": Case(
+        CONTINUOUS_LANDER,
+        "td3_lander",
+        "gymnasium",
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+    ),
+    "td3_gym_lander": Case(
+        GYM_CONTINUOUS_LANDER,
+        "td3_lander",
+        None,
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+    ),
+    # rl-zoo's own settings (400-300 nets), the reference runs at their 300k budget.
+    "td3_zoo_lander": Case(
+        CONTINUOUS_LANDER,
+        "td3_zoo_lander",
+        "gymnasium",
+        300_000,
+        {},
+        20_000,
+        10,
+        200.0,
+        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+    ),
+    "ddpg_zoo_lander": Case(
+        CONTINUOUS_LANDER,
+        "ddpg_zoo_lander",
+        "gymnasium",
+        300_000,
+        {},
+        20_000,
+        10,
+        200.0,
+        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
+    ),
+    "td3_pendulum": Case(
+        "Pendulum-v1",
+        "td3",
+        None,
+        20_000,
+        ZOO_PENDULUM,
+        2_000,
+        10,
+        None,
+        reference="rl-zoo TD3 -151.9 +- 90.2 at 20k",
+    ),
+    "ddpg_pendulum": Case(
+        "Pendulum-v1",
+        "ddpg",
+        None,
+        20_000,
+        {**ZOO_PENDULUM, "policy_delay": 1},
+        2_000,
+        10,
+        None,
+        reference="rl-zoo DDPG -152.1 +- 94.3 at 20k",
+    ),
+}
+
 CASES = {
     # name: (env_id, agent, scalarizer spec, steps, overrides, eval_every, eval_episodes, target)
     "cartpole": ("CartPole-v1", "dqn", None, 50_000, ZOO_CARTPOLE, 5_000, 10, 475.0),
@@ -260,7 +345,7 @@ CASES = {
     "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
     "mountaincar_thesis": ("MountainCar-v0", "dqn", None, 120_000, {}, 10_000, 10, None),
 }
-CASES = {name: Case(*case) for name, case in CASES.items()} | ON_POLICY_CASES
+CASES = {name: Case(*case) for name, case in CASES.items()} | ON_POLICY_CASES | DDPG_CASES
 
 
 def _seed_record(seed: int, curve: dict[int, float], target: float | None, seconds: float) -> dict:

@@ -17,7 +17,8 @@ from morl.train import MissingExtraError, TrainingInterrupted, train
 RUNS_FOLDER = "runs"  # where `morl train` without --out puts a new run folder
 
 REPLAY_NOTE = (
-    "A DQN-family run's checkpoints include the replay buffer, so that --resume continues "
+    "A DQN-family, DDPG or TD3 run's checkpoints include the replay buffer, so that --resume "
+    "continues "
     "learning from the same memory as an uninterrupted run would (at the cost of disk: about "
     "(2 x observation + reward + 16) bytes per stored transition); the episodes in progress "
     "are not saved, and a resumed run starts from freshly reset envs, with the replay capacity "

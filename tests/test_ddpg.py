@@ -427,3 +427,43 @@ def test_td3_learns_pendulum_in_seconds(tmp_path):
     assert learned > float(np.mean(random_returns)) + 400
     greedy = evaluate_policy("Pendulum-v1", None, agent.policy(), episodes=2, seed=100)
     assert np.mean(greedy) > -700
+
+
+def test_a_study_of_td3_on_the_continuous_lander_runs_and_is_analysed(tmp_path):
+    from morl.cli import main
+
+    study = tmp_path / "study.yaml"
+    study.write_text(
+        f"""\
+name: continuous
+output: {tmp_path / "results"}
+envs:
+  - id: morl/MOLunarLanderContinuous-v0
+agents:
+  - preset: td3
+    overrides:
+      actor_hidden_sizes: [16]
+      critic_hidden_sizes: [16]
+      batch_size: 16
+      learning_starts: 50
+      vector_mode: true
+scalarizers:
+  - name: linear
+    sweep:
+      axis: {{base: [1, 0, 1, 1], axis: leg_first, values: [0, 10]}}
+seeds: [0]
+steps: 150
+evaluation: {{every: 0, episodes: 1}}
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-150, -1.5]
+"""
+    )
+    assert main(["study", str(study), "--no-progress", "--workers", "1"]) == 0
+    results = tmp_path / "results" / "continuous"
+    runs = sorted((results / "runs").iterdir())
+    assert len(runs) == 2 and all((run / "checkpoint.pt").is_file() for run in runs)
+    agent, _ = load_agent(runs[0])
+    assert isinstance(agent, DDPGLearner) and agent.vector_mode
+    assert agent.critic.value_dim == 4
+    assert (results / "pareto.csv").is_file() and (results / "report.md").is_file()
