@@ -196,10 +196,24 @@ def sb3_steps_per_second(
     return steps / (marks["end"] - marks["start"])
 
 
+# Functions whose cumulative time the profile reports, by (file, function).
+_PROFILED = {
+    ("env_batch.py", "step"): "env batch step (Box2D)",
+    ("ddpg.py", "act"): "act (numpy actor forward, noise)",
+    ("ddpg.py", "train_step"): "update, all of it",
+    ("replay.py", "sample"): "  replay sampling",
+    ("continuous_networks.py", "forward"): "  network forwards (actor and critics)",
+    ("__init__.py", "backward"): "  backward passes (autograd)",
+    ("ddpg.py", "_actor_step"): "  actor step (forward, backward, Adam)",
+    ("optimizer.py", "wrapper"): "  Adam steps (fused)",
+    ("ddpg.py", "polyak_update"): "  Polyak update",
+}
+
+
 def profile(
     algorithm: str, hidden: tuple[int, ...], batch: int, env_id: str, warmup: int, steps: int
 ) -> None:
-    """Where morl's time goes, as shares of the timed steps' own time."""
+    """Where morl's time goes: cumulative shares of the whole run (warm-up included)."""
     import cProfile
     import pstats
 
@@ -209,16 +223,15 @@ def profile(
     profiler.disable()
     stats = pstats.Stats(profiler).stats
     total = sum(entry[2] for entry in stats.values())
-    rows = sorted(stats.items(), key=lambda item: -item[1][2])[:12]
-    print(
-        json.dumps(
-            {
-                f"{os.path.basename(path)}:{name}": f"{100 * entry[2] / total:.1f}%"
-                for (path, _, name), entry in rows
-            },
-            indent=1,
-        )
-    )
+    shares: dict[str, float] = {}
+    for (path, _, name), entry in stats.items():
+        label = _PROFILED.get((os.path.basename(path), name))
+        if label is not None:
+            shares[label] = shares.get(label, 0.0) + entry[3]
+    print(json.dumps({"setting": f"{hidden} b{batch}", "algorithm": algorithm}))
+    for label in _PROFILED.values():
+        if label in shares:
+            print(f"{label:45s} {100 * shares[label] / total:5.1f}%")
 
 
 def main() -> None:

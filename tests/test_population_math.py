@@ -1,0 +1,97 @@
+"""The stacked kernels of population training against the solo kernels they batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from morl.agents.networks import QNetwork
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
+from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+
+
+def _networks(count, reward_dim, seed0=0, hidden=(64, 64, 32)):
+    return [
+        QNetwork(8, 4, reward_dim, hidden, generator=torch.Generator().manual_seed(seed0 + k))
+        for k in range(count)
+    ]
+
+
+def _steps(math_, optimizer, obs, grads, steps):
+    """``steps`` gradient steps of a fixed loss <grad, Q(obs)>, returning the Q-values seen."""
+    seen = []
+    for t in range(steps):
+        cache: list = []
+        seen.append(math_.forward(obs[t], cache).copy())
+        math_.backward(cache, grads[t])
+        optimizer.step()
+    return seen
+
+
+@pytest.mark.parametrize("reward_dim", [None, 4])
+@pytest.mark.parametrize("members", [1, 3, 8])
+def test_each_member_takes_its_solo_steps(members, reward_dim):
+    """Member k of a stacked population, fed member k's data, equals a solo network fed the
+    same: bit for bit (measured here for K = 1, 3 and 8 over 50 Adam steps)."""
+    rng = np.random.default_rng(0)
+    steps, batch = 50, 16
+    shape = (4,) if reward_dim is None else (4, reward_dim)
+    obs = rng.standard_normal((steps, members, batch, 8)).astype(np.float32)
+    grads = rng.standard_normal((steps, members, batch, *shape)).astype(np.float32) * 0.01
+
+    stacked_nets = _networks(members, reward_dim)
+    stacked = StackedParameters(stacked_nets)
+    population = StackedQNetworkMath(stacked_nets[0], stacked)
+    population_seen = _steps(population, StackedAdam(stacked, 1e-3), obs, grads, steps)
+
+    for k, solo_net in enumerate(_networks(members, reward_dim)):
+        flat = FlatParameters(solo_net)
+        solo = QNetworkMath(solo_net, flat)
+        solo_seen = _steps(solo, NumpyAdam(flat, 1e-3), obs[:, k], grads[:, k], steps)
+        for t in range(steps):
+            assert np.array_equal(population_seen[t][k], solo_seen[t])
+        for a, b in zip(stacked_nets[k].parameters(), solo_net.parameters(), strict=True):
+            assert torch.equal(a, b)
+
+
+def test_members_do_not_leak_into_each_other():
+    rng = np.random.default_rng(1)
+    obs = rng.standard_normal((10, 3, 8, 8)).astype(np.float32)
+    grads = rng.standard_normal((10, 3, 8, 4)).astype(np.float32)
+    runs = []
+    for scale in (1.0, 100.0):  # member 1's gradient differs between the two runs
+        nets = _networks(3, None)
+        stacked = StackedParameters(nets)
+        changed = grads.copy()
+        changed[:, 1] *= scale
+        _steps(StackedQNetworkMath(nets[0], stacked), StackedAdam(stacked, 1e-2), obs, changed, 10)
+        runs.append(stacked.values.copy())
+    assert np.array_equal(runs[0][[0, 2]], runs[1][[0, 2]])
+    assert not np.array_equal(runs[0][1], runs[1][1])
+
+
+def test_member_state_is_a_solo_state():
+    nets = _networks(2, None)
+    stacked = StackedParameters(nets)
+    optimizer = StackedAdam(stacked, 1e-3)
+    math_ = StackedQNetworkMath(nets[0], stacked)
+    obs = np.ones((2, 4, 8), np.float32)
+    cache: list = []
+    math_.forward(obs, cache)
+    math_.backward(cache, np.ones((2, 4, 4), np.float32))
+    optimizer.step()
+    torch_adam = torch.optim.Adam(nets[1].parameters(), lr=1e-3)
+    torch_adam.load_state_dict(optimizer.state_dict(1))  # loads into torch's own Adam
+    state = torch_adam.state_dict()["state"]
+    assert int(state[0]["step"]) == 1
+    first = stacked.row_view(optimizer.exp_avg, 1, 0)
+    assert np.array_equal(state[0]["exp_avg"].numpy(), first)
+
+
+def test_layouts_that_differ_or_are_not_implemented_are_refused():
+    with pytest.raises(ValueError, match="another network layout"):
+        StackedParameters([*_networks(1, None), *_networks(1, None, hidden=(8,))])
+    dueling = QNetwork(8, 4, None, (8,), dueling=True)
+    with pytest.raises(ValueError, match="dueling"):
+        StackedQNetworkMath(dueling, StackedParameters([dueling]))
