@@ -1,5 +1,23 @@
 """Every hyperparameter of the deterministic actor-critic core (DDPG, and TD3 as its options),
-documented, with the presets that reproduce CleanRL, Lillicrap et al. (2016) and TD3."""
+documented, with the presets that reproduce CleanRL, Lillicrap et al. (2016) and TD3.
+
+Where the two DDPG presets differ:
+
+| setting | ``ddpg`` (CleanRL) | ``ddpg_lillicrap`` (Lillicrap et al., 2016, section 7) |
+|---|---|---|
+| Adam learning rate | 3e-4, actor and critic | actor 1e-4, critic 1e-3 |
+| critic L2 weight decay | 0 | 1e-2 |
+| batch | 256 | 64 |
+| tau | 0.005 | 0.001 |
+| exploration | Gaussian, std 0.1 | Ornstein-Uhlenbeck, theta 0.15, sigma 0.2 |
+| networks | 256-256, action at the critic's input | 400-300, action at the critic's 2nd layer |
+| output layers | torch's default initialisation | uniform in +-3e-3 |
+| warm-up, actor delay | 25k random steps, actor every 2 critic steps | one batch, every step |
+
+The paper's learning rates are 1e-4 for the actor and 1e-3 for the critic; CleanRL's DDPG page
+quotes them the other way round, and this preset follows the paper. Both keep replay 1e6 and
+gamma 0.99. The paper's batch normalisation is not implemented.
+"""
 
 from __future__ import annotations
 
