@@ -1,0 +1,263 @@
+"""A population of DQN-family learners that differ only in scalarizer and seed, trained as one.
+
+Each member is a full ``OffPolicyLearner`` (numpy backend): its own replay, n-step windows,
+random stream, counters, ``act``, ``policy`` and ``state_dict``, so each writes the checkpoint
+of the solo run it stands for. What the population changes is where the members' parameters,
+gradients, Adam moments and sampled batches live: rows of stacked [K, ...] arrays
+(``morl.agents.population_math``), so that one batched forward, backward and Adam step updates
+all K members at once. The members step in lockstep (same config, same number of envs), so their
+gradient steps fall due together.
+
+The parts that are cheap per member stay per member, in the solo code: storing transitions,
+sampling the replay, the scalarizer's ``best`` in vector mode (so any scalarizer batches),
+priorities and target updates. A member whose loss turns NaN or infinite is marked failed: its
+parameters keep their last good values, it takes no further steps, and the others go on.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from morl.agents.learner import NonFiniteLossError, OffPolicyLearner
+from morl.agents.networks import NumpyQ
+from morl.agents.numpy_mlp import QNetworkMath
+from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+from morl.agents.protocol import VectorStep
+from morl.agents.replay import Batch
+
+# Settings that must be equal across members for them to step together.
+_SHARED_SETTINGS = (
+    "obs_shape",
+    "num_actions",
+    "reward_dim",
+    "num_envs",
+    "total_steps",
+    "vector_mode",
+)
+
+
+class PopulationLearner:
+    """K ``OffPolicyLearner``s (numpy backend, one config) whose gradient steps run batched."""
+
+    def __init__(self, members: list[OffPolicyLearner]) -> None:
+        if not members:
+            raise ValueError("a population needs at least one member")
+        first = members[0]
+        for index, member in enumerate(members):
+            if member.backend != "numpy":
+                raise ValueError(
+                    f"population member {index} uses backend {member.backend!r}; "
+                    "populations batch the numpy backend only"
+                )
+            if member.config != first.config:
+                raise ValueError(
+                    f"population member {index} has another config than member 0: "
+                    "members share every hyperparameter"
+                )
+            for name in _SHARED_SETTINGS:
+                if getattr(member, name) != getattr(first, name):
+                    raise ValueError(f"population member {index} differs from member 0 in {name}")
+            if member.steps or member.updates:
+                raise ValueError("population members must be fresh learners (no steps taken)")
+        self.members = members
+        self.config = first.config
+        self.failed: dict[int, NonFiniteLossError] = {}
+        count, batch_size = len(members), first.config.batch_size
+        self.online = StackedParameters([m.online for m in members])
+        self.online_math = StackedQNetworkMath(first.online, self.online)
+        self.optimizer = StackedAdam(
+            self.online, first.config.learning_rate, eps=first.config.adam_eps
+        )
+        self.target = None
+        if first.target is not None:
+            self.target = StackedParameters([m.target for m in members])
+            self.target_math = StackedQNetworkMath(first.target, self.target)
+        for k, member in enumerate(members):
+            self._adopt(k, member)
+        # The sampled minibatches of all members, as [K, B, ...]; each member's replay gathers
+        # into its row.
+        template = first.replay.batch
+        self.batch = {
+            name: np.zeros((count, *getattr(template, name).shape), getattr(template, name).dtype)
+            for name in ("indices", "obs", "actions", "rewards", "next_obs", "discounts", "weights")
+        }
+        self.batch["weights"][...] = 1.0
+        for k, member in enumerate(members):
+            member.replay.batch = Batch(**{name: array[k] for name, array in self.batch.items()})
+        self._members_index = np.arange(count)[:, None]
+        self._rows = np.arange(batch_size)[None, :]
+
+    def _adopt(self, k: int, member: OffPolicyLearner) -> None:
+        """Point member ``k``'s solo kernels at its rows of the stacked arrays."""
+        stacked = self.online
+        flat = member._online_flat
+        flat.values, flat.grads = stacked.values[k], stacked.grads[k]
+        shapes = range(len(stacked.shapes))
+        flat.value_views = [stacked.row_view(stacked.values, k, i) for i in shapes]
+        flat.grad_views = [stacked.row_view(stacked.grads, k, i) for i in shapes]
+        member._online_math = QNetworkMath(member.online, flat)
+        member.numpy_q = NumpyQ(member.online)  # acting reads the parameters' new home
+        optimizer = member.optimizer
+        optimizer.flat = flat
+        optimizer.exp_avg = self.optimizer.exp_avg[k]
+        optimizer.exp_avg_sq = self.optimizer.exp_avg_sq[k]
+        if self.target is not None:
+            target_flat = member._target_flat
+            target_flat.values, target_flat.grads = self.target.values[k], self.target.grads[k]
+            target_flat.value_views = [
+                self.target.row_view(self.target.values, k, i) for i in shapes
+            ]
+            target_flat.grad_views = [self.target.row_view(self.target.grads, k, i) for i in shapes]
+            member._target_math = QNetworkMath(member.target, target_flat)
+
+    @property
+    def active(self) -> list[int]:
+        """The members still training (not failed)."""
+        return [k for k in range(len(self.members)) if k not in self.failed]
+
+    # ----------------------------------------------------------------------------- acting
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Every member's actions for its own observations [K, n, *obs_shape] -> [K, n]."""
+        return np.stack([member.act(obs[k], explore) for k, member in enumerate(self.members)])
+
+    # ----------------------------------------------------------------------------- learning
+    def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
+        """Store each member's vector step and take the gradient steps due, batched; returns
+        each member's metrics (as ``OffPolicyLearner.observe``; empty for a failed one)."""
+        first = self.members[0]
+        config = self.config
+        before = first.steps
+        for k, member in enumerate(self.members):
+            step = steps[k]
+            push = member.nstep.push
+            for i in range(step.obs.shape[0]):
+                push(
+                    i,
+                    step.obs[i],
+                    step.actions[i],
+                    step.rewards[i],
+                    step.next_obs[i],
+                    step.terminated[i],
+                    step.truncated[i],
+                )
+            member.steps = before + step.obs.shape[0]
+        after = first.steps
+        metrics: list[dict[str, float]] = [{} for _ in self.members]
+        if after >= config.learning_starts and len(first.replay) >= config.batch_size:
+            due = (after // config.train_every - before // config.train_every) * (
+                config.gradient_steps
+            )
+            if due:
+                totals = np.zeros(len(self.members))
+                for _ in range(due):
+                    totals += self.train_step()
+                for k in self.active:
+                    metrics[k]["loss"] = float(totals[k] / due)
+        if first.target is not None:
+            period = config.target_update_every
+            if after // period != before // period:
+                for k in self.active:
+                    self.members[k].update_target()
+        return metrics
+
+    def train_step(self) -> np.ndarray:
+        """One gradient step of every active member on its own replayed minibatch; returns the
+        losses [K] (0 for failed members)."""
+        config = self.config
+        members, active = self.members, self.active
+        for k in active:
+            member = members[k]
+            member.replay.sample(member.rng, member.beta)
+        batch = self.batch
+        targets = self._targets().astype(np.float32, copy=False)
+        cache: list = []
+        q = self.online_math.forward(batch["obs"], cache)
+        q_taken = q[self._members_index, self._rows, batch["actions"]]
+        diff = q_taken - targets
+        if config.loss == "huber":
+            magnitude = np.abs(diff)
+            elementwise = np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5)
+            slope = np.clip(diff, -1.0, 1.0)
+        else:
+            elementwise = diff * diff
+            slope = 2.0 * diff
+        scale = np.float32(1.0 / diff[0].size)
+        if config.prioritized:
+            weights = batch["weights"] if diff.ndim == 2 else batch["weights"][..., None]
+            elementwise = weights * elementwise
+            slope = slope * weights
+        count = len(members)
+        values = elementwise.reshape(count, -1).sum(axis=1) * scale
+        for k in active:
+            if not np.isfinite(values[k]):
+                member = members[k]
+                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(values[k]))
+        active = self.active
+        grad_q = np.zeros_like(q)
+        grad_q[self._members_index, self._rows, batch["actions"]] = slope * scale
+        grad_q[list(self.failed)] = 0.0
+        self.online_math.backward(cache, grad_q)
+        frozen = list(self.failed)
+        if frozen:  # failed members keep their parameters and moments as they were
+            saved = [a[frozen].copy() for a in self._optimizer_arrays()]
+        norms = {}
+        if config.max_grad_norm is not None:
+            for k in active:  # the norms before clipping, as the solo learner records them
+                norms[k] = members[k].optimizer.clip_grad_norm(config.max_grad_norm)
+        self.optimizer.step()
+        if frozen:
+            for array, kept in zip(self._optimizer_arrays(), saved, strict=True):
+                array[frozen] = kept
+        for k in active:
+            member = members[k]
+            member.optimizer.step_count = self.optimizer.step_count
+            member.updates += 1
+            member.last_loss = float(values[k])
+            member._loss_sum += float(values[k])
+            member._loss_count += 1
+            if member._sample_next:
+                member._sample_next = False
+                grads = member._online_flat.grads
+                norm = norms.get(k)
+                if norm is None:
+                    norm = float(np.sqrt(np.dot(grads, grads)))
+                member._sampled_grad_norm = norm
+                member._sampled_q_mean = float(q_taken[k].mean())
+            if config.prioritized:
+                priorities = member._numpy_priorities(-diff[k], q_taken[k], targets[k])
+                member.replay.update_priorities(batch["indices"][k], priorities)
+        values[frozen] = 0.0
+        return values
+
+    def _optimizer_arrays(self) -> tuple[np.ndarray, ...]:
+        return (self.online.values, self.optimizer.exp_avg, self.optimizer.exp_avg_sq)
+
+    def _targets(self) -> np.ndarray:
+        """Every member's TD targets [K, B] or [K, B, d], as ``OffPolicyLearner`` computes."""
+        batch, members = self.batch, self.members
+        bootstrap = self.target_math if self.target is not None else self.online_math
+        next_q = bootstrap.forward(batch["next_obs"])
+        if self.config.double_q and self.target is not None:
+            selector = self.online_math.forward(batch["next_obs"])
+        else:
+            selector = next_q
+        first = members[0]
+        rows = first._rows
+        out = []
+        for k, member in enumerate(members):
+            # The scalarizer's part, per member and in the solo code's exact arithmetic.
+            rewards, discounts = batch["rewards"][k], batch["discounts"][k]
+            if first.vector_mode:
+                actions = np.asarray(member.scalarizer.best(selector[k]), dtype=np.int64)
+                out.append(rewards + discounts[:, None] * next_q[k][rows, actions])
+            else:
+                value = next_q[k][rows, selector[k].argmax(axis=1)]
+                out.append(rewards @ member.weights + discounts * value)
+        return np.stack(out)
+
+    # ----------------------------------------------------------------------------- state
+    def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
+        """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
+        return [member.state_dict(include_replay) for member in self.members]

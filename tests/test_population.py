@@ -1,0 +1,120 @@
+"""Population training's learner: members step as their solo runs do, and fail alone."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from morl import scalarizers
+from morl.agents.config import AgentConfig
+from morl.agents.learner import OffPolicyLearner
+from morl.agents.population import PopulationLearner
+from morl.agents.protocol import VectorStep
+
+CONFIGS = {
+    "dqn": {},
+    "double_per": {"double_q": True, "prioritized": True, "loss": "mse"},
+    "vector_clipped": {"vector_mode": True, "max_grad_norm": 1.0, "n_step": 3},
+}
+
+
+def _learner(seed, weights, **settings):
+    config = AgentConfig(
+        hidden_sizes=(16, 8),
+        batch_size=8,
+        learning_starts=16,
+        target_update_every=20,
+        backend="numpy",
+        **settings,
+    )
+    scalarizer = scalarizers.Linear(weights)
+    return OffPolicyLearner(config, (5,), 3, 3, scalarizer, total_steps=400, seed=seed)
+
+
+def _stream(seed, steps):
+    """A member's environment: observations, rewards and episode ends from its own seed."""
+    rng = np.random.default_rng(1000 + seed)
+    obs = rng.standard_normal((steps + 1, 1, 5)).astype(np.float32)
+    rewards = rng.standard_normal((steps, 1, 3)).astype(np.float32)
+    ends = rng.random((steps, 2)) < 0.05
+    return obs, rewards, ends
+
+
+def _step(obs, rewards, ends, t, actions):
+    return VectorStep(obs[t], actions, rewards[t], obs[t + 1], ends[t, :1], ends[t, 1:])
+
+
+def _run_solo(learner, seed, steps):
+    obs, rewards, ends = _stream(seed, steps)
+    for t in range(steps):
+        learner.observe(_step(obs, rewards, ends, t, learner.act(obs[t])))
+    return learner
+
+
+def _run_population(population, seeds, steps):
+    streams = [_stream(seed, steps) for seed in seeds]
+    for t in range(steps):
+        actions = population.act(np.stack([s[0][t] for s in streams]))
+        population.observe([_step(*stream, t, actions[k]) for k, stream in enumerate(streams)])
+    return population
+
+
+def _same(a, b):
+    sa, sb = a.state_dict(include_replay=True), b.state_dict(include_replay=True)
+    for key in ("online", "target"):
+        for name in sa[key]:
+            assert torch.equal(sa[key][name], sb[key][name]), (key, name)
+    for index, entry in sa["optimizer"]["state"].items():
+        for name in ("exp_avg", "exp_avg_sq"):
+            assert torch.equal(entry[name], sb["optimizer"]["state"][index][name])
+    assert np.array_equal(sa["replay"]["rewards"], sb["replay"]["rewards"])
+    assert (a.steps, a.updates) == (b.steps, b.updates)
+    assert a.take_metrics() == pytest.approx(b.take_metrics(), nan_ok=True)
+
+
+WEIGHTS = [[1.0, 0.0, 1.0], [1.0, 2.0, 0.5], [0.0, 1.0, 3.0]]
+
+
+@pytest.mark.parametrize("settings", CONFIGS.values(), ids=CONFIGS)
+@pytest.mark.parametrize("count", [1, 3])
+def test_members_equal_their_solo_runs_bit_for_bit(count, settings):
+    seeds = list(range(count))
+    population = PopulationLearner([_learner(seed, WEIGHTS[seed], **settings) for seed in seeds])
+    _run_population(population, seeds, 200)
+    assert population.members[0].updates > 40
+    for seed in seeds:
+        solo = _run_solo(_learner(seed, WEIGHTS[seed], **settings), seed, 200)
+        _same(population.members[seed], solo)
+
+
+def test_changing_one_members_weights_leaves_the_others_unchanged():
+    runs = []
+    for middle in ([1.0, 2.0, 0.5], [5.0, 0.1, 0.0]):
+        weights = [WEIGHTS[0], middle, WEIGHTS[2]]
+        population = PopulationLearner([_learner(k, weights[k]) for k in range(3)])
+        runs.append(_run_population(population, [0, 1, 2], 120))
+    for k in (0, 2):
+        _same(runs[0].members[k], runs[1].members[k])
+    first, second = (run.members[1].state_dict()["online"] for run in runs)
+    assert any(not torch.equal(first[name], second[name]) for name in first)
+
+
+def test_a_nan_loss_fails_that_member_alone():
+    population = PopulationLearner([_learner(k, WEIGHTS[k]) for k in range(3)])
+    _run_population(population, [0, 1, 2], 40)
+    sick = population.members[1]
+    frozen = {k: v.clone() for k, v in sick.state_dict()["online"].items()}
+    sick.replay.rewards[:] = np.nan
+    _run_population(population, [0, 1, 2], 40)
+    assert list(population.failed) == [1]
+    assert "non-finite TD loss" in str(population.failed[1])
+    after = sick.state_dict()["online"]
+    assert all(torch.equal(frozen[name], after[name]) for name in frozen)
+    healthy = [population.members[k] for k in (0, 2)]
+    assert all(np.isfinite(m.last_loss) for m in healthy)
+
+
+def test_members_must_share_the_config():
+    with pytest.raises(ValueError, match="another config"):
+        PopulationLearner([_learner(0, WEIGHTS[0]), _learner(1, WEIGHTS[1], gamma=0.9)])
