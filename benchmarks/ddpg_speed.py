@@ -106,6 +106,49 @@ def floor_updates_per_second(
     return updates / (time.perf_counter() - start)
 
 
+def update_milliseconds(backend: str, hidden: tuple[int, ...], batch: int, updates: int) -> float:
+    """Milliseconds per TD3 update of morl's learner on a filled replay of random data, with
+    the numpy or the torch backend (no env)."""
+    from gymnasium import spaces
+
+    from morl import scalarizers
+    from morl.agents.ddpg import DDPGLearner
+    from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
+    from morl.agents.protocol import VectorStep
+
+    config = DDPGConfig().with_overrides(
+        {
+            **DDPG_PRESETS["td3"],
+            "actor_hidden_sizes": list(hidden),
+            "critic_hidden_sizes": list(hidden),
+            "batch_size": batch,
+            "learning_starts": batch,
+            "backend": backend,
+        }
+    )
+    space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+    agent = DDPGLearner(config, (8,), space, 1, scalarizers.Linear([1.0]), total_steps=10_000)
+    rng = np.random.default_rng(0)
+    for _ in range(batch + 1):
+        obs = rng.standard_normal((1, 8)).astype(np.float32)
+        agent.observe(
+            VectorStep(
+                obs,
+                agent.act(obs),
+                rng.standard_normal((1, 1)).astype(np.float32),
+                obs,
+                np.zeros(1, bool),
+                np.zeros(1, bool),
+            )
+        )
+    for _ in range(20):
+        agent.train_step()
+    start = time.perf_counter()
+    for _ in range(updates):
+        agent.train_step()
+    return 1e3 * (time.perf_counter() - start) / updates
+
+
 def morl_overrides(algorithm: str, hidden: tuple[int, ...], batch: int, warmup: int) -> dict:
     """morl's overrides that match SB3's defaults for ``algorithm`` at this setting."""
     return {
@@ -244,7 +287,19 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--no-sb3", action="store_true", help="floor and morl only")
     parser.add_argument("--profile", action="store_true", help="morl's time shares only")
+    parser.add_argument(
+        "--backends",
+        action="store_true",
+        help="ms per TD3 update of morl's numpy and torch backends at small and large widths",
+    )
     args = parser.parse_args()
+    if args.backends:
+        for hidden, batch in (((64, 64), 64), ((128, 128), 128), ((256, 256), 256)):
+            row = {"hidden": list(hidden), "batch": batch}
+            for backend in ("numpy", "torch"):
+                row[f"{backend}_ms"] = round(update_milliseconds(backend, hidden, batch, 200), 2)
+            print(json.dumps(row), flush=True)
+        return
     torch.set_num_threads(args.threads)
     for name in args.settings:
         if name not in SETTINGS:
