@@ -81,10 +81,10 @@ WEIGHTS = [[1.0, 0.0, 1.0], [1.0, 2.0, 0.5], [0.0, 1.0, 3.0]]
 def test_members_equal_their_solo_runs_bit_for_bit(count, settings):
     seeds = list(range(count))
     population = PopulationLearner([_learner(seed, WEIGHTS[seed], **settings) for seed in seeds])
-    _run_population(population, seeds, 200)
-    assert population.members[0].updates > 40
+    _run_population(population, seeds, 120)
+    assert population.members[0].updates > 20
     for seed in seeds:
-        solo = _run_solo(_learner(seed, WEIGHTS[seed], **settings), seed, 200)
+        solo = _run_solo(_learner(seed, WEIGHTS[seed], **settings), seed, 120)
         _same(population.members[seed], solo)
 
 

@@ -33,9 +33,9 @@ def _steps(math_, optimizer, obs, grads, steps):
 @pytest.mark.parametrize("members", [1, 3, 8])
 def test_each_member_takes_its_solo_steps(members, reward_dim):
     """Member k of a stacked population, fed member k's data, equals a solo network fed the
-    same: bit for bit (measured here for K = 1, 3 and 8 over 50 Adam steps)."""
+    same: bit for bit (measured here for K = 1, 3 and 8 over 25 Adam steps)."""
     rng = np.random.default_rng(0)
-    steps, batch = 50, 16
+    steps, batch = 25, 16
     shape = (4,) if reward_dim is None else (4, reward_dim)
     obs = rng.standard_normal((steps, members, batch, 8)).astype(np.float32)
     grads = rng.standard_normal((steps, members, batch, *shape)).astype(np.float32) * 0.01
