@@ -48,6 +48,17 @@ class NonFiniteLossError(RuntimeError):
         )
 
 
+def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
+    """The per-element TD loss of ``diff = Q - target`` and its derivative in ``diff``: Huber
+    (delta 1) or squared error, as torch's smooth_l1_loss and mse_loss compute them."""
+    if loss == "huber":
+        magnitude = np.abs(diff)
+        return np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5), np.clip(
+            diff, -1.0, 1.0
+        )
+    return diff * diff, 2.0 * diff
+
+
 def epsilon_at(config: AgentConfig, step: int) -> float:
     """Exploration rate after ``step`` environment transitions."""
     start, end, horizon = config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps
@@ -405,13 +416,7 @@ class OffPolicyLearner:
         rows, actions = self._rows, batch.actions
         q_taken = q[rows, actions]
         diff = q_taken - targets
-        if config.loss == "huber":
-            magnitude = np.abs(diff)
-            elementwise = np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5)
-            slope = np.clip(diff, -1.0, 1.0)
-        else:
-            elementwise = diff * diff
-            slope = 2.0 * diff
+        elementwise, slope = td_loss_terms(diff, config.loss)
         scale = np.float32(1.0 / diff.size)  # mean over the batch (and the objectives)
         if config.prioritized:
             weights = batch.weights if diff.ndim == 1 else batch.weights[:, None]

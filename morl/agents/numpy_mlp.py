@@ -152,20 +152,7 @@ class NumpyAdam:
         g = self.flat.grads
         if self.weight_decay:
             g += np.float32(self.weight_decay) * self.flat.values
-        m, v, scratch = self.exp_avg, self.exp_avg_sq, self._scratch
-        m += (g - m) * np.float32(1.0 - self.beta1)
-        v *= np.float32(self.beta2)
-        np.multiply(g, g, out=scratch)
-        scratch *= np.float32(1.0 - self.beta2)
-        v += scratch
-        bias_correction1 = 1.0 - self.beta1**self.step_count
-        bias_correction2_sqrt = np.sqrt(1.0 - self.beta2**self.step_count)
-        np.sqrt(v, out=scratch)
-        scratch /= np.float32(bias_correction2_sqrt)
-        scratch += np.float32(self.eps)
-        np.divide(m, scratch, out=scratch)
-        scratch *= np.float32(self.lr / bias_correction1)
-        self.flat.values -= scratch
+        adam_update(self, self.flat.values, g)
 
     def state_dict(self) -> dict[str, Any]:
         """In torch.optim.Adam's format, so checkpoints load into either implementation."""
@@ -188,6 +175,26 @@ class NumpyAdam:
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         moments = {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq}
         self.step_count = _load_torch_layout(self.flat, state_dict, moments)
+
+
+def adam_update(optimizer: Any, values: np.ndarray, grads: np.ndarray) -> None:
+    """One step of torch.optim.Adam's arithmetic, in place on ``values`` of any shape, with
+    ``optimizer``'s moments (``exp_avg``, ``exp_avg_sq``, ``_scratch``, shaped like ``values``),
+    betas, eps, learning rate and its already advanced ``step_count``."""
+    m, v, scratch = optimizer.exp_avg, optimizer.exp_avg_sq, optimizer._scratch
+    m += (grads - m) * np.float32(1.0 - optimizer.beta1)
+    v *= np.float32(optimizer.beta2)
+    np.multiply(grads, grads, out=scratch)
+    scratch *= np.float32(1.0 - optimizer.beta2)
+    v += scratch
+    bias_correction1 = 1.0 - optimizer.beta1**optimizer.step_count
+    bias_correction2_sqrt = np.sqrt(1.0 - optimizer.beta2**optimizer.step_count)
+    np.sqrt(v, out=scratch)
+    scratch /= np.float32(bias_correction2_sqrt)
+    scratch += np.float32(optimizer.eps)
+    np.divide(m, scratch, out=scratch)
+    scratch *= np.float32(optimizer.lr / bias_correction1)
+    values -= scratch
 
 
 def _torch_layout(

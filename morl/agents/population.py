@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from morl.agents.learner import NonFiniteLossError, OffPolicyLearner
+from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, td_loss_terms
 from morl.agents.networks import NumpyQ
 from morl.agents.numpy_mlp import QNetworkMath
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
@@ -176,13 +176,7 @@ class PopulationLearner:
         q = self.online_math.forward(batch["obs"], cache)
         q_taken = q[self._members_index, self._rows, batch["actions"]]
         diff = q_taken - targets
-        if config.loss == "huber":
-            magnitude = np.abs(diff)
-            elementwise = np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5)
-            slope = np.clip(diff, -1.0, 1.0)
-        else:
-            elementwise = diff * diff
-            slope = 2.0 * diff
+        elementwise, slope = td_loss_terms(diff, config.loss)
         scale = np.float32(1.0 / diff[0].size)
         if config.prioritized:
             weights = batch["weights"] if diff.ndim == 2 else batch["weights"][..., None]

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from morl.agents.networks import QNetwork
-from morl.agents.numpy_mlp import _torch_layout
+from morl.agents.numpy_mlp import _torch_layout, adam_update
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -157,21 +157,7 @@ class StackedAdam:
     def step(self) -> None:
         """One Adam step of every member from the stacked gradient."""
         self.step_count += 1
-        g = self.stacked.grads
-        m, v, scratch = self.exp_avg, self.exp_avg_sq, self._scratch
-        m += (g - m) * np.float32(1.0 - self.beta1)
-        v *= np.float32(self.beta2)
-        np.multiply(g, g, out=scratch)
-        scratch *= np.float32(1.0 - self.beta2)
-        v += scratch
-        bias_correction1 = 1.0 - self.beta1**self.step_count
-        bias_correction2_sqrt = np.sqrt(1.0 - self.beta2**self.step_count)
-        np.sqrt(v, out=scratch)
-        scratch /= np.float32(bias_correction2_sqrt)
-        scratch += np.float32(self.eps)
-        np.divide(m, scratch, out=scratch)
-        scratch *= np.float32(self.lr / bias_correction1)
-        self.stacked.values -= scratch
+        adam_update(self, self.stacked.values, self.stacked.grads)
 
     def state_dict(self, member: int) -> dict[str, Any]:
         """Member ``member``'s state in torch.optim.Adam's format (as ``NumpyAdam`` writes)."""
