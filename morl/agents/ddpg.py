@@ -34,7 +34,7 @@ from gymnasium import spaces
 from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor, NumpyActor
 from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.exploration import make_noise
-from morl.agents.learner import NonFiniteLossError
+from morl.agents.learner import BatchTensors, NonFiniteLossError
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam
 from morl.agents.protocol import Supports, VectorStep, set_run_settings
@@ -231,21 +231,11 @@ class DDPGLearner:
         self._last_critic_loss = float("nan")
 
     def _bind_batch_tensors(self) -> None:
-        """Tensors aliasing the replay's preallocated batch arrays (copied once per step on
-        CUDA), the weights, and the scalar-mode reward buffer."""
-        batch = self.replay.batch
-        host = {
-            "obs": torch.from_numpy(batch.obs),
-            "actions": torch.from_numpy(batch.actions),
-            "rewards": torch.from_numpy(batch.rewards),
-            "next_obs": torch.from_numpy(batch.next_obs),
-            "discounts": torch.from_numpy(batch.discounts),
-        }
-        self._host_batch = host
-        if self.device.type == "cpu":
-            self._batch = host
-        else:
-            self._batch = {k: torch.empty_like(v, device=self.device) for k, v in host.items()}
+        """Tensors of the replay's preallocated batch arrays (``BatchTensors``) and the
+        scalarizer's weights, on the learner's device."""
+        names = ("obs", "actions", "rewards", "next_obs", "discounts")
+        self._batch_tensors = BatchTensors(self.replay.batch, names, self.device)
+        self._batch = self._batch_tensors.tensors
         self._weights_t = torch.tensor(self.weights, dtype=torch.float32, device=self.device)
 
     # ----------------------------------------------------------------------------- acting
@@ -334,9 +324,7 @@ class DDPGLearner:
         self.replay.sample(self.rng)
         if self.backend == "numpy":
             return self._numpy_train_step()
-        if self.device.type != "cpu":
-            for key, host in self._host_batch.items():
-                self._batch[key].copy_(host, non_blocking=True)
+        self._batch_tensors.load()
         batch = self._batch
         obs, actions = batch["obs"], batch["actions"]
         rewards = batch["rewards"] if self.vector_mode else (batch["rewards"] @ self._weights_t)

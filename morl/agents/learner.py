@@ -48,6 +48,23 @@ class NonFiniteLossError(RuntimeError):
         )
 
 
+class BatchTensors:
+    """Torch tensors of a replay's preallocated batch arrays, by name: views of them on the
+    CPU (``sample`` refills them in place), device copies elsewhere, refreshed by ``load``."""
+
+    def __init__(self, batch: Batch, names: tuple[str, ...], device: torch.device) -> None:
+        self.host = {name: torch.from_numpy(getattr(batch, name)) for name in names}
+        self.tensors = self.host
+        if device.type != "cpu":
+            self.tensors = {k: torch.empty_like(v, device=device) for k, v in self.host.items()}
+
+    def load(self) -> None:
+        """Copy the freshly sampled batch to the device (nothing to do on the CPU)."""
+        if self.tensors is not self.host:
+            for key, host in self.host.items():
+                self.tensors[key].copy_(host, non_blocking=True)
+
+
 def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
     """The per-element TD loss of ``diff = Q - target`` and its derivative in ``diff``: Huber
     (delta 1) or squared error, as torch's smooth_l1_loss and mse_loss compute them."""
@@ -193,20 +210,9 @@ class OffPolicyLearner:
     # ---------------------------------------------------------------- tensors bound to the batch
     def _bind_batch_tensors(self) -> None:
         """Tensors that alias the replay's preallocated batch arrays (copied once on CUDA)."""
-        batch = self.replay.batch
-        host = {
-            "obs": torch.from_numpy(batch.obs),
-            "actions": torch.from_numpy(batch.actions),
-            "rewards": torch.from_numpy(batch.rewards),
-            "next_obs": torch.from_numpy(batch.next_obs),
-            "discounts": torch.from_numpy(batch.discounts),
-            "weights": torch.from_numpy(batch.weights),
-        }
-        self._host_batch = host
-        if self.device.type == "cpu":
-            self._batch = host
-        else:
-            self._batch = {k: torch.empty_like(v, device=self.device) for k, v in host.items()}
+        names = ("obs", "actions", "rewards", "next_obs", "discounts", "weights")
+        self._batch_tensors = BatchTensors(self.replay.batch, names, self.device)
+        self._batch = self._batch_tensors.tensors
         actions = self._batch["actions"]
         if self.vector_mode:
             self._action_index = actions.view(-1, 1, 1).expand(-1, 1, self.reward_dim)
@@ -217,9 +223,7 @@ class OffPolicyLearner:
         self._arange_batch = torch.arange(self.config.batch_size, device=self.device)
 
     def _load_batch(self, batch: Batch) -> None:
-        if self.device.type != "cpu":
-            for key, host in self._host_batch.items():
-                self._batch[key].copy_(host, non_blocking=True)
+        self._batch_tensors.load()
 
     # ------------------------------------------------------------------------------- acting
     @property
