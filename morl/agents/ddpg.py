@@ -37,7 +37,7 @@ from morl.agents.exploration import make_noise
 from morl.agents.learner import BatchTensors, NonFiniteLossError
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam
-from morl.agents.protocol import Supports, VectorStep, set_run_settings
+from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
 from morl.agents.replay import ReplayBuffer
 
 _METRIC_NAMES = ("critic_loss", "actor_loss", "q_mean")
@@ -131,12 +131,7 @@ class DDPGLearner:
         self._high32 = action_space.high.astype(np.float32)
         self._scale = (high - low) / 2.0
         self._bias = (high + low) / 2.0
-        self.weights = np.asarray(scalarizer.weights, dtype=np.float64)
-        if self.weights.shape != (self.reward_dim,):
-            raise ValueError(
-                f"scalarizer weights {self.weights.tolist()} do not match the reward's "
-                f"{self.reward_dim} objectives"
-            )
+        self.weights = linear_weights(scalarizer, self.reward_dim)
         self.vector_mode = bool(config.vector_mode)
         value_dim = self.reward_dim if self.vector_mode else 1
 

@@ -33,7 +33,7 @@ from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
-from morl.agents.protocol import Supports, VectorStep, set_run_settings
+from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
 
 _METRIC_NAMES = (
     "loss",
@@ -86,12 +86,7 @@ class OnPolicyLearner:
                 f"advantage='full_return' trains on whole episodes of one env, got num_envs="
                 f"{self.num_envs} (allowed: num_envs=1, or advantage='gae' / 'n_step')"
             )
-        self.weights = np.asarray(scalarizer.weights, dtype=np.float64)
-        if self.weights.shape != (self.reward_dim,):
-            raise ValueError(
-                f"scalarizer weights {self.weights.tolist()} do not match the reward's "
-                f"{self.reward_dim} objectives"
-            )
+        self.weights = linear_weights(scalarizer, self.reward_dim)
         self.vector_mode = bool(config.vector_mode)
         if isinstance(action_space, spaces.Discrete):
             self.discrete = True

@@ -71,6 +71,18 @@ def set_run_settings(
         raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
 
 
+def linear_weights(scalarizer: Any, reward_dim: int) -> np.ndarray:
+    """A linear scalarizer's weights as float64 [reward_dim]; a ValueError if their count is
+    not the reward's."""
+    weights = np.asarray(scalarizer.weights, dtype=np.float64)
+    if weights.shape != (int(reward_dim),):
+        raise ValueError(
+            f"scalarizer weights {weights.tolist()} do not match the reward's "
+            f"{reward_dim} objectives"
+        )
+    return weights
+
+
 @runtime_checkable
 class Agent(Protocol):
     """What the collector, evaluation, checkpoints and studies need of an algorithm."""
