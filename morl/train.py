@@ -316,7 +316,7 @@ class ProgressBar(Callback):
         self.bar.close()
 
 
-class _InterruptAtStepBoundary:
+class InterruptAtStepBoundary:
     """Turns the first Ctrl-C into a flag that the loop checks between steps.
 
     The checkpoint written on Ctrl-C is then of a consistent agent (never half way through
@@ -336,7 +336,7 @@ class _InterruptAtStepBoundary:
             raise KeyboardInterrupt
         self.requested = True
 
-    def __enter__(self) -> _InterruptAtStepBoundary:
+    def __enter__(self) -> InterruptAtStepBoundary:
         if threading.current_thread() is threading.main_thread():
             previous = signal.getsignal(signal.SIGINT)
             # None: a handler installed outside Python, which could not be put back afterwards.
@@ -353,18 +353,54 @@ class _InterruptAtStepBoundary:
 
 
 # ---------------------------------------------------------------------------- the collector
+class EpisodeTracker:
+    """The collector's bookkeeping of one run after each vector step: episode returns and
+    lengths, the log records of ended episodes, moving the envs on, and the step hooks.
+
+    ``step`` is one ``VectorStep`` over the env batch's own arrays, filled in place by every
+    env step; whoever chooses the actions stores them in ``step.actions``.
+    """
+
+    def __init__(self, run: Run) -> None:
+        from morl.agents.protocol import VectorStep
+
+        envs = run.envs
+        self.run = run
+        self.returns = np.zeros((envs.n, envs.reward_dim), dtype=np.float64)
+        self.lengths = np.zeros(envs.n, dtype=np.int64)
+        self.step = VectorStep(
+            envs.obs, np.empty(0), envs.rewards, envs.next_obs, envs.terminated, envs.truncated
+        )
+
+    def after_step(self, before: int) -> None:
+        """Log the episodes that ended, move the envs on and call the step hooks; ``before``
+        is the agent's step count before this step."""
+        run, envs = self.run, self.run.envs
+        self.returns += envs.rewards
+        self.lengths += 1
+        done = envs.terminated | envs.truncated
+        if done.any():
+            for i in np.flatnonzero(done):
+                record = run.returns_record(
+                    self.returns[i],
+                    step=run.agent.steps,
+                    episode=len(run.episodes),
+                    length=int(self.lengths[i]),
+                )
+                run.episodes.append(record)
+                run.notify("on_episode", record)
+                self.returns[i] = 0.0
+                self.lengths[i] = 0
+        envs.advance()
+        run.notify("on_step", before)
+
+
 def collect(run: Run) -> None:
     """Step the envs with the agent until ``run.config.steps``; the callbacks do the rest."""
-    from morl.agents.protocol import VectorStep
-
     agent, envs, config = run.agent, run.envs, run.config
-    returns = np.zeros((envs.n, envs.reward_dim), dtype=np.float64)
-    lengths = np.zeros(envs.n, dtype=np.int64)
-    # One VectorStep over the batch's own arrays: filled in place by every env step.
-    step = VectorStep(
-        envs.obs, np.empty(0), envs.rewards, envs.next_obs, envs.terminated, envs.truncated
-    )
-    with _InterruptAtStepBoundary() as interrupt:
+    tracker = EpisodeTracker(run)
+    step = tracker.step
+    with InterruptAtStepBoundary() as interrupt:
         while agent.steps < config.steps:
             if interrupt.requested:
                 # Between two steps: the agent, its memory and the logs agree with each other.
@@ -374,26 +410,72 @@ def collect(run: Run) -> None:
             step.actions = agent.act(envs.obs)
             envs.step(step.actions)
             agent.observe(step)
-            returns += envs.rewards
-            lengths += 1
-            done = envs.terminated | envs.truncated
-            if done.any():
-                for i in np.flatnonzero(done):
-                    record = run.returns_record(
-                        returns[i],
-                        step=agent.steps,
-                        episode=len(run.episodes),
-                        length=int(lengths[i]),
-                    )
-                    run.episodes.append(record)
-                    run.notify("on_episode", record)
-                    returns[i] = 0.0
-                    lengths[i] = 0
-            envs.advance()
-            run.notify("on_step", before)
+            tracker.after_step(before)
 
 
-def train(
+class RunSession:
+    """One run from set-up to result: its envs, agent, callbacks, final evaluation and files.
+
+    ``open_run`` builds it; ``start`` starts the callbacks; after the steps, ``finish`` takes
+    the final evaluation and ``close`` ends the callbacks and the envs (always, also after an
+    error); ``result`` is then the run's ``RunResult`` (written to the run folder if any).
+    """
+
+    def __init__(self, run: Run, metrics: MetricsLog, evaluation: Evaluation) -> None:
+        self.run = run
+        self.metrics = metrics
+        self.evaluation = evaluation
+        self.started: list[Callback] = []
+        self.final: Any = None
+        self.closed = False
+
+    def start(self) -> None:
+        """Start every callback (those that started are the ones ``close`` ends)."""
+        for callback in self.run.callbacks:
+            callback.on_start(self.run)
+            self.started.append(callback)
+
+    def finish(self) -> None:
+        """Close the metrics log and take the final evaluation."""
+        self.metrics.log(self.run)  # the updates since the last full row
+        self.final = self.evaluation.final(self.run)
+
+    def close(self) -> None:
+        """End the callbacks that started (a writer, a bar) and close the envs; idempotent."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            for callback in self.started:
+                callback.on_end(self.run)
+        finally:
+            self.run.envs.close()
+
+    def result(self) -> RunResult:
+        """The finished run's result, saved to its folder when it has one."""
+        from morl.agents.checkpoint import checkpoint_bytes
+
+        run = self.run
+        result = RunResult(
+            config=run.config,
+            objectives=run.objectives,
+            episodes=run.episodes,
+            evaluations=run.evaluations,
+            final_evaluation=_final_evaluation(run, self.final),
+            checkpoint=checkpoint_bytes(
+                run.agent, run.metadata, include_replay=run.out_path is not None
+            ),
+            wall_seconds=run.wall_seconds(),
+            agent_hyperparameters=run.hyperparameters,
+            metrics=run.metrics,
+            records=run.records,
+        )
+        if run.out_path is not None:
+            result.save(run.out_path)
+        return result
+
+
+def open_run(
     config: TrainConfig,
     *,
     progress: bool = True,
@@ -403,33 +485,11 @@ def train(
     metrics_every: int = DEFAULT_METRICS_EVERY,
     tensorboard: bool = False,
     command: str | None = None,
-    on_start: Callable[[TrainConfig, int], None] | None = None,
     callbacks: Sequence[Callback] = (),
-) -> RunResult:
-    """Train one agent of any algorithm and evaluate it greedily; deterministic for a seed on
-    the CPU.
-
-    With ``out_dir``, config.json and run.json are written there once the run is set up, and
-    the logs and a checkpoint (with the replay buffer of an off-policy agent, so that a resumed
-    run learns from the same memory) every ``checkpoint_every`` steps (default: at each
-    evaluation, or every tenth of the run) and on Ctrl-C; a NaN/inf loss raises
-    ``NonFiniteLossError`` and leaves the last good checkpoint in place. A folder that holds an
-    earlier run is refused (``RunExistsError``) unless ``existing`` is ``"overwrite"`` (its run
-    files are deleted once this run is set up) or ``"resume"``: the agent is restored from its
-    checkpoint, its logs are read back, and training goes on to ``config.steps`` from freshly
-    reset envs; ``config`` must equal the saved one but for ``steps``. A resumed DQN keeps the
-    replay capacity and prioritized-replay beta schedule of the run's first start.
-
-    ``metrics_every``: gradient updates per row of the metrics log (see the agent's
-    ``take_metrics``); a shorter row closes the log at each checkpoint and at the end, so that
-    no update's loss is lost, not even on a resume. ``tensorboard``: also write the metrics,
-    episodes and evaluations as TensorBoard events into ``out_dir/tensorboard`` (needs the
-    ``tensorboard`` extra). ``command``: the command line for run.json (default: this
-    process's argv). ``on_start(config, step)`` is called once the run is set up, before its
-    first step. ``callbacks`` run after the built-in ones, at each of their hooks.
-    """
+) -> RunSession:
+    """Set a run up as ``train`` describes (envs, agent, run folder, callbacks), ready to step."""
     from morl.agents import make_agent, make_config
-    from morl.agents.checkpoint import checkpoint_bytes, load_agent
+    from morl.agents.checkpoint import load_agent
     from morl.env_batch import EnvBatch, check_env_kwargs
     from morl.seeding import TRAINING, derive_seeds
 
@@ -511,10 +571,8 @@ def train(
         run.earlier_seconds = previous.wall_seconds
     if checkpoint_every is None:
         checkpoint_every = config.eval_every or max(1, config.steps // 10)
-
     metrics = MetricsLog(metrics_every)
     evaluation = Evaluation(config.eval_every)
-    started: list[Callback] = []
     try:
         if out_path is not None:
             if existing == "overwrite":
@@ -529,34 +587,67 @@ def train(
                 built_in.append(TensorBoardLog(out_path / TENSORBOARD_DIR))
         built_in.append(ProgressBar(progress))
         run.callbacks = [*built_in, *callbacks]
-        for callback in run.callbacks:
-            callback.on_start(run)
-            started.append(callback)
-        if on_start is not None:
-            on_start(config, agent.steps)
-        collect(run)
-        metrics.log(run)  # the updates since the last full row
-        final = evaluation.final(run)
-    finally:
-        # Only the callbacks that started have anything to end (a writer, a bar).
-        for callback in started:
-            callback.on_end(run)
+    except BaseException:
         envs.close()
-    result = RunResult(
-        config=config,
-        objectives=objectives,
-        episodes=run.episodes,
-        evaluations=run.evaluations,
-        final_evaluation=_final_evaluation(run, final),
-        checkpoint=checkpoint_bytes(agent, run.metadata, include_replay=out_path is not None),
-        wall_seconds=run.wall_seconds(),
-        agent_hyperparameters=run.hyperparameters,
-        metrics=run.metrics,
-        records=records,
+        raise
+    return RunSession(run, metrics, evaluation)
+
+
+def train(
+    config: TrainConfig,
+    *,
+    progress: bool = True,
+    out_dir: str | os.PathLike[str] | None = None,
+    checkpoint_every: int | None = None,
+    existing: str = "refuse",
+    metrics_every: int = DEFAULT_METRICS_EVERY,
+    tensorboard: bool = False,
+    command: str | None = None,
+    on_start: Callable[[TrainConfig, int], None] | None = None,
+    callbacks: Sequence[Callback] = (),
+) -> RunResult:
+    """Train one agent of any algorithm and evaluate it greedily; deterministic for a seed on
+    the CPU.
+
+    With ``out_dir``, config.json and run.json are written there once the run is set up, and
+    the logs and a checkpoint (with the replay buffer of an off-policy agent, so that a resumed
+    run learns from the same memory) every ``checkpoint_every`` steps (default: at each
+    evaluation, or every tenth of the run) and on Ctrl-C; a NaN/inf loss raises
+    ``NonFiniteLossError`` and leaves the last good checkpoint in place. A folder that holds an
+    earlier run is refused (``RunExistsError``) unless ``existing`` is ``"overwrite"`` (its run
+    files are deleted once this run is set up) or ``"resume"``: the agent is restored from its
+    checkpoint, its logs are read back, and training goes on to ``config.steps`` from freshly
+    reset envs; ``config`` must equal the saved one but for ``steps``. A resumed DQN keeps the
+    replay capacity and prioritized-replay beta schedule of the run's first start.
+
+    ``metrics_every``: gradient updates per row of the metrics log (see the agent's
+    ``take_metrics``); a shorter row closes the log at each checkpoint and at the end, so that
+    no update's loss is lost, not even on a resume. ``tensorboard``: also write the metrics,
+    episodes and evaluations as TensorBoard events into ``out_dir/tensorboard`` (needs the
+    ``tensorboard`` extra). ``command``: the command line for run.json (default: this
+    process's argv). ``on_start(config, step)`` is called once the run is set up, before its
+    first step. ``callbacks`` run after the built-in ones, at each of their hooks.
+    """
+    session = open_run(
+        config,
+        progress=progress,
+        out_dir=out_dir,
+        checkpoint_every=checkpoint_every,
+        existing=existing,
+        metrics_every=metrics_every,
+        tensorboard=tensorboard,
+        command=command,
+        callbacks=callbacks,
     )
-    if out_path is not None:
-        result.save(out_path)
-    return result
+    try:
+        session.start()
+        if on_start is not None:
+            on_start(session.run.config, session.run.agent.steps)
+        collect(session.run)
+        session.finish()
+    finally:
+        session.close()
+    return session.result()
 
 
 def _final_evaluation(run: Run, final: Any) -> dict[str, Any]:

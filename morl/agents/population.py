@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, td_loss_terms
+from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, epsilon_at, td_loss_terms
 from morl.agents.networks import NumpyQ
 from morl.agents.numpy_mlp import QNetworkMath
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
@@ -63,6 +63,8 @@ class PopulationLearner:
                 raise ValueError("population members must be fresh learners (no steps taken)")
         self.members = members
         self.config = first.config
+        self.steps = 0  # environment transitions of each member (they step in lockstep)
+        self.num_actions = first.num_actions
         self.failed: dict[int, NonFiniteLossError] = {}
         count, batch_size = len(members), first.config.batch_size
         self.online = StackedParameters([m.online for m in members])
@@ -119,8 +121,50 @@ class PopulationLearner:
 
     # ----------------------------------------------------------------------------- acting
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """Every member's actions for its own observations [K, n, *obs_shape] -> [K, n]."""
-        return np.stack([member.act(obs[k], explore) for k, member in enumerate(self.members)])
+        """Every member's actions for its own observations [K, n, *obs_shape] -> [K, n].
+
+        Each member draws from its own generator exactly as its solo ``act`` would; the greedy
+        Q-values of all members come from one stacked forward pass (rows of failed members are
+        left as they are: their runs have ended).
+        """
+        members = self.members
+        count, n = obs.shape[0], obs.shape[1]
+        epsilon = epsilon_at(self.config, self.steps) if explore else 0.0
+        actions = np.zeros((count, n), dtype=np.int64)
+        random_actions: list[np.ndarray | None] = [None] * count
+        explore_masks: list[np.ndarray | None] = [None] * count
+        needs_greedy = False
+        for k in self.active:
+            rng = members[k].rng
+            if n == 1:
+                if epsilon > 0.0 and rng.random() < epsilon:
+                    actions[k] = rng.integers(self.num_actions, size=1)
+                else:
+                    needs_greedy = True
+                    explore_masks[k] = np.zeros(1, dtype=bool)
+                continue
+            mask = rng.random(n) < epsilon
+            random_actions[k] = rng.integers(self.num_actions, size=n)
+            if mask.all():
+                actions[k] = random_actions[k]
+            else:
+                needs_greedy = True
+                explore_masks[k] = mask
+        if not needs_greedy:
+            return actions
+        q = self.online_math.forward(obs.astype(np.float32, copy=False))
+        vector = members[0].vector_mode
+        for k, mask in enumerate(explore_masks):
+            if mask is None:
+                continue
+            member = members[k]
+            greedy = (
+                np.asarray(member.scalarizer.best(q[k]), dtype=np.int64)
+                if vector
+                else q[k].argmax(axis=1)
+            )
+            actions[k] = greedy if n == 1 else np.where(mask, random_actions[k], greedy)
+        return actions
 
     # ----------------------------------------------------------------------------- learning
     def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
@@ -128,8 +172,10 @@ class PopulationLearner:
         each member's metrics (as ``OffPolicyLearner.observe``; empty for a failed one)."""
         first = self.members[0]
         config = self.config
-        before = first.steps
-        for k, member in enumerate(self.members):
+        before = self.steps
+        active = self.active
+        for k in active:
+            member = self.members[k]
             step = steps[k]
             push = member.nstep.push
             for i in range(step.obs.shape[0]):
@@ -143,9 +189,12 @@ class PopulationLearner:
                     step.truncated[i],
                 )
             member.steps = before + step.obs.shape[0]
-        after = first.steps
+        self.steps = after = before + first.num_envs
         metrics: list[dict[str, float]] = [{} for _ in self.members]
-        if after >= config.learning_starts and len(first.replay) >= config.batch_size:
+        if not active:
+            return metrics
+        stored = len(self.members[active[0]].replay)  # equal for every member still training
+        if after >= config.learning_starts and stored >= config.batch_size:
             due = (after // config.train_every - before // config.train_every) * (
                 config.gradient_steps
             )

@@ -1,0 +1,165 @@
+"""Population training: several runs of one sweep trained together, in lockstep, in one process.
+
+The runs must differ only in their scalarizer and seed (``population_problem`` says why a set
+of runs cannot share a population). Each member is set up exactly as its solo run
+(``morl.train.open_run``: its own envs, seeds, agent, callbacks and logs); a
+``PopulationLearner`` then moves the members' parameters into stacked arrays, so that acting and
+every gradient step are one batched call for all of them. The members' envs step one after the
+other, each member's episodes, evaluations and metrics go through its own callbacks, and each
+member ends with its own ``RunResult``, the one its solo run would return.
+
+Failure is per member: a member whose loss turns NaN or infinite ends with its
+``NonFiniteLossError`` (its last good weights are kept) while the others train on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from morl.runs import RunResult, TrainConfig
+from morl.train import (
+    EpisodeTracker,
+    InterruptAtStepBoundary,
+    RunSession,
+    TrainingInterrupted,
+    open_run,
+)
+
+# What members may differ in; everything else of their TrainConfig must be equal.
+MEMBER_FIELDS = ("scalarizer", "seed")
+
+
+def population_key(config: TrainConfig) -> str:
+    """The part of a run's config that members of one population share, as a string: runs with
+    equal keys differ only in scalarizer and seed."""
+    import json
+
+    shared = {k: v for k, v in config.resolved().to_dict().items() if k not in MEMBER_FIELDS}
+    return json.dumps(shared, sort_keys=True, default=str)
+
+
+def population_problem(configs: Sequence[TrainConfig]) -> str | None:
+    """Why these runs cannot train as one population, or None when they can.
+
+    They must share every setting but scalarizer and seed, and be DQN-family runs whose
+    gradient step runs on the numpy backend with a plain (not dueling) Q-network.
+    """
+    from morl.agents import make_config
+    from morl.agents.config import AgentConfig
+
+    if not configs:
+        return "a population needs at least one run"
+    key = population_key(configs[0])
+    for index, config in enumerate(configs[1:], start=1):
+        if population_key(config) != key:
+            return (
+                f"run {index} differs from run 0 in more than {' and '.join(MEMBER_FIELDS)}: "
+                "members share the env, agent, hyperparameters and schedule"
+            )
+    first = configs[0]
+    agent_config = make_config(first.agent, first.overrides)
+    if not isinstance(agent_config, AgentConfig):
+        return f"agent {first.agent!r} is not of the DQN family; populations batch that family"
+    if agent_config.dueling:
+        return "the population kernels do not implement the dueling head"
+    backend = agent_config.backend
+    if backend == "torch" or (backend == "auto" and first.device != "cpu"):
+        return "populations batch the numpy backend, which runs on the CPU"
+    return None
+
+
+def train_population(
+    configs: Sequence[TrainConfig], *, progress: bool = False, command: str | None = None
+) -> list[RunResult | Exception]:
+    """Train the runs ``configs`` as one population; returns each run's ``RunResult``, or the
+    exception that ended that run alone (a NaN loss, say), in the order given.
+
+    A population of one is bit-identical to ``train``; a member of a larger population takes
+    the steps of its solo run as far as the batched kernels allow (see the tests). Nothing is
+    written to disk: the caller (the study driver) writes each result.
+    """
+    from morl.agents.population import PopulationLearner
+
+    problem = population_problem(configs)
+    if problem is not None:
+        raise ValueError(f"these runs cannot train as one population: {problem}")
+    sessions: list[RunSession] = []
+    outcomes: list[RunResult | Exception | None] = [None] * len(configs)
+    try:
+        for config in configs:
+            sessions.append(open_run(config, progress=False, command=command))
+        population = PopulationLearner([session.run.agent for session in sessions])
+        for session in sessions:
+            session.start()
+        errors = _collect_population(sessions, population, progress)
+        for k, session in enumerate(sessions):
+            if k in errors:
+                outcomes[k] = errors[k]
+                continue
+            try:
+                session.finish()
+            except Exception as error:  # e.g. an evaluation that failed: this member alone
+                outcomes[k] = error
+    finally:
+        for session in sessions:
+            session.close()
+    for k, session in enumerate(sessions):
+        if outcomes[k] is None:
+            outcomes[k] = session.result()
+    return outcomes  # type: ignore[return-value]
+
+
+def _collect_population(
+    sessions: list[RunSession], population: Any, progress: bool
+) -> dict[int, Exception]:
+    """Step every member's envs in lockstep until the runs' last step; returns the errors of
+    the members that failed on the way (their sessions closed at once)."""
+    from tqdm import tqdm
+
+    runs = [session.run for session in sessions]
+    count, total = len(runs), runs[0].config.steps
+    # All members' observations in one array, so that acting is one stacked forward pass;
+    # each env batch moves its observations into its own row.
+    first = runs[0].envs
+    obs = np.zeros((count, first.n, *first.obs.shape[1:]), dtype=np.float32)
+    for k, run in enumerate(runs):
+        obs[k] = run.envs.obs
+        run.envs.obs = obs[k]
+    trackers = [EpisodeTracker(run) for run in runs]
+    steps = [tracker.step for tracker in trackers]
+    errors: dict[int, Exception] = {}
+    bar = tqdm(
+        total=total * count,
+        unit="step",
+        disable=not progress,
+        dynamic_ncols=True,
+        mininterval=0.5,
+        desc=f"population of {count}",
+    )
+    try:
+        with InterruptAtStepBoundary() as interrupt:
+            while population.steps < total and population.active:
+                if interrupt.requested:
+                    raise TrainingInterrupted
+                before = population.steps
+                actions = population.act(obs)
+                active = population.active
+                for k in active:
+                    steps[k].actions = actions[k]
+                    runs[k].envs.step(actions[k])
+                population.observe(steps)
+                for k, error in population.failed.items():
+                    if k not in errors:
+                        errors[k] = error
+                        sessions[k].close()
+                for k in population.active:
+                    trackers[k].after_step(before)
+                bar.update(len(population.active) * (population.steps - before))
+                if progress and population.failed:
+                    bar.set_postfix(failed=len(population.failed), refresh=False)
+    finally:
+        bar.close()
+    return errors

@@ -1,0 +1,116 @@
+"""Population training end to end: each member is the run it stands for, and fails alone."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from morl.agents import NonFiniteLossError
+from morl.train import TrainConfig, train
+from morl.train_population import population_problem, train_population
+
+LANDER = "morl/MOLunarLander-v0"
+SHORT = {"learning_starts": 200, "epsilon_decay_steps": 1000, "target_update_every": 250}
+
+
+def _config(seed: int, scalarizer: dict, agent: str = "dqn", **overrides) -> TrainConfig:
+    return TrainConfig(
+        env_id=LANDER,
+        agent=agent,
+        scalarizer=scalarizer,
+        seed=seed,
+        steps=1600,
+        overrides={**SHORT, **overrides},
+        eval_every=800,
+        eval_episodes=2,
+    )
+
+
+def _linear(*weights: float) -> dict:
+    return {"name": "linear", "params": {"weights": list(weights)}}
+
+
+def _same(a, b) -> bool:
+    # As JSON, so that a scalarizer without a utility (NaN in the logs) compares equal too.
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def _assert_same_run(solo, member) -> None:
+    assert _same(member.episodes, solo.episodes)
+    assert _same(member.evaluations, solo.evaluations)
+    assert _same(member.final_evaluation, solo.final_evaluation)
+    assert _same(member.metrics_without_speed(), solo.metrics_without_speed())
+    # The checkpoint holds the weights, Adam's moments, the replay and the counters.
+    assert member.checkpoint == solo.checkpoint
+
+
+@pytest.fixture(autouse=True)
+def _metrics_without_speed(monkeypatch):
+    # steps_per_second is a wall-clock measurement, the one column a rerun cannot repeat.
+    from morl.runs import RunResult
+
+    def metrics_without_speed(self):
+        return [{k: v for k, v in row.items() if k != "steps_per_second"} for row in self.metrics]
+
+    monkeypatch.setattr(RunResult, "metrics_without_speed", metrics_without_speed, raising=False)
+
+
+def test_a_population_of_one_is_the_solo_run():
+    config = _config(3, _linear(5, 50, 1, 1), agent="pdqn")
+    (member,) = train_population([config])
+    _assert_same_run(train(config, progress=False), member)
+
+
+CASES = {
+    "scalar": ("dqn", [_linear(1, 0, 1, 1), _linear(5, 50, 1, 1), _linear(0, 100, 1, 1)], {}),
+    "vector_nonlinear": (
+        "basic_dqn",
+        [
+            {"name": "chebyshev", "params": {"weights": [1, 1, 1, 1], "reference": [0, 0, 0, 0]}},
+            {"name": "lexicographic", "params": {"order": [2, 0, 1, 3]}},
+            _linear(1, 0, 1, 1),
+        ],
+        {"vector_mode": True},
+    ),
+}
+
+
+@pytest.mark.parametrize("agent,scalarizers,overrides", CASES.values(), ids=CASES)
+def test_members_equal_their_solo_runs_bit_for_bit(agent, scalarizers, overrides):
+    configs = [
+        _config(seed, scalarizer, agent, **overrides) for seed, scalarizer in enumerate(scalarizers)
+    ]
+    members = train_population(configs)
+    assert all(len(m.episodes) > 3 for m in members)
+    for config, member in zip(configs, members, strict=True):
+        _assert_same_run(train(config, progress=False), member)
+
+
+def test_one_members_nan_loss_fails_that_member_alone():
+    # A weight this large overflows the scalarized reward to inf: that member's TD loss is
+    # not finite from its first update on.
+    configs = [_config(0, _linear(1, 0, 1, 1)), _config(1, _linear(1, 0, 3e38, 1))]
+    healthy, sick = train_population(configs)
+    assert isinstance(sick, NonFiniteLossError)
+    assert "non-finite TD loss" in str(sick)
+    _assert_same_run(train(configs[0], progress=False), healthy)
+
+
+def test_which_runs_can_share_a_population():
+    base = _config(0, _linear(1, 0, 1, 1))
+    other_seed_and_weights = dataclasses.replace(base, seed=4, scalarizer=_linear(0, 1, 1, 1))
+    assert population_problem([base, other_seed_and_weights]) is None
+    other_steps = dataclasses.replace(base, steps=3200)
+    assert "differs from run 0" in population_problem([base, other_steps])
+    other_gamma = dataclasses.replace(base, overrides={**base.overrides, "gamma": 0.9})
+    assert "differs from run 0" in population_problem([base, other_gamma])
+    dueling = dataclasses.replace(base, agent="dueling_dqn")
+    assert "dueling" in population_problem([dueling])
+    a2c = dataclasses.replace(base, agent="a2c", overrides={})
+    assert "not of the DQN family" in population_problem([a2c])
+    torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})
+    assert "numpy backend" in population_problem([torch_backend])
+    with pytest.raises(ValueError, match="cannot train as one population"):
+        train_population([base, other_steps])
