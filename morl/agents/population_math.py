@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from morl.agents.networks import QNetwork
-from morl.agents.numpy_mlp import _torch_layout, adam_update
+from morl.agents.numpy_mlp import _torch_layout, adam_update, leaky_relu_grad
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -128,7 +128,7 @@ class StackedQNetworkMath:
         for i in range(len(self.trunk) - 1, -1, -1):
             w, _, gw, gb = self.trunk[i]
             h_in, z = cache[i]
-            grad_z = np.where(z > 0, grad_h, self.slope * grad_h)
+            grad_z = leaky_relu_grad(grad_h, z, self.slope)
             np.matmul(grad_z.transpose(0, 2, 1), h_in, out=gw)
             gb[...] = grad_z.sum(axis=1)
             if i > 0:

@@ -44,6 +44,14 @@ def register(subparsers: Any) -> None:
         "--workers", type=int, default=None, help="runs at once (default: one per core)"
     )
     parser.add_argument(
+        "--population",
+        default="auto",
+        metavar="auto|off|K",
+        help="train runs that differ only in scalarizer and seed together, their networks "
+        "batched: auto (default) sizes populations for the machine, off trains every run "
+        "alone, K caps a population at K runs",
+    )
+    parser.add_argument(
         "--no-analysis",
         action="store_true",
         help="skip the Pareto analysis and figures after the runs",
@@ -61,11 +69,19 @@ def _study_command(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"morl study: --workers must be at least 1, got {args.workers}", file=sys.stderr)
         return 2
+    from morl.study.populations import parse_population
+
+    try:
+        population = parse_population(args.population)
+    except ValueError as error:
+        print(f"morl study: {error}", file=sys.stderr)
+        return 2
     return run_study(
         args.file,
         backend=args.backend,
         address=args.address,
         workers=args.workers,
+        population=population,
         fresh=args.fresh,
         dry_run=args.dry_run,
         analyse=not args.no_analysis,

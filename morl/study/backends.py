@@ -74,6 +74,54 @@ def execute_run(
     return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
 
 
+def execute_task(
+    runs: list[tuple[str, dict[str, Any], dict[str, Any] | None]], command: str | None = None
+) -> list[RunOutcome]:
+    """Train a task, one run or a population (``(run_id, config, hyperparameters)`` each, as
+    ``execute_run`` takes them), in this process; returns each run's outcome, in order.
+
+    A population's members fail alone: a NaN loss in one is that run's failed outcome, and the
+    others finish. An error that stops the whole population fails each of its runs.
+    """
+    if len(runs) == 1:
+        return [execute_run(*runs[0], command=command)]
+    _one_thread()
+    start = time.perf_counter()
+    run_ids = [run_id for run_id, _, _ in runs]
+    try:
+        from morl.train import TrainConfig
+        from morl.train_population import train_population
+
+        given = [TrainConfig.from_dict(config) for _, config, _ in runs]
+        training = [
+            TrainConfig.from_dict({**config, "overrides": dict(hyperparameters)})
+            if hyperparameters
+            else TrainConfig.from_dict(config)
+            for _, config, hyperparameters in runs
+        ]
+        results = train_population(training, progress=False, command=command)
+    except Exception as error:
+        seconds = time.perf_counter() - start
+        message, trace = f"{type(error).__name__}: {error}", traceback.format_exc()
+        return [RunOutcome(run_id, None, message, trace, seconds) for run_id in run_ids]
+    seconds = time.perf_counter() - start
+    outcomes = []
+    for run_id, config, result in zip(run_ids, given, results, strict=True):
+        if isinstance(result, Exception):
+            trace = "".join(traceback.format_exception(result))
+            outcomes.append(
+                RunOutcome(run_id, None, f"{type(result).__name__}: {result}", trace, seconds)
+            )
+        else:
+            result.config = config
+            outcomes.append(RunOutcome(run_id, result, seconds=seconds))
+    return outcomes
+
+
+def _task_arguments(task: list[RunSpec]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    return [(run.run_id, run.config, run.hyperparameters) for run in task]
+
+
 def driver_command() -> str:
     """The command line of this (the driver's) process, as run records keep it."""
     return shlex.join(sys.argv)
@@ -110,7 +158,8 @@ def _init_local_worker() -> None:
 
 
 class Backend(Protocol):
-    """Runs RunSpecs and hands back RunOutcomes as they finish."""
+    """Runs tasks (one RunSpec, or a population of them) and hands back each run's RunOutcome
+    as its task finishes."""
 
     workers: int
 
@@ -118,11 +167,11 @@ class Backend(Protocol):
     def running(self) -> int:
         """How many runs are in flight."""
 
-    def submit(self, run: RunSpec) -> None:
-        """Start a run."""
+    def submit(self, task: list[RunSpec]) -> None:
+        """Start a task: its runs train together, in one worker."""
 
     def wait(self, timeout: float) -> list[RunOutcome]:
-        """The runs that finished within ``timeout`` seconds (possibly none)."""
+        """The runs of the tasks that finished within ``timeout`` seconds (possibly none)."""
 
     def close(self, abort: bool = False) -> None:
         """Stop the workers; ``abort`` kills runs in flight instead of waiting for them."""
@@ -138,20 +187,18 @@ class LocalBackend:
         # are the server's children, so they would outlive a killed driver).
         self._context = multiprocessing.get_context("spawn")
         self._pool = self._new_pool()
-        self._in_flight: dict[futures.Future, tuple[RunSpec, int]] = {}
-        self._retries: list[tuple[RunSpec, int]] = []
+        self._in_flight: dict[futures.Future, tuple[list[RunSpec], int]] = {}
+        self._retries: list[tuple[list[RunSpec], int]] = []
 
     def _new_pool(self) -> futures.ProcessPoolExecutor:
         return futures.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=self._context, initializer=_init_local_worker
         )
 
-    def submit(self, run: RunSpec, attempt: int = 0) -> None:
-        """Start a run in the pool."""
-        future = self._pool.submit(
-            execute_run, run.run_id, run.config, run.hyperparameters, driver_command()
-        )
-        self._in_flight[future] = (run, attempt)
+    def submit(self, task: list[RunSpec], attempt: int = 0) -> None:
+        """Start a task in the pool."""
+        future = self._pool.submit(execute_task, _task_arguments(task), driver_command())
+        self._in_flight[future] = (task, attempt)
 
     def wait(self, timeout: float) -> list[RunOutcome]:
         """Finished runs; a worker that died is retried up to ``max_retries`` times."""
@@ -161,34 +208,34 @@ class LocalBackend:
         outcomes: list[RunOutcome] = []
         broken = False
         for future in done:
-            run, attempt = self._in_flight.pop(future)
+            task, attempt = self._in_flight.pop(future)
             try:
-                outcomes.append(future.result())
+                outcomes.extend(future.result())
             except futures.process.BrokenProcessPool as error:
                 broken = True
-                outcomes.extend(self._retry_or_fail(run, attempt, error))
+                outcomes.extend(self._retry_or_fail(task, attempt, error))
         if broken:
             # Every run of a broken pool is lost with it; they start again in a new pool.
             lost = list(self._in_flight.values())
             self._in_flight.clear()
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = self._new_pool()
-            for run, attempt in lost:
-                outcomes.extend(self._retry_or_fail(run, attempt, "its pool broke"))
-            for run, attempt in self._retries:
-                self.submit(run, attempt)
+            for task, attempt in lost:
+                outcomes.extend(self._retry_or_fail(task, attempt, "its pool broke"))
+            for task, attempt in self._retries:
+                self.submit(task, attempt)
             self._retries.clear()
         return outcomes
 
-    def _retry_or_fail(self, run: RunSpec, attempt: int, error: object) -> list[RunOutcome]:
+    def _retry_or_fail(self, task: list[RunSpec], attempt: int, error: object) -> list[RunOutcome]:
         if attempt < self.max_retries:
-            self._retries.append((run, attempt + 1))
+            self._retries.append((task, attempt + 1))
             return []
-        return [RunOutcome(run.run_id, None, f"worker process died: {error}")]
+        return [RunOutcome(run.run_id, None, f"worker process died: {error}") for run in task]
 
     @property
     def running(self) -> int:
-        """How many runs are in the pool now."""
+        """How many tasks are in the pool now."""
         return len(self._in_flight)
 
     def close(self, abort: bool = False) -> None:
@@ -201,7 +248,8 @@ class LocalBackend:
 
 
 class RayBackend:
-    """Each run is a Ray task (num_cpus=1, retried when its worker dies)."""
+    """Each task (a run, or a whole population) is a Ray task (num_cpus=1, retried when its
+    worker dies)."""
 
     def __init__(
         self, address: str | None = None, workers: int | None = None, max_retries: int = 3
@@ -221,13 +269,14 @@ class RayBackend:
         else:
             ray.init(address=address, log_to_driver=False, ignore_reinit_error=True)
             self.workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self._task = ray.remote(num_cpus=1, max_retries=max_retries)(execute_run)
-        self._in_flight: dict[Any, RunSpec] = {}
+        # A population is one task: its members step together in one worker process.
+        self._task = ray.remote(num_cpus=1, max_retries=max_retries)(execute_task)
+        self._in_flight: dict[Any, list[RunSpec]] = {}
 
-    def submit(self, run: RunSpec) -> None:
-        """Start a run as a Ray task."""
-        task = self._task.remote(run.run_id, run.config, run.hyperparameters, driver_command())
-        self._in_flight[task] = run
+    def submit(self, task: list[RunSpec]) -> None:
+        """Start a task (one run or a population) as a Ray task."""
+        ref = self._task.remote(_task_arguments(task), driver_command())
+        self._in_flight[ref] = task
 
     def wait(self, timeout: float) -> list[RunOutcome]:
         """Runs whose tasks finished; a task that failed after its retries becomes a failure."""
@@ -236,16 +285,17 @@ class RayBackend:
         ready, _ = self._ray.wait(list(self._in_flight), num_returns=1, timeout=timeout)
         outcomes = []
         for ref in ready:
-            run = self._in_flight.pop(ref)
+            task = self._in_flight.pop(ref)
             try:
-                outcomes.append(self._ray.get(ref))
+                outcomes.extend(self._ray.get(ref))
             except Exception as error:  # Ray wraps worker deaths in several types
-                outcomes.append(RunOutcome(run.run_id, None, f"{type(error).__name__}: {error}"))
+                message = f"{type(error).__name__}: {error}"
+                outcomes.extend(RunOutcome(run.run_id, None, message) for run in task)
         return outcomes
 
     @property
     def running(self) -> int:
-        """How many runs are in flight now."""
+        """How many tasks are in flight now."""
         return len(self._in_flight)
 
     def close(self, abort: bool = False) -> None:

@@ -20,6 +20,7 @@ from morl.study.backends import Backend, RunOutcome, default_workers, make_backe
 from morl.study.errors import StudyValidationError
 from morl.study.expand import EXECUTION_ONLY, RunSpec, expand
 from morl.study.layout import ResultsLayout, fresh_root
+from morl.study.populations import plan_tasks
 from morl.study.validate import LoadedStudy, load_study
 
 
@@ -29,6 +30,7 @@ def run_study(
     backend: str = "local",
     address: str | None = None,
     workers: int | None = None,
+    population: str | int = "auto",
     fresh: bool = False,
     dry_run: bool = False,
     analyse: bool = True,
@@ -40,6 +42,9 @@ def run_study(
     0: every run finished (and the analysis was written); 1: some runs failed (recorded in
     their ``error.json``; the rest of the study and the analysis still went ahead);
     2: the study file is invalid, and nothing was created.
+
+    ``population``: ``"auto"`` (runs that differ only in scalarizer and seed train together,
+    in populations sized for the machine), ``"off"``, or the largest population K.
     """
     out = out or sys.stdout
     try:
@@ -70,6 +75,7 @@ def run_study(
             backend=backend,
             address=address,
             workers=workers,
+            population=population,
             progress=progress,
             out=out,
         )
@@ -97,23 +103,37 @@ def execute_runs(
     backend: str = "local",
     address: str | None = None,
     workers: int | None = None,
+    population: str | int = "auto",
     progress: bool = True,
     out: TextIO | None = None,
 ) -> list[RunOutcome]:
-    """Run every run without a done marker; return the outcomes of those that failed."""
+    """Run every run without a done marker, alone or in populations (see ``run_study``);
+    return the outcomes of those that failed."""
     out = out or sys.stdout
-    pending = deque(run for run in runs if not layout.is_done(run.run_id))
-    already = len(runs) - len(pending)
-    head = f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending)} to run"
-    if not pending:
+    pending_runs = [run for run in runs if not layout.is_done(run.run_id)]
+    already = len(runs) - len(pending_runs)
+    head = (
+        f"{loaded.study.name}: {len(runs)} runs, {already} already done, {len(pending_runs)} to run"
+    )
+    if not pending_runs:
         print(head, file=out, flush=True)
         return []
+    # Only unfinished runs are grouped: a population killed midway reruns just its
+    # unfinished members, in whatever populations they form now.
     if backend == "local":
-        # A pool starts all of its workers at once; more workers than runs would idle.
-        workers = min(workers or default_workers(), len(pending))
-    pool: Backend = make_backend(backend, address, workers)
+        planned = workers or default_workers()
+        pending = deque(plan_tasks(pending_runs, population, planned))
+        # A pool starts all of its workers at once; more workers than tasks would idle.
+        pool: Backend = make_backend(backend, address, min(planned, len(pending)))
+    else:
+        pool = make_backend(backend, address, workers)
+        pending = deque(plan_tasks(pending_runs, population, pool.workers))
     where = f"backend {backend}" + (f" at {address}" if address else "")
-    print(f"{head} ({where}, {pool.workers} workers)", file=out, flush=True)
+    print(
+        f"{head} ({where}, {pool.workers} workers{_describe_tasks(pending)})",
+        file=out,
+        flush=True,
+    )
     by_id = {run.run_id: run for run in runs}
     failed: list[RunOutcome] = []
     bar = tqdm(
@@ -160,6 +180,17 @@ def execute_runs(
     bar.close()
     pool.close()
     return failed
+
+
+def _describe_tasks(tasks: deque[list[RunSpec]]) -> str:
+    sizes = [len(task) for task in tasks if len(task) > 1]
+    if not sizes:
+        return ""
+    alone = len(tasks) - len(sizes)
+    text = f"; {len(sizes)} populations of {min(sizes)} to {max(sizes)} runs"
+    if min(sizes) == max(sizes):
+        text = f"; {len(sizes)} populations of {sizes[0]} runs"
+    return text + (f", {alone} runs alone" if alone else "")
 
 
 def _mention_earlier_runs(runs: Sequence[RunSpec], layout: ResultsLayout, out: TextIO) -> None:
