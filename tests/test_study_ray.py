@@ -1,4 +1,5 @@
-"""The Ray backend (a real local instance, 2 CPUs) gives the local backend's results."""
+"""The Ray backend (a real local instance, 2 CPUs) gives the local backend's results, with
+or without populations."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ agents:
 scalarizers:
   - name: linear
     params: {{weights: [1]}}
-seeds: [0, 1]
+seeds: [0, 1, 2]
 steps: 1000
 evaluation: {{every: 500, episodes: 3}}
 pareto:
@@ -24,15 +25,25 @@ pareto:
 """
 
 
-def test_ray_backend_matches_local_backend(tmp_path, capsys):
+def test_ray_backend_matches_local_backend_with_and_without_populations(tmp_path, capsys):
     results = {}
-    for backend in ("local", "ray"):
-        study = tmp_path / f"{backend}.yaml"
-        study.write_text(STUDY.format(output=tmp_path / backend))
-        status = run_study(study, backend=backend, workers=2, progress=False, analyse=False)
+    # A population of 2 (and one run alone) travels to Ray as one task; its members are the
+    # runs that the local backend trains one by one.
+    for backend, population in (("local", "off"), ("ray", "off"), ("ray", 2), ("local", 2)):
+        name = f"{backend}-{population}"
+        study = tmp_path / f"{name}.yaml"
+        study.write_text(STUDY.format(output=tmp_path / name))
+        status = run_study(
+            study,
+            backend=backend,
+            workers=2,
+            population=population,
+            progress=False,
+            analyse=False,
+        )
         assert status == 0
-        runs = tmp_path / backend / "backends" / "runs"
-        results[backend] = {
+        runs = tmp_path / name / "backends" / "runs"
+        results[name] = {
             run.name: (
                 json.loads((run / "final_evaluation.json").read_text()),
                 (run / "episodes.csv").read_bytes(),
@@ -42,14 +53,20 @@ def test_ray_backend_matches_local_backend(tmp_path, capsys):
             if (run / "done.json").is_file()
         }
     out = capsys.readouterr().out
-    assert "backends: 2 runs, 0 already done, 2 to run (backend ray, 2 workers)" in out
-    assert len(results["local"]) == 2
-    assert results["ray"].keys() == results["local"].keys()
-    for run_id, (final, episodes, evaluations) in results["local"].items():
-        ray_final, ray_episodes, ray_evaluations = results["ray"][run_id]
-        assert ray_final == final
-        assert ray_episodes == episodes
-        assert ray_evaluations == evaluations
+    assert "backends: 3 runs, 0 already done, 3 to run (backend ray, 2 workers)" in out
+    assert (
+        "backends: 3 runs, 0 already done, 3 to run "
+        "(backend ray, 2 workers; 1 population of 2 runs, 1 runs alone)"
+    ) in out
+    reference = results["local-off"]
+    assert len(reference) == 3
+    for name, found in results.items():
+        assert found.keys() == reference.keys(), name
+        for run_id, (final, episodes, evaluations) in reference.items():
+            other_final, other_episodes, other_evaluations = found[run_id]
+            assert other_final == final, (name, run_id)
+            assert other_episodes == episodes, (name, run_id)
+            assert other_evaluations == evaluations, (name, run_id)
     # Different seeds, different runs: the comparison is not between two copies of one run.
-    finals = [final["returns"] for final, _, _ in results["local"].values()]
+    finals = [final["returns"] for final, _, _ in reference.values()]
     assert finals[0] != finals[1]

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from morl.cli import main
 from morl.study.layout import DONE_MARKER
@@ -35,7 +36,7 @@ pareto:
 """
 
 
-def _command(study: Path) -> list[str]:
+def _command(study: Path, *options: str) -> list[str]:
     return [
         sys.executable,
         "-m",
@@ -45,6 +46,7 @@ def _command(study: Path) -> list[str]:
         "--no-progress",
         "--workers",
         "2",
+        *options,
     ]
 
 
@@ -82,7 +84,13 @@ def _files(run: Path) -> dict[str, bytes]:
     return {f.name: f.read_bytes() for f in sorted(run.iterdir()) if f.is_file()}
 
 
-def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_path):
+# Alone, and in populations of 2 trained one after the other: killed after the first
+# population is written, the rerun trains only the members not done, in new populations.
+MODES = {"alone": ("--population", "off"), "populations": ("--population", "2", "--workers", "1")}
+
+
+@pytest.mark.parametrize("options", MODES.values(), ids=MODES)
+def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_path, options):
     output = tmp_path / "results"
     study = tmp_path / "resume.yaml"
     study.write_text(STUDY.format(output=output, steps=1500))
@@ -90,7 +98,11 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
     first = subprocess.Popen(
-        _command(study), cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        _command(study, *options),
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
     )
     deadline = time.monotonic() + 120
     while not _done(runs) and first.poll() is None and time.monotonic() < deadline:
@@ -110,13 +122,20 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
     kept = {run_id: _files(runs / run_id) for run_id in done_before}
 
     second = subprocess.run(
-        _command(study), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+        _command(study, *options),
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert second.returncode == 0, second.stderr
     assert (
         f"resume: 4 runs, {len(done_before)} already done, {4 - len(done_before)} to run"
         in second.stdout
     )
+    if "2" in options:  # the unfinished members trained as a population again
+        assert "1 population of 2 runs" in second.stdout, second.stdout
     finished_now = re.findall(r"^\[\d/4\] done +([0-9a-f]{12}) ", second.stdout, re.MULTILINE)
     # Each run is done exactly once over both invocations.
     assert len(finished_now) == len(set(finished_now)) == 4 - len(done_before)

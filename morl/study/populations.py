@@ -89,7 +89,7 @@ def best_population_size(
     group_sizes: Sequence[int], workers: int, limit: int, solo_tasks: int = 0
 ) -> int:
     """The population size up to ``limit`` whose tasks finish soonest on ``workers`` workers,
-    by the cost model above (ties go to the larger size, which batches more)."""
+    by the cost model above (of sizes that split the runs alike, the smallest)."""
     best, best_time = 1, math.inf
     for size in range(1, max(1, limit) + 1):
         costs = [1.0] * solo_tasks
@@ -98,7 +98,7 @@ def best_population_size(
                 _FIXED + _PER_MEMBER * len(part) for part in _split(list(range(total)), size)
             )
         finish = _makespan(costs, workers)
-        if finish <= best_time + 1e-9:
+        if finish < best_time - 1e-9:
             best, best_time = size, finish
     return best
 

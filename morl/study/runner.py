@@ -187,9 +187,10 @@ def _describe_tasks(tasks: deque[list[RunSpec]]) -> str:
     if not sizes:
         return ""
     alone = len(tasks) - len(sizes)
-    text = f"; {len(sizes)} populations of {min(sizes)} to {max(sizes)} runs"
+    noun = "population" if len(sizes) == 1 else "populations"
+    text = f"; {len(sizes)} {noun} of {min(sizes)} to {max(sizes)} runs"
     if min(sizes) == max(sizes):
-        text = f"; {len(sizes)} populations of {sizes[0]} runs"
+        text = f"; {len(sizes)} {noun} of {sizes[0]} runs"
     return text + (f", {alone} runs alone" if alone else "")
 
 

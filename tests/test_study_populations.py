@@ -1,0 +1,122 @@
+"""Which runs of a study share a population, and which do not."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from morl.cli import main
+from morl.study.expand import expand
+from morl.study.populations import best_population_size, parse_population, plan_tasks
+from morl.study.validate import load_study, load_study_text
+from morl.train_population import population_key
+
+STUDY = """\
+name: groups
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+  - id: morl/MOLunarLander-v0
+    label: low-gravity
+    kwargs: {gravity: -5.0}
+agents:
+  - preset: dqn
+  - preset: dqn
+    label: dqn-small-batch
+    overrides: {batch_size: 32}
+  - preset: dueling_dqn
+  - preset: a2c
+scalarizers:
+  - name: gymnasium
+  - name: thesis
+  - name: linear
+    params: {weights: [1, 10, 1, 0]}
+seeds: [0, 1, 2]
+steps: 3000
+evaluation: {every: 0, episodes: 2}
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+
+def _runs(tmp_path):
+    return expand(load_study_text(STUDY.replace("{output}", str(tmp_path / "results"))))
+
+
+def _key(run):
+    return (run.env_label, run.agent)
+
+
+def test_runs_that_differ_only_in_scalarizer_and_seed_share_a_population(tmp_path):
+    runs = _runs(tmp_path)
+    assert len(runs) == 2 * 4 * 3 * 3
+    tasks = plan_tasks(runs, 4, workers=2)
+    assert sorted(run.run_id for task in tasks for run in task) == sorted(r.run_id for r in runs)
+    populations = [task for task in tasks if len(task) > 1]
+    # Per env and DQN agent (not dueling): 9 runs in 3 populations of 3.
+    assert sorted(len(task) for task in populations) == [3] * 12
+    for task in populations:
+        assert len({_key(run) for run in task}) == 1
+        assert len({population_key(_config(run)) for run in task}) == 1
+        assert len({(run.scalarizer_label, run.seed) for run in task}) == len(task)
+    grouped = {_key(task[0]) for task in populations}
+    assert grouped == {
+        (env, agent)
+        for env in ("morl/MOLunarLander-v0", "low-gravity")
+        for agent in ("dqn", "dqn-small-batch")
+    }
+    # The dueling head and the actor-critic family train alone.
+    alone = [task[0] for task in tasks if len(task) == 1]
+    assert {run.agent for run in alone} == {"dueling_dqn", "a2c"}
+    assert len(alone) == 2 * 2 * 9
+
+
+def _config(run):
+    from morl.study.populations import training_config
+
+    return training_config(run)
+
+
+def test_off_and_one_train_every_run_alone(tmp_path):
+    runs = _runs(tmp_path)
+    for population in ("off", 1):
+        assert plan_tasks(runs, population, workers=2) == [[run] for run in runs]
+
+
+def test_auto_balances_the_populations_over_the_workers():
+    # The thesis study: 3 agents x 18 runs on 2 workers. Three populations of 18 would leave
+    # one worker idle for the last; six of 9 keep both busy.
+    assert best_population_size([18, 18, 18], workers=2, limit=32) == 9
+    # One worker: the largest populations.
+    assert best_population_size([18, 18, 18], workers=1, limit=32) == 18
+    # Two runs on two workers gain nothing from sharing a process.
+    assert best_population_size([2], workers=2, limit=32) == 1
+    # The memory limit caps the size.
+    assert best_population_size([54], workers=1, limit=8) == 8
+
+
+def test_auto_plans_the_thesis_study_as_balanced_populations():
+    studies = Path(__file__).resolve().parents[1] / "studies"
+    runs = expand(load_study(studies / "weights.yaml"))
+    tasks = plan_tasks(runs, "auto", workers=2)
+    assert sorted(len(task) for task in tasks) == [9] * 6
+    for task in tasks:
+        assert len({run.agent for run in task}) == 1
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "two", "3.5", ""])
+def test_a_bad_population_value_is_refused(value, tmp_path, capsys):
+    with pytest.raises(ValueError, match="expected auto, off or a population size K >= 1"):
+        parse_population(value)
+    study = tmp_path / "groups.yaml"
+    study.write_text(STUDY.replace("{output}", str(tmp_path / "results")))
+    assert main(["study", str(study), "--population", value]) == 2
+    assert "--population" in capsys.readouterr().err
+    assert not (tmp_path / "results").exists()
+
+
+def test_population_values():
+    assert parse_population("auto") == "auto"
+    assert parse_population("off") == "off"
+    assert parse_population("8") == 8
