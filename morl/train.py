@@ -380,19 +380,25 @@ class EpisodeTracker:
         self.lengths += 1
         done = envs.terminated | envs.truncated
         if done.any():
-            for i in np.flatnonzero(done):
-                record = run.returns_record(
-                    self.returns[i],
-                    step=run.agent.steps,
-                    episode=len(run.episodes),
-                    length=int(self.lengths[i]),
-                )
-                run.episodes.append(record)
-                run.notify("on_episode", record)
-                self.returns[i] = 0.0
-                self.lengths[i] = 0
+            self.end_episodes(done)
         envs.advance()
         run.notify("on_step", before)
+
+    def end_episodes(self, done: np.ndarray) -> None:
+        """Log the episodes of the envs where ``done`` holds, and start their counts afresh
+        (the returns and lengths must already include this step)."""
+        run = self.run
+        for i in np.flatnonzero(done):
+            record = run.returns_record(
+                self.returns[i],
+                step=run.agent.steps,
+                episode=len(run.episodes),
+                length=int(self.lengths[i]),
+            )
+            run.episodes.append(record)
+            run.notify("on_episode", record)
+            self.returns[i] = 0.0
+            self.lengths[i] = 0
 
 
 def collect(run: Run) -> None:

@@ -121,15 +121,17 @@ def _collect_population(
 
     runs = [session.run for session in sessions]
     count, total = len(runs), runs[0].config.steps
-    # All members' observations in one array, so that acting is one stacked forward pass;
-    # each env batch moves its observations into its own row.
-    first = runs[0].envs
-    obs = np.zeros((count, first.n, *first.obs.shape[1:]), dtype=np.float32)
-    for k, run in enumerate(runs):
-        obs[k] = run.envs.obs
-        run.envs.obs = obs[k]
+    # Every member's env arrays (observations, rewards, end flags) are rows of stacked
+    # arrays, and so are its episode returns and lengths: acting is one stacked forward pass,
+    # and the per-step bookkeeping one array operation for all members.
+    stacked = _StackedEnvArrays([run.envs for run in runs])
     trackers = [EpisodeTracker(run) for run in runs]
+    returns = np.stack([tracker.returns for tracker in trackers])
+    lengths = np.stack([tracker.lengths for tracker in trackers])
+    for k, tracker in enumerate(trackers):
+        tracker.returns, tracker.lengths = returns[k], lengths[k]
     steps = [tracker.step for tracker in trackers]
+    obs = stacked.obs
     errors: dict[int, Exception] = {}
     bar = tqdm(
         total=total * count,
@@ -155,11 +157,35 @@ def _collect_population(
                     if k not in errors:
                         errors[k] = error
                         sessions[k].close()
+                # EpisodeTracker.after_step for every member at once (rows of failed members
+                # change too, unread).
+                returns += stacked.rewards
+                lengths += 1
+                done = stacked.terminated | stacked.truncated
+                if done.any():
+                    for k in np.flatnonzero(done.any(axis=1)):
+                        if k not in errors:
+                            trackers[k].end_episodes(done[k])
+                obs[...] = stacked.after
                 for k in population.active:
-                    trackers[k].after_step(before)
+                    runs[k].notify("on_step", before)
                 bar.update(len(population.active) * (population.steps - before))
                 if progress and population.failed:
                     bar.set_postfix(failed=len(population.failed), refresh=False)
     finally:
         bar.close()
     return errors
+
+
+class _StackedEnvArrays:
+    """The arrays of K ``EnvBatch``es of one shape as rows of [K, n, ...] arrays: each batch's
+    own arrays become views of its row, so its ``step`` writes into them in place."""
+
+    names = ("obs", "next_obs", "_after", "rewards", "terminated", "truncated")
+
+    def __init__(self, batches: list[Any]) -> None:
+        for name in self.names:
+            stacked = np.stack([getattr(batch, name) for batch in batches])
+            for k, batch in enumerate(batches):
+                setattr(batch, name, stacked[k])
+            setattr(self, name.lstrip("_"), stacked)
