@@ -23,11 +23,11 @@ POPULATION_MODES = ("auto", "off")
 MAX_POPULATION = 32
 """The largest population ``auto`` forms (the benchmarks measure up to 32)."""
 
-# The cost of a population of K members, in solo runs: FIXED + PER_MEMBER * K. A member of a
-# large population costs PER_MEMBER of a solo run; the per-task part is what batching saves.
-# Used only to compare ways of splitting the runs; see benchmarks/population_speed.py.
-_PER_MEMBER = 0.35
-_FIXED = 1.0 - _PER_MEMBER
+# The cost of a population of K >= 2 members, in solo runs: FIXED + PER_MEMBER * K, a line
+# fitted to benchmarks/population_speed.py (K = 1 to 32 on one core: K / speed-up was 1.2,
+# 1.7, 2.4, 4.5, 6.0 and 11.4). Used only to compare ways of splitting the runs.
+_PER_MEMBER = 0.33
+_FIXED = 1.0
 
 # Memory ``auto`` lets the populations of all workers use, as a share of what is available.
 _MEMORY_SHARE = 0.5
@@ -101,6 +101,11 @@ def best_population_size(
         if finish < best_time - 1e-9:
             best, best_time = size, finish
     return best
+
+
+def _task_cost(members: int) -> float:
+    # A task of one run trains it alone, as a solo run.
+    return 1.0 if members == 1 else _FIXED + _PER_MEMBER * members
 
 
 def _split(group: list, size: int) -> list[list]:
