@@ -26,6 +26,7 @@ from morl.train import (
     RunSession,
     TrainingInterrupted,
     open_run,
+    train,
 )
 
 # What members may differ in; everything else of their TrainConfig must be equal.
@@ -44,8 +45,8 @@ def population_key(config: TrainConfig) -> str:
 def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     """Why these runs cannot train as one population, or None when they can.
 
-    They must share every setting but scalarizer and seed, and be DQN-family runs whose
-    gradient step runs on the numpy backend with a plain (not dueling) Q-network.
+    They must share every setting but scalarizer and seed, and be DQN-family runs with a
+    plain (not dueling) Q-network.
     """
     from morl.agents import make_config
     from morl.agents.config import AgentConfig
@@ -65,9 +66,6 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
         return f"agent {first.agent!r} is not of the DQN family; populations batch that family"
     if agent_config.dueling:
         return "the population kernels do not implement the dueling head"
-    backend = agent_config.backend
-    if backend == "torch" or (backend == "auto" and first.device != "cpu"):
-        return "populations batch the numpy backend, which runs on the CPU"
     return None
 
 
@@ -77,15 +75,24 @@ def train_population(
     """Train the runs ``configs`` as one population; returns each run's ``RunResult``, or the
     exception that ended that run alone (a NaN loss, say), in the order given.
 
-    A population of one is bit-identical to ``train``; a member of a larger population takes
-    the steps of its solo run as far as the batched kernels allow (see the tests). Nothing is
+    A member is its solo run: bit for bit on the numpy backend (the CPU default), and within
+    float32 rounding on the torch backend, whose batched matmuls round differently (a
+    population of one trains there as ``train`` does, so it is bit-identical too). Nothing is
     written to disk: the caller (the study driver) writes each result.
     """
+    from morl.agents import make_config
     from morl.agents.population import PopulationLearner
 
     problem = population_problem(configs)
     if problem is not None:
         raise ValueError(f"these runs cannot train as one population: {problem}")
+    first = configs[0]
+    backend = make_config(first.agent, first.overrides).backend
+    if len(configs) == 1 and (backend == "torch" or first.device != "cpu"):
+        try:
+            return [train(first, progress=progress, command=command)]
+        except Exception as error:  # as a member's failure, not the caller's
+            return [error]
     sessions: list[RunSession] = []
     outcomes: list[RunResult | Exception | None] = [None] * len(configs)
     try:

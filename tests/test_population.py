@@ -21,12 +21,14 @@ CONFIGS = {
 
 def _learner(seed, weights, **settings):
     config = AgentConfig(
-        hidden_sizes=(16, 8),
-        batch_size=8,
-        learning_starts=16,
-        target_update_every=20,
-        backend="numpy",
-        **settings,
+        **{
+            "hidden_sizes": (16, 8),
+            "batch_size": 8,
+            "learning_starts": 16,
+            "target_update_every": 20,
+            "backend": "numpy",
+            **settings,
+        }
     )
     scalarizer = scalarizers.Linear(weights)
     return OffPolicyLearner(config, (5,), 3, 3, scalarizer, total_steps=400, seed=seed)
@@ -100,8 +102,9 @@ def test_changing_one_members_weights_leaves_the_others_unchanged():
     assert any(not torch.equal(first[name], second[name]) for name in first)
 
 
-def test_a_nan_loss_fails_that_member_alone():
-    population = PopulationLearner([_learner(k, WEIGHTS[k]) for k in range(3)])
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+def test_a_nan_loss_fails_that_member_alone(backend):
+    population = PopulationLearner([_learner(k, WEIGHTS[k], backend=backend) for k in range(3)])
     _run_population(population, [0, 1, 2], 40)
     sick = population.members[1]
     frozen = {k: v.clone() for k, v in sick.state_dict()["online"].items()}
@@ -118,3 +121,43 @@ def test_a_nan_loss_fails_that_member_alone():
 def test_members_must_share_the_config():
     with pytest.raises(ValueError, match="another config"):
         PopulationLearner([_learner(0, WEIGHTS[0]), _learner(1, WEIGHTS[1], gamma=0.9)])
+
+
+def _drive_with_fixed_actions(learners, seeds, steps, population=None) -> None:
+    """Feed every learner its own stream with actions from one fixed stream, so that the
+    comparison sees the kernels' rounding alone (a greedy action flipped by one rounding
+    would send a member down another trajectory)."""
+    streams = [_stream(seed, steps) for seed in seeds]
+    actions = np.random.default_rng(5).integers(3, size=(steps, len(seeds), 1))
+    for t in range(steps):
+        batch = [_step(*streams[k], t, actions[t, k]) for k in range(len(seeds))]
+        if population is not None:
+            population.observe(batch)
+        else:
+            for learner, step in zip(learners, batch, strict=True):
+                learner.observe(step)
+
+
+@pytest.mark.parametrize("name", ["dqn", "vector_clipped"])
+def test_torch_path_members_equal_their_solo_runs_within_float32_rounding(name):
+    # Measured: after 1,000 updates no weight of a member differs from its solo run's by more
+    # than 1.2e-7 (one or two float32 ulps at the weights' scale, about 0.7); the batched
+    # matmuls round differently from the solo ones, so equality is not bit for bit.
+    settings = {**CONFIGS[name], "backend": "torch"}
+    seeds = [0, 1, 2]
+    steps = 16 + 4 * 1000  # learning starts at 16, then an update every 4 steps
+    population = PopulationLearner([_learner(s, WEIGHTS[s], **settings) for s in seeds])
+    solos = [_learner(s, WEIGHTS[s], **settings) for s in seeds]
+    _drive_with_fixed_actions(None, seeds, steps, population)
+    _drive_with_fixed_actions(solos, seeds, steps)
+    for member, solo in zip(population.members, solos, strict=True):
+        assert member.updates == solo.updates >= 1000
+        ours, theirs = member.state_dict(), solo.state_dict()
+        for key in ("online", "target"):
+            for param, value in theirs[key].items():
+                torch.testing.assert_close(ours[key][param], value, rtol=0, atol=1e-6)
+        for index, entry in theirs["optimizer"]["state"].items():
+            mine = ours["optimizer"]["state"][index]
+            assert float(mine["step"]) == float(entry["step"]) == member.updates
+            torch.testing.assert_close(mine["exp_avg"], entry["exp_avg"], rtol=0, atol=1e-6)
+        assert member.last_loss == pytest.approx(solo.last_loss, rel=1e-5)

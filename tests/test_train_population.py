@@ -111,6 +111,22 @@ def test_which_runs_can_share_a_population():
     a2c = dataclasses.replace(base, agent="a2c", overrides={})
     assert "not of the DQN family" in population_problem([a2c])
     torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})
-    assert "numpy backend" in population_problem([torch_backend])
+    assert population_problem([torch_backend, torch_backend]) is None
+    assert "differs from run 0" in population_problem([base, torch_backend])
     with pytest.raises(ValueError, match="cannot train as one population"):
         train_population([base, other_steps])
+
+
+def test_the_torch_path_trains_a_population_and_a_population_of_one_is_the_solo_run():
+    torch_only = {"backend": "torch"}
+    configs = [
+        _config(0, _linear(1, 0, 1, 1), **torch_only),
+        _config(1, _linear(0, 100, 1, 1), **torch_only),
+    ]
+    members = train_population(configs)
+    for config, member in zip(configs, members, strict=True):
+        assert member.final_evaluation["step"] == config.steps
+        assert len(member.episodes) > 3
+        assert member.metrics and all(row["loss"] >= 0 for row in member.metrics)
+    (alone,) = train_population(configs[:1])
+    _assert_same_run(train(configs[0], progress=False), alone)

@@ -16,16 +16,35 @@ parameters keep their last good values, it takes no further steps, and the other
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from types import SimpleNamespace
+from typing import Any, NamedTuple
 
 import numpy as np
+import torch
+import torch.nn.functional as F
 
-from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, epsilon_at, td_loss_terms
+from morl.agents.learner import (
+    BatchTensors,
+    NonFiniteLossError,
+    OffPolicyLearner,
+    epsilon_at,
+    td_loss_terms,
+)
 from morl.agents.networks import NumpyQ
 from morl.agents.numpy_mlp import QNetworkMath
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
 from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch
+
+
+class _StepDetails(NamedTuple):
+    """What a batched gradient step knows about each member k, asked for only when needed."""
+
+    grad_norm: Callable[[int], float]
+    q_mean: Callable[[int], float]
+    priorities: Callable[[int], np.ndarray]
+
 
 # Settings that must be equal across members for them to step together.
 _SHARED_SETTINGS = (
@@ -39,17 +58,18 @@ _SHARED_SETTINGS = (
 
 
 class PopulationLearner:
-    """K ``OffPolicyLearner``s (numpy backend, one config) whose gradient steps run batched."""
+    """K ``OffPolicyLearner``s of one config (numpy or torch backend) whose acting and
+    gradient steps run batched."""
 
     def __init__(self, members: list[OffPolicyLearner]) -> None:
         if not members:
             raise ValueError("a population needs at least one member")
         first = members[0]
         for index, member in enumerate(members):
-            if member.backend != "numpy":
+            if member.backend != first.backend or member.device != first.device:
                 raise ValueError(
-                    f"population member {index} uses backend {member.backend!r}; "
-                    "populations batch the numpy backend only"
+                    f"population member {index} runs on backend {member.backend!r} "
+                    f"({member.device}), member 0 on {first.backend!r} ({first.device})"
                 )
             if member.config != first.config:
                 raise ValueError(
@@ -66,18 +86,23 @@ class PopulationLearner:
         self.steps = 0  # environment transitions of each member (they step in lockstep)
         self.num_actions = first.num_actions
         self.failed: dict[int, NonFiniteLossError] = {}
+        self.backend = first.backend
+        self.vector_mode = first.vector_mode
         count, batch_size = len(members), first.config.batch_size
-        self.online = StackedParameters([m.online for m in members])
-        self.online_math = StackedQNetworkMath(first.online, self.online)
-        self.optimizer = StackedAdam(
-            self.online, first.config.learning_rate, eps=first.config.adam_eps
-        )
-        self.target = None
-        if first.target is not None:
-            self.target = StackedParameters([m.target for m in members])
-            self.target_math = StackedQNetworkMath(first.target, self.target)
-        for k, member in enumerate(members):
-            self._adopt(k, member)
+        if self.backend == "numpy":
+            self.online = StackedParameters([m.online for m in members])
+            self.online_math = StackedQNetworkMath(first.online, self.online)
+            self.optimizer = StackedAdam(
+                self.online, first.config.learning_rate, eps=first.config.adam_eps
+            )
+            self.target = None
+            if first.target is not None:
+                self.target = StackedParameters([m.target for m in members])
+                self.target_math = StackedQNetworkMath(first.target, self.target)
+            for k, member in enumerate(members):
+                self._adopt(k, member)
+        else:
+            self._setup_torch(members)
         # The sampled minibatches of all members, as [K, B, ...]; each member's replay gathers
         # into its row.
         template = first.replay.batch
@@ -88,8 +113,34 @@ class PopulationLearner:
         self.batch["weights"][...] = 1.0
         for k, member in enumerate(members):
             member.replay.batch = Batch(**{name: array[k] for name, array in self.batch.items()})
+            if self.backend == "torch":
+                member._bind_batch_tensors()  # its own tensors follow its replay's batch
         self._members_index = np.arange(count)[:, None]
         self._rows = np.arange(batch_size)[None, :]
+        if self.backend == "torch":
+            names = ("obs", "actions", "rewards", "next_obs", "discounts", "weights")
+            self._batch_tensors = BatchTensors(SimpleNamespace(**self.batch), names, first.device)
+            self._torch_rows = torch.arange(batch_size, device=first.device)
+            if first.weights is not None:
+                weights = np.stack([m.weights for m in members])
+                self._torch_weights = torch.as_tensor(weights, device=first.device)
+
+    def _setup_torch(self, members: list[OffPolicyLearner]) -> None:
+        """The torch path: stacked leaf tensors, one Adam over them (see population_torch)."""
+        from morl.agents.population_torch import StackedTorchQ
+
+        config = self.config
+        self.torch_online = StackedTorchQ([m.online for m in members], requires_grad=True)
+        self.torch_target = None
+        if members[0].target is not None:
+            self.torch_target = StackedTorchQ([m.target for m in members], requires_grad=False)
+        self.torch_optimizer = torch.optim.Adam(
+            self.torch_online.params,
+            lr=config.learning_rate,
+            eps=config.adam_eps,
+            fused=members[0].device.type in ("cpu", "cuda"),
+        )
+        self._members_bound = False
 
     def _adopt(self, k: int, member: OffPolicyLearner) -> None:
         """Point member ``k``'s solo kernels at its rows of the stacked arrays."""
@@ -152,7 +203,7 @@ class PopulationLearner:
                 explore_masks[k] = mask
         if not needs_greedy:
             return actions
-        q = self.online_math.forward(obs.astype(np.float32, copy=False))
+        q = self._greedy_q(obs)
         vector = members[0].vector_mode
         for k, mask in enumerate(explore_masks):
             if mask is None:
@@ -165,6 +216,14 @@ class PopulationLearner:
             )
             actions[k] = greedy if n == 1 else np.where(mask, random_actions[k], greedy)
         return actions
+
+    def _greedy_q(self, obs: np.ndarray) -> np.ndarray:
+        """Every member's online Q-values for its observations [K, n, ...], in numpy."""
+        if self.backend == "numpy":
+            return self.online_math.forward(obs.astype(np.float32, copy=False))
+        with torch.inference_mode():
+            tensor = torch.as_tensor(obs, dtype=torch.float32, device=self.members[0].device)
+            return self.torch_online.forward(tensor).cpu().numpy()
 
     # ----------------------------------------------------------------------------- learning
     def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
@@ -214,11 +273,39 @@ class PopulationLearner:
     def train_step(self) -> np.ndarray:
         """One gradient step of every active member on its own replayed minibatch; returns the
         losses [K] (0 for failed members)."""
-        config = self.config
-        members, active = self.members, self.active
-        for k in active:
+        members = self.members
+        for k in self.active:
             member = members[k]
             member.replay.sample(member.rng, member.beta)
+        if self.backend == "numpy":
+            values, step = self._numpy_gradient_step()
+        else:
+            values, step = self._torch_gradient_step()
+        config = self.config
+        for k in self.active:
+            member = members[k]
+            member.updates += 1
+            member.last_loss = float(values[k])
+            member._loss_sum += float(values[k])
+            member._loss_count += 1
+            if member._sample_next:
+                member._sample_next = False
+                member._sampled_grad_norm = step.grad_norm(k)
+                member._sampled_q_mean = step.q_mean(k)
+            if config.prioritized:
+                member.replay.update_priorities(self.batch["indices"][k], step.priorities(k))
+        values[list(self.failed)] = 0.0
+        return values
+
+    def _mark_failures(self, values: np.ndarray) -> None:
+        for k in self.active:
+            if not np.isfinite(values[k]):
+                member = self.members[k]
+                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(values[k]))
+
+    def _numpy_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
+        config = self.config
+        members = self.members
         batch = self.batch
         targets = self._targets().astype(np.float32, copy=False)
         cache: list = []
@@ -233,10 +320,7 @@ class PopulationLearner:
             slope = slope * weights
         count = len(members)
         values = elementwise.reshape(count, -1).sum(axis=1) * scale
-        for k in active:
-            if not np.isfinite(values[k]):
-                member = members[k]
-                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(values[k]))
+        self._mark_failures(values)
         active = self.active
         grad_q = np.zeros_like(q)
         grad_q[self._members_index, self._rows, batch["actions"]] = slope * scale
@@ -254,27 +338,134 @@ class PopulationLearner:
             for array, kept in zip(self._optimizer_arrays(), saved, strict=True):
                 array[frozen] = kept
         for k in active:
+            members[k].optimizer.step_count = self.optimizer.step_count
+
+        def grad_norm(k: int) -> float:
+            if k in norms:
+                return norms[k]
+            grads = members[k]._online_flat.grads
+            return float(np.sqrt(np.dot(grads, grads)))
+
+        return values, _StepDetails(
+            grad_norm=grad_norm,
+            q_mean=lambda k: float(q_taken[k].mean()),
+            priorities=lambda k: members[k]._numpy_priorities(-diff[k], q_taken[k], targets[k]),
+        )
+
+    def _torch_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
+        from morl.agents.population_torch import clip_member_grads, member_norms
+
+        config, members = self.config, self.members
+        tensors = self._batch_tensors
+        tensors.load()
+        b = tensors.tensors
+        targets = self._torch_targets()
+        q = self.torch_online.forward(b["obs"])
+        count, batch_size = q.shape[0], q.shape[1]
+        index = b["actions"].view(count, batch_size, 1)
+        if self.vector_mode:
+            index = index.unsqueeze(-1).expand(-1, -1, 1, q.shape[-1])
+        q_taken = q.gather(2, index).squeeze(2)
+        loss_fn = F.smooth_l1_loss if config.loss == "huber" else F.mse_loss
+        elementwise = loss_fn(q_taken, targets, reduction="none")
+        if config.prioritized:
+            if self.vector_mode:
+                elementwise = elementwise.mean(dim=2)
+            elementwise = b["weights"] * elementwise
+        losses = elementwise.reshape(count, -1).mean(dim=1)
+        values = losses.detach().cpu().numpy().astype(np.float64)
+        self._mark_failures(values)
+        active = self.active
+        params = self.torch_online.params
+        for parameter in params:
+            parameter.grad = None
+        if active:
+            losses[active].sum().backward()
+        grads = [p.grad if p.grad is not None else torch.zeros_like(p) for p in params]
+        for parameter, grad in zip(params, grads, strict=True):
+            parameter.grad = grad
+        frozen = list(self.failed)
+        for grad in grads:
+            grad[frozen] = 0.0
+        if config.max_grad_norm is not None:
+            norms = clip_member_grads(grads, config.max_grad_norm)
+        else:
+            norms = member_norms(grads)
+        saved = None
+        if frozen and self.torch_optimizer.state:
+            saved = [t[frozen].clone() for t in self._torch_state_tensors()]
+        self.torch_optimizer.step()
+        if saved is not None:
+            with torch.no_grad():
+                for tensor, kept in zip(self._torch_state_tensors(), saved, strict=True):
+                    tensor[frozen] = kept
+        self._bind_member_optimizers()
+        norms_host = norms.detach().cpu().numpy()
+        q_host = q_taken.detach()
+
+        def priorities(k: int) -> np.ndarray:
             member = members[k]
-            member.optimizer.step_count = self.optimizer.step_count
-            member.updates += 1
-            member.last_loss = float(values[k])
-            member._loss_sum += float(values[k])
-            member._loss_count += 1
-            if member._sample_next:
-                member._sample_next = False
-                grads = member._online_flat.grads
-                norm = norms.get(k)
-                if norm is None:
-                    norm = float(np.sqrt(np.dot(grads, grads)))
-                member._sampled_grad_norm = norm
-                member._sampled_q_mean = float(q_taken[k].mean())
-            if config.prioritized:
-                priorities = member._numpy_priorities(-diff[k], q_taken[k], targets[k])
-                member.replay.update_priorities(batch["indices"][k], priorities)
-        values[frozen] = 0.0
-        return values
+            with torch.no_grad():
+                error = targets[k] - q_host[k]
+                return member._priorities(error, q_host[k], targets[k]).cpu().numpy()
+
+        return values, _StepDetails(
+            grad_norm=lambda k: float(norms_host[k]),
+            q_mean=lambda k: float(q_host[k].mean()),
+            priorities=priorities,
+        )
+
+    @torch.no_grad()
+    def _torch_targets(self) -> torch.Tensor:
+        """Every member's TD targets [K, B] or [K, B, d] on the torch path."""
+        from morl import torch_scalarize
+
+        b = self._batch_tensors.tensors
+        bootstrap = self.torch_target if self.torch_target is not None else self.torch_online
+        next_q = bootstrap.forward(b["next_obs"])
+        if self.config.double_q and self.torch_target is not None:
+            selector = self.torch_online.forward(b["next_obs"])
+        else:
+            selector = next_q
+        rows = self._torch_rows
+        if self.vector_mode:
+            values = []
+            for k, member in enumerate(self.members):
+                actions = torch_scalarize.best(member.scalarizer, selector[k])
+                values.append(next_q[k][rows, actions])
+            return b["rewards"] + b["discounts"].unsqueeze(-1) * torch.stack(values)
+        next_actions = selector.argmax(dim=2, keepdim=True)
+        next_value = next_q.gather(2, next_actions).squeeze(2)
+        # The linear scalarizers of all members as one [K, d] weight matrix.
+        rewards = torch.bmm(b["rewards"], self._torch_weights.unsqueeze(-1)).squeeze(-1)
+        return rewards + b["discounts"] * next_value
+
+    def _torch_state_tensors(self) -> list[torch.Tensor]:
+        out = []
+        for parameter in self.torch_online.params:
+            state = self.torch_optimizer.state[parameter]
+            out.extend([parameter.data, state["exp_avg"], state["exp_avg_sq"]])
+        return out
+
+    def _bind_member_optimizers(self) -> None:
+        """Give each member's own torch optimiser views of its slices of the stacked Adam's
+        state, once that state exists, so that its ``state_dict`` (its checkpoint) is the one
+        its solo run would write."""
+        if self._members_bound:
+            return
+        self._members_bound = True
+        for i, stacked in enumerate(self.torch_online.params):
+            state = self.torch_optimizer.state[stacked]
+            for k, member in enumerate(self.members):
+                parameter = list(member.online.parameters())[i]
+                member.optimizer.state[parameter] = {
+                    "step": state["step"],
+                    "exp_avg": state["exp_avg"][k],
+                    "exp_avg_sq": state["exp_avg_sq"][k],
+                }
 
     def _optimizer_arrays(self) -> tuple[np.ndarray, ...]:
+        # The numpy path's parameters and Adam moments, [K, P] each.
         return (self.online.values, self.optimizer.exp_avg, self.optimizer.exp_avg_sq)
 
     def _targets(self) -> np.ndarray:
