@@ -120,3 +120,70 @@ def test_population_values():
     assert parse_population("auto") == "auto"
     assert parse_population("off") == "off"
     assert parse_population("8") == 8
+
+
+FAILING = """\
+name: sick-member
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+    overrides: {learning_starts: 100}
+scalarizers:
+  - name: linear
+    sweep:
+      # The last weight overflows the scalarized reward to inf: that member's loss is not
+      # finite from its first update on.
+      list: [[1, 0, 1, 1], [5, 50, 1, 1], [1, 0, 3.0e+38, 1]]
+seeds: [0]
+steps: 600
+evaluation: {every: 0, episodes: 1}
+pareto:
+  objectives: [landing, leg_first]
+  reference: [-150, -1.5]
+"""
+
+
+def test_a_members_nan_loss_fails_its_run_alone_in_a_study(tmp_path, capsys):
+    import json
+
+    study = tmp_path / "sick.yaml"
+    study.write_text(FAILING.replace("{output}", str(tmp_path / "results")))
+    status = main(
+        [
+            "study",
+            str(study),
+            "--no-progress",
+            "--no-analysis",
+            "--population",
+            "3",
+            "--workers",
+            "1",
+        ]
+    )
+    assert status == 1
+    out = capsys.readouterr().out
+    assert "1 population of 3 runs" in out
+    assert "sick-member: 2/3 runs done, 1 failed" in out
+    runs = tmp_path / "results" / "sick-member" / "runs"
+    errors = list(runs.glob("*/error.json"))
+    assert len(errors) == 1
+    record = json.loads(errors[0].read_text())
+    assert record["error"].startswith("NonFiniteLossError: non-finite TD loss")
+    assert record["config"]["scalarizer"]["params"]["weights"][2] == 3.0e38
+    assert len(list(runs.glob("*/done.json"))) == 2
+
+
+def test_dry_run_shows_the_planned_populations(tmp_path, capsys):
+    import yaml
+
+    studies = Path(__file__).resolve().parents[1] / "studies"
+    study = yaml.safe_load((studies / "weights.yaml").read_text())
+    path = tmp_path / "weights.yaml"
+    path.write_text(yaml.safe_dump({**study, "output": str(tmp_path / "results")}))
+    assert main(["study", str(path), "--dry-run", "--workers", "2"]) == 0
+    assert "--population auto: 6 populations of 9 runs" in capsys.readouterr().out
+    assert main(["study", str(path), "--dry-run", "--population", "off"]) == 0
+    assert "--population" not in capsys.readouterr().out
+    assert not (tmp_path / "results").exists()

@@ -41,7 +41,10 @@ def register(subparsers: Any) -> None:
         help="Ray cluster address; without it a local Ray instance starts",
     )
     parser.add_argument(
-        "--workers", type=int, default=None, help="runs at once (default: one per core)"
+        "--workers",
+        type=int,
+        default=None,
+        help="tasks (runs or populations) at once (default: one per core)",
     )
     parser.add_argument(
         "--population",

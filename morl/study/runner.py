@@ -58,6 +58,12 @@ def run_study(
         print(format_run_table(runs, layout), file=out)
         for line in describe_earlier_runs(runs, layout):
             print(line, file=out)
+        pending = [run for run in runs if not layout.is_done(run.run_id)]
+        if pending and backend == "local":
+            tasks = deque(plan_tasks(pending, population, workers or default_workers()))
+            plan = _describe_tasks(tasks).removeprefix("; ")
+            if plan:
+                print(f"--population {population}: {plan}", file=out)
         print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
         return 0
     with layout.lock():
