@@ -10,7 +10,10 @@ On plain arrays, for any project::
 
 On a study's results folder (``morl pareto RESULTS``): :func:`analyse` writes ``summary.parquet``
 (one row per run, plus a random-policy row per env), ``pareto.csv`` (the non-dominated runs per
-agent and overall) and ``indicators.csv`` (hypervolume, expected utility, cardinality).
+agent and overall), ``indicators.csv`` (hypervolume, expected utility, cardinality of all runs
+pooled) and the seed-aware views: ``pareto_means.csv`` (each configuration's mean over its
+seeds, with t intervals, and the front of those means) and ``indicators_seeds.csv`` (the
+indicators of each seed's own front, as mean, bootstrap interval and IQM over the seeds).
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ RANDOM_AGENT = "random"
 ENV = "env"  # the summary column of env labels
 OVERALL = "overall"
 SOLVED_WINDOW = 100
+PARETO_MEANS = "pareto_means.csv"  # the front of configuration means (front_of_means)
+SEED_INDICATORS_FILE = "indicators_seeds.csv"  # per-seed indicators over seeds
 
 
 def _as_points(points: ArrayLike, name: str = "points") -> np.ndarray:
@@ -117,6 +122,11 @@ class Analysis:
     objectives: tuple[str, ...]  # the Pareto objectives
     reference: tuple[float, ...]
     all_objectives: tuple[str, ...]
+    # The seed-aware views: configuration means with intervals, and per-seed indicators.
+    means: pd.DataFrame | None = None
+    seed_indicators: pd.DataFrame | None = None
+    utility_weights: np.ndarray | None = None  # the weights expected utility averages over
+    utility_partitions: int | None = None
 
 
 def mean_column(objective: str) -> str:
@@ -147,11 +157,27 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     front = pareto_front(summary, objectives)
     weights = _utility_weights(len(objectives), loaded.study.pareto.utility_partitions)
     table = indicators(summary, objectives, reference, weights)
+    means = front_of_means(summary, objectives)
+    by_seed = seed_indicators(summary, objectives, reference, weights)
     atomic_write_bytes(layout.summary, summary.to_parquet(index=False))
     atomic_write_text(layout.pareto, front.to_csv(index=False))
     atomic_write_text(layout.indicators, table.to_csv(index=False))
+    atomic_write_text(layout.root / PARETO_MEANS, means.to_csv(index=False))
+    atomic_write_text(layout.root / SEED_INDICATORS_FILE, by_seed.to_csv(index=False))
     all_objectives = tuple(dict.fromkeys(o for env in loaded.envs for o in env.objectives))
-    return Analysis(layout.root, summary, front, table, objectives, reference, all_objectives)
+    return Analysis(
+        layout.root,
+        summary,
+        front,
+        table,
+        objectives,
+        reference,
+        all_objectives,
+        means=means,
+        seed_indicators=by_seed,
+        utility_weights=weights,
+        utility_partitions=loaded.study.pareto.utility_partitions,
+    )
 
 
 def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:
@@ -406,6 +432,77 @@ def indicators(
     )
 
 
+def _configurations(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
+    # A configuration is a study entry bar its seed: its env, agent and scalarizer labels.
+    return list(frame.groupby([env_column(frame), "agent", "scalarizer"], sort=True))
+
+
+def front_of_means(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """Each configuration (env, agent, scalarizer) with its final evaluation averaged over its
+    seeds, a Student-t 95% interval per objective (``ci_{objective}``, the half-width), and
+    whether the mean is on the front of its env's configuration means (``on_front``)."""
+    import pandas as pd
+
+    from morl.seed_analysis import mean_interval
+
+    columns = [mean_column(o) for o in objectives]
+    finished = _finished(summary, objectives)
+    rows = []
+    for (env, agent, scalarizer), runs in _configurations(finished):
+        points = runs[columns].to_numpy(dtype=np.float64)
+        row = {ENV: env, "agent": agent, "scalarizer": scalarizer, "seeds": len(points)}
+        for objective, mean, half in zip(
+            objectives, points.mean(axis=0), mean_interval(points), strict=True
+        ):
+            row[mean_column(objective)] = float(mean)
+            row[f"ci_{objective}"] = float(half)
+        rows.append(row)
+    names = [ENV, "agent", "scalarizer", "seeds"]
+    for objective in objectives:
+        names += [mean_column(objective), f"ci_{objective}"]
+    table = pd.DataFrame(rows, columns=names)
+    table["on_front"] = False
+    for _, rows_of_env in table.groupby(ENV, sort=True):
+        front = rows_of_env.index[non_dominated(rows_of_env[columns].to_numpy())]
+        table.loc[front, "on_front"] = True
+    return table
+
+
+SEED_INDICATORS = ("hypervolume", "expected_utility", "cardinality")
+
+
+def seed_indicators(
+    summary: pd.DataFrame,
+    objectives: tuple[str, ...],
+    reference: tuple[float, ...],
+    weights: np.ndarray,
+) -> pd.DataFrame:
+    """Hypervolume, expected utility and cardinality of each seed's own front (the runs of one
+    seed, one per configuration), overall and per agent, summarised over the seeds: mean,
+    bootstrap 95% interval of the mean and interquartile mean (``morl.seed_analysis``)."""
+    import pandas as pd
+
+    from morl.seed_analysis import over_seeds
+
+    columns = [mean_column(o) for o in objectives]
+    rows = []
+    for env, scope, frame in _scopes(_finished(summary, objectives)):
+        per_seed: dict[str, list[float]] = {name: [] for name in SEED_INDICATORS}
+        for _, runs in frame.groupby("seed", sort=True):
+            points = runs[columns].to_numpy()
+            per_seed["hypervolume"].append(hypervolume(points, reference))
+            per_seed["expected_utility"].append(expected_utility(points, weights))
+            per_seed["cardinality"].append(float(len(non_dominated(points))))
+        row: dict[str, Any] = {ENV: env, "scope": scope, "seeds": len(per_seed["cardinality"])}
+        for name, values in per_seed.items():
+            row.update(over_seeds(values).as_row(name))
+        rows.append(row)
+    names = [ENV, "scope", "seeds"]
+    for name in SEED_INDICATORS:
+        names += [f"{name}_{part}" for part in ("mean", "ci_low", "ci_high", "iqm")]
+    return pd.DataFrame(rows, columns=names)
+
+
 def register(subparsers: Any) -> None:
     """Add the ``pareto`` subcommand."""
     from morl.cli import add_results_command
@@ -450,7 +547,14 @@ def _print_analysis(results: str) -> int:
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(f"Pareto front ({', '.join(analysis.objectives)}; maximised):")
         print(analysis.front.to_string(index=False))
-        print(f"\nIndicators (hypervolume reference {list(analysis.reference)}):")
+        print("\nFront of configuration means (mean over seeds, t 95% half-widths):")
+        print(analysis.means.to_string(index=False))
+        print(
+            f"\nIndicators of each seed's front over the seeds (hypervolume reference "
+            f"{list(analysis.reference)}; mean, bootstrap 95% interval, IQM):"
+        )
+        print(analysis.seed_indicators.to_string(index=False))
+        print("\nIndicators of all runs pooled:")
         print(analysis.indicators.to_string(index=False))
     failed = int((analysis.summary["status"] == "failed").sum())
     if failed:

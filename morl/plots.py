@@ -465,7 +465,11 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         f"Pareto objectives: {', '.join(analysis.objectives)} (maximised); hypervolume "
         f"reference point {list(analysis.reference)}.",
         "",
-        "## Indicators",
+        *_seed_sections(analysis),
+        "## Indicators of all runs pooled",
+        "",
+        "Every seed's run in one set: a lucky seed can carry a configuration, and the "
+        "hypervolume grows with the number of seeds. The seed-aware tables above do not.",
         "",
         markdown_table(analysis.indicators) if len(analysis.indicators) else "No finished runs.",
         "",
@@ -504,6 +508,36 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
     if len(failed):
         lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
     return "\n".join(lines)
+
+
+def _seed_sections(analysis: Analysis) -> list[str]:
+    # The front of configuration means and the per-seed indicators, where computed.
+    if analysis.means is None or analysis.seed_indicators is None or not len(analysis.means):
+        return []
+    weights = analysis.utility_weights
+    described = ""
+    if weights is not None:
+        described = (
+            f" Expected utility averages the best linear utility over {len(weights)} equally "
+            f"spaced weight vectors (the simplex grid of {analysis.utility_partitions} "
+            f"divisions over {', '.join(analysis.objectives)})."
+        )
+    return [
+        "## Indicators over seeds",
+        "",
+        "Each seed's own front (its runs, one per configuration): mean over the seeds, 95% "
+        "percentile-bootstrap interval of the mean, and interquartile mean (IQM)." + described,
+        "",
+        markdown_table(analysis.seed_indicators),
+        "",
+        "## Front of configuration means",
+        "",
+        "Each configuration's final evaluation averaged over its seeds; `ci_*` is the "
+        "half-width of the Student-t 95% interval; `on_front` marks the non-dominated means.",
+        "",
+        markdown_table(analysis.means),
+        "",
+    ]
 
 
 def _reference_warning(analysis: Analysis) -> list[str]:
