@@ -26,6 +26,7 @@ DPI = 100
 FIGURE_SIZES: dict[str, tuple[float, float]] = {
     "learning_curves": (12.0, 8.0),
     "pareto_front": (9.0, 7.0),
+    "front_of_means": (9.0, 7.0),
     "objective_pairs": (10.0, 10.0),
     "final_returns": (12.0, 8.0),
 }
@@ -170,6 +171,75 @@ def plot_pareto_front(
     figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=9)
     width = _legend_width(pd.Series(list(entries)), "pareto_front", per_character=0.07)
     return _save(figure, "pareto_front", Path(path), width)
+
+
+def plot_front_of_means(
+    means: pd.DataFrame,
+    x: str,
+    y: str,
+    path: str | Path,
+    reference: Sequence[float] | None = None,
+) -> Path:
+    """Each configuration's final mean returns of ``x`` and ``y`` over its seeds, with 95%
+    interval bars (``morl.pareto.front_of_means``): the front of means as a staircase, its
+    points filled and labelled, dominated ones faded, the hypervolume reference a black star.
+    """
+    plt, sns, pd = _plotting()
+    sns.set_theme(style="whitegrid")
+    by = env_column(means)
+    envs = sorted(means[by].unique())
+    figure, axes = plt.subplots(1, len(envs), squeeze=False)
+    columns = [mean_column(x), mean_column(y)]
+    palette = dict(zip(sorted(means["agent"].unique()), sns.color_palette(), strict=False))
+    for axis, env in zip(axes[0], envs, strict=True):
+        rows = means[means[by] == env].dropna(subset=columns)
+        for on_front, alpha, size in ((False, 0.3, 40), (True, 1.0, 80)):
+            part = rows[rows["on_front"] == on_front]
+            for agent, points in part.groupby("agent", sort=True):
+                axis.errorbar(
+                    points[columns[0]],
+                    points[columns[1]],
+                    xerr=points[f"ci_{x}"].fillna(0.0),
+                    yerr=points[f"ci_{y}"].fillna(0.0),
+                    fmt="o",
+                    markersize=size**0.5,
+                    color=palette[agent],
+                    alpha=alpha,
+                    elinewidth=1.0,
+                    capsize=2,
+                    label=str(agent) if on_front else None,
+                )
+        front = rows[rows["on_front"]]
+        if len(front):
+            points = front[columns].to_numpy()
+            order = np.argsort(-points[:, 0], kind="stable")
+            stairs_x, stairs_y = _staircase(points[order])
+            axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="front of means")
+            labels = [
+                ((float(r[columns[0]]), float(r[columns[1]])), f"{r['agent']} / {r['scalarizer']}")
+                for _, r in front.iterrows()
+            ]
+            _label_points(axis, labels)
+        if reference is not None:
+            axis.scatter(
+                [reference[0]],
+                [reference[1]],
+                marker="*",
+                s=160,
+                color="black",
+                label="HV reference",
+                zorder=4,
+            )
+        axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
+        axis.set_xlabel(f"{x} (final return, mean over seeds, 95% interval)")
+        axis.set_ylabel(f"{y} (final return, mean over seeds, 95% interval)")
+    entries: dict[str, Any] = {}
+    for axis in axes[0]:
+        for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=9)
+    width = _legend_width(pd.Series(list(entries)), "front_of_means", per_character=0.07)
+    return _save(figure, "front_of_means", Path(path), width)
 
 
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:
@@ -435,6 +505,16 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
                     analysis.reference[:2],
                 )
             )
+            if analysis.means is not None and len(analysis.means):
+                written.append(
+                    plot_front_of_means(
+                        analysis.means,
+                        objectives[0],
+                        objectives[1],
+                        figures / "front_of_means.png",
+                        analysis.reference[:2],
+                    )
+                )
         written.append(
             plot_objective_pairs(summary, analysis.all_objectives, figures / "objective_pairs.png")
         )
@@ -448,6 +528,7 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
 _TITLES = {
     "learning_curves": "Learning curves",
     "pareto_front": "Pareto front",
+    "front_of_means": "Front of configuration means",
     "objective_pairs": "All objectives, pairwise",
     "final_returns": "Final returns per scalarizer",
 }

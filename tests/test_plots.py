@@ -88,6 +88,20 @@ def test_pareto_front_scatter(tmp_path, summary):
     _assert_png(path, "pareto_front")
 
 
+@pytest.mark.parametrize("seeds", [1, 3])
+def test_front_of_means_with_interval_bars(tmp_path, summary, seeds):
+    from morl.pareto import front_of_means
+
+    runs = summary[(summary["agent"] == "random") | (summary["seed"] < seeds)]
+    means = front_of_means(runs, OBJECTIVES)
+    assert len(means) == 4 and means["on_front"].any()
+    assert means["ci_landing"].isna().all() == (seeds == 1)  # one seed: no interval
+    path = plots.plot_front_of_means(
+        means, *OBJECTIVES, tmp_path / "means.png", reference=(-200.0, -2.0)
+    )
+    _assert_png(path, "front_of_means")
+
+
 def test_objective_pairs_and_final_returns(tmp_path, summary):
     _assert_png(
         plots.plot_objective_pairs(summary, OBJECTIVES, tmp_path / "pairs.png"), "objective_pairs"
