@@ -74,6 +74,70 @@ def evaluate_episodes(
         env.close()
 
 
+def evaluate_episodes_together(
+    env_id: str,
+    env_kwargs: dict[str, Any] | None,
+    greedy: Callable[[np.ndarray], np.ndarray],
+    episodes: int,
+    seeds: list[int],
+) -> list[Evaluation]:
+    """``evaluate_episodes`` for K policies at once, one per seed in ``seeds``, with the
+    episodes (and results) each would get alone.
+
+    ``greedy`` maps the K policies' observations [K, *obs_shape] (float32) to their discrete
+    actions [K], so that K small networks act in one batched call. Each policy plays its own episodes one after
+    the other on its own env; a policy whose episode ended starts its next at once, and one
+    that has played all of its episodes waits (its row of observations is still passed, its
+    action ignored).
+    """
+    from morl.envs.adapters import make_env
+    from morl.seeding import EVALUATION, derive_seeds
+
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    count = len(seeds)
+    envs = []
+    try:
+        for _ in range(count):
+            envs.append(make_env(env_id, **(env_kwargs or {})))
+        episode_seeds = [derive_seeds(seed, EVALUATION, episodes) for seed in seeds]
+        reward_dim = envs[0].reward_dim
+        returns = np.zeros((count, episodes, reward_dim), dtype=np.float64)
+        scores = np.zeros((count, episodes), dtype=np.float64)
+        reported = [True] * count
+        episode = [0] * count
+        first, _ = envs[0].reset(seed=episode_seeds[0][0])
+        obs = np.zeros((count, *np.shape(first)), dtype=np.float32)
+        obs[0] = first
+        for k in range(1, count):
+            obs[k], _ = envs[k].reset(seed=episode_seeds[k][0])
+        playing = list(range(count))
+        while playing:
+            actions = greedy(obs)
+            still = []
+            for k in playing:
+                new_obs, reward, terminated, truncated, info = envs[k].step(int(actions[k]))
+                e = episode[k]
+                returns[k, e] += reward
+                step_score = info.get("gymnasium_reward")
+                if step_score is None:
+                    reported[k] = False
+                else:
+                    scores[k, e] += step_score
+                obs[k] = new_obs
+                if terminated or truncated:
+                    episode[k] = e + 1
+                    if episode[k] == episodes:
+                        continue
+                    obs[k], _ = envs[k].reset(seed=episode_seeds[k][episode[k]])
+                still.append(k)
+            playing = still
+        return [Evaluation(returns[k], scores[k] if reported[k] else None) for k in range(count)]
+    finally:
+        for env in envs:
+            env.close()
+
+
 def evaluate_policy(
     env_id: str,
     env_kwargs: dict[str, Any] | None,

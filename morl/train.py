@@ -140,19 +140,31 @@ def _crossed(before: int, after: int, every: int) -> bool:
 # ----------------------------------------------------------------------------- the callbacks
 class Evaluation(Callback):
     """Greedy evaluation episodes every ``every`` steps (0: only the final one, which
-    ``final`` runs unless the last scheduled one is at the final step)."""
+    ``final`` runs unless the last scheduled one is at the final step).
+
+    With ``deferred`` set to a list, a due evaluation is not played but the run is appended
+    to it, for a caller that plays several runs' evaluations together and hands each its
+    result through ``record`` (population training does).
+    """
 
     def __init__(self, every: int) -> None:
         self.every = every
+        self.deferred: list[Run] | None = None
 
     def evaluate(self, run: Run) -> Any:
         """Play the run's evaluation episodes now; log and return their ``Evaluation``."""
         from morl.evaluate import evaluate_episodes
 
-        config, step = run.config, run.agent.steps
+        config = run.config
         evaluation = evaluate_episodes(
             config.env_id, config.env_kwargs, run.agent.policy(), config.eval_episodes, config.seed
         )
+        self.record(run, evaluation)
+        return evaluation
+
+    def record(self, run: Run, evaluation: Any) -> None:
+        """Log ``evaluation``, played at the agent's current step, as the run's evaluation."""
+        step = run.agent.steps
         scores = evaluation.gymnasium_scores
         rows = []
         for k, returns in enumerate(evaluation.returns):
@@ -163,15 +175,21 @@ class Evaluation(Callback):
         run.evaluations.extend(rows)
         run.last_evaluation = (step, evaluation)
         run.notify("on_evaluation", rows)
-        return evaluation
 
     def on_step(self, run: Run, before: int) -> None:
         if _crossed(before, run.agent.steps, self.every):
-            self.evaluate(run)
+            if self.deferred is not None:
+                self.deferred.append(run)
+            else:
+                self.evaluate(run)
+
+    def is_final_due(self, run: Run) -> bool:
+        """Whether ``final`` has to play episodes (no evaluation at the last step yet)."""
+        return run.last_evaluation is None or run.last_evaluation[0] != run.agent.steps
 
     def final(self, run: Run) -> Any:
         """The evaluation at the run's last step (reusing a scheduled one made there)."""
-        if run.last_evaluation is not None and run.last_evaluation[0] == run.agent.steps:
+        if not self.is_final_due(run):
             return run.last_evaluation[1]
         return self.evaluate(run)
 

@@ -102,6 +102,13 @@ def train_population(
         for session in sessions:
             session.start()
         errors = _collect_population(sessions, population, progress)
+        # The final evaluations not taken yet, together (finish then reuses them).
+        final = [
+            k
+            for k, session in enumerate(sessions)
+            if k not in errors and session.evaluation.is_final_due(session.run)
+        ]
+        _evaluate_together(sessions, population, final, errors)
         for k, session in enumerate(sessions):
             if k in errors:
                 outcomes[k] = errors[k]
@@ -139,6 +146,12 @@ def _collect_population(
         tracker.returns, tracker.lengths = returns[k], lengths[k]
     steps = [tracker.step for tracker in trackers]
     obs = stacked.obs
+    # Due evaluations are collected here by the members' Evaluation callbacks and played
+    # together after each step (see _evaluate_together).
+    due: list[Any] = []
+    for session in sessions:
+        session.evaluation.deferred = due
+    index_of = {id(run): k for k, run in enumerate(runs)}
     errors: dict[int, Exception] = {}
     bar = tqdm(
         total=total * count,
@@ -176,12 +189,48 @@ def _collect_population(
                 obs[...] = stacked.after
                 for k in population.active:
                     runs[k].notify("on_step", before)
+                if due:
+                    members = [index_of[id(run)] for run in due]
+                    due.clear()
+                    _evaluate_together(sessions, population, members, errors)
                 bar.update(len(population.active) * (population.steps - before))
                 if progress and population.failed:
                     bar.set_postfix(failed=len(population.failed), refresh=False)
     finally:
         bar.close()
     return errors
+
+
+def _evaluate_together(
+    sessions: list[RunSession], population: Any, members: list[int], errors: dict[int, Exception]
+) -> None:
+    """Play the evaluation episodes of ``members`` at once, their greedy actions from one
+    stacked forward pass, and log each member's as its own evaluation (the episodes and
+    returns its solo run gets). An error there fails those members alone."""
+    from morl.evaluate import evaluate_episodes_together
+
+    members = [k for k in members if k not in errors]
+    if not members:
+        return
+    config = sessions[members[0]].run.config
+    seeds = [sessions[k].run.config.seed for k in members]
+    try:
+        results = evaluate_episodes_together(
+            config.env_id,
+            config.env_kwargs,
+            lambda obs: population.greedy_actions(obs, members),
+            config.eval_episodes,
+            seeds,
+        )
+    except Exception as error:
+        for k in members:
+            errors[k] = error
+            population.failed[k] = error  # trains no further
+            sessions[k].close()
+        return
+    for k, evaluation in zip(members, results, strict=True):
+        session = sessions[k]
+        session.evaluation.record(session.run, evaluation)
 
 
 class _StackedEnvArrays:

@@ -85,7 +85,8 @@ class PopulationLearner:
         self.config = first.config
         self.steps = 0  # environment transitions of each member (they step in lockstep)
         self.num_actions = first.num_actions
-        self.failed: dict[int, NonFiniteLossError] = {}
+        # Members that stopped (a NaN loss, or an error of their run): frozen from then on.
+        self.failed: dict[int, Exception] = {}
         self.backend = first.backend
         self.vector_mode = first.vector_mode
         count, batch_size = len(members), first.config.batch_size
@@ -215,6 +216,20 @@ class PopulationLearner:
                 else q[k].argmax(axis=1)
             )
             actions[k] = greedy if n == 1 else np.where(mask, random_actions[k], greedy)
+        return actions
+
+    def greedy_actions(self, obs: np.ndarray, members: list[int]) -> np.ndarray:
+        """The greedy actions [len(members)] of ``members`` for one observation each
+        ([len(members), *obs_shape]), as each member's own ``greedy_actions`` would choose."""
+        rows = np.zeros((len(self.members), 1, *obs.shape[1:]), dtype=np.float32)
+        rows[members, 0] = obs
+        q = self._greedy_q(rows)
+        actions = np.empty(len(members), dtype=np.int64)
+        for index, k in enumerate(members):
+            if self.vector_mode:
+                actions[index] = np.asarray(self.members[k].scalarizer.best(q[k]))[0]
+            else:
+                actions[index] = q[k].argmax(axis=1)[0]
         return actions
 
     def _greedy_q(self, obs: np.ndarray) -> np.ndarray:
