@@ -120,7 +120,8 @@ def test_dry_run_prints_the_table_and_writes_nothing(tmp_path, capsys):
         "to",
         "run",
     ]
-    assert len(out) == 2 + 56 + 1 and out[-1] == "56 runs; nothing was run (--dry-run)"
+    assert len(out) == 2 + 56 + 2 and out[-1] == "56 runs; nothing was run (--dry-run)"
+    assert out[-2].startswith("--population auto: ") and "populations of" in out[-2]
     assert not (tmp_path / "results").exists()
 
 
