@@ -62,18 +62,29 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("study", nargs="?", default=str(ROOT / "studies" / "weights.yaml"))
     parser.add_argument("--steps", type=int, default=None, help="steps per run")
+    parser.add_argument(
+        "--modes",
+        default="auto,off",
+        help="which studies to run now; a mode left out is read from its folder of an "
+        "earlier run (e.g. --modes auto to re-time auto against an earlier off)",
+    )
     args = parser.parse_args()
     study = yaml.safe_load(Path(args.study).read_text())
     if args.steps is not None:
         study["steps"] = args.steps
     print(f"{study['name']}: {os.cpu_count()} cores, steps {study['steps']}", flush=True)
     timings = {}
+    modes = args.modes.split(",")
     for mode in ("auto", "off"):
-        timings[mode] = run_study(study, mode)
-        wall, cpu, _ = timings[mode]
-        print(f"--population {mode}: {wall:.0f} s wall, {cpu:.0f} s CPU", flush=True)
+        if mode in modes:
+            timings[mode] = run_study(study, mode)
+            wall, cpu, _ = timings[mode]
+            print(f"--population {mode}: {wall:.0f} s wall, {cpu:.0f} s CPU", flush=True)
+        else:
+            timings[mode] = (None, None, OUT / mode / study["name"])
     (wall_auto, _, auto_root), (wall_off, _, off_root) = timings["auto"], timings["off"]
-    print(f"wall time ratio off / auto: {wall_off / wall_auto:.2f}x")
+    if wall_auto and wall_off:
+        print(f"wall time ratio off / auto: {wall_off / wall_auto:.2f}x")
     auto_finals, off_finals = finals(auto_root), finals(off_root)
     same_runs = auto_finals.keys() == off_finals.keys()
     identical = same_runs and all(auto_finals[k] == off_finals[k] for k in off_finals)

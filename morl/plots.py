@@ -153,24 +153,38 @@ def plot_pareto_front(
             )
         env_front = front[(front[front_by] == env) & (front["scope"] == OVERALL)]
         if len(env_front):
-            points = env_front[columns].to_numpy()
-            order = np.argsort(-points[:, 0], kind="stable")
-            stairs_x, stairs_y = _staircase(points[order])
-            axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="Pareto front")
-            _label_points(axis, front_labels(env_front, columns))
+            _draw_front(
+                axis,
+                env_front[columns].to_numpy(),
+                front_labels(env_front, columns),
+                "Pareto front",
+            )
         axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
         axis.set_xlabel(f"{x} (final mean return)")
         axis.set_ylabel(f"{y} (final mean return)")
-    # One legend for all panels, outside them on the right, each entry once.
+    return _save(figure, "pareto_front", Path(path), _panel_legend(figure, axes[0], "pareto_front"))
+
+
+def _draw_front(axis: Any, points: np.ndarray, labels: list, label: str) -> None:
+    # A front of a maximisation, sorted by x descending, joined by steps; its points labelled.
+    order = np.argsort(-points[:, 0], kind="stable")
+    stairs_x, stairs_y = _staircase(points[order])
+    axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label=label)
+    _label_points(axis, labels)
+
+
+def _panel_legend(figure: Any, axes: Any, name: str) -> float:
+    """One legend for all panels, outside them on the right, each entry once; returns the
+    share of the figure's width it needs."""
+    _, _, pd = _plotting()
     entries: dict[str, Any] = {}
-    for axis in axes[0]:
+    for axis in axes:
         for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
             entries.setdefault(label, handle)
         if axis.get_legend() is not None:
             axis.get_legend().remove()
     figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=9)
-    width = _legend_width(pd.Series(list(entries)), "pareto_front", per_character=0.07)
-    return _save(figure, "pareto_front", Path(path), width)
+    return _legend_width(pd.Series(list(entries)), name, per_character=0.07)
 
 
 def plot_front_of_means(
@@ -211,15 +225,11 @@ def plot_front_of_means(
                 )
         front = rows[rows["on_front"]]
         if len(front):
-            points = front[columns].to_numpy()
-            order = np.argsort(-points[:, 0], kind="stable")
-            stairs_x, stairs_y = _staircase(points[order])
-            axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label="front of means")
             labels = [
                 ((float(r[columns[0]]), float(r[columns[1]])), f"{r['agent']} / {r['scalarizer']}")
                 for _, r in front.iterrows()
             ]
-            _label_points(axis, labels)
+            _draw_front(axis, front[columns].to_numpy(), labels, "front of means")
         if reference is not None:
             axis.scatter(
                 [reference[0]],
@@ -233,12 +243,7 @@ def plot_front_of_means(
         axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
         axis.set_xlabel(f"{x} (final return, mean over seeds, 95% interval)")
         axis.set_ylabel(f"{y} (final return, mean over seeds, 95% interval)")
-    entries: dict[str, Any] = {}
-    for axis in axes[0]:
-        for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
-            entries.setdefault(label, handle)
-    figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=9)
-    width = _legend_width(pd.Series(list(entries)), "front_of_means", per_character=0.07)
+    width = _panel_legend(figure, axes[0], "front_of_means")
     return _save(figure, "front_of_means", Path(path), width)
 
 
