@@ -5,13 +5,14 @@ seed's run into one front lets a single lucky seed stand for its configuration, 
 hypervolume grows with the number of seeds. This module gives the two views that do not:
 
 - **the front of configuration means**: each configuration's final evaluation averaged over
-  its seeds, with a Student-t confidence interval per objective (``configuration_means``);
+  its seeds, with a Student-t confidence interval per objective (``mean_interval``);
 - **per-seed fronts**: for each seed, the front of that seed's runs, its hypervolume, expected
   utility and cardinality; summarised over seeds as the mean, a percentile-bootstrap 95%
   confidence interval of the mean and the interquartile mean (``over_seeds``), as rliable
   (Agarwal et al., 2021) recommends for few-seed RL results.
 
-Every function takes plain arrays; ``morl.pareto`` applies them to a study's summary.
+Every function takes plain arrays; ``morl.pareto`` (``front_of_means``, ``seed_indicators``)
+applies them to a study's summary.
 """
 
 from __future__ import annotations
