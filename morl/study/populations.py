@@ -94,9 +94,7 @@ def best_population_size(
     for size in range(1, max(1, limit) + 1):
         costs = [1.0] * solo_tasks
         for total in group_sizes:
-            costs.extend(
-                _FIXED + _PER_MEMBER * len(part) for part in _split(list(range(total)), size)
-            )
+            costs.extend(_task_cost(len(part)) for part in _split(list(range(total)), size))
         finish = _makespan(costs, workers)
         if finish < best_time - 1e-9:
             best, best_time = size, finish
