@@ -106,11 +106,8 @@ def evaluate_episodes_together(
         scores = np.zeros((count, episodes), dtype=np.float64)
         reported = [True] * count
         episode = [0] * count
-        first, _ = envs[0].reset(seed=episode_seeds[0][0])
-        obs = np.zeros((count, *np.shape(first)), dtype=np.float32)
-        obs[0] = first
-        for k in range(1, count):
-            obs[k], _ = envs[k].reset(seed=episode_seeds[k][0])
+        firsts = [env.reset(seed=own[0])[0] for env, own in zip(envs, episode_seeds, strict=True)]
+        obs = np.stack(firsts).astype(np.float32)
         playing = list(range(count))
         while playing:
             actions = greedy(obs)

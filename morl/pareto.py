@@ -417,19 +417,22 @@ def indicators(
     rows = []
     for env, scope, frame in _scopes(_finished(summary, objectives)):
         points = frame[columns].to_numpy()
-        rows.append(
-            {
-                ENV: env,
-                "scope": scope,
-                "runs": len(points),
-                "cardinality": len(non_dominated(points)),
-                "hypervolume": hypervolume(points, reference),
-                "expected_utility": expected_utility(points, weights),
-            }
-        )
+        row = {ENV: env, "scope": scope, "runs": len(points)}
+        rows.append({**row, **_set_indicators(points, reference, weights)})
     return pd.DataFrame(
         rows, columns=[ENV, "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
     )
+
+
+def _set_indicators(
+    points: np.ndarray, reference: tuple[float, ...], weights: np.ndarray
+) -> dict[str, float]:
+    # The indicators of one set of points: its front's size, hypervolume, expected utility.
+    return {
+        "cardinality": len(non_dominated(points)),
+        "hypervolume": hypervolume(points, reference),
+        "expected_utility": expected_utility(points, weights),
+    }
 
 
 def _configurations(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
@@ -489,10 +492,9 @@ def seed_indicators(
     for env, scope, frame in _scopes(_finished(summary, objectives)):
         per_seed: dict[str, list[float]] = {name: [] for name in SEED_INDICATORS}
         for _, runs in frame.groupby("seed", sort=True):
-            points = runs[columns].to_numpy()
-            per_seed["hypervolume"].append(hypervolume(points, reference))
-            per_seed["expected_utility"].append(expected_utility(points, weights))
-            per_seed["cardinality"].append(float(len(non_dominated(points))))
+            values = _set_indicators(runs[columns].to_numpy(), reference, weights)
+            for name in SEED_INDICATORS:
+                per_seed[name].append(float(values[name]))
         row: dict[str, Any] = {ENV: env, "scope": scope, "seeds": len(per_seed["cardinality"])}
         for name, values in per_seed.items():
             row.update(over_seeds(values).as_row(name))

@@ -101,17 +101,17 @@ def train_population(
         population = PopulationLearner([session.run.agent for session in sessions])
         for session in sessions:
             session.start()
-        errors = _collect_population(sessions, population, progress)
+        _collect_population(sessions, population, progress)
         # The final evaluations not taken yet, together (finish then reuses them).
         final = [
             k
             for k, session in enumerate(sessions)
-            if k not in errors and session.evaluation.is_final_due(session.run)
+            if k not in population.failed and session.evaluation.is_final_due(session.run)
         ]
-        _evaluate_together(sessions, population, final, errors)
+        _evaluate_together(sessions, population, final)
         for k, session in enumerate(sessions):
-            if k in errors:
-                outcomes[k] = errors[k]
+            if k in population.failed:
+                outcomes[k] = population.failed[k]
                 continue
             try:
                 session.finish()
@@ -126,11 +126,9 @@ def train_population(
     return outcomes  # type: ignore[return-value]
 
 
-def _collect_population(
-    sessions: list[RunSession], population: Any, progress: bool
-) -> dict[int, Exception]:
-    """Step every member's envs in lockstep until the runs' last step; returns the errors of
-    the members that failed on the way (their sessions closed at once)."""
+def _collect_population(sessions: list[RunSession], population: Any, progress: bool) -> None:
+    """Step every member's envs in lockstep until the runs' last step; a member that fails on
+    the way (``population.failed``) has its session closed at once."""
     from tqdm import tqdm
 
     runs = [session.run for session in sessions]
@@ -152,7 +150,6 @@ def _collect_population(
     for session in sessions:
         session.evaluation.deferred = due
     index_of = {id(run): k for k, run in enumerate(runs)}
-    errors: dict[int, Exception] = {}
     bar = tqdm(
         total=total * count,
         unit="step",
@@ -173,10 +170,8 @@ def _collect_population(
                     steps[k].actions = actions[k]
                     runs[k].envs.step(actions[k])
                 population.observe(steps)
-                for k, error in population.failed.items():
-                    if k not in errors:
-                        errors[k] = error
-                        sessions[k].close()
+                for k in population.failed:
+                    sessions[k].close()  # idempotent: once per failed member in effect
                 # EpisodeTracker.after_step for every member at once (rows of failed members
                 # change too, unread).
                 returns += stacked.rewards
@@ -184,7 +179,7 @@ def _collect_population(
                 done = stacked.terminated | stacked.truncated
                 if done.any():
                     for k in np.flatnonzero(done.any(axis=1)):
-                        if k not in errors:
+                        if k not in population.failed:
                             trackers[k].end_episodes(done[k])
                 obs[...] = stacked.after
                 for k in population.active:
@@ -192,24 +187,21 @@ def _collect_population(
                 if due:
                     members = [index_of[id(run)] for run in due]
                     due.clear()
-                    _evaluate_together(sessions, population, members, errors)
+                    _evaluate_together(sessions, population, members)
                 bar.update(len(population.active) * (population.steps - before))
                 if progress and population.failed:
                     bar.set_postfix(failed=len(population.failed), refresh=False)
     finally:
         bar.close()
-    return errors
 
 
-def _evaluate_together(
-    sessions: list[RunSession], population: Any, members: list[int], errors: dict[int, Exception]
-) -> None:
+def _evaluate_together(sessions: list[RunSession], population: Any, members: list[int]) -> None:
     """Play the evaluation episodes of ``members`` at once, their greedy actions from one
     stacked forward pass, and log each member's as its own evaluation (the episodes and
     returns its solo run gets). An error there fails those members alone."""
     from morl.evaluate import evaluate_episodes_together
 
-    members = [k for k in members if k not in errors]
+    members = [k for k in members if k not in population.failed]
     if not members:
         return
     config = sessions[members[0]].run.config
@@ -224,7 +216,6 @@ def _evaluate_together(
         )
     except Exception as error:
         for k in members:
-            errors[k] = error
             population.failed[k] = error  # trains no further
             sessions[k].close()
         return

@@ -73,9 +73,9 @@ def test_runs_that_differ_only_in_scalarizer_and_seed_share_a_population(tmp_pat
 
 
 def _config(run):
-    from morl.study.populations import training_config
+    from morl.study.backends import training_config
 
-    return training_config(run)
+    return training_config(run.config, run.hyperparameters)
 
 
 def test_off_and_one_train_every_run_alone(tmp_path):

@@ -39,6 +39,16 @@ class RunOutcome:
         return self.result is not None
 
 
+def training_config(config: dict[str, Any], hyperparameters: dict[str, Any] | None) -> Any:
+    """The TrainConfig a worker trains for a run: its ``config`` with ``hyperparameters`` (the
+    driver's resolved ones, when given) as the overrides."""
+    from morl.train import TrainConfig
+
+    if hyperparameters:
+        config = {**config, "overrides": dict(hyperparameters)}
+    return TrainConfig.from_dict(config)
+
+
 def execute_run(
     run_id: str,
     config: dict[str, Any],
@@ -57,12 +67,8 @@ def execute_run(
     try:
         from morl.train import TrainConfig, train
 
-        given = TrainConfig.from_dict(config)
-        training = given
-        if hyperparameters:
-            training = TrainConfig.from_dict({**config, "overrides": dict(hyperparameters)})
-        result = train(training, progress=False, command=command)
-        result.config = given
+        result = train(training_config(config, hyperparameters), progress=False, command=command)
+        result.config = TrainConfig.from_dict(config)
     except Exception as error:  # a failed run is recorded, the study goes on
         return RunOutcome(
             run_id,
@@ -93,12 +99,7 @@ def execute_task(
         from morl.train_population import train_population
 
         given = [TrainConfig.from_dict(config) for _, config, _ in runs]
-        training = [
-            TrainConfig.from_dict({**config, "overrides": dict(hyperparameters)})
-            if hyperparameters
-            else TrainConfig.from_dict(config)
-            for _, config, hyperparameters in runs
-        ]
+        training = [training_config(config, hyperparameters) for _, config, hyperparameters in runs]
         results = train_population(training, progress=False, command=command)
     except Exception as error:
         seconds = time.perf_counter() - start

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from typing import Any
 
 from morl.study.expand import RunSpec
 
@@ -46,28 +45,18 @@ def parse_population(value: str) -> str | int:
     return size
 
 
-def training_config(run: RunSpec) -> Any:
-    """The TrainConfig a worker trains for ``run``: its config with its resolved
-    hyperparameters as the overrides."""
-    from morl.train import TrainConfig
-
-    config = dict(run.config)
-    if run.hyperparameters:
-        config["overrides"] = dict(run.hyperparameters)
-    return TrainConfig.from_dict(config)
-
-
 def plan_tasks(runs: Sequence[RunSpec], population: str | int, workers: int) -> list[list[RunSpec]]:
     """The runs as tasks for ``workers`` workers, largest first: runs that can share a
     population in groups of up to K (``population``: auto, off, or K), every other run alone."""
     if population == "off" or population == 1:
         return [[run] for run in runs]
+    from morl.study.backends import training_config
     from morl.train_population import population_key, population_problem
 
     groups: dict[str, list[RunSpec]] = {}
     alone: list[list[RunSpec]] = []
     for run in runs:
-        config = training_config(run)
+        config = training_config(run.config, run.hyperparameters)
         if population_problem([config]) is not None:
             alone.append([run])
         else:

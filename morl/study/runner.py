@@ -60,7 +60,7 @@ def run_study(
             print(line, file=out)
         pending = [run for run in runs if not layout.is_done(run.run_id)]
         if pending and backend == "local":
-            tasks = deque(plan_tasks(pending, population, workers or default_workers()))
+            tasks = plan_tasks(pending, population, workers or default_workers())
             plan = _describe_tasks(tasks).removeprefix("; ")
             if plan:
                 print(f"--population {population}: {plan}", file=out)
@@ -188,7 +188,7 @@ def execute_runs(
     return failed
 
 
-def _describe_tasks(tasks: deque[list[RunSpec]]) -> str:
+def _describe_tasks(tasks: Sequence[list[RunSpec]]) -> str:
     sizes = [len(task) for task in tasks if len(task) > 1]
     if not sizes:
         return ""
