@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -253,6 +254,7 @@ def _run_row(layout: ResultsLayout, env: EnvInfo, run: RunSpec) -> dict[str, Any
             episodes = pd.read_csv(directory / "episodes.csv")
             step, episode = steps_to_threshold(episodes, env.objectives, env.reward_threshold)
             row["solved_step"], row["solved_episode"] = step, episode
+            row["episodes_to_solve"] = episode - SOLVED_WINDOW  # NaN when never solved
     elif layout.error_of(run.run_id).is_file():
         row["status"] = "failed"
         row["error"] = json.loads(layout.error_of(run.run_id).read_text()).get("error")
@@ -275,6 +277,7 @@ def _row(info: EnvInfo, /, *, run_id: str, status: str, **config: Any) -> dict[s
         "reward_threshold": math.nan if info.reward_threshold is None else info.reward_threshold,
         "solved_step": math.nan,
         "solved_episode": math.nan,
+        "episodes_to_solve": math.nan,
         "error": None,
     }
     for objective in info.objectives:
@@ -337,6 +340,38 @@ def steps_to_threshold(
         return math.nan, math.nan
     first = int(reached[0])
     return float(episodes["step"].iloc[first]), float(first + 1)
+
+
+def episodes_to_solve(
+    scores: Sequence[ArrayLike], threshold: float, window: int = SOLVED_WINDOW
+) -> tuple[float, bool]:
+    """The course report's "episodes to solve" of one configuration over its runs (seeds).
+
+    ``scores``: each run's per-episode scores, in order (runs may have different numbers of
+    episodes). The runs' curves are averaged episode by episode over the runs that have that
+    episode (a masked mean, so a short run does not pull the mean down where it has ended);
+    the result is the first episode at which the mean of the last ``window`` episodes of that
+    curve reaches ``threshold``, minus ``window``. Returns ``(value, solved)``; a curve that
+    never gets there gives its number of episodes, a bound below the true value, with
+    ``solved`` False.
+    """
+    curves = [np.asarray(run, dtype=np.float64).reshape(-1) for run in scores]
+    if not curves:
+        raise ValueError("episodes_to_solve needs the scores of at least one run")
+    length = max(len(curve) for curve in curves)
+    stacked = np.full((len(curves), length), np.nan)
+    for row, curve in enumerate(curves):
+        stacked[row, : len(curve)] = curve
+    counts = np.isfinite(stacked).sum(axis=0)
+    mean = np.where(counts > 0, np.nansum(stacked, axis=0) / np.maximum(counts, 1), np.nan)
+    if length >= window:
+        # moving[j]: the mean of episodes j+1 .. j+window (1-based), so solving at the end of
+        # that window is episode j+window, and j episodes to solve.
+        moving = np.convolve(mean, np.ones(window) / window, mode="valid")
+        reached = np.flatnonzero(moving >= threshold)
+        if reached.size:
+            return float(reached[0]), True
+    return float(length), False
 
 
 def _random_row(env: EnvInfo, label: str, episodes: int) -> dict[str, Any]:

@@ -29,6 +29,9 @@ FIGURE_SIZES: dict[str, tuple[float, float]] = {
     "front_of_means": (9.0, 7.0),
     "objective_pairs": (10.0, 10.0),
     "final_returns": (12.0, 8.0),
+    "search_history": (9.0, 6.0),
+    "search_importance": (8.0, 5.0),
+    "search_parallel": (12.0, 7.0),
 }
 RANDOM_LABEL = "random policy"
 BOOTSTRAP_SEED = 0

@@ -32,6 +32,8 @@ class RunOutcome:
     error: str | None = None
     traceback: str | None = None
     seconds: float = 0.0
+    pruned: bool = False  # a search's pruner stopped it (``error`` says where); not a failure
+    pruned_at: int | None = None  # the step it stopped at
 
     @property
     def ok(self) -> bool:

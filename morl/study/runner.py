@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 import sys
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 from tqdm.auto import tqdm
 
@@ -52,8 +52,12 @@ def run_study(
     except StudyValidationError as error:
         print(error.report(), file=sys.stderr)
         return 2
-    runs = expand(loaded)
     layout = ResultsLayout(Path(loaded.study.output) / loaded.study.name)
+    if loaded.study.search is not None:
+        return _run_search_study(
+            loaded, layout, backend, address, workers, fresh, dry_run, analyse, progress, out
+        )
+    runs = expand(loaded)
     if dry_run:
         print(format_run_table(runs, layout), file=out)
         for line in describe_earlier_runs(runs, layout):
@@ -101,6 +105,57 @@ def run_study(
     return 1 if failed else 0
 
 
+def _run_search_study(
+    loaded: LoadedStudy,
+    layout: ResultsLayout,
+    backend: str,
+    address: str | None,
+    workers: int | None,
+    fresh: bool,
+    dry_run: bool,
+    analyse: bool,
+    progress: bool,
+    out: TextIO,
+) -> int:
+    from morl.study import search as searching
+    from morl.study.search_report import analyse_search, describe_search
+
+    if dry_run:
+        print(describe_search(loaded, layout), file=out)
+        print("nothing was run (--dry-run)", file=out)
+        return 0
+    with layout.lock():
+        if fresh:
+            moved = fresh_root(layout.root)
+            if moved is not None:
+                print(f"--fresh: previous results moved to {moved}", file=out)
+        try:
+            searching.open_search(loaded, layout)
+        except searching.SearchChangedError as error:
+            print(f"morl study: {error}", file=sys.stderr)
+            return 2
+        layout.remove_debris()
+        layout.write_study(loaded.resolved())
+        failed = searching.run_search(
+            loaded,
+            layout,
+            backend=backend,
+            address=address,
+            workers=workers,
+            progress=progress,
+            out=out,
+        )
+        if analyse:
+            for line in analyse_search(loaded, layout):
+                print(line, file=out)
+    print(
+        f"{loaded.study.name}: search finished, {len(failed)} runs failed; results in "
+        f"{layout.root}",
+        file=out,
+    )
+    return 1 if failed else 0
+
+
 def execute_runs(
     loaded: LoadedStudy,
     runs: Sequence[RunSpec],
@@ -128,34 +183,91 @@ def execute_runs(
     # unfinished members, in whatever populations they form now.
     if backend == "local":
         planned = workers or default_workers()
-        pending = deque(plan_tasks(pending_runs, population, planned))
+        pending = plan_tasks(pending_runs, population, planned)
         # A pool starts all of its workers at once; more workers than tasks would idle.
         pool: Backend = make_backend(backend, address, min(planned, len(pending)))
     else:
         pool = make_backend(backend, address, workers)
-        pending = deque(plan_tasks(pending_runs, population, pool.workers))
+        pending = plan_tasks(pending_runs, population, pool.workers)
     where = f"backend {backend}" + (f" at {address}" if address else "")
     print(
         f"{head} ({where}, {pool.workers} workers{_describe_tasks(pending)})",
         file=out,
         flush=True,
     )
-    by_id = {run.run_id: run for run in runs}
+    return drive(
+        pool,
+        TaskQueue(pending),
+        total=len(runs),
+        already=already,
+        desc=loaded.study.name,
+        layout=layout,
+        progress=progress,
+        out=out,
+    )
+
+
+class TaskSource(Protocol):
+    """Where the backend loop gets its tasks and sends each run's outcome."""
+
+    def next_task(self) -> list[RunSpec] | None:
+        """The next task (a run, or a population), or None when there is none now."""
+
+    def finished(self, run: RunSpec, outcome: RunOutcome) -> None:
+        """Take one run's outcome, once the driver has recorded it."""
+
+
+class TaskQueue:
+    """A fixed list of tasks, handed out in order."""
+
+    def __init__(self, tasks: Iterable[list[RunSpec]]) -> None:
+        self.tasks = deque(tasks)
+
+    def next_task(self) -> list[RunSpec] | None:
+        """The next task of the list."""
+        return self.tasks.popleft() if self.tasks else None
+
+    def finished(self, run: RunSpec, outcome: RunOutcome) -> None:
+        """Nothing to do: a grid's tasks do not depend on outcomes."""
+
+
+def drive(
+    pool: Backend,
+    source: TaskSource,
+    *,
+    total: int,
+    already: int,
+    desc: str,
+    layout: ResultsLayout,
+    progress: bool = True,
+    out: TextIO | None = None,
+) -> list[RunOutcome]:
+    """Keep ``pool``'s workers busy with ``source``'s tasks, record each run as it comes back
+    (a pruned run leaves no folder), report it, and close the pool; returns the failed runs'
+    outcomes. ``total`` and ``already`` size the progress bar."""
+    out = out or sys.stdout
+    by_id: dict[str, RunSpec] = {}
     failed: list[RunOutcome] = []
     bar = tqdm(
-        total=len(runs),
+        total=total,
         initial=already,
         unit="run",
-        desc=loaded.study.name,
+        desc=desc,
         disable=not progress,
         dynamic_ncols=True,
         file=sys.stderr,
     )
     finished = already
     try:
-        while pending or pool.running:
-            while pending and pool.running < pool.workers:
-                pool.submit(pending.popleft())
+        while True:
+            while pool.running < pool.workers:
+                task = source.next_task()
+                if task is None:
+                    break
+                by_id.update((run.run_id, run) for run in task)
+                pool.submit(task)
+            if not pool.running:
+                break
             bar.set_postfix_str(
                 f"done={finished - len(failed)} running={pool.running} failed={len(failed)}",
                 refresh=True,
@@ -165,7 +277,7 @@ def execute_runs(
                 finished += 1
                 if outcome.ok:
                     layout.record_success(run.run_id, outcome.result, run.identity)
-                else:
+                elif not outcome.pruned:
                     layout.record_failure(
                         run.run_id,
                         outcome.error or "unknown error",
@@ -173,7 +285,8 @@ def execute_runs(
                         run.config,
                     )
                     failed.append(outcome)
-                line = _finished_line(run, outcome, finished, len(runs))
+                source.finished(run, outcome)
+                line = _finished_line(run, outcome, finished, max(total, finished))
                 if progress:
                     bar.write(line, file=out)
                 else:
@@ -290,6 +403,8 @@ def _finished_line(run: RunSpec, outcome: RunOutcome, index: int, total: int) ->
         f"[{index}/{total}] {'done  ' if outcome.ok else 'FAILED'} {run.run_id}  {run.agent}  "
         f"{run.scalarizer_label}  seed={run.seed}"
     )
+    if outcome.pruned:
+        return head.replace("FAILED", "pruned") + f"  {outcome.error}"
     if not outcome.ok:
         return f"{head}  {outcome.error}"
     final = outcome.result.final_evaluation

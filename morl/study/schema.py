@@ -36,7 +36,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from morl.study.errors import Location, StudyIssue, allowed_list, suggest
+from morl.study.errors import Location, StudyIssue, allowed_list, suggest, unknown_name
 
 
 class _Strict(BaseModel):
@@ -192,6 +192,151 @@ class ParetoSpec(_Strict):
         return value
 
 
+PARAMETER_TYPES = ("float", "int", "categorical")
+SAMPLERS = ("tpe", "random")
+PRUNERS = ("median", "successive_halving")
+DIRECTIONS = ("maximize", "minimize")
+NAMED_METRICS = ("utility", "episodes_to_solve")
+
+
+def _problem(text: str) -> PydanticCustomError:
+    # Custom messages are formatted here: pydantic only substitutes plain {names}.
+    return PydanticCustomError("study", "{problem}", {"problem": text})
+
+
+def _one_of(value: str, allowed: tuple[str, ...], what: str) -> str:
+    if value not in allowed:
+        raise _problem(unknown_name(what, value, allowed))
+    return value
+
+
+class SearchParameter(_Strict):
+    """One searched hyperparameter: a float (on a log scale if asked), an int, or a choice."""
+
+    type: str = Field(description="float, int or categorical")
+    low: float | None = Field(default=None, description="the smallest value (float and int)")
+    high: float | None = Field(default=None, description="the largest value (float and int)")
+    log: bool = Field(default=False, description="sample on a log scale (float and int)")
+    step: float | None = Field(default=None, description="a grid step (float and int)")
+    choices: Annotated[list[Any], Field(min_length=1)] | None = Field(
+        default=None, description="the values to choose from (categorical)"
+    )
+
+    @field_validator("type")
+    @classmethod
+    def _known_type(cls, value: str) -> str:
+        return _one_of(value, PARAMETER_TYPES, "parameter type")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SearchParameter:
+        def fail(text: str) -> None:
+            raise _problem(text)
+
+        if self.type == "categorical":
+            if self.choices is None:
+                fail("a categorical parameter needs choices: [...]")
+            given = [key for key in ("low", "high", "step") if getattr(self, key) is not None]
+            if given or self.log:
+                keys = ", ".join(given + (["log"] if self.log else []))
+                fail(f"a categorical parameter takes only choices; {keys} belong to float and int")
+            return self
+        if self.choices is not None:
+            fail(f"choices belong to categorical parameters; a {self.type} one takes low and high")
+        if self.low is None or self.high is None:
+            fail(f"a {self.type} parameter needs both low and high")
+        assert self.low is not None and self.high is not None
+        if not self.low < self.high:
+            fail(f"low ({self.low:g}) must be below high ({self.high:g})")
+        if self.log and self.low <= 0:
+            fail(f"a log-scale range needs low > 0, got {self.low:g}")
+        if self.log and self.step is not None:
+            fail("give log or step, not both (Optuna samples a log scale without a grid)")
+        if self.step is not None and self.step <= 0:
+            fail(f"step must be positive, got {self.step:g}")
+        if self.type == "int":
+            for key in ("low", "high", "step"):
+                value = getattr(self, key)
+                if value is not None and float(value) != int(value):
+                    fail(f"an int parameter's {key} must be a whole number, got {value:g}")
+        return self
+
+
+class SearchObjective(_Strict):
+    """What a trial is scored by: a named metric of its runs, maximised or minimised."""
+
+    metric: str = Field(
+        description="utility (the final evaluation's mean), episodes_to_solve, or an "
+        "objective of the env by name (its final mean return)"
+    )
+    direction: str | None = Field(
+        default=None,
+        description="maximize or minimize (default: minimize for episodes_to_solve, else maximize)",
+    )
+    threshold: float | None = Field(
+        default=None,
+        description="episodes_to_solve: the mean score to reach (default: the env's "
+        "reward_threshold)",
+    )
+    window: Annotated[int, Field(gt=0)] = Field(
+        default=100, description="episodes_to_solve: episodes in the moving mean"
+    )
+
+    @field_validator("direction")
+    @classmethod
+    def _known_direction(cls, value: str | None) -> str | None:
+        return None if value is None else _one_of(value, DIRECTIONS, "direction")
+
+    @property
+    def resolved_direction(self) -> str:
+        """The direction, its default filled in."""
+        if self.direction is not None:
+            return self.direction
+        return "minimize" if self.metric == "episodes_to_solve" else "maximize"
+
+
+class SearchPruner(_Strict):
+    """Stops bad trials early from their intermediate evaluations (Optuna's pruners)."""
+
+    kind: str = Field(description="median or successive_halving")
+    startup_trials: Annotated[int, Field(ge=0)] = Field(
+        default=5, description="median: trials that finish before any is pruned"
+    )
+    warmup_evaluations: Annotated[int, Field(ge=0)] = Field(
+        default=1, description="median: evaluations of a trial before it can be pruned"
+    )
+    min_evaluations: Annotated[int, Field(gt=0)] = Field(
+        default=1, description="successive_halving: evaluations of the first rung"
+    )
+    reduction_factor: Annotated[int, Field(gt=1)] = Field(
+        default=3, description="successive_halving: the fraction 1/factor goes on at each rung"
+    )
+
+    @field_validator("kind")
+    @classmethod
+    def _known_kind(cls, value: str) -> str:
+        return _one_of(value, PRUNERS, "pruner")
+
+
+class Search(_Strict):
+    """A hyperparameter search over the study's one agent: Optuna trials, each trained on
+    every seed of the study."""
+
+    parameters: Annotated[dict[str, SearchParameter], Field(min_length=1)] = Field(
+        description="the searched hyperparameters by name (hidden_layers and hidden_width "
+        "together set hidden_sizes)"
+    )
+    objective: SearchObjective = Field(description="what a trial is scored by")
+    trials: Annotated[int, Field(gt=0)] = Field(description="how many trials in all")
+    sampler: str = Field(default="tpe", description="tpe or random")
+    sampler_seed: int = Field(default=0, description="the sampler's seed")
+    pruner: SearchPruner | None = Field(default=None, description="early stopping of trials")
+
+    @field_validator("sampler")
+    @classmethod
+    def _known_sampler(cls, value: str) -> str:
+        return _one_of(value, SAMPLERS, "sampler")
+
+
 class Study(_Strict):
     """A whole study: the grid of runs, their budget, and the analysis settings."""
 
@@ -211,7 +356,11 @@ class Study(_Strict):
     device: Annotated[str, Field(pattern=r"^(cpu|cuda(:[0-9]+)?)$")] = Field(
         default="cpu", description="the torch device of every run: cpu, cuda or cuda:N"
     )
-    pareto: ParetoSpec = Field(description="Pareto objectives and hypervolume reference point")
+    pareto: ParetoSpec | None = Field(
+        default=None,
+        description="Pareto objectives and hypervolume reference point (required without search)",
+    )
+    search: Search | None = Field(default=None, description="a hyperparameter search")
     output: str = Field(default="results", description="folder that holds results/<name>/")
 
     @field_validator("seeds")
@@ -225,6 +374,15 @@ class Study(_Strict):
                 {"repeated": ", ".join(map(str, repeated))},
             )
         return seeds
+
+    @model_validator(mode="after")
+    def _pareto_unless_search(self) -> Study:
+        if self.pareto is None and self.search is None:
+            raise _problem(
+                "required key 'pareto' is missing: the Pareto objectives and hypervolume "
+                "reference point (only a study with a search block may leave it out)"
+            )
+        return self
 
 
 _TYPE_WORDS = {

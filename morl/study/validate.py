@@ -15,7 +15,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from morl.study import registry
+from morl.study import registry, schema
 from morl.study.errors import (
     Location,
     StudyIssue,
@@ -53,8 +53,8 @@ class LoadedStudy:
     def resolved(self) -> dict[str, Any]:
         """The study with every default filled in, as written to ``results/<name>/study.yaml``."""
         data = self.study.model_dump(mode="json", by_alias=True, exclude_none=True)
-        pareto = data["pareto"]
-        data["pareto"] = {"objectives": list(self.pareto_objectives), **pareto}
+        if "pareto" in data:
+            data["pareto"] = {"objectives": list(self.pareto_objectives), **data["pareto"]}
         return data
 
 
@@ -160,6 +160,8 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
     pareto_objectives = _check_pareto(study, known_envs, issues)
     if not issues:
         _check_agent_scalarizer_pairs(study, params, weights, issues)
+    if study.search is not None and not issues:
+        _check_search(study, known_envs, weights, issues)
     if issues:
         return None
     return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights, params)
@@ -412,9 +414,92 @@ def _sweep_points(
     return tuple(tuple(float(w) for w in row) for row in points)
 
 
+def _check_search(
+    study: Study, envs: list[EnvInfo], weights: tuple[Any, ...], issues: list[StudyIssue]
+) -> None:
+    """A search tunes one agent on one env under one scalarizer; its parameters must be the
+    agent's hyperparameters with values its config accepts, and its metric must exist."""
+    from morl.study import search as searching
+
+    search = study.search
+    assert search is not None
+    counts = {
+        "envs": len(study.envs),
+        "agents": len(study.agents),
+        "scalarizers": sum(1 if points is None else len(points) for points in weights),
+    }
+    for key, count in counts.items():
+        if count != 1:
+            issues.append(
+                StudyIssue(
+                    (key,),
+                    f"a study with a search tunes one agent on one env with one scalarizer; "
+                    f"{key} gives {count} (run the other combinations as studies of their own)",
+                )
+            )
+    if issues:
+        return
+    agent = study.agents[0]
+    allowed = (*registry.agent_hyperparameters(agent.preset), *searching.NETWORK_PARAMETERS)
+    for name in search.parameters:
+        if name not in allowed:
+            issues.append(
+                StudyIssue(
+                    ("search", "parameters", name),
+                    unknown_name(f"hyperparameter of {agent.preset!r}", name, allowed),
+                )
+            )
+        elif name in agent.overrides:
+            issues.append(
+                StudyIssue(
+                    ("search", "parameters", name),
+                    f"{name!r} is both searched and set in agents[0].overrides; give it once",
+                )
+            )
+    problem = searching.network_parameters_problem(search.parameters, agent.overrides)
+    if problem:
+        issues.append(StudyIssue(("search", "parameters"), problem))
+    if issues:
+        return
+    for name, overrides in searching.extreme_overrides(search.parameters):
+        problem = registry.agent_problem(agent.preset, {**agent.overrides, **overrides})
+        if problem is not None:
+            issues.append(
+                StudyIssue(
+                    ("search", "parameters", name),
+                    f"{agent.preset!r} refuses {overrides}: {problem}",
+                )
+            )
+    env = envs[0]
+    objective = search.objective
+    metrics = (*schema.NAMED_METRICS, *env.objectives)
+    if objective.metric not in metrics:
+        issues.append(
+            StudyIssue(
+                ("search", "objective", "metric"),
+                unknown_name(f"metric of {env.env_id}", objective.metric, metrics),
+            )
+        )
+    if objective.metric == "episodes_to_solve" and objective.threshold is None:
+        if env.reward_threshold is None:
+            issues.append(
+                StudyIssue(
+                    ("search", "objective", "threshold"),
+                    f"{env.env_id} has no reward_threshold; give the score to reach as threshold",
+                )
+            )
+    if search.pruner is not None and study.evaluation.every == 0:
+        issues.append(
+            StudyIssue(
+                ("search", "pruner"),
+                "pruning needs intermediate evaluations; set evaluation.every above 0",
+            )
+        )
+
+
 def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -> tuple[str, ...]:
     pareto = study.pareto
-    if not envs:
+    if not envs or pareto is None:
         return ()
     if pareto.objectives is None:
         sets = {env.objectives for env in envs}

@@ -1,0 +1,499 @@
+"""Hyperparameter search in a study: Optuna trials over the study's one agent, run through the
+study's backends (ask and tell), resumable from an SQLite file in the results folder.
+
+A trial is one set of sampled hyperparameters, trained once per seed of the study. Each of its
+runs is an ordinary run of the study: its id hashes its resolved settings and the driver writes
+its usual folder. So a search killed at any moment resumes as a grid study does: finished runs
+are read back from their folders, never trained again. A trial's state lives in Optuna's
+storage (``search.sqlite3``): it is asked once, which stores its parameters (RUNNING), and told
+once its runs are back (COMPLETE, PRUNED or FAIL). A resumed search first finishes the trials
+that the killed driver left RUNNING, with their stored parameters, then asks new ones until the
+storage holds ``search.trials`` trials. No trial is lost, and none runs twice.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, TextIO
+
+import numpy as np
+
+from morl.study.expand import RunSpec, expand
+
+if TYPE_CHECKING:
+    import optuna
+
+    from morl.study.backends import RunOutcome
+    from morl.study.layout import ResultsLayout
+    from morl.study.schema import Search, SearchObjective, SearchParameter
+    from morl.study.validate import EnvInfo, LoadedStudy
+
+STORAGE_FILE = "search.sqlite3"
+NETWORK_PARAMETERS = ("hidden_layers", "hidden_width")
+"""Searched together, they set ``hidden_sizes`` to ``hidden_layers`` layers of ``hidden_width``."""
+
+_FINGERPRINT = "morl_search"  # the Optuna study's user attribute that pins what it searches
+
+
+class SearchChangedError(ValueError):
+    """The study file's search differs from the one its results folder holds."""
+
+
+def network_parameters_problem(
+    parameters: dict[str, SearchParameter], overrides: dict[str, Any]
+) -> str | None:
+    """Why the searched network parameters do not make a network, or None."""
+    given = [name for name in NETWORK_PARAMETERS if name in parameters]
+    if not given:
+        return None
+    if len(given) == 1:
+        return "hidden_layers and hidden_width set hidden_sizes together; search both or neither"
+    if "hidden_sizes" in parameters or "hidden_sizes" in overrides:
+        return "hidden_layers and hidden_width replace hidden_sizes; do not also give hidden_sizes"
+    for name in NETWORK_PARAMETERS:
+        if parameters[name].type == "float":
+            return f"{name} counts something; make it an int or categorical parameter"
+    return None
+
+
+def encoded_choice(choice: Any) -> Any:
+    """A categorical choice as Optuna stores it."""
+    # Optuna's choices are scalars; a list (a layer layout, say) travels as its JSON text.
+    return json.dumps(choice) if isinstance(choice, (list, dict)) else choice
+
+
+def _decoded(choice: Any, choices: list[Any]) -> Any:
+    for original in choices:
+        if encoded_choice(original) == choice:
+            return original
+    return choice
+
+
+def distributions(parameters: dict[str, SearchParameter]) -> dict[str, Any]:
+    """Each searched parameter as an Optuna distribution."""
+    from optuna.distributions import (
+        CategoricalDistribution,
+        FloatDistribution,
+        IntDistribution,
+    )
+
+    built: dict[str, Any] = {}
+    for name, parameter in parameters.items():
+        if parameter.type == "categorical":
+            assert parameter.choices is not None
+            built[name] = CategoricalDistribution([encoded_choice(c) for c in parameter.choices])
+        elif parameter.type == "int":
+            built[name] = IntDistribution(
+                int(parameter.low),
+                int(parameter.high),
+                log=parameter.log,
+                step=1 if parameter.step is None else int(parameter.step),
+            )
+        else:
+            built[name] = FloatDistribution(
+                float(parameter.low), float(parameter.high), log=parameter.log, step=parameter.step
+            )
+    return built
+
+
+def overrides_of(params: dict[str, Any], parameters: dict[str, SearchParameter]) -> dict[str, Any]:
+    """The agent overrides a trial's Optuna ``params`` stand for."""
+    overrides: dict[str, Any] = {}
+    for name, value in params.items():
+        parameter = parameters[name]
+        if parameter.type == "categorical":
+            assert parameter.choices is not None
+            value = _decoded(value, parameter.choices)
+        elif parameter.type == "int":
+            value = int(value)
+        else:
+            value = float(value)
+        overrides[name] = value
+    if all(name in overrides for name in NETWORK_PARAMETERS):
+        layers = int(overrides.pop("hidden_layers"))
+        width = int(overrides.pop("hidden_width"))
+        overrides["hidden_sizes"] = [width] * layers
+    return overrides
+
+
+def extreme_overrides(parameters: dict[str, SearchParameter]) -> list[tuple[str, dict[str, Any]]]:
+    """Overrides at the ends of every range and at every choice, each beside the parameter it
+    tests: a value the agent's config refuses is found before any trial runs."""
+    corners: list[tuple[str, dict[str, Any]]] = []
+    network = all(name in parameters for name in NETWORK_PARAMETERS)
+    for name, parameter in parameters.items():
+        if network and name in NETWORK_PARAMETERS:
+            continue
+        for value in _ends(parameter):
+            corners.append((name, overrides_of({name: value}, {name: parameter})))
+    if network:
+        layers, width = (parameters[name] for name in NETWORK_PARAMETERS)
+        for count in _ends(layers):
+            for size in _ends(width):
+                params = {"hidden_layers": count, "hidden_width": size}
+                corners.append(("hidden_layers", overrides_of(params, parameters)))
+    return corners
+
+
+def _ends(parameter: SearchParameter) -> list[Any]:
+    if parameter.type == "categorical":
+        assert parameter.choices is not None
+        return [encoded_choice(choice) for choice in parameter.choices]
+    return [parameter.low, parameter.high]
+
+
+@dataclass
+class RunFacts:
+    """What a trial's score needs of one finished run: its final evaluation and episode log."""
+
+    run_id: str
+    final: dict[str, Any]
+    episodes: Any  # pandas DataFrame of episodes.csv
+
+
+def read_run_facts(layout: ResultsLayout, run_id: str) -> RunFacts:
+    """A finished run's facts, from its folder."""
+    import pandas as pd
+
+    directory = layout.run_dir(run_id)
+    final = json.loads((directory / "final_evaluation.json").read_text())
+    return RunFacts(run_id, final, pd.read_csv(directory / "episodes.csv"))
+
+
+def episode_scores(episodes: Any, objectives: tuple[str, ...]) -> np.ndarray:
+    """Each episode's score on the env's solved-threshold scale (its utility where the env has
+    no such scale)."""
+    from morl.pareto import threshold_score
+
+    score = threshold_score(episodes, objectives)
+    column = episodes["utility"] if score is None else score
+    return column.to_numpy(dtype=np.float64)
+
+
+def score_runs(
+    objective: SearchObjective, env: EnvInfo, runs: list[RunFacts]
+) -> tuple[float, dict[str, Any]]:
+    """A trial's value from its runs (one per seed), and what it is made of.
+
+    ``utility`` and an objective's name: the mean over seeds of the final evaluation's mean.
+    ``episodes_to_solve``: the report's metric (``morl.pareto.episodes_to_solve``) on the
+    seeds' episode scores together; an unsolved trial scores its number of episodes.
+    """
+    from morl.pareto import episodes_to_solve
+
+    if objective.metric == "episodes_to_solve":
+        threshold = objective.threshold
+        if threshold is None:
+            threshold = env.reward_threshold
+        assert threshold is not None
+        scores = [episode_scores(run.episodes, env.objectives) for run in runs]
+        value, solved = episodes_to_solve(scores, threshold, objective.window)
+        per_seed = [episodes_to_solve([s], threshold, objective.window)[0] for s in scores]
+        return value, {"solved": solved, "per_seed": per_seed, "threshold": threshold}
+    if objective.metric == "utility":
+        per_seed = [float(run.final["utility_mean"]) for run in runs]
+    else:
+        index = list(runs[0].final["objectives"]).index(objective.metric)
+        per_seed = [float(run.final["mean"][index]) for run in runs]
+    return float(np.mean(per_seed)), {"per_seed": per_seed}
+
+
+def trial_runs(loaded: LoadedStudy, number: int, overrides: dict[str, Any]) -> list[RunSpec]:
+    """The runs of trial ``number``: the study's one agent with ``overrides`` added, once per
+    seed, as ordinary study runs."""
+    study = loaded.study
+    agent = study.agents[0]
+    trial_agent = agent.model_copy(
+        update={
+            "overrides": {**agent.overrides, **overrides},
+            "label": f"{agent.label or agent.preset} trial {number}",
+        }
+    )
+    return expand(replace(loaded, study=study.model_copy(update={"agents": [trial_agent]})))
+
+
+def fingerprint(loaded: LoadedStudy) -> str:
+    """What a search's trials depend on, as canonical JSON: a resumed search must match it."""
+    study = loaded.study
+    assert study.search is not None
+    pinned = {
+        "search": study.search.model_dump(mode="json", exclude_none=True),
+        "envs": [env.model_dump(mode="json") for env in study.envs],
+        "agents": [agent.model_dump(mode="json") for agent in study.agents],
+        "scalarizers": [s.model_dump(mode="json", by_alias=True) for s in study.scalarizers],
+        "seeds": study.seeds,
+        "steps": study.steps,
+        "evaluation": study.evaluation.model_dump(mode="json"),
+    }
+    return json.dumps(pinned, sort_keys=True, separators=(",", ":"))
+
+
+def storage_url(layout: ResultsLayout) -> str:
+    """The SQLite URL of a study's search storage."""
+    return f"sqlite:///{(layout.root / STORAGE_FILE).resolve()}"
+
+
+def _sampler(search: Search, trials_so_far: int) -> Any:
+    import optuna
+
+    # A resumed search draws a fresh stream of its own, fixed by how far the search had got.
+    seed = int(np.random.SeedSequence([search.sampler_seed, trials_so_far]).generate_state(1)[0])
+    if search.sampler == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    return optuna.samplers.TPESampler(seed=seed)
+
+
+def _pruner(search: Search, eval_every: int) -> Any:
+    import optuna
+
+    spec = search.pruner
+    if spec is None:
+        return optuna.pruners.NopPruner()
+    if spec.kind == "median":
+        # Optuna counts warm-up in reported steps, which here are env steps.
+        return optuna.pruners.MedianPruner(
+            n_startup_trials=spec.startup_trials,
+            n_warmup_steps=spec.warmup_evaluations * eval_every,
+            interval_steps=1,
+        )
+    return optuna.pruners.SuccessiveHalvingPruner(
+        min_resource=spec.min_evaluations * eval_every, reduction_factor=spec.reduction_factor
+    )
+
+
+def open_search(loaded: LoadedStudy, layout: ResultsLayout) -> tuple[optuna.Study, Any]:
+    """The study's Optuna study and its SQLite storage, created on first use; raises
+    SearchChangedError when the storage holds a search of other settings."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    search = loaded.study.search
+    assert search is not None
+    layout.root.mkdir(parents=True, exist_ok=True)
+    storage = optuna.storages.RDBStorage(storage_url(layout))
+    name = loaded.study.name
+    known = {summary.study_name for summary in optuna.get_all_study_summaries(storage)}
+    trials_so_far = 0
+    if name in known:
+        existing = optuna.load_study(study_name=name, storage=storage)
+        pinned = existing.user_attrs.get(_FINGERPRINT)
+        if pinned != fingerprint(loaded):
+            raise SearchChangedError(
+                f"{layout.root / STORAGE_FILE} holds a search with other settings than this "
+                "study file's (its search block, agent, env, scalarizer, seeds, steps or "
+                "evaluation changed); run with --fresh to move the old results aside, or give "
+                "the study another name"
+            )
+        trials_so_far = len(existing.trials)
+    study = optuna.create_study(
+        study_name=name,
+        storage=storage,
+        direction=search.objective.resolved_direction,
+        sampler=_sampler(search, trials_so_far),
+        pruner=_pruner(search, loaded.study.evaluation.every),
+        load_if_exists=True,
+    )
+    if name not in known:
+        study.set_user_attr(_FINGERPRINT, fingerprint(loaded))
+    return study, storage
+
+
+@dataclass
+class TrialWork:
+    """A trial in flight: its Optuna trial, its runs and which of them are back."""
+
+    trial: Any  # optuna.trial.Trial
+    overrides: dict[str, Any]
+    runs: list[RunSpec]
+    back: dict[str, RunOutcome | None] = field(default_factory=dict)  # None: done earlier
+
+    @property
+    def number(self) -> int:
+        """The trial's number in the Optuna study."""
+        return int(self.trial.number)
+
+    @property
+    def complete(self) -> bool:
+        """Whether every run of the trial is back."""
+        return len(self.back) == len(self.runs)
+
+
+class SearchScheduler:
+    """Hands the backend loop one run at a time, asking Optuna for a new trial whenever the
+    runs of the trials in flight are all handed out, and tells each trial once its runs are
+    back."""
+
+    def __init__(
+        self, loaded: LoadedStudy, layout: ResultsLayout, study: optuna.Study, storage: Any
+    ) -> None:
+        from optuna.trial import TrialState
+
+        self.loaded, self.layout, self.study, self.storage = loaded, layout, study, storage
+        search = loaded.study.search
+        assert search is not None
+        self.search = search
+        self.env = loaded.envs[0]
+        self.distributions = distributions(search.parameters)
+        self.pending: deque[RunSpec] = deque()
+        self.waiting: dict[str, list[TrialWork]] = {}  # run id -> trials that need it
+        self.told: list[int] = []
+        self.asked = len(study.trials)
+        # Trials a killed driver left running go first, with the parameters they were given.
+        for frozen in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            self._start(self._trial_of(frozen.number), frozen.params)
+
+    @property
+    def total_runs(self) -> int:
+        """Runs of the whole search when every trial trains all its seeds."""
+        return self.search.trials * len(self.loaded.study.seeds)
+
+    def _trial_of(self, number: int) -> Any:
+        import optuna
+
+        study_id = self.storage.get_study_id_from_name(self.study.study_name)
+        trial_id = self.storage.get_trial_id_from_study_id_trial_number(study_id, number)
+        return optuna.trial.Trial(self.study, trial_id)
+
+    def _start(self, trial: Any, params: dict[str, Any]) -> None:
+        overrides = overrides_of(params, self.search.parameters)
+        runs = trial_runs(self.loaded, trial.number, overrides)
+        work = TrialWork(trial, overrides, runs)
+        trial.set_user_attr("overrides", overrides)
+        trial.set_user_attr("run_ids", [run.run_id for run in runs])
+        for run in runs:
+            if self.layout.is_done(run.run_id):
+                work.back[run.run_id] = None
+                continue
+            if run.run_id not in self.waiting:
+                self.pending.append(run)
+            self.waiting.setdefault(run.run_id, []).append(work)
+        if work.complete:
+            self._tell(work)
+
+    def next_task(self) -> list[RunSpec] | None:
+        """The next run to train, asking a new trial when none is pending; None when the
+        search has nothing more to hand out."""
+        while not self.pending and self.asked < self.search.trials:
+            trial = self.study.ask(self.distributions)
+            self.asked += 1
+            self._start(trial, trial.params)
+        return [self.pending.popleft()] if self.pending else None
+
+    def finished(self, run: RunSpec, outcome: RunOutcome) -> None:
+        """Take a run's outcome; tell the trials it completes."""
+        for work in self.waiting.pop(run.run_id, []):
+            work.back[run.run_id] = outcome
+            if work.complete:
+                self._tell(work)
+
+    def _tell(self, work: TrialWork) -> None:
+        from optuna.trial import TrialState
+
+        outcomes = [outcome for outcome in work.back.values() if outcome is not None]
+        trial = work.trial
+        if any(outcome.pruned for outcome in outcomes):
+            steps = [o.pruned_at for o in outcomes if o.pruned and o.pruned_at is not None]
+            trial.set_user_attr("pruned_at_step", min(steps) if steps else None)
+            self.study.tell(trial, state=TrialState.PRUNED)
+        elif any(not outcome.ok for outcome in outcomes):
+            errors = [outcome.error for outcome in outcomes if not outcome.ok]
+            trial.set_user_attr("error", str(errors[0]))
+            self.study.tell(trial, state=TrialState.FAIL)
+        else:
+            facts = [read_run_facts(self.layout, run.run_id) for run in work.runs]
+            value, parts = score_runs(self.search.objective, self.env, facts)
+            for key, item in parts.items():
+                trial.set_user_attr(key, item)
+            if math.isfinite(value):
+                self.study.tell(trial, value)
+            else:
+                trial.set_user_attr("error", f"its {self.search.objective.metric} is {value}")
+                self.study.tell(trial, state=TrialState.FAIL)
+        self.told.append(work.number)
+
+
+def run_search(
+    loaded: LoadedStudy,
+    layout: ResultsLayout,
+    *,
+    backend: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    out: TextIO | None = None,
+) -> list[RunOutcome]:
+    """Run the study's search to ``search.trials`` trials (resuming a killed one); returns
+    the outcomes of the runs that failed."""
+    from morl.study.backends import default_workers, make_backend
+    from morl.study.runner import drive
+
+    out = out or sys.stdout
+    study, storage = open_search(loaded, layout)
+    scheduler = SearchScheduler(loaded, layout, study, storage)
+    search = loaded.study.search
+    assert search is not None
+    head = (
+        f"{loaded.study.name}: search of {search.trials} trials x {len(loaded.study.seeds)} "
+        f"seeds, {len(study.trials)} trials begun earlier"
+    )
+    pool = make_backend(backend, address, workers or (default_workers() if not address else None))
+    where = f"backend {backend}" + (f" at {address}" if address else "")
+    print(f"{head} ({where}, {pool.workers} workers)", file=out, flush=True)
+    return drive(
+        pool,
+        scheduler,
+        total=scheduler.total_runs,
+        already=_runs_already(study),
+        desc=loaded.study.name,
+        layout=layout,
+        progress=progress,
+        out=out,
+    )
+
+
+def _runs_already(study: optuna.Study) -> int:
+    from optuna.trial import TrialState
+
+    finished = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
+    return sum(len(t.user_attrs.get("run_ids", [])) for t in study.trials if t.state in finished)
+
+
+def trials_frame(study: optuna.Study) -> Any:
+    """One row per trial: number, state, value, parameters and the overrides they stand for."""
+    import pandas as pd
+
+    rows = []
+    for trial in study.trials:
+        row: dict[str, Any] = {
+            "trial": trial.number,
+            "state": trial.state.name.lower(),
+            "value": math.nan if trial.value is None else float(trial.value),
+        }
+        row.update({f"param_{name}": value for name, value in trial.params.items()})
+        for key in ("solved", "pruned_at_step", "error"):
+            if key in trial.user_attrs:
+                row[key] = trial.user_attrs[key]
+        row["overrides"] = json.dumps(trial.user_attrs.get("overrides", {}), sort_keys=True)
+        row["run_ids"] = " ".join(trial.user_attrs.get("run_ids", []))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def set_line(overrides: dict[str, Any]) -> str:
+    """``--set name=value ...`` for ``morl train``, values in the command line's grammar."""
+    parts = []
+    for name, value in overrides.items():
+        text = value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
+        parts.append(f"--set {name}={text}")
+    return " ".join(parts)
+
+
+def completed_trials(study: optuna.Study) -> list[Any]:
+    """The trials that finished with a value."""
+    from optuna.trial import TrialState
+
+    return study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
