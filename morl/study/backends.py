@@ -56,6 +56,7 @@ def execute_run(
     config: dict[str, Any],
     hyperparameters: dict[str, Any] | None = None,
     command: str | None = None,
+    pruning: Any | None = None,
 ) -> RunOutcome:
     """Train one run in this process and return its outcome; exceptions become failed outcomes.
 
@@ -63,14 +64,21 @@ def execute_run(
     run trains exactly these, whatever this worker's presets say, because the run id hashes
     them; ``config.json`` still holds ``config``, the study's own words. ``command``: the
     study driver's command line, for the run's records (a worker's own argv says nothing).
+    ``pruning``: a search's training callback that stops the run (``RunPruned``) when the
+    search's pruner says so; the outcome is then marked pruned, not failed.
     """
     _one_thread()
     start = time.perf_counter()
     try:
         from morl.train import TrainConfig, train
 
-        result = train(training_config(config, hyperparameters), progress=False, command=command)
+        callbacks = () if pruning is None else (pruning,)
+        training = training_config(config, hyperparameters)
+        result = train(training, progress=False, command=command, callbacks=callbacks)
         result.config = TrainConfig.from_dict(config)
+    except RunPruned as pruned:
+        seconds = time.perf_counter() - start
+        return RunOutcome(run_id, None, str(pruned), None, seconds, True, pruned.step)
     except Exception as error:  # a failed run is recorded, the study goes on
         return RunOutcome(
             run_id,
@@ -82,26 +90,36 @@ def execute_run(
     return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
 
 
+class RunPruned(Exception):
+    """A search's pruner stopped a run at ``step``."""
+
+    def __init__(self, step: int) -> None:
+        self.step = step
+        super().__init__(f"pruned at step {step}")
+
+
 def execute_task(
-    runs: list[tuple[str, dict[str, Any], dict[str, Any] | None]], command: str | None = None
+    runs: list[tuple[str, dict[str, Any], dict[str, Any] | None, Any]], command: str | None = None
 ) -> list[RunOutcome]:
-    """Train a task, one run or a population (``(run_id, config, hyperparameters)`` each, as
-    ``execute_run`` takes them), in this process; returns each run's outcome, in order.
+    """Train a task, one run or a population (``(run_id, config, hyperparameters, pruning)``
+    each, as ``execute_run`` takes them), in this process; returns each run's outcome, in
+    order. A population's members are never pruned: pruning is per run.
 
     A population's members fail alone: a NaN loss in one is that run's failed outcome, and the
     others finish. An error that stops the whole population fails each of its runs.
     """
     if len(runs) == 1:
-        return [execute_run(*runs[0], command=command)]
+        run_id, config, hyperparameters, pruning = runs[0]
+        return [execute_run(run_id, config, hyperparameters, command, pruning)]
     _one_thread()
     start = time.perf_counter()
-    run_ids = [run_id for run_id, _, _ in runs]
+    run_ids = [run_id for run_id, *_ in runs]
     try:
         from morl.train import TrainConfig
         from morl.train_population import train_population
 
-        given = [TrainConfig.from_dict(config) for _, config, _ in runs]
-        training = [training_config(config, hyperparameters) for _, config, hyperparameters in runs]
+        given = [TrainConfig.from_dict(config) for _, config, _, _ in runs]
+        training = [training_config(config, resolved) for _, config, resolved, _ in runs]
         results = train_population(training, progress=False, command=command)
     except Exception as error:
         seconds = time.perf_counter() - start
@@ -121,8 +139,10 @@ def execute_task(
     return outcomes
 
 
-def _task_arguments(task: list[RunSpec]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
-    return [(run.run_id, run.config, run.hyperparameters) for run in task]
+def _task_arguments(
+    task: list[RunSpec],
+) -> list[tuple[str, dict[str, Any], dict[str, Any], Any]]:
+    return [(run.run_id, run.config, run.hyperparameters, run.pruning) for run in task]
 
 
 def driver_command() -> str:

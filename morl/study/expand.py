@@ -39,6 +39,8 @@ class RunSpec:
     env_label: str  # the env's label: its id, unless the study names or tells apart entries
     # Every agent hyperparameter as the driver resolves it; workers train exactly these.
     hyperparameters: dict[str, Any] = field(default_factory=dict)
+    # A search's pruning callback for the worker (morl.study.search.PruningCheck), or None.
+    pruning: Any = field(default=None, compare=False)
 
     @property
     def env_id(self) -> str:

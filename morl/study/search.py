@@ -18,11 +18,13 @@ import math
 import sys
 from collections import deque
 from dataclasses import dataclass, field, replace
+from multiprocessing.managers import BaseManager
 from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
 from morl.study.expand import RunSpec, expand
+from morl.train import Callback
 
 if TYPE_CHECKING:
     import optuna
@@ -71,33 +73,6 @@ def _decoded(choice: Any, choices: list[Any]) -> Any:
         if encoded_choice(original) == choice:
             return original
     return choice
-
-
-def distributions(parameters: dict[str, SearchParameter]) -> dict[str, Any]:
-    """Each searched parameter as an Optuna distribution."""
-    from optuna.distributions import (
-        CategoricalDistribution,
-        FloatDistribution,
-        IntDistribution,
-    )
-
-    built: dict[str, Any] = {}
-    for name, parameter in parameters.items():
-        if parameter.type == "categorical":
-            assert parameter.choices is not None
-            built[name] = CategoricalDistribution([encoded_choice(c) for c in parameter.choices])
-        elif parameter.type == "int":
-            built[name] = IntDistribution(
-                int(parameter.low),
-                int(parameter.high),
-                log=parameter.log,
-                step=1 if parameter.step is None else int(parameter.step),
-            )
-        else:
-            built[name] = FloatDistribution(
-                float(parameter.low), float(parameter.high), log=parameter.log, step=parameter.step
-            )
-    return built
 
 
 def overrides_of(params: dict[str, Any], parameters: dict[str, SearchParameter]) -> dict[str, Any]:
@@ -302,6 +277,138 @@ def open_search(loaded: LoadedStudy, layout: ResultsLayout) -> tuple[optuna.Stud
     return study, storage
 
 
+class PruningOracle:
+    """Decides whether a trial is pruned, from its runs' intermediate evaluations; one lives
+    beside the storage (in a manager process locally, as a Ray actor on Ray), and every run of
+    the search asks it at each of its evaluations.
+
+    A trial's intermediate value at a step is the mean over its seeds, reported to Optuna once
+    every seed has reached that step; a run is never kept waiting for its siblings (on two
+    workers they may not even be running), so it is told what Optuna's pruner says from what
+    has been reported so far. Once pruned, a trial stays pruned for all of its runs.
+    """
+
+    def __init__(self, url: str, study_name: str, search: dict[str, Any], eval_every: int):
+        import optuna
+
+        from morl.study.schema import Search
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        spec = Search.model_validate(search)
+        self.storage = optuna.storages.RDBStorage(url)
+        self.study = optuna.load_study(
+            study_name=study_name, storage=self.storage, pruner=_pruner(spec, eval_every)
+        )
+        self.study_id = self.storage.get_study_id_from_name(study_name)
+        self.values: dict[tuple[int, int], dict[int, float]] = {}
+        self.pruned: set[int] = set()
+
+    def report(self, trial: int, seeds: int, seed: int, step: int, value: float) -> bool:
+        """Take a run's intermediate ``value`` at ``step``; whether its trial is pruned."""
+        import optuna
+
+        if trial in self.pruned:
+            return True
+        trial_id = self.storage.get_trial_id_from_study_id_trial_number(self.study_id, trial)
+        handle = optuna.trial.Trial(self.study, trial_id)
+        if self.storage.get_trial(trial_id).state.is_finished():
+            return False  # told already (its runs all came back); nothing left to prune
+        reported = self.values.setdefault((trial, step), {})
+        reported[seed] = float(value)
+        if len(reported) == seeds:
+            handle.report(float(np.mean(list(reported.values()))), step)
+        if handle.should_prune():
+            self.pruned.add(trial)
+            return True
+        return False
+
+
+@dataclass
+class PruningCheck(Callback):
+    """The training callback of a search's run: at each evaluation it sends the run's value of
+    the search's metric so far to the pruning oracle, and stops the run when told to."""
+
+    oracle: Any  # a manager proxy of a PruningOracle, or a Ray actor handle of one
+    on_ray: bool
+    trial: int
+    seeds: int
+    seed: int
+    metric: str
+    objectives: tuple[str, ...]
+    threshold: float | None
+    window: int
+
+    def value(self, run: Any, rows: list[dict]) -> float:
+        """The metric on the run so far: the latest evaluation's mean, or the episodes to
+        solve on the episodes so far (their number while unsolved)."""
+        import pandas as pd
+
+        from morl.pareto import episodes_to_solve
+
+        if self.metric == "episodes_to_solve":
+            assert self.threshold is not None
+            if not run.episodes:
+                return 0.0
+            scores = episode_scores(pd.DataFrame(run.episodes), self.objectives)
+            return episodes_to_solve([scores], self.threshold, self.window)[0]
+        column = "utility" if self.metric == "utility" else f"return_{self.metric}"
+        return float(np.mean([row[column] for row in rows]))
+
+    def on_evaluation(self, run: Any, rows: list[dict]) -> None:
+        """Report this evaluation; raise RunPruned when the trial is pruned."""
+        from morl.study.backends import RunPruned
+
+        step = int(run.agent.steps)
+        if step >= run.config.steps:
+            return  # the final evaluation: the trial is told its value by the driver
+        value = self.value(run, rows)
+        if self.on_ray:
+            import ray
+
+            stop = ray.get(
+                self.oracle.report.remote(self.trial, self.seeds, self.seed, step, value)
+            )
+        else:
+            stop = self.oracle.report(self.trial, self.seeds, self.seed, step, value)
+        if stop:
+            raise RunPruned(step)
+
+
+def start_oracle(loaded: LoadedStudy, layout: ResultsLayout, pool: Any) -> tuple[Any, bool, Any]:
+    """A pruning oracle for ``pool``'s workers: (handle, on_ray, stop)."""
+    from morl.study.backends import RayBackend
+
+    study = loaded.study
+    assert study.search is not None
+    args = (
+        storage_url(layout),
+        study.name,
+        study.search.model_dump(mode="json", exclude_none=True),
+        study.evaluation.every,
+    )
+    if isinstance(pool, RayBackend):
+        import ray
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        # On the driver's node, where the SQLite file is.
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
+        actor = ray.remote(num_cpus=0)(PruningOracle).options(scheduling_strategy=here)
+        handle = actor.remote(*args)
+        return handle, True, lambda: ray.kill(handle)
+    import multiprocessing
+
+    manager = OracleManager(ctx=multiprocessing.get_context("spawn"))
+    manager.start()
+    return manager.PruningOracle(*args), False, manager.shutdown
+
+
+class OracleManager(BaseManager):
+    """The local backend's home of the pruning oracle: a manager process its workers reach."""
+
+
+OracleManager.register("PruningOracle", PruningOracle)
+
+
 @dataclass
 class TrialWork:
     """A trial in flight: its Optuna trial, its runs and which of them are back."""
@@ -322,29 +429,51 @@ class TrialWork:
         return len(self.back) == len(self.runs)
 
 
+def _suggest(trial: Any, name: str, parameter: SearchParameter) -> Any:
+    """Optuna's value of one parameter for ``trial``: the stored one, else a new sample."""
+    if parameter.type == "categorical":
+        assert parameter.choices is not None
+        return trial.suggest_categorical(name, [encoded_choice(c) for c in parameter.choices])
+    if parameter.type == "int":
+        step = 1 if parameter.step is None else int(parameter.step)
+        return trial.suggest_int(
+            name, int(parameter.low), int(parameter.high), log=parameter.log, step=step
+        )
+    return trial.suggest_float(
+        name, float(parameter.low), float(parameter.high), log=parameter.log, step=parameter.step
+    )
+
+
 class SearchScheduler:
     """Hands the backend loop one run at a time, asking Optuna for a new trial whenever the
     runs of the trials in flight are all handed out, and tells each trial once its runs are
     back."""
 
     def __init__(
-        self, loaded: LoadedStudy, layout: ResultsLayout, study: optuna.Study, storage: Any
+        self,
+        loaded: LoadedStudy,
+        layout: ResultsLayout,
+        study: optuna.Study,
+        storage: Any,
+        oracle: tuple[Any, bool] | None = None,
     ) -> None:
         from optuna.trial import TrialState
 
         self.loaded, self.layout, self.study, self.storage = loaded, layout, study, storage
+        self.oracle = oracle
         search = loaded.study.search
         assert search is not None
         self.search = search
         self.env = loaded.envs[0]
-        self.distributions = distributions(search.parameters)
         self.pending: deque[RunSpec] = deque()
         self.waiting: dict[str, list[TrialWork]] = {}  # run id -> trials that need it
         self.told: list[int] = []
         self.asked = len(study.trials)
-        # Trials a killed driver left running go first, with the parameters they were given.
+        # Trials a killed driver left running go first, with the parameters they were given
+        # (a driver killed while a trial was being asked may have left some unset: Optuna's
+        # suggest gives back those stored and samples only the rest).
         for frozen in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-            self._start(self._trial_of(frozen.number), frozen.params)
+            self._start(self._trial_of(frozen.number))
 
     @property
     def total_runs(self) -> int:
@@ -358,9 +487,16 @@ class SearchScheduler:
         trial_id = self.storage.get_trial_id_from_study_id_trial_number(study_id, number)
         return optuna.trial.Trial(self.study, trial_id)
 
-    def _start(self, trial: Any, params: dict[str, Any]) -> None:
+    def _start(self, trial: Any) -> None:
+        params = {
+            name: _suggest(trial, name, parameter)
+            for name, parameter in self.search.parameters.items()
+        }
         overrides = overrides_of(params, self.search.parameters)
-        runs = trial_runs(self.loaded, trial.number, overrides)
+        runs = [
+            self._with_pruning(run, trial.number)
+            for run in trial_runs(self.loaded, trial.number, overrides)
+        ]
         work = TrialWork(trial, overrides, runs)
         trial.set_user_attr("overrides", overrides)
         trial.set_user_attr("run_ids", [run.run_id for run in runs])
@@ -374,13 +510,33 @@ class SearchScheduler:
         if work.complete:
             self._tell(work)
 
+    def _with_pruning(self, run: RunSpec, number: int) -> RunSpec:
+        if self.oracle is None:
+            return run
+        objective = self.search.objective
+        threshold = objective.threshold
+        if threshold is None:
+            threshold = self.env.reward_threshold
+        check = PruningCheck(
+            self.oracle[0],
+            self.oracle[1],
+            number,
+            len(self.loaded.study.seeds),
+            run.seed,
+            objective.metric,
+            self.env.objectives,
+            threshold,
+            objective.window,
+        )
+        return replace(run, pruning=check)
+
     def next_task(self) -> list[RunSpec] | None:
         """The next run to train, asking a new trial when none is pending; None when the
         search has nothing more to hand out."""
         while not self.pending and self.asked < self.search.trials:
-            trial = self.study.ask(self.distributions)
+            trial = self.study.ask()
             self.asked += 1
-            self._start(trial, trial.params)
+            self._start(trial)
         return [self.pending.popleft()] if self.pending else None
 
     def finished(self, run: RunSpec, outcome: RunOutcome) -> None:
@@ -433,7 +589,6 @@ def run_search(
 
     out = out or sys.stdout
     study, storage = open_search(loaded, layout)
-    scheduler = SearchScheduler(loaded, layout, study, storage)
     search = loaded.study.search
     assert search is not None
     head = (
@@ -441,18 +596,35 @@ def run_search(
         f"seeds, {len(study.trials)} trials begun earlier"
     )
     pool = make_backend(backend, address, workers or (default_workers() if not address else None))
-    where = f"backend {backend}" + (f" at {address}" if address else "")
-    print(f"{head} ({where}, {pool.workers} workers)", file=out, flush=True)
-    return drive(
-        pool,
-        scheduler,
-        total=scheduler.total_runs,
-        already=_runs_already(study),
-        desc=loaded.study.name,
-        layout=layout,
-        progress=progress,
-        out=out,
-    )
+    stop_oracle = None
+    oracle = None
+    try:
+        try:
+            if search.pruner is not None:
+                handle, on_ray, stop_oracle = start_oracle(loaded, layout, pool)
+                oracle = (handle, on_ray)
+            scheduler = SearchScheduler(loaded, layout, study, storage, oracle)
+        except BaseException:
+            pool.close(abort=True)
+            raise
+        where = f"backend {backend}" + (f" at {address}" if address else "")
+        print(f"{head} ({where}, {pool.workers} workers)", file=out, flush=True)
+        return drive(
+            pool,
+            scheduler,
+            total=scheduler.total_runs,
+            already=_runs_already(study),
+            desc=loaded.study.name,
+            layout=layout,
+            progress=progress,
+            out=out,
+        )
+    finally:
+        if stop_oracle is not None:
+            try:
+                stop_oracle()
+            except Exception:  # a Ray instance already shut down took its actor with it
+                pass
 
 
 def _runs_already(study: optuna.Study) -> int:
