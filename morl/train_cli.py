@@ -106,6 +106,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--overwrite", action="store_true", help="replace the run in --out (its files go)"
     )
     parser.add_argument(
+        "--hyperparams",
+        choices=("preset", "tuned"),
+        default="preset",
+        help="the agent's settings: its preset's defaults (the thesis's, for the DQN family), "
+        "or the tuned ones for this env shipped in morl.hyperparams (see their sources there); "
+        "--set overrides either",
+    )
+    parser.add_argument(
         "--set", action="append", metavar="KEY=VALUE", help="agent hyperparameter override"
     )
     parser.add_argument(
@@ -152,6 +160,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _train_command(args: argparse.Namespace) -> int:
     from morl import scalarizers
     from morl.agents import NonFiniteLossError, UnknownHyperparameterError, UnknownPresetError
+    from morl.hyperparams import overrides_for
 
     out: Path | None = None
 
@@ -176,7 +185,9 @@ def _train_command(args: argparse.Namespace) -> int:
             seed=args.seed,
             steps=args.steps,
             env_kwargs=env_kwargs,
-            overrides=_parse_assignments(args.set, "--set"),
+            overrides=overrides_for(
+                args.hyperparams, args.agent, args.env, _parse_assignments(args.set, "--set")
+            ),
             eval_every=args.eval_every,
             eval_episodes=args.eval_episodes,
             num_envs=args.num_envs,

@@ -152,13 +152,18 @@ def agent_labels(study: Study) -> list[str]:
     return _distinct_labels(
         [
             (
-                agent.label or agent.preset,
-                {"preset": agent.preset, **agent.overrides},
+                agent.label or _agent_name(agent),
+                {"preset": agent.preset, "hyperparams": agent.hyperparams, **agent.overrides},
                 agent.overrides,
             )
             for agent in study.agents
         ]
     )
+
+
+def _agent_name(agent: Any) -> str:
+    # A tuned agent is told apart from its preset's defaults by name.
+    return agent.preset if agent.hyperparams == "preset" else f"{agent.preset}-tuned"
 
 
 def _compact(value: Any) -> str:
@@ -205,18 +210,22 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
         ]
     )
     from morl.agents import make_config
+    from morl.hyperparams import overrides_for
 
     runs: dict[str, RunSpec] = {}
     for env, env_label in zip(study.envs, env_labels(study), strict=True):
         for agent, agent_label in zip(study.agents, agent_labels(study), strict=True):
-            hyperparameters = make_config(agent.preset, dict(agent.overrides)).to_dict()
+            # Tuned settings are the env's, under the entry's own overrides; the run's config
+            # records them as overrides, so that it reads as what it trained.
+            overrides = overrides_for(agent.hyperparams, agent.preset, env.id, agent.overrides)
+            hyperparameters = make_config(agent.preset, overrides).to_dict()
             for label, (_, scalarizer) in zip(scalarizer_labels, scalarizers, strict=True):
                 for seed in study.seeds:
                     config = {
                         "env_id": env.id,
                         "env_kwargs": dict(env.kwargs),
                         "agent": agent.preset,
-                        "overrides": dict(agent.overrides),
+                        "overrides": dict(overrides),
                         "scalarizer": scalarizer,
                         "seed": seed,
                         "steps": study.steps,

@@ -44,6 +44,17 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
+def _problem(text: str) -> PydanticCustomError:
+    # Custom messages are formatted here: pydantic only substitutes plain {names}.
+    return PydanticCustomError("study", "{problem}", {"problem": text})
+
+
+def _one_of(value: str, allowed: tuple[str, ...], what: str) -> str:
+    if value not in allowed:
+        raise _problem(unknown_name(what, value, allowed))
+    return value
+
+
 class EnvSpec(_Strict):
     """One environment of the grid."""
 
@@ -56,8 +67,18 @@ class AgentSpec(_Strict):
     """One agent preset of the grid, with hyperparameter overrides by name."""
 
     preset: str = Field(description="an agent preset name, e.g. dqn")
+    hyperparams: str = Field(
+        default="preset",
+        description="preset (the preset's defaults) or tuned (morl.hyperparams' settings for "
+        "each env; overrides go on top)",
+    )
     overrides: dict[str, Any] = Field(default_factory=dict, description="hyperparameters by name")
     label: str | None = Field(default=None, description="the name shown in tables and plots")
+
+    @field_validator("hyperparams")
+    @classmethod
+    def _known_hyperparams(cls, value: str) -> str:
+        return _one_of(value, ("preset", "tuned"), "hyperparams choice")
 
 
 class SimplexSweep(_Strict):
@@ -197,17 +218,6 @@ SAMPLERS = ("tpe", "random")
 PRUNERS = ("median", "successive_halving")
 DIRECTIONS = ("maximize", "minimize")
 NAMED_METRICS = ("utility", "episodes_to_solve")
-
-
-def _problem(text: str) -> PydanticCustomError:
-    # Custom messages are formatted here: pydantic only substitutes plain {names}.
-    return PydanticCustomError("study", "{problem}", {"problem": text})
-
-
-def _one_of(value: str, allowed: tuple[str, ...], what: str) -> str:
-    if value not in allowed:
-        raise _problem(unknown_name(what, value, allowed))
-    return value
 
 
 class SearchParameter(_Strict):

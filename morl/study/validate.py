@@ -144,9 +144,17 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
         if agent.preset not in presets:
             continue
         if not unknown:
-            problem = registry.agent_problem(agent.preset, agent.overrides)
-            if problem is not None:
-                issues.append(StudyIssue(("agents", index, "overrides"), problem))
+            tuned = agent.hyperparams == "tuned"
+            # Tuned settings differ by env, so each env's are checked; the preset's are one.
+            for env in [env for env in envs if env is not None] if tuned else [None]:
+                try:
+                    overrides = _agent_overrides(agent, env)
+                except ValueError as error:  # no tuned settings for this env
+                    issues.append(StudyIssue(("agents", index, "hyperparams"), str(error)))
+                    continue
+                problem = registry.agent_problem(agent.preset, overrides)
+                if problem is not None:
+                    issues.append(StudyIssue(("agents", index, "overrides"), problem))
         for env in envs:
             problem = env and registry.agent_action_space_problem(agent.preset, env.action_space)
             if problem:
@@ -159,7 +167,7 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
     )
     pareto_objectives = _check_pareto(study, known_envs, issues)
     if not issues:
-        _check_agent_scalarizer_pairs(study, params, weights, issues)
+        _check_agent_scalarizer_pairs(study, known_envs, params, weights, issues)
     if study.search is not None and not issues:
         _check_search(study, known_envs, weights, issues)
     if issues:
@@ -167,8 +175,18 @@ def _check_meaning(study: Study, issues: list[StudyIssue]) -> LoadedStudy | None
     return LoadedStudy(study, tuple(known_envs), pareto_objectives, weights, params)
 
 
+def _agent_overrides(agent: Any, env: EnvInfo | None) -> dict[str, Any]:
+    """An agent entry's overrides on ``env``: its tuned settings there (if it asks for them)
+    under its own overrides."""
+    from morl.hyperparams import overrides_for
+
+    env_id = env.env_id if env is not None else ""
+    return overrides_for(agent.hyperparams, agent.preset, env_id, agent.overrides)
+
+
 def _check_agent_scalarizer_pairs(
     study: Study,
+    envs: list[EnvInfo],
     params: tuple[dict[str, Any], ...],
     weights: tuple[Any, ...],
     issues: list[StudyIssue],
@@ -183,7 +201,7 @@ def _check_agent_scalarizer_pairs(
         first = dict(spec_params) if points is None else {**spec_params, "weights": list(points[0])}
         built.append(scalarizers.get(spec.name, **first))
     for index, agent in enumerate(study.agents):
-        config = make_config(agent.preset, agent.overrides)
+        config = make_config(agent.preset, _agent_overrides(agent, envs[0] if envs else None))
         for position, scalarizer in enumerate(built):
             problem = config.scalarizer_problem(scalarizer)
             if problem is not None:
