@@ -17,8 +17,9 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import gymnasium as gym  # noqa: E402
-import morl.envs  # noqa: E402, F401  (registers the ids)
 import numpy as np  # noqa: E402
+
+import morl.envs  # noqa: E402, F401  (registers the ids)
 
 PEERS = {
     "morl/MOLunarLander-v0": "morl (pymunk)",

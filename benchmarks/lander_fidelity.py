@@ -38,11 +38,12 @@ if __name__ == "__main__":  # not when a test imports the tolerances
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import gymnasium as gym  # noqa: E402
-import morl.envs  # noqa: E402, F401  (registers the ids)
 import numpy as np  # noqa: E402
 from Box2D.b2 import contactListener  # noqa: E402
 from gymnasium.envs.box2d.lunar_lander import LunarLander, heuristic  # noqa: E402
 from tqdm import tqdm  # noqa: E402
+
+import morl.envs  # noqa: E402, F401  (registers the ids)
 
 
 class _CountingContacts(contactListener):

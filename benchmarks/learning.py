@@ -406,14 +406,21 @@ def run_case(
     progress: bool,
     steps: int | None = None,
     extra_overrides: dict | None = None,
+    hyperparams: str = "case",
 ) -> dict:
-    """Train the case once per seed (optionally shorter, or with more overrides)."""
+    """Train the case once per seed (optionally shorter, or with more overrides).
+
+    ``hyperparams``: "case" trains the case's own overrides; "tuned" replaces them with the
+    settings shipped in morl.hyperparams for its agent and env (``--hyperparams tuned``)."""
     from morl import scalarizers
+    from morl.hyperparams import tuned_settings
     from morl.train import TrainConfig, train
 
     case = CASES[name]
     env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = case[:8]
     steps = case_steps if steps is None else steps
+    if hyperparams == "tuned":
+        overrides = tuned_settings(agent, env_id)
     overrides = {**overrides, **(extra_overrides or {})}
     scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
     per_seed = []
@@ -439,7 +446,13 @@ def run_case(
         per_seed[-1].update(_episode_figures(result.episodes, target))
         print(json.dumps({"case": name, **per_seed[-1]}), flush=True)
     return _summary(
-        name, per_seed, agent=agent, scalarizer=spec, steps=steps, overrides=extra_overrides or {}
+        name,
+        per_seed,
+        agent=agent,
+        scalarizer=spec,
+        steps=steps,
+        overrides=extra_overrides or {},
+        hyperparams=hyperparams,
     )
 
 
@@ -453,11 +466,11 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
     """
     import gymnasium as gym
     import torch
-    from morl.envs.adapters import make_env
     from stable_baselines3 import DQN
 
     from morl import scalarizers
     from morl.agents import make_config
+    from morl.envs.adapters import make_env
     from morl.evaluate import evaluate_policy
 
     torch.set_num_threads(1)
@@ -562,12 +575,12 @@ def run_sb3_on_policy_case(name: str, seeds: list[int]) -> dict:
     scalarized for SB3 with ``ScalarizedReward``."""
     import stable_baselines3
     import torch
-    from morl.envs.adapters import make_env
-    from morl.envs.wrappers import ScalarizedReward
     from stable_baselines3.common.env_util import make_vec_env
 
     from morl import scalarizers
     from morl.agents import recommended_num_envs
+    from morl.envs.adapters import make_env
+    from morl.envs.wrappers import ScalarizedReward
     from morl.evaluate import evaluate_policy
 
     torch.set_num_threads(1)
@@ -622,6 +635,12 @@ def main() -> None:
         metavar="KEY=VALUE",
         help="extra hyperparameter override on top of the case's (morl runs only)",
     )
+    parser.add_argument(
+        "--hyperparams",
+        choices=("case", "tuned"),
+        default="case",
+        help="tuned: train the settings shipped in morl.hyperparams instead of the case's own",
+    )
     args = parser.parse_args()
     if args.list or not args.cases:
         for name, case in CASES.items():
@@ -642,7 +661,7 @@ def main() -> None:
             if bad:
                 raise SystemExit(f"--set {bad[0]!r}: expected KEY=VALUE, e.g. gradient_steps=1")
             extra = dict(item.split("=", 1) for item in args.set)
-            summary = run_case(name, args.seeds, args.progress, args.steps, extra)
+            summary = run_case(name, args.seeds, args.progress, args.steps, extra, args.hyperparams)
             print(json.dumps(summary), flush=True)
 
 

@@ -10,6 +10,7 @@ num_envs=n)`` returns a :class:`VectorRewardSyncVectorEnv`, whose rewards have s
 from __future__ import annotations
 
 import gymnasium
+
 from morl.envs.adapters import VectorRewardSyncVectorEnv
 from morl.envs.lunar_lander import OBJECTIVES, InvalidActionError, MOLunarLander
 

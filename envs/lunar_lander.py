@@ -51,10 +51,11 @@ import gymnasium as gym
 import numpy as np
 import pymunk
 from gymnasium import spaces
-from morl.envs import constants as C
-from morl.envs.terrain import Terrain, generate_terrain
 from pymunk._chipmunk_cffi import ffi as _ffi
 from pymunk._chipmunk_cffi import lib as _cp
+
+from morl.envs import constants as C
+from morl.envs.terrain import Terrain, generate_terrain
 
 OBJECTIVES: tuple[str, ...] = ("landing", "leg_first", "shaping", "fuel")
 

@@ -11,6 +11,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
 from morl.envs import constants as C
 
 if TYPE_CHECKING:

@@ -10,6 +10,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, OBJECTIVES
 from morl.envs.video import record_episode
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from morl.envs.constants import CHUNKS, VIEWPORT_H_M, VIEWPORT_W_M
 
 # The chunks' x coordinates (m): the same for every surface.

@@ -7,6 +7,7 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+
 from morl.scalarizers import Scalarizer, from_config
 
 __all__ = ["ScalarizedReward"]

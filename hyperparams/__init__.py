@@ -3,9 +3,9 @@
 
 One YAML file per algorithm (``dqn_family.yaml``, ...), keyed by env id. Each entry names its
 source (a published setting or a morl search, with the figure it reached there), the budget it
-was made for, and its settings: agent hyperparameters that replace the preset's defaults. A
-preset's own options stay (``pdqn`` keeps prioritized replay), and explicit overrides win over
-tuned ones. The presets' defaults remain the thesis's settings, for reproduction.
+was made for, and its settings: agent hyperparameters that replace the preset's defaults; an
+entry's ``presets`` refine them for single presets, each with its own source. A preset's own
+options stay (``pdqn`` keeps prioritized replay), and explicit overrides win over tuned ones. The presets' defaults remain the thesis's settings, for reproduction.
 """
 
 from __future__ import annotations
@@ -57,8 +57,11 @@ def tuned_entry(preset: str, env_id: str) -> dict[str, Any]:
 
 
 def tuned_settings(preset: str, env_id: str) -> dict[str, Any]:
-    """The tuned hyperparameters for ``preset`` on ``env_id`` (NoTunedSettingsError if none)."""
-    return dict(tuned_entry(preset, env_id)["settings"])
+    """The tuned hyperparameters for ``preset`` on ``env_id`` (NoTunedSettingsError if none):
+    the entry's settings, with its refinements for this preset on top."""
+    entry = tuned_entry(preset, env_id)
+    refined = (entry.get("presets") or {}).get(preset, {}).get("settings", {})
+    return {**entry["settings"], **refined}
 
 
 def overrides_for(

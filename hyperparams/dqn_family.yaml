@@ -1,41 +1,57 @@
 # Tuned settings of the DQN family (basic_dqn, dqn, double_dqn, dueling_dqn, pdqn, n_step_dqn),
-# by env id. Each preset keeps its own options; these replace the thesis defaults.
-# Translation of rl-baselines3-zoo's DQN keys: train_freq -> train_every; gradient_steps -1
-# (as many as the env steps collected) -> gradient_steps = train_every; target_update_interval
-# (env steps) -> target_update_every; exploration_fraction x n_timesteps -> epsilon_decay_steps
-# with a linear schedule from 1.0 to exploration_final_eps; net_arch -> hidden_sizes with ReLU
-# (leaky_relu_slope 0); SB3's default gradient clipping at norm 10 -> max_grad_norm 10;
-# learning_starts 0 -> 128 (SB3 samples a first batch with replacement from fewer transitions).
-# Measured figures: benchmarks/RESULTS.md, "Tuned settings".
+# by env id. Each preset keeps its own options; `settings` replace the thesis defaults, and an
+# entry's `presets` refine them for one preset. Measured figures: benchmarks/RESULTS.md
+# ("Tuned settings", with the commands). The network keeps the presets' leaky ReLU and Glorot
+# initialisation.
+# rl-baselines3-zoo's DQN keys as morl's: train_freq -> train_every; gradient_steps -1 (as many
+# as the env steps collected) -> gradient_steps = train_every; target_update_interval (env
+# steps) -> target_update_every; exploration_fraction x n_timesteps -> epsilon_decay_steps,
+# linear from 1.0 to exploration_final_eps; net_arch -> hidden_sizes.
 
 morl/MOLunarLander-v0:
   source: >-
-    rl-baselines3-zoo hyperparams/dqn.yml, LunarLander-v3 ("tuned"; published 154.4 +- 79.2
-    at 100k steps, one run), under the gymnasium weighting
+    rl-baselines3-zoo hyperparams/dqn.yml, LunarLander-v3 ("tuned"; published 154.4 +- 79.2 at
+    100k steps, one run), under the gymnasium weighting
   steps: 150000
-  settings: &zoo_lander
+  settings:
     hidden_sizes: [256, 256]
-    leaky_relu_slope: 0.0
     learning_rate: 6.3e-4
     batch_size: 128
     buffer_size: 50000
-    learning_starts: 128
-    gamma: 0.99
+    learning_starts: 0
     train_every: 4
     gradient_steps: 4
     target_update_every: 250
     epsilon_schedule: linear
-    epsilon_start: 1.0
-    epsilon_end: 0.1
     epsilon_decay_steps: 12000
-    max_grad_norm: 10.0
+    epsilon_end: 0.1
+  presets:
+    pdqn:
+      source: >-
+        morl's measurements (benchmarks/RESULTS.md): at one gradient step per transition
+        prioritized replay diverged in 2 of 3 seeds; one step per 4 transitions (the thesis's
+        replay ratio) with double Q-learning reached 200 in every seed
+      settings:
+        gradient_steps: 1
+        double_q: true
 
 Acrobot-v1:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, Acrobot-v1 ("tuned"; published -76.6 +- 11.8 at
-    100k steps)
+    100k steps); learning from the first full batch (128) where SB3 starts at 0
   steps: 100000
-  settings: *zoo_lander
+  settings:
+    hidden_sizes: [256, 256]
+    learning_rate: 6.3e-4
+    batch_size: 128
+    buffer_size: 50000
+    learning_starts: 128
+    train_every: 4
+    gradient_steps: 4
+    target_update_every: 250
+    epsilon_schedule: linear
+    epsilon_decay_steps: 12000
+    epsilon_end: 0.1
 
 CartPole-v1:
   source: >-
@@ -44,29 +60,24 @@ CartPole-v1:
   steps: 50000
   settings:
     hidden_sizes: [256, 256]
-    leaky_relu_slope: 0.0
     learning_rate: 2.3e-3
     batch_size: 64
     buffer_size: 100000
     learning_starts: 1000
-    gamma: 0.99
     train_every: 256
     gradient_steps: 128
     target_update_every: 10
     epsilon_schedule: linear
-    epsilon_start: 1.0
-    epsilon_end: 0.04
     epsilon_decay_steps: 8000
-    max_grad_norm: 10.0
+    epsilon_end: 0.04
 
 MountainCar-v0:
   source: >-
-    rl-baselines3-zoo hyperparams/dqn.yml, MountainCar-v0 ("tuned"; published -100.8 +- 9.9
-    at 120k steps)
+    rl-baselines3-zoo hyperparams/dqn.yml, MountainCar-v0 ("tuned"; published -100.8 +- 9.9 at
+    120k steps)
   steps: 120000
   settings:
     hidden_sizes: [256, 256]
-    leaky_relu_slope: 0.0
     learning_rate: 4.0e-3
     batch_size: 128
     buffer_size: 10000
@@ -76,7 +87,5 @@ MountainCar-v0:
     gradient_steps: 8
     target_update_every: 600
     epsilon_schedule: linear
-    epsilon_start: 1.0
-    epsilon_end: 0.07
     epsilon_decay_steps: 24000
-    max_grad_norm: 10.0
+    epsilon_end: 0.07

@@ -6,12 +6,13 @@ import warnings
 
 import gymnasium as gym
 import mo_gymnasium as mo_gym
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from mo_gymnasium.wrappers import LinearReward, MORecordEpisodeStatistics
 from mo_gymnasium.wrappers.vector import MOSyncVectorEnv
+
+import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID
 
 GYMNASIUM_WEIGHTS = np.array([1.0, 0.0, 1.0, 1.0], dtype=np.float32)

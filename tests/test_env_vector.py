@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import gymnasium as gym
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+
+import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, OBJECTIVES, VectorRewardSyncVectorEnv
 
 NUM_ENVS = 3

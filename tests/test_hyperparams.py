@@ -6,10 +6,16 @@ from __future__ import annotations
 import json
 
 import pytest
-from morl.hyperparams import NoTunedSettingsError, overrides_for, tuned_entry, tuned_envs
 
 from morl.agents import make_config
 from morl.cli import main
+from morl.hyperparams import (
+    NoTunedSettingsError,
+    overrides_for,
+    tuned_entry,
+    tuned_envs,
+    tuned_settings,
+)
 from morl.study.errors import StudyValidationError
 from morl.study.expand import expand
 from morl.study.validate import load_study_text
@@ -24,8 +30,12 @@ def test_every_tuned_entry_has_a_source_a_budget_and_a_valid_config(preset):
     for env_id in envs:
         entry = tuned_entry(preset, env_id)
         assert entry["source"] and entry["steps"] > 0
-        config = make_config(preset, entry["settings"])
-        for name, value in entry["settings"].items():
+        settings = tuned_settings(preset, env_id)
+        assert entry["settings"].items() <= settings.items() or preset in entry.get("presets", {})
+        for refinement in entry.get("presets", {}).values():
+            assert refinement["source"]
+        config = make_config(preset, settings)
+        for name, value in settings.items():
             got = getattr(config, name)
             assert (list(got) if isinstance(got, tuple) else got) == value, name
         # The preset's own option stays: pdqn is still prioritized under tuned settings.
@@ -50,6 +60,10 @@ def test_morl_train_with_tuned_settings_trains_them_under_set(tmp_path, capsys):
     trained = json.loads((out / "run.json").read_text())["agent_hyperparameters"]
     assert trained["batch_size"] == 32  # --set on top
     assert trained["train_every"] == 256 and trained["hidden_sizes"] == [256, 256]
+    # pdqn's refinement on the lander goes on top of the family's settings there.
+    lander = overrides_for("tuned", "pdqn", "morl/MOLunarLander-v0")
+    assert lander["gradient_steps"] == 1 and lander["double_q"] is True
+    assert overrides_for("tuned", "dqn", "morl/MOLunarLander-v0")["gradient_steps"] == 4
     capsys.readouterr()
     bad = ["train", "--env", "Pendulum-v1", "--agent", "td3", "--hyperparams", "tuned"]
     assert main([*bad, "--steps", "10", "--out", str(tmp_path / "bad")]) == 2

@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
+
+import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, OBJECTIVES, InvalidActionError, MOLunarLander
 from morl.envs import constants as C
 

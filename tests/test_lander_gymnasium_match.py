@@ -8,11 +8,12 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pymunk
 import pytest
 from gymnasium.envs.box2d.lunar_lander import LunarLander, heuristic
+
+import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, MOLunarLander
 
 GYMNASIUM_WEIGHTS = np.array([1.0, 0.0, 1.0, 1.0])

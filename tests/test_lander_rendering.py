@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import gymnasium as gym
 import imageio.v3 as iio
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
+
+import morl.envs  # noqa: F401  (registers the ids)
+from morl.cli import main
 from morl.envs import DISCRETE_ID, OBJECTIVES, MOLunarLander
 from morl.envs import rendering as R
 from morl.envs.video import record_episode, write_animation
-
-from morl.cli import main
 
 
 def count(frame: np.ndarray, color: tuple[int, int, int]) -> int:

@@ -6,10 +6,11 @@ import copy
 import pickle
 
 import gymnasium as gym
-import morl.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
 from gymnasium.envs.box2d.lunar_lander import heuristic
+
+import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, MOLunarLander
 
 

@@ -10,7 +10,6 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from morl.envs.adapters import make_vector_env
 
 from morl import scalarizers
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
@@ -20,6 +19,7 @@ from morl.agents.on_policy import OnPolicyLearner, actor_critic_loss, clipped_su
 from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
 from morl.agents.protocol import VectorStep
+from morl.envs.adapters import make_vector_env
 
 
 def _config(preset: str, **overrides) -> tuple[OnPolicyConfig, int]:

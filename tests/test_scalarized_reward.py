@@ -9,9 +9,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from morl.envs.wrappers import ScalarizedReward
 
 from morl import scalarizers
+from morl.envs.wrappers import ScalarizedReward
 
 OBJECTIVES = ("landing", "leg_first", "shaping", "fuel")
 # check_env warns for every wrapped env that it differs from env.unwrapped; that says nothing

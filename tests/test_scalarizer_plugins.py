@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from morl.scalarizers import UnknownScalarizerError
 
 from morl import scalarizers
+from morl.scalarizers import UnknownScalarizerError
 
 PLUGIN_MODULE = '''
 """A throwaway third-party scalarizer package."""

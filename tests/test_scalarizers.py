@@ -10,6 +10,8 @@ from math import comb
 
 import numpy as np
 import pytest
+
+from morl import scalarizers
 from morl.scalarizers import (
     Chebyshev,
     Lexicographic,
@@ -17,8 +19,6 @@ from morl.scalarizers import (
     NoUtilityError,
     UnknownScalarizerError,
 )
-
-from morl import scalarizers
 
 LANDER = ("landing", "leg_first", "shaping", "fuel")
 

@@ -8,9 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from morl.scalarizers import Chebyshev, Lexicographic, Linear
 
 from morl import scalarizers
+from morl.scalarizers import Chebyshev, Lexicographic, Linear
 
 QUICK = settings(max_examples=60, deadline=None)
 

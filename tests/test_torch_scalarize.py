@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from morl.scalarizers import Chebyshev, Lexicographic, Linear, NoUtilityError, Scalarizer
 
 from morl import scalarizers
 from morl import torch_scalarize as ts
+from morl.scalarizers import Chebyshev, Lexicographic, Linear, NoUtilityError, Scalarizer
 
 # Dyadic weights (multiples of 1/4) on small integers keep every sum exact in float32 and
 # float64, so exact ties stay exact in both libraries and the tie rule itself is compared.

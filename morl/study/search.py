@@ -195,8 +195,10 @@ def fingerprint(loaded: LoadedStudy) -> str:
     """What a search's trials depend on, as canonical JSON: a resumed search must match it."""
     study = loaded.study
     assert study.search is not None
+    # Not the number of trials: a search may be extended (or cut short) by changing it.
+    search = study.search.model_dump(mode="json", exclude_none=True, exclude={"trials"})
     pinned = {
-        "search": study.search.model_dump(mode="json", exclude_none=True),
+        "search": search,
         "envs": [env.model_dump(mode="json") for env in study.envs],
         "agents": [agent.model_dump(mode="json") for agent in study.agents],
         "scalarizers": [s.model_dump(mode="json", by_alias=True) for s in study.scalarizers],
