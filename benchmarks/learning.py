@@ -19,66 +19,18 @@ from typing import NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-# Hyperparameters that differ from the thesis defaults are the published tuned settings of
-# rl-baselines3-zoo for these envs (network, learning rate, batch, buffer, update schedule,
-# exploration), expressed as morl overrides.
-ZOO_CARTPOLE = {
-    "hidden_sizes": [256, 256],
-    "learning_rate": 2.3e-3,
-    "batch_size": 64,
-    "buffer_size": 100_000,
-    "learning_starts": 1000,
-    "target_update_every": 10,
-    "train_every": 256,
-    "gradient_steps": 128,
-    "epsilon_schedule": "linear",
-    "epsilon_decay_steps": 8000,
-    "epsilon_end": 0.04,
-}
-ZOO_ACROBOT = {
-    "hidden_sizes": [256, 256],
-    "learning_rate": 6.3e-4,
-    "batch_size": 128,
-    "buffer_size": 50_000,
-    "learning_starts": 128,
-    "target_update_every": 250,
-    "train_every": 4,
-    "gradient_steps": 4,
-    "epsilon_schedule": "linear",
-    "epsilon_decay_steps": 12_000,
-    "epsilon_end": 0.1,
-}
-ZOO_MOUNTAINCAR = {
-    "hidden_sizes": [256, 256],
-    "learning_rate": 4e-3,
-    "batch_size": 128,
-    "buffer_size": 10_000,
-    "learning_starts": 1000,
-    "gamma": 0.98,
-    "target_update_every": 600,
-    "train_every": 16,
-    "gradient_steps": 8,
-    "epsilon_schedule": "linear",
-    "epsilon_decay_steps": 24_000,
-    "epsilon_end": 0.07,
-}
-# rl-baselines3-zoo's tuned DQN for LunarLander (256-256 net, one gradient step per env step,
-# linear exploration over 12% of 100k steps to 0.1, target every 250 steps).
-ZOO_LANDER = {
-    "hidden_sizes": [256, 256],
-    "learning_rate": 6.3e-4,
-    "batch_size": 128,
-    "buffer_size": 50_000,
-    "learning_starts": 0,
-    "target_update_every": 250,
-    "train_every": 4,
-    "gradient_steps": 4,
-    "epsilon_schedule": "linear",
-    "epsilon_decay_steps": 12_000,
-    "epsilon_end": 0.1,
-}
+from morl.hyperparams import tuned_settings  # noqa: E402  (after the thread setting)
 
 LANDER = "morl/MOLunarLander-v0"
+
+# The zoo cases train rl-baselines3-zoo's tuned DQN settings for their envs (network, learning
+# rate, batch, buffer, update schedule, exploration) as morl ships them in morl.hyperparams,
+# where each entry names its source; ZOO_LANDER is the family's lander entry without pdqn's
+# refinement.
+ZOO_CARTPOLE = tuned_settings("dqn", "CartPole-v1")
+ZOO_ACROBOT = tuned_settings("dqn", "Acrobot-v1")
+ZOO_MOUNTAINCAR = tuned_settings("dqn", "MountainCar-v0")
+ZOO_LANDER = tuned_settings("dqn", LANDER)
 
 
 def _lander_case(agent: str, overrides: dict, eval_every: int, eval_episodes: int) -> tuple:
@@ -413,7 +365,6 @@ def run_case(
     ``hyperparams``: "case" trains the case's own overrides; "tuned" replaces them with the
     settings shipped in morl.hyperparams for its agent and env (``--hyperparams tuned``)."""
     from morl import scalarizers
-    from morl.hyperparams import tuned_settings
     from morl.train import TrainConfig, train
 
     case = CASES[name]
