@@ -303,3 +303,38 @@ def test_search_killed_midway_resumes_with_every_trial_done_exactly_once(tmp_pat
     third = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
     assert third.returncode == 2
     assert "holds a search with other settings" in third.stderr and "--fresh" in third.stderr
+
+
+def test_a_trial_with_a_pruned_run_is_told_pruned_and_one_with_a_failed_run_failed(tmp_path):
+    from morl.study.backends import RunOutcome
+    from morl.study.layout import ResultsLayout
+    from morl.study.search import SearchScheduler, open_search
+
+    path = _study(tmp_path, "told", seeds="[0, 1]", trials=3)
+    loaded = load_study_text(path.read_text())
+    layout = ResultsLayout(tmp_path / "results" / "told")
+    study, storage = open_search(loaded, layout)
+    scheduler = SearchScheduler(loaded, layout, study, storage)
+    first, second = scheduler.next_task(), scheduler.next_task()
+    assert first[0].seed == 0 and second[0].seed == 1  # trial 0's two runs
+    scheduler.finished(
+        first[0], RunOutcome(first[0].run_id, None, "pruned at step 300", None, 1.0, True, 300)
+    )
+    assert study.trials[0].state.name == "RUNNING"  # its other seed is still out
+    scheduler.finished(
+        second[0], RunOutcome(second[0].run_id, None, "pruned at step 600", None, 1.0, True, 600)
+    )
+    assert study.trials[0].state.name == "PRUNED"
+    assert study.trials[0].user_attrs["pruned_at_step"] == 300
+    third, fourth = scheduler.next_task(), scheduler.next_task()  # trial 1, asked now
+    scheduler.finished(third[0], RunOutcome(third[0].run_id, None, "ValueError: boom"))
+    scheduler.finished(
+        fourth[0], RunOutcome(fourth[0].run_id, None, "pruned at step 300", None, 1.0, True, 300)
+    )
+    # A pruned sibling makes the trial pruned; errors alone fail it, with the error kept.
+    assert study.trials[1].state.name == "PRUNED"
+    for task in (scheduler.next_task(), scheduler.next_task()):
+        scheduler.finished(task[0], RunOutcome(task[0].run_id, None, "ValueError: boom"))
+    assert study.trials[2].state.name == "FAIL"
+    assert study.trials[2].user_attrs["error"] == "ValueError: boom"
+    assert scheduler.next_task() is None and len(study.trials) == 3

@@ -167,16 +167,22 @@ def _one_thread() -> None:
     torch.set_num_threads(1)
 
 
-def _init_local_worker() -> None:
-    # A worker outlives a killed driver otherwise, burning a core on results nobody will write.
+def init_helper_process() -> None:
+    """Set up a process the driver starts (a worker, the pruning oracle's manager): the kernel
+    kills it when the driver dies (Linux), and Ctrl-C is left to the driver."""
+    # A helper outlives a killed driver otherwise, burning a core on results nobody will write.
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         pr_set_pdeathsig = 1
         libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
     except OSError:
         pass
-    # Ctrl-C goes to the driver, which decides; workers must not print their own tracebacks.
+    # Ctrl-C goes to the driver, which decides; helpers must not print their own tracebacks.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _init_local_worker() -> None:
+    init_helper_process()
     _one_thread()
 
 

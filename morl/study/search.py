@@ -399,8 +399,10 @@ def start_oracle(loaded: LoadedStudy, layout: ResultsLayout, pool: Any) -> tuple
         return handle, True, lambda: ray.kill(handle)
     import multiprocessing
 
+    from morl.study.backends import init_helper_process
+
     manager = OracleManager(ctx=multiprocessing.get_context("spawn"))
-    manager.start()
+    manager.start(initializer=init_helper_process)
     return manager.PruningOracle(*args), False, manager.shutdown
 
 
