@@ -27,6 +27,7 @@ FIGURE_SIZES: dict[str, tuple[float, float]] = {
     "learning_curves": (12.0, 8.0),
     "pareto_front": (9.0, 7.0),
     "front_of_means": (9.0, 7.0),
+    "attainment": (12.0, 5.5),
     "objective_pairs": (10.0, 10.0),
     "final_returns": (12.0, 8.0),
     "search_history": (9.0, 6.0),
@@ -248,6 +249,75 @@ def plot_front_of_means(
         axis.set_ylabel(f"{y} (final return, mean over seeds, 95% interval)")
     width = _panel_legend(figure, axes[0], "front_of_means")
     return _save(figure, "front_of_means", Path(path), width)
+
+
+ATTAINMENT_LEVELS = (
+    ("best seed", "C2", "-"),
+    ("median seed", "C0", "--"),
+    ("worst seed", "C3", ":"),
+)
+
+
+def plot_attainment(
+    summary: pd.DataFrame,
+    x: str,
+    y: str,
+    path: str | Path,
+    reference: Sequence[float] | None = None,
+) -> Path:
+    """Empirical attainment surfaces over seeds, a panel per env and agent: each seed's runs
+    (one per scalarizer) are one set of final mean returns of ``x`` and ``y``; the surfaces
+    bound what the best seed, the median seed and every seed reached
+    (``morl.seed_analysis.attainment_surface``), each drawn down and left to the reference
+    point. The hypervolume reference is a black star."""
+    from morl.seed_analysis import attainment_surface
+
+    plt, sns, _ = _plotting()
+    sns.set_theme(style="whitegrid")
+    columns = [mean_column(x), mean_column(y)]
+    finished = summary[summary["status"] == "done"].dropna(subset=columns)
+    by = env_column(summary)
+    scopes = list(finished.groupby([by, "agent"], sort=True)) or [(("no finished run", ""), None)]
+    figure, axes = plt.subplots(1, len(scopes), squeeze=False)
+    for axis, ((env, agent), runs) in zip(axes[0], scopes, strict=True):
+        if runs is not None:
+            sets = [group[columns].to_numpy() for _, group in runs.groupby("seed", sort=True)]
+            n = len(sets)
+            levels = {1: ATTAINMENT_LEVELS[0], (n + 1) // 2: ATTAINMENT_LEVELS[1]}
+            levels.setdefault(n, ATTAINMENT_LEVELS[2])
+            surfaces = {level: attainment_surface(sets, level) for level in levels}
+            every = np.concatenate(sets)
+            # A surface runs down from its first corner and left from its last one, to the
+            # reference point (or the lowest run), so that the region it bounds shows.
+            low = reference if reference is not None else every.min(axis=0)
+            for level, (name, color, style) in levels.items():
+                corners = surfaces[level]
+                if not len(corners):
+                    continue
+                stairs_x, stairs_y = _staircase(corners)
+                stairs_x = [stairs_x[0], *stairs_x, float(low[0])]
+                stairs_y = [float(low[1]), *stairs_y, stairs_y[-1]]
+                axis.plot(
+                    stairs_x, stairs_y, color=color, linestyle=style, label=f"{name} ({level}/{n})"
+                )
+            for points in sets:
+                axis.scatter(points[:, 0], points[:, 1], color="0.4", s=12, alpha=0.6)
+            axis.scatter([], [], color="0.4", s=12, label="a run (final means)")
+        if reference is not None:
+            axis.scatter(
+                [reference[0]],
+                [reference[1]],
+                marker="*",
+                s=160,
+                color="black",
+                label="HV reference",
+                zorder=4,
+            )
+        axis.set_title(wrap_label(f"{agent} on {env}" if agent else env, 36), fontsize=9)
+        axis.set_xlabel(f"{x} (final return)")
+        axis.set_ylabel(f"{y} (final return)")
+    width = _panel_legend(figure, axes[0], "attainment")
+    return _save(figure, "attainment", Path(path), width)
 
 
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:
@@ -500,7 +570,7 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
     written = []
     done = summary[summary["status"] == "done"]
     if len(done):
-        curves = learning_curve_frame(root, summary, ["utility", *objectives])
+        curves = learning_curve_frame(root, summary, ["utility", *analysis.all_objectives])
         written.append(plot_learning_curves(curves, figures / "learning_curves.png"))
         if len(objectives) >= 2:
             written.append(
@@ -523,6 +593,15 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
                         analysis.reference[:2],
                     )
                 )
+            written.append(
+                plot_attainment(
+                    summary,
+                    objectives[0],
+                    objectives[1],
+                    figures / "attainment.png",
+                    analysis.reference[:2],
+                )
+            )
         written.append(
             plot_objective_pairs(summary, analysis.all_objectives, figures / "objective_pairs.png")
         )
@@ -537,6 +616,7 @@ _TITLES = {
     "learning_curves": "Learning curves",
     "pareto_front": "Pareto front",
     "front_of_means": "Front of configuration means",
+    "attainment": "Attainment surfaces over seeds",
     "objective_pairs": "All objectives, pairwise",
     "final_returns": "Final returns per scalarizer",
 }

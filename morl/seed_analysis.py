@@ -9,7 +9,9 @@ hypervolume grows with the number of seeds. This module gives the two views that
 - **per-seed fronts**: for each seed, the front of that seed's runs, its hypervolume, expected
   utility and cardinality; summarised over seeds as the mean, a percentile-bootstrap 95%
   confidence interval of the mean and the interquartile mean (``over_seeds``), as rliable
-  (Agarwal et al., 2021) recommends for few-seed RL results.
+  (Agarwal et al., 2021) recommends for few-seed RL results;
+- **empirical attainment surfaces** (``attainment_surface``): which trade-offs the best, the
+  median and the worst seed each reached, for two objectives.
 
 Every function takes plain arrays; ``morl.pareto`` (``front_of_means``, ``seed_indicators``)
 applies them to a study's summary.
@@ -105,3 +107,29 @@ def _values(values: ArrayLike) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError("the per-seed values must be finite")
     return array
+
+
+def attainment_surface(point_sets: list[ArrayLike], level: int) -> np.ndarray:
+    """The ``level``-th empirical attainment surface of per-seed point sets (2 objectives,
+    both maximised): the boundary of the region that at least ``level`` of the sets attain.
+
+    A set attains a point when one of its points is at least as good in both objectives. Level
+    1 bounds what the best seed reached, level n what every seed reached (the worst case), and
+    the median level the typical seed. Returns the surface's corners, [m, 2], sorted by the
+    first objective descending (the second ascending), as a front is; empty when fewer than
+    ``level`` sets have points.
+    """
+    sets = [np.asarray(points, dtype=np.float64).reshape(-1, 2) for points in point_sets]
+    if not 1 <= level <= len(sets):
+        raise ValueError(f"level must be in 1..{len(sets)} (the number of sets), got {level}")
+    xs = np.unique(np.concatenate([points[:, 0] for points in sets]))[::-1]
+    corners = []
+    for x in xs:
+        # Each set's best second objective among its points at least as good in the first.
+        best = np.array(
+            [points[points[:, 0] >= x, 1].max(initial=-np.inf) for points in sets], dtype=float
+        )
+        attained = np.sort(best)[::-1][level - 1]
+        if np.isfinite(attained) and (not corners or attained > corners[-1][1]):
+            corners.append((float(x), float(attained)))
+    return np.array(corners, dtype=np.float64).reshape(-1, 2)

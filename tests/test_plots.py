@@ -190,3 +190,87 @@ def test_plotting_keeps_the_callers_matplotlib_backend(tmp_path, summary):
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "svg"
     _assert_png(tmp_path / "final.png", "final_returns")
+
+
+def _synthetic(objectives: tuple[str, ...], seeds: int) -> pd.DataFrame:
+    # Two agents x two scalarizers x ``seeds``, a failed run (no returns), a random row.
+    rng = np.random.default_rng(len(objectives) * 10 + seeds)
+    rows = []
+    for agent in ("dqn", "pdqn"):
+        for scalarizer in ("a", "b"):
+            for seed in range(seeds):
+                row = {"run_id": f"{agent}{scalarizer}{seed}", "status": "done", "env_id": "env"}
+                row.update(agent=agent, scalarizer=scalarizer, seed=seed, steps=1000)
+                row.update({mean_column(o): rng.normal(0, 10) for o in objectives})
+                rows.append(row)
+    rows.append(
+        {
+            "run_id": "failed",
+            "status": "failed",
+            "env_id": "env",
+            "agent": "dqn",
+            "scalarizer": "c",
+            "seed": 0,
+            "steps": 1000,
+            **{mean_column(o): np.nan for o in objectives},
+        }
+    )
+    rows.append(
+        {
+            "run_id": "random:env",
+            "status": "reference",
+            "env_id": "env",
+            "agent": "random",
+            "scalarizer": "-",
+            "seed": 0,
+            "steps": 0,
+            **{mean_column(o): -20.0 for o in objectives},
+        }
+    )
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize(("count", "seeds"), [(1, 3), (2, 1), (4, 3)])
+def test_every_figure_renders_for_one_to_four_objectives_one_seed_and_a_failed_run(
+    tmp_path, count, seeds
+):
+    from morl.pareto import front_of_means
+
+    objectives = ("landing", "leg_first", "shaping", "fuel")[:count]
+    frame = _synthetic(objectives, seeds)
+    done = frame[frame["status"] == "done"]
+    curves = pd.DataFrame(
+        [
+            {
+                "agent": r.agent,
+                "scalarizer": r.scalarizer,
+                "seed": r.seed,
+                "step": step,
+                "metric": metric,
+                "value": step / 100 + r.seed,
+            }
+            for r in done.itertuples()
+            for metric in ("utility", *objectives)
+            for step in (0, 500, 1000)
+        ]
+    )
+    _assert_png(plots.plot_learning_curves(curves, tmp_path / "c.png"), "learning_curves")
+    _assert_png(
+        plots.plot_objective_pairs(frame, objectives, tmp_path / "p.png"), "objective_pairs"
+    )
+    _assert_png(plots.plot_final_returns(frame, objectives, tmp_path / "f.png"), "final_returns")
+    if count >= 2:
+        pair = objectives[:2]
+        front = pareto_front(frame, pair)
+        _assert_png(
+            plots.plot_pareto_front(frame, front, *pair, tmp_path / "front.png", (-30.0, -30.0)),
+            "pareto_front",
+        )
+        means = front_of_means(frame, pair)
+        _assert_png(
+            plots.plot_front_of_means(means, *pair, tmp_path / "m.png", (-30.0, -30.0)),
+            "front_of_means",
+        )
+        _assert_png(
+            plots.plot_attainment(frame, *pair, tmp_path / "a.png", (-30.0, -30.0)), "attainment"
+        )

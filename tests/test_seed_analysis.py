@@ -106,3 +106,21 @@ def test_indicators_of_each_seeds_front():
     assert overall["expected_utility_mean"] == 3.5  # max a, max b: 4 and 4, then 3 and 3
     # Agent x alone: seed 0 covers 9, seed 1's front is (1, 1): 4.
     assert table.set_index("scope").loc["x", "hypervolume_mean"] == 6.5
+
+
+def test_attainment_surfaces_of_three_seeds_by_hand():
+    from morl.seed_analysis import attainment_surface
+
+    # Seed a reached (3, 1) and (1, 3), seed b (2, 2), seed c only (0, 0).
+    sets = [[[3, 1], [1, 3]], [[2, 2]], [[0, 0]]]
+    # Level 1: what some seed reached, the union of the three fronts.
+    assert attainment_surface(sets, 1).tolist() == [[3, 1], [2, 2], [1, 3]]
+    # Level 2: (2, 1) is reached by a (through (3, 1)) and b; (2, 2) by b alone.
+    assert attainment_surface(sets, 2).tolist() == [[2, 1], [1, 2]]
+    # Level 3: what every seed reached, c's point.
+    assert attainment_surface(sets, 3).tolist() == [[0, 0]]
+    # Dominated points of one seed change nothing; an empty seed makes the worst level empty.
+    assert attainment_surface([[[3, 1], [1, 3], [1, 1]], [[2, 2]]], 2).tolist() == [[2, 1], [1, 2]]
+    assert attainment_surface([[[1, 1]], np.empty((0, 2))], 2).shape == (0, 2)
+    with pytest.raises(ValueError, match="level must be in 1..3"):
+        attainment_surface(sets, 4)
