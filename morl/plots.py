@@ -234,16 +234,7 @@ def plot_front_of_means(
                 for _, r in front.iterrows()
             ]
             _draw_front(axis, front[columns].to_numpy(), labels, "front of means")
-        if reference is not None:
-            axis.scatter(
-                [reference[0]],
-                [reference[1]],
-                marker="*",
-                s=160,
-                color="black",
-                label="HV reference",
-                zorder=4,
-            )
+        _draw_reference(axis, reference)
         axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
         axis.set_xlabel(f"{x} (final return, mean over seeds, 95% interval)")
         axis.set_ylabel(f"{y} (final return, mean over seeds, 95% interval)")
@@ -303,21 +294,26 @@ def plot_attainment(
             for points in sets:
                 axis.scatter(points[:, 0], points[:, 1], color="0.4", s=12, alpha=0.6)
             axis.scatter([], [], color="0.4", s=12, label="a run (final means)")
-        if reference is not None:
-            axis.scatter(
-                [reference[0]],
-                [reference[1]],
-                marker="*",
-                s=160,
-                color="black",
-                label="HV reference",
-                zorder=4,
-            )
+        _draw_reference(axis, reference)
         axis.set_title(wrap_label(f"{agent} on {env}" if agent else env, 36), fontsize=9)
         axis.set_xlabel(f"{x} (final return)")
         axis.set_ylabel(f"{y} (final return)")
     width = _panel_legend(figure, axes[0], "attainment")
     return _save(figure, "attainment", Path(path), width)
+
+
+def _draw_reference(axis: Any, reference: Sequence[float] | None) -> None:
+    # The hypervolume reference point, a marker no scalarizer's points use.
+    if reference is not None:
+        axis.scatter(
+            [reference[0]],
+            [reference[1]],
+            marker="*",
+            s=160,
+            color="black",
+            label="HV reference",
+            zorder=4,
+        )
 
 
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:

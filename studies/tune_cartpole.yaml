@@ -3,7 +3,7 @@
 # at which the mean score of the last 100 episodes reaches 475 (CartPole-v1's threshold),
 # minus 100, over the seeds' episode scores averaged episode by episode. Smaller is better.
 # The report's tutorial settings took 685 episodes and its tuned ones 54. Trials that trail
-# the median at an evaluation are pruned. 30 trials x 2 seeds x 50k steps: about 30 minutes
+# the median at an evaluation are pruned. 20 trials x 2 seeds x 50k steps: about 30 minutes
 # on 2 cores.
 #   morl study studies/tune_cartpole.yaml   (killed, it resumes where it stopped)
 name: tune_cartpole
@@ -20,7 +20,7 @@ evaluation:
   every: 5000
   episodes: 5
 search:
-  trials: 30
+  trials: 20
   sampler: tpe
   sampler_seed: 0
   parameters:

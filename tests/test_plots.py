@@ -33,20 +33,15 @@ def summary() -> pd.DataFrame:
                         mean_column("leg_first"): rng.normal(0, 1),
                     }
                 )
-    rows.append(
-        {
-            "run_id": "random:env",
-            "status": "reference",
-            "env_id": "env",
-            "agent": "random",
-            "scalarizer": "-",
-            "seed": 0,
-            "steps": 0,
-            mean_column("landing"): -100.0,
-            mean_column("leg_first"): 0.0,
-        }
-    )
+    rows.append(_random_row({"landing": -100.0, "leg_first": 0.0}))
     return pd.DataFrame(rows)
+
+
+def _random_row(means: dict[str, float]) -> dict:
+    # The summary's random-policy reference row of the env.
+    row = {"run_id": "random:env", "status": "reference", "env_id": "env", "agent": "random"}
+    row.update(scalarizer="-", seed=0, steps=0)
+    return {**row, **{mean_column(name): value for name, value in means.items()}}
 
 
 def _assert_png(path, name):
@@ -215,18 +210,7 @@ def _synthetic(objectives: tuple[str, ...], seeds: int) -> pd.DataFrame:
             **{mean_column(o): np.nan for o in objectives},
         }
     )
-    rows.append(
-        {
-            "run_id": "random:env",
-            "status": "reference",
-            "env_id": "env",
-            "agent": "random",
-            "scalarizer": "-",
-            "seed": 0,
-            "steps": 0,
-            **{mean_column(o): -20.0 for o in objectives},
-        }
-    )
+    rows.append(_random_row(dict.fromkeys(objectives, -20.0)))
     return pd.DataFrame(rows)
 
 

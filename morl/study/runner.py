@@ -71,10 +71,7 @@ def run_study(
         print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
         return 0
     with layout.lock():
-        if fresh:
-            moved = fresh_root(layout.root)
-            if moved is not None:
-                print(f"--fresh: previous results moved to {moved}", file=out)
+        _start_afresh(layout, fresh, out)
         layout.remove_debris()
         layout.write_study(loaded.resolved())
         _mention_earlier_runs(runs, layout, out)
@@ -125,10 +122,7 @@ def _run_search_study(
         print("nothing was run (--dry-run)", file=out)
         return 0
     with layout.lock():
-        if fresh:
-            moved = fresh_root(layout.root)
-            if moved is not None:
-                print(f"--fresh: previous results moved to {moved}", file=out)
+        _start_afresh(layout, fresh, out)
         try:
             searching.open_search(loaded, layout)
         except searching.SearchChangedError as error:
@@ -154,6 +148,14 @@ def _run_search_study(
         file=out,
     )
     return 1 if failed else 0
+
+
+def _start_afresh(layout: ResultsLayout, fresh: bool, out: TextIO) -> None:
+    # --fresh: the previous results move aside (never deleted), and the study starts anew.
+    if fresh:
+        moved = fresh_root(layout.root)
+        if moved is not None:
+            print(f"--fresh: previous results moved to {moved}", file=out)
 
 
 def execute_runs(
