@@ -19,11 +19,15 @@ class Evaluation:
     ``returns``: the vector return of each episode, [episodes, d]. ``gymnasium_scores``: each
     episode's sum of ``info["gymnasium_reward"]`` (Gymnasium's own scalar reward, which the
     morl lander reports at every step), so that figures compare with published LunarLander
-    scores; None for an env that does not report it.
+    scores; None for an env that does not report it. ``discounted_returns``: the same
+    episodes' returns discounted by ``discount`` (the agent's gamma), when one was given.
     """
 
     returns: np.ndarray
     gymnasium_scores: np.ndarray | None
+    # With a discount gamma: each episode's sum of gamma**t * r_t, [episodes, d] (t from 0).
+    discounted_returns: np.ndarray | None = None
+    discount: float | None = None
 
 
 def evaluate_episodes(
@@ -32,8 +36,10 @@ def evaluate_episodes(
     policy: Callable[[np.ndarray], Any] | None,
     episodes: int,
     seed: int,
+    discount: float | None = None,
 ) -> Evaluation:
-    """Play ``episodes`` evaluation episodes of ``policy`` on a fresh env (see ``Evaluation``).
+    """Play ``episodes`` evaluation episodes of ``policy`` on a fresh env (see ``Evaluation``);
+    with ``discount``, their discounted returns too.
 
     Episode k is reset with the k-th evaluation seed derived from ``seed``
     (``morl.seeding.derive_seeds``), so runs with different seeds draw unrelated episodes,
@@ -53,23 +59,28 @@ def evaluate_episodes(
         if policy is None:
             env.action_space.seed(action_seed)
         returns = np.zeros((episodes, env.reward_dim), dtype=np.float64)
+        discounted = np.zeros_like(returns)
         scores = np.zeros(episodes, dtype=np.float64)
         # A score is only meaningful if every step reported its part of it.
         reported = True
         for k, episode_seed in enumerate(episode_seeds):
             obs, _ = env.reset(seed=episode_seed)
             done = False
+            factor = 1.0
             while not done:
                 action = env.action_space.sample() if policy is None else policy(obs)
                 obs, reward, terminated, truncated, info = env.step(action)
                 returns[k] += reward
+                if discount is not None:
+                    discounted[k] += factor * np.asarray(reward, dtype=np.float64)
+                    factor *= discount
                 step_score = info.get("gymnasium_reward")
                 if step_score is None:
                     reported = False
                 else:
                     scores[k] += step_score
                 done = terminated or truncated
-        return Evaluation(returns, scores if reported else None)
+        return _evaluation(returns, scores if reported else None, discounted, discount)
     finally:
         env.close()
 
@@ -80,6 +91,7 @@ def evaluate_episodes_together(
     greedy: Callable[[np.ndarray], np.ndarray],
     episodes: int,
     seeds: list[int],
+    discount: float | None = None,
 ) -> list[Evaluation]:
     """``evaluate_episodes`` for K policies at once, one per seed in ``seeds``, with the
     episodes (and results) each would get alone.
@@ -103,6 +115,8 @@ def evaluate_episodes_together(
         episode_seeds = [derive_seeds(seed, EVALUATION, episodes) for seed in seeds]
         reward_dim = envs[0].reward_dim
         returns = np.zeros((count, episodes, reward_dim), dtype=np.float64)
+        discounted = np.zeros_like(returns)
+        factors = np.ones(count)
         scores = np.zeros((count, episodes), dtype=np.float64)
         reported = [True] * count
         episode = [0] * count
@@ -116,6 +130,9 @@ def evaluate_episodes_together(
                 new_obs, reward, terminated, truncated, info = envs[k].step(int(actions[k]))
                 e = episode[k]
                 returns[k, e] += reward
+                if discount is not None:
+                    discounted[k, e] += factors[k] * np.asarray(reward, dtype=np.float64)
+                    factors[k] *= discount
                 step_score = info.get("gymnasium_reward")
                 if step_score is None:
                     reported[k] = False
@@ -124,15 +141,30 @@ def evaluate_episodes_together(
                 obs[k] = new_obs
                 if terminated or truncated:
                     episode[k] = e + 1
+                    factors[k] = 1.0
                     if episode[k] == episodes:
                         continue
                     obs[k], _ = envs[k].reset(seed=episode_seeds[k][episode[k]])
                 still.append(k)
             playing = still
-        return [Evaluation(returns[k], scores[k] if reported[k] else None) for k in range(count)]
+        return [
+            _evaluation(returns[k], scores[k] if reported[k] else None, discounted[k], discount)
+            for k in range(count)
+        ]
     finally:
         for env in envs:
             env.close()
+
+
+def _evaluation(
+    returns: np.ndarray,
+    scores: np.ndarray | None,
+    discounted: np.ndarray,
+    discount: float | None,
+) -> Evaluation:
+    if discount is None:
+        return Evaluation(returns, scores)
+    return Evaluation(returns, scores, discounted, float(discount))
 
 
 def evaluate_policy(

@@ -245,6 +245,15 @@ def _run_row(layout: ResultsLayout, env: EnvInfo, run: RunSpec) -> dict[str, Any
             row[f"std_{objective}"] = float(std)
         row["utility_mean"] = _float(final.get("utility_mean"))
         row["utility_std"] = _float(final.get("utility_std"))
+        # The discounted returns the agent optimises (runs written before they were recorded
+        # have none).
+        row["discount"] = _float(final.get("discount"))
+        for objective, mean in zip(
+            final["objectives"],
+            final.get("discounted_mean") or [None] * len(env.objectives),
+            strict=True,
+        ):
+            row[f"discounted_mean_{objective}"] = _float(mean)
         # Gymnasium's own score of the lander, comparable with published LunarLander figures.
         row["gymnasium_score_mean"] = _float(final.get("gymnasium_score_mean"))
         row["gymnasium_score_std"] = _float(final.get("gymnasium_score_std"))
@@ -271,6 +280,7 @@ def _row(info: EnvInfo, /, *, run_id: str, status: str, **config: Any) -> dict[s
         "env_kwargs": json.dumps(info.kwargs, sort_keys=True),
         "utility_mean": math.nan,
         "utility_std": math.nan,
+        "discount": math.nan,
         "gymnasium_score_mean": math.nan,
         "gymnasium_score_std": math.nan,
         "wall_seconds": math.nan,
@@ -283,6 +293,7 @@ def _row(info: EnvInfo, /, *, run_id: str, status: str, **config: Any) -> dict[s
     for objective in info.objectives:
         row[mean_column(objective)] = math.nan
         row[f"std_{objective}"] = math.nan
+        row[f"discounted_mean_{objective}"] = math.nan
         row[weight_column(objective)] = math.nan
     return row
 

@@ -629,6 +629,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         f"{len(runs)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) + ".",
         f"Pareto objectives: {', '.join(analysis.objectives)} (maximised); hypervolume "
         f"reference point {list(analysis.reference)}.",
+        *_discount_note(summary),
         "",
         *_seed_sections(analysis),
         "## Indicators of all runs pooled",
@@ -673,6 +674,20 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
     if len(failed):
         lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
     return "\n".join(lines)
+
+
+def _discount_note(summary: pd.DataFrame) -> list[str]:
+    # Tables and fronts use undiscounted returns; the discounted ones are in the run files.
+    if "discount" not in summary or summary["discount"].isna().all():
+        return []
+    discounts = sorted(float(d) for d in summary["discount"].dropna().unique())
+    shown = ", ".join(f"{d:g}" for d in discounts)
+    return [
+        f"Returns in tables and figures are undiscounted. Evaluations also record each "
+        f"objective's return discounted by the agent's gamma ({shown}): the "
+        "`discounted_return_*` columns of each run's evaluations.csv, `discounted_mean` in its "
+        "final_evaluation.json and `discounted_mean_*` in summary.parquet."
+    ]
 
 
 def _seed_sections(analysis: Analysis) -> list[str]:

@@ -252,6 +252,7 @@ def read_csv(path: Path) -> list[dict]:
 
 _INT_COLUMNS = ("step", "episode", "length", "update")
 GYMNASIUM_SCORE = "gymnasium_score"  # evaluation column: the episode's Gymnasium score
+DISCOUNTED = "discounted_return_"  # evaluation columns: each objective's discounted return
 # The DQN family's metrics; other algorithms log their own (see ``metrics_columns``).
 METRICS_COLUMNS = ["step", "update", "loss", "q_mean", "grad_norm", "epsilon", "steps_per_second"]
 
@@ -272,6 +273,8 @@ def _columns(objectives: tuple[str, ...], evaluation: bool, rows: list[dict]) ->
     columns = head + [f"return_{name}" for name in objectives]
     if rows and GYMNASIUM_SCORE in rows[0]:  # an env reports it on every episode or never
         columns.append(GYMNASIUM_SCORE)
+    if evaluation and rows and f"{DISCOUNTED}{objectives[0]}" in rows[0]:
+        columns += [f"{DISCOUNTED}{name}" for name in objectives]
     return columns
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from morl.io import atomic_write_bytes, atomic_write_json
 from morl.runs import (
     DEFAULT_METRICS_EVERY,
+    DISCOUNTED,
     EXISTING,
     GYMNASIUM_SCORE,
     TENSORBOARD_DIR,
@@ -138,6 +139,12 @@ def _crossed(before: int, after: int, every: int) -> bool:
 
 
 # ----------------------------------------------------------------------------- the callbacks
+def evaluation_discount(run: Run) -> float | None:
+    """The discount of a run's evaluations: its agent's gamma (None for an agent without)."""
+    gamma = run.hyperparameters.get("gamma")
+    return None if gamma is None else float(gamma)
+
+
 class Evaluation(Callback):
     """Greedy evaluation episodes every ``every`` steps (0: only the final one, which
     ``final`` runs unless the last scheduled one is at the final step).
@@ -157,7 +164,12 @@ class Evaluation(Callback):
 
         config = run.config
         evaluation = evaluate_episodes(
-            config.env_id, config.env_kwargs, run.agent.policy(), config.eval_episodes, config.seed
+            config.env_id,
+            config.env_kwargs,
+            run.agent.policy(),
+            config.eval_episodes,
+            config.seed,
+            discount=evaluation_discount(run),
         )
         self.record(run, evaluation)
         return evaluation
@@ -166,11 +178,15 @@ class Evaluation(Callback):
         """Log ``evaluation``, played at the agent's current step, as the run's evaluation."""
         step = run.agent.steps
         scores = evaluation.gymnasium_scores
+        discounted = evaluation.discounted_returns
         rows = []
         for k, returns in enumerate(evaluation.returns):
             record = run.returns_record(returns, step=step, episode=k)
             if scores is not None:
                 record[GYMNASIUM_SCORE] = float(scores[k])
+            if discounted is not None:
+                for name, value in zip(run.objectives, discounted[k], strict=True):
+                    record[f"{DISCOUNTED}{name}"] = float(value)
             rows.append(record)
         run.evaluations.extend(rows)
         run.last_evaluation = (step, evaluation)
@@ -686,6 +702,11 @@ def _final_evaluation(run: Run, final: Any) -> dict[str, Any]:
         "utility_std": float(utilities.std()),
         "returns": returns.tolist(),
     }
+    if final.discounted_returns is not None:
+        # The return the agent optimises, beside the undiscounted one that tables show.
+        out["discount"] = final.discount
+        out["discounted_mean"] = final.discounted_returns.mean(axis=0).tolist()
+        out["discounted_std"] = final.discounted_returns.std(axis=0).tolist()
     if final.gymnasium_scores is not None:
         scores = final.gymnasium_scores
         out["gymnasium_score_mean"] = float(scores.mean())

@@ -200,6 +200,7 @@ def _evaluate_together(sessions: list[RunSession], population: Any, members: lis
     stacked forward pass, and log each member's as its own evaluation (the episodes and
     returns its solo run gets). An error there fails those members alone."""
     from morl.evaluate import evaluate_episodes_together
+    from morl.train import evaluation_discount
 
     members = [k for k in members if k not in population.failed]
     if not members:
@@ -213,6 +214,7 @@ def _evaluate_together(sessions: list[RunSession], population: Any, members: lis
             lambda obs: population.greedy_actions(obs, members),
             config.eval_episodes,
             seeds,
+            discount=evaluation_discount(sessions[members[0]].run),
         )
     except Exception as error:
         for k in members:

@@ -412,3 +412,29 @@ def test_lander_evaluations_report_gymnasium_score(tmp_path, capsys):
     assert f"gymnasium score  mean {final['gymnasium_score_mean']:10.3f}" in printed
     # An env without it (CartPole) has no such column.
     assert "gymnasium_score" not in short_run(steps=200).final_evaluation
+
+
+def test_evaluations_record_discounted_returns_beside_undiscounted_ones(tmp_path):
+    from morl.runs import DISCOUNTED
+    from morl.train import TrainConfig, train
+
+    config = TrainConfig(
+        env_id="CartPole-v1",
+        agent="dqn",
+        steps=400,
+        eval_every=200,
+        eval_episodes=3,
+        seed=0,
+        overrides={"gamma": 0.9},
+    )
+    result = train(config, progress=False, out_dir=tmp_path / "run")
+    # CartPole pays 1 a step, so an episode of length L is worth (1 - 0.9**L) / (1 - 0.9).
+    for row in result.evaluations:
+        length = row["return_reward"]
+        assert row[f"{DISCOUNTED}reward"] == pytest.approx((1 - 0.9**length) / 0.1, rel=1e-12)
+    final = result.final_evaluation
+    assert final["discount"] == 0.9
+    lengths = np.array(final["returns"])[:, 0]
+    assert final["discounted_mean"][0] == pytest.approx(np.mean((1 - 0.9**lengths) / 0.1))
+    header = (tmp_path / "run" / "evaluations.csv").read_text().splitlines()[0]
+    assert header.endswith("return_reward,discounted_return_reward")
