@@ -2,9 +2,10 @@
 # on CartPole-v1, scored by the report's metric, episodes to solve: the first training episode
 # at which the mean score of the last 100 episodes reaches 475 (CartPole-v1's threshold),
 # minus 100, over the seeds' episode scores averaged episode by episode. Smaller is better.
-# The report's tutorial settings took 685 episodes and its tuned ones 54. Trials that trail
-# the median at an evaluation are pruned. 20 trials x 2 seeds x 50k steps: about 30 minutes
-# on 2 cores.
+# The report's tutorial settings took 685 episodes and its tuned ones 54. A window of 100
+# episodes at 475 is 47.5k steps by itself, so each run gets 100k. Trials that trail the
+# median at an evaluation are pruned. 20 trials x 2 seeds x 100k steps: about an hour on 2
+# cores.
 #   morl study studies/tune_cartpole.yaml   (killed, it resumes where it stopped)
 name: tune_cartpole
 envs:
@@ -15,9 +16,9 @@ scalarizers:
   - name: linear
     params: {weights: [1]}
 seeds: [0, 1]
-steps: 50000
+steps: 100000
 evaluation:
-  every: 5000
+  every: 10000
   episodes: 5
 search:
   trials: 20

@@ -53,7 +53,11 @@ def describe_search(loaded: LoadedStudy, layout: ResultsLayout) -> str:
             )
     storage = layout.root / searching.STORAGE_FILE
     if storage.is_file():
-        study_, _ = searching.open_search(loaded, layout)
+        try:
+            study_, _ = searching.open_search(loaded, layout)
+        except searching.SearchChangedError as error:
+            lines.append(f"  a run would stop here: {error}")
+            return "\n".join(lines)
         states = searching.trials_frame(study_)
         counts = states["state"].value_counts().to_dict() if len(states) else {}
         lines.append(f"  {storage}: {len(states)} trials begun ({counts or 'none'})")
