@@ -466,6 +466,18 @@ class MOLunarLander(gym.Env):
     objectives: tuple[str, ...] = OBJECTIVES
     reward_dim: int = len(OBJECTIVES)
 
+    @staticmethod
+    def episode_return_bounds(max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of an episode's return vector when episodes last at most ``max_steps``
+        steps, for normalising returns: landing and leg-first pay at most once (+-100, +-1);
+        the shaping rewards sum to the difference of two potentials, each in the potential's
+        range over the clipped observation box (+-SHAPING_BOUND); fuel costs at most
+        FUEL_BOUND a step. The first two are attained; the last two are safe, not tight.
+        """
+        low = np.array([-100.0, -1.0, -SHAPING_BOUND, -round(FUEL_BOUND * max_steps, 9)])
+        high = np.array([100.0, 1.0, SHAPING_BOUND, 0.0])
+        return low, high
+
     def __init__(
         self,
         render_mode: str | None = None,

@@ -41,6 +41,7 @@ OVERALL = "overall"
 SOLVED_WINDOW = 100
 PARETO_MEANS = "pareto_means.csv"  # the front of configuration means (front_of_means)
 SEED_INDICATORS_FILE = "indicators_seeds.csv"  # per-seed indicators over seeds
+NORMALISATION_FILE = "normalisation.json"  # the bounds of normalised indicators
 
 
 def _as_points(points: ArrayLike, name: str = "points") -> np.ndarray:
@@ -128,6 +129,8 @@ class Analysis:
     seed_indicators: pd.DataFrame | None = None
     utility_weights: np.ndarray | None = None  # the weights expected utility averages over
     utility_partitions: int | None = None
+    # Per env label: the bounds the indicators were normalised by (see ``normalisation``).
+    normalisation: dict[str, dict[str, Any]] | None = None
 
 
 def mean_column(objective: str) -> str:
@@ -142,6 +145,8 @@ def weight_column(objective: str) -> str:
 
 def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     """Summarise a study's results folder, find its fronts and indicators, and write them."""
+    import pandas as pd
+
     from morl.io import atomic_write_bytes, atomic_write_text
     from morl.study.expand import expand
     from morl.study.layout import ResultsLayout
@@ -157,9 +162,28 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     reference = tuple(loaded.study.pareto.reference)
     front = pareto_front(summary, objectives)
     weights = _utility_weights(len(objectives), loaded.study.pareto.utility_partitions)
-    table = indicators(summary, objectives, reference, weights)
     means = front_of_means(summary, objectives)
-    by_seed = seed_indicators(summary, objectives, reference, weights)
+    scaling = normalisation(loaded)
+    if scaling is None:
+        table = indicators(summary, objectives, reference, weights)
+        by_seed = seed_indicators(summary, objectives, reference, weights)
+    else:
+        # Indicators on returns scaled to [0, 1] by each env's bounds, the reference too.
+        tables, seed_tables = [], []
+        for env, scale in scaling.items():
+            scaled = normalised(summary[summary[env_column(summary)] == env], objectives, scale)
+            scaled_reference = tuple(scale["reference_normalised"])
+            tables.append(indicators(scaled, objectives, scaled_reference, weights))
+            seed_tables.append(seed_indicators(scaled, objectives, scaled_reference, weights))
+        table, by_seed = (
+            pd.concat(tables, ignore_index=True),
+            pd.concat(seed_tables, ignore_index=True),
+        )
+        atomic_write_text(
+            layout.root / NORMALISATION_FILE, json.dumps(scaling, indent=2, sort_keys=True) + "\n"
+        )
+    for frame in (table, by_seed):
+        frame.insert(2, "normalised", scaling is not None)
     atomic_write_bytes(layout.summary, summary.to_parquet(index=False))
     atomic_write_text(layout.pareto, front.to_csv(index=False))
     atomic_write_text(layout.indicators, table.to_csv(index=False))
@@ -178,7 +202,54 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
         seed_indicators=by_seed,
         utility_weights=weights,
         utility_partitions=loaded.study.pareto.utility_partitions,
+        normalisation=scaling,
     )
+
+
+def normalisation(loaded: LoadedStudy) -> dict[str, dict[str, Any]] | None:
+    """Per env label, the bounds that scale each Pareto objective's return to [0, 1] for the
+    indicators, with their source and the reference point raw and scaled; None unless the
+    study asks for ``pareto.normalise``. Written to ``normalisation.json``."""
+    from morl.study.expand import env_labels
+
+    pareto = loaded.study.pareto
+    if pareto is None or not pareto.normalise:
+        return None
+    objectives = tuple(loaded.pareto_objectives)
+    scaling = {}
+    for label, env in zip(env_labels(loaded.study), loaded.envs, strict=True):
+        if pareto.bounds is not None:
+            low = [float(pair[0]) for pair in pareto.bounds]
+            high = [float(pair[1]) for pair in pareto.bounds]
+            source = "the study file's pareto.bounds"
+        else:
+            assert env.return_bounds is not None  # validation saw to it
+            index = [env.objectives.index(name) for name in objectives]
+            low = [env.return_bounds[0][i] for i in index]
+            high = [env.return_bounds[1][i] for i in index]
+            source = f"{env.env_id}'s documented episode_return_bounds"
+        reference = [float(r) for r in pareto.reference]
+        scaled = [(r - lo) / (hi - lo) for r, lo, hi in zip(reference, low, high, strict=True)]
+        scaling[label] = {
+            "objectives": list(objectives),
+            "low": low,
+            "high": high,
+            "source": source,
+            "reference": reference,
+            "reference_normalised": scaled,
+        }
+    return scaling
+
+
+def normalised(
+    summary: pd.DataFrame, objectives: tuple[str, ...], scale: dict[str, Any]
+) -> pd.DataFrame:
+    """``summary`` with each objective's mean return scaled by ``scale``'s bounds:
+    (value - low) / (high - low), so that the bounds map to 0 and 1."""
+    scaled = summary.copy()
+    for name, low, high in zip(objectives, scale["low"], scale["high"], strict=True):
+        scaled[mean_column(name)] = (scaled[mean_column(name)] - low) / (high - low)
+    return scaled
 
 
 def _utility_weights(num_objectives: int, partitions: int) -> np.ndarray:

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 DPI = 100
 FIGURE_SIZES: dict[str, tuple[float, float]] = {
-    "learning_curves": (12.0, 8.0),
+    "learning_curves": (12.0, 12.0),
     "pareto_front": (9.0, 7.0),
     "front_of_means": (9.0, 7.0),
     "attainment": (12.0, 5.5),
@@ -52,12 +52,17 @@ def _plotting() -> tuple[Any, Any, Any]:
     return plt, sns, pd
 
 
-def _save(figure: Figure, name: str, path: Path, legend_width: float = 0.0) -> Path:
+def _save(
+    figure: Figure, name: str, path: Path, legend_width: float = 0.0, title_height: float = 0.0
+) -> Path:
     figure.set_size_inches(*FIGURE_SIZES[name])
     figure.tight_layout()
     if legend_width:
         # A grid's legend sits outside the axes on the right; keep that strip free for it.
         figure.subplots_adjust(right=1.0 - legend_width)
+    if title_height:
+        # A figure title above the panels: tight_layout does not leave room for it.
+        figure.subplots_adjust(top=1.0 - title_height / FIGURE_SIZES[name][1])
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
     figure.savefig(tmp, dpi=DPI)
@@ -92,13 +97,16 @@ def plot_learning_curves(curves: pd.DataFrame, path: str | Path) -> Path:
     grid.set_axis_labels("env steps", "")
     grid.set_titles(row_template="{row_name}", col_template="agent {col_name}")
     for metric, axes_row in zip(grid.row_names, grid.axes, strict=True):
-        axes_row[0].set_ylabel(_metric_label(metric))
-    grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=1.0)
+        axes_row[0].set_ylabel(_metric_label(metric).replace(" (", "\n("))
+    grid.figure.suptitle("Learning curves (mean over seeds, 95% CI)", y=0.995)
+    # The row titles sit right of the panels, in the legend's strip: room for both.
+    margin = 0.05
     return _save(
         grid.figure,
         "learning_curves",
         Path(path),
-        _legend_width(curves["scalarizer"], "learning_curves"),
+        _legend_width(curves["scalarizer"], "learning_curves") + margin,
+        title_height=0.7,
     )
 
 
@@ -630,6 +638,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         f"Pareto objectives: {', '.join(analysis.objectives)} (maximised); hypervolume "
         f"reference point {list(analysis.reference)}.",
         *_discount_note(summary),
+        *_normalisation_note(analysis),
         "",
         *_seed_sections(analysis),
         "## Indicators of all runs pooled",
@@ -674,6 +683,27 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
     if len(failed):
         lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
     return "\n".join(lines)
+
+
+def _normalisation_note(analysis: Analysis) -> list[str]:
+    # Which bounds the indicators were computed on, as normalisation.json stores them.
+    if not analysis.normalisation:
+        return []
+    lines = []
+    for env, scale in analysis.normalisation.items():
+        bounds = ", ".join(
+            f"{name} [{low:g}, {high:g}]"
+            for name, low, high in zip(
+                scale["objectives"], scale["low"], scale["high"], strict=True
+            )
+        )
+        reference = ", ".join(f"{value:.4g}" for value in scale["reference_normalised"])
+        lines.append(
+            f"Indicators of {env} are normalised: each objective's return is scaled to [0, 1] "
+            f"by {scale['source']} ({bounds}); the reference point becomes [{reference}] "
+            "(normalisation.json). Figures and fronts keep the raw returns."
+        )
+    return lines
 
 
 def _discount_note(summary: pd.DataFrame) -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -262,3 +263,71 @@ def test_analyse_writes_the_summary_front_and_indicators_of_a_results_folder(tmp
     assert table.loc["pdqn", "hypervolume"] == pytest.approx(75.0)
     assert table["cardinality"].to_dict() == {"overall": 1, "dqn": 1, "pdqn": 1}
     assert analysis.objectives == ("landing", "leg_first")
+
+    # Normalised by the lander's documented bounds (landing +-100, leg_first +-1), the same
+    # runs' indicators are the raw ones over the bounds' box: 625 / (200 x 2) and 75 / 400;
+    # the reference (-150, -1.5) becomes (-0.25, -0.25). Both are stored with the results.
+    scaled = load_study_text(
+        SUMMARY_STUDY.replace("{output}", str(tmp_path)).replace(
+            "reference: [-150, -1.5]", "reference: [-150, -1.5]\n  normalise: true"
+        )
+    )
+    layout.write_study(scaled.resolved())
+    analysis = analyse(layout.root)
+    table = pd.read_csv(layout.indicators).set_index("scope")
+    assert table["normalised"].all()
+    assert table.loc["overall", "hypervolume"] == pytest.approx(625.0 / 400.0)
+    assert table.loc["pdqn", "hypervolume"] == pytest.approx(75.0 / 400.0)
+    stored = json.loads((layout.root / "normalisation.json").read_text())["morl/MOLunarLander-v0"]
+    assert (stored["low"], stored["high"]) == ([-100.0, -1.0], [100.0, 1.0])
+    assert stored["reference_normalised"] == pytest.approx([-0.25, -0.25])
+    assert analysis.normalisation == json.loads((layout.root / "normalisation.json").read_text())
+
+
+def test_normalisation_needs_bounds_of_every_pareto_objective():
+    from morl.study.errors import StudyValidationError
+    from morl.study.validate import load_study_text
+
+    cartpole = """\
+name: n
+envs: [{id: CartPole-v1}]
+agents: [{preset: dqn}]
+scalarizers: [{name: linear, params: {weights: [1]}}]
+seeds: [0]
+steps: 100
+pareto: {reference: [0], normalise: true}
+"""
+    cases = {
+        "": "CartPole-v1 documents no bounds of its returns; give them as pareto.bounds",
+        ", bounds: [[0, 500], [0, 1]]": "2 [low, high] pairs given, but there are 1 Pareto",
+        ", bounds: [[500, 0]]": "pareto.bounds[0]: low (500) must be below high (0)",
+    }
+    for extra, expected in cases.items():
+        with pytest.raises(StudyValidationError) as caught:
+            load_study_text(cartpole.replace("normalise: true", "normalise: true" + extra))
+        assert expected in caught.value.report(), caught.value.report()
+    with pytest.raises(StudyValidationError, match="bounds are for normalise: true"):
+        load_study_text(cartpole.replace("normalise: true", "bounds: [[0, 500]]"))
+    loaded = load_study_text(
+        cartpole.replace("normalise: true", "normalise: true, bounds: [[0, 500]]")
+    )
+    assert loaded.study.pareto.bounds == [[0.0, 500.0]]
+
+
+def test_lander_returns_stay_inside_its_documented_bounds():
+    import gymnasium as gym
+
+    import morl.envs  # noqa: F401
+    from morl.study.registry import env_return_bounds
+
+    low, high = (np.array(b) for b in env_return_bounds("morl/MOLunarLander-v0", {}))
+    env = gym.make("morl/MOLunarLander-v0")
+    rng = np.random.default_rng(0)
+    for episode in range(10):
+        env.reset(seed=episode)
+        total, done = np.zeros(4), False
+        while not done:
+            _, reward, terminated, truncated, _ = env.step(int(rng.integers(4)))
+            total += reward
+            done = terminated or truncated
+        assert np.all(low <= total) and np.all(total <= high), total

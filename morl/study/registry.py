@@ -115,6 +115,28 @@ def env_settings(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
     return {key: value for key, value in sorted(merged.items()) if plain(value)}
 
 
+def env_return_bounds(
+    env_id: str, kwargs: dict[str, Any]
+) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    """The documented bounds (low, high) of an episode's return vector of ``env_id``, from
+    the env's ``episode_return_bounds`` and its time limit; None when it documents none."""
+    from morl.envs.adapters import make_env
+
+    env = make_env(env_id, **kwargs)
+    try:
+        try:
+            bounds = env.get_wrapper_attr("episode_return_bounds")
+        except AttributeError:
+            return None
+        limit = env.spec.max_episode_steps if env.spec is not None else None
+        if limit is None:
+            return None
+        low, high = bounds(int(limit))
+    finally:
+        env.close()
+    return tuple(float(v) for v in low), tuple(float(v) for v in high)
+
+
 def agent_presets() -> tuple[str, ...]:
     """The names of the agent presets, of every algorithm."""
     from morl.agents import preset_names

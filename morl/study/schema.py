@@ -199,6 +199,14 @@ class ParetoSpec(_Strict):
     utility_partitions: Annotated[int, Field(gt=0)] = Field(
         default=10, description="simplex-grid divisions of the weights for expected utility"
     )
+    normalise: bool = Field(
+        default=False,
+        description="compute the indicators on returns scaled to [0, 1] per objective, by the "
+        "env's documented bounds unless bounds are given",
+    )
+    bounds: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
+        default=None, description="[low, high] of each Pareto objective's episode return"
+    )
 
     @field_validator("reference")
     @classmethod

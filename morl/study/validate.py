@@ -38,6 +38,8 @@ class EnvInfo:
     objectives: tuple[str, ...]
     reward_threshold: float | None
     action_space: Any = None
+    # The env's documented bounds (low, high) of an episode's return vector, if any.
+    return_bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
 
 @dataclass(frozen=True)
@@ -274,6 +276,7 @@ def _check_env(
         return None
     try:
         objectives, threshold, action_space = registry.env_facts(env_id, kwargs)
+        bounds = registry.env_return_bounds(env_id, kwargs)
     except Exception as error:  # any failure to build the env is the user's to see
         issues.append(
             StudyIssue(
@@ -281,7 +284,7 @@ def _check_env(
             )
         )
         return None
-    return EnvInfo(env_id, dict(kwargs), objectives, threshold, action_space)
+    return EnvInfo(env_id, dict(kwargs), objectives, threshold, action_space, bounds)
 
 
 def _check_scalarizer(
@@ -515,6 +518,47 @@ def _check_search(
         )
 
 
+def _check_bounds(
+    pareto: Any, objectives: tuple[str, ...], envs: list[EnvInfo], issues: list[StudyIssue]
+) -> None:
+    """Normalisation needs bounds for every Pareto objective: given, or documented by each
+    env; given bounds must each be [low, high] with low < high."""
+    if pareto.bounds is not None:
+        if not pareto.normalise:
+            issues.append(
+                StudyIssue(
+                    ("pareto", "bounds"), "bounds are for normalise: true; set it or drop them"
+                )
+            )
+        if len(pareto.bounds) != len(objectives):
+            issues.append(
+                StudyIssue(
+                    ("pareto", "bounds"),
+                    f"{len(pareto.bounds)} [low, high] pairs given, but there are "
+                    f"{len(objectives)} Pareto objectives ({', '.join(objectives)})",
+                )
+            )
+        for index, (low, high) in enumerate(pareto.bounds):
+            if not low < high:
+                issues.append(
+                    StudyIssue(
+                        ("pareto", "bounds", index),
+                        f"low ({low:g}) must be below high ({high:g})",
+                    )
+                )
+        return
+    if pareto.normalise:
+        for env in envs:
+            if env.return_bounds is None:
+                issues.append(
+                    StudyIssue(
+                        ("pareto", "normalise"),
+                        f"{env.env_id} documents no bounds of its returns; give them as "
+                        "pareto.bounds: [[low, high], ...], one pair per Pareto objective",
+                    )
+                )
+
+
 def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -> tuple[str, ...]:
     pareto = study.pareto
     if not envs or pareto is None:
@@ -551,6 +595,7 @@ def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -
                         )
                     )
                     break
+    _check_bounds(pareto, objectives, envs, issues)
     if len(pareto.reference) != len(objectives):
         issues.append(
             StudyIssue(
