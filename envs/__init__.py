@@ -25,6 +25,8 @@ __all__ = [
 
 DISCRETE_ID = "morl/MOLunarLander-v0"
 CONTINUOUS_ID = "morl/MOLunarLanderContinuous-v0"
+# MountainCar-v0 with the course report's state discretisation and 500-step limit.
+DISCRETISED_MOUNTAINCAR_ID = "morl/MountainCarDiscretised-v0"
 MAX_EPISODE_STEPS = 1000
 # Gymnasium's "solved" score, on the return scalarized with Gymnasium's weights (1, 0, 1, 1).
 REWARD_THRESHOLD = 200.0
@@ -46,3 +48,11 @@ def _register() -> None:
 
 
 _register()
+if DISCRETISED_MOUNTAINCAR_ID not in gymnasium.registry:
+    # The time limit is the wrapped env's own (500), applied inside the entry point.
+    gymnasium.register(
+        id=DISCRETISED_MOUNTAINCAR_ID,
+        entry_point="morl.envs.wrappers:make_discretised_mountaincar",
+        disable_env_checker=True,
+        reward_threshold=-110.0,
+    )

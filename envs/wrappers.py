@@ -72,3 +72,52 @@ class ScalarizedReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
             )
         info["vector_reward"] = vector
         return observation, float(self.scalarizer.utility(vector)), terminated, truncated, info
+
+
+class DiscretisedObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Observations binned onto an integer grid: ``round((obs - low) * scale)`` per component,
+    with ``low`` the observation space's lower bound.
+
+    The course report's MountainCar-v0 state: position and velocity shifted by their lower
+    bounds and scaled by (10, 50), so a tabular-sized grid of 19 x 8 cells (positions 0..18,
+    velocities 0..7). The observation stays a float32 vector (of whole numbers), so that any
+    agent of this library takes it.
+    """
+
+    def __init__(self, env: gym.Env, scale: tuple[float, ...]) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, scale=tuple(scale))
+        gym.ObservationWrapper.__init__(self, env)
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise TypeError(
+                f"DiscretisedObservation needs a 1-D Box observation space, got {space}"
+            )
+        self.scale = np.asarray(scale, dtype=np.float64)
+        if self.scale.shape != space.shape or not np.all(self.scale > 0):
+            raise ValueError(
+                f"scale must give a positive factor per observation component "
+                f"({space.shape[0]}), got {tuple(scale)}"
+            )
+        if not np.all(np.isfinite(space.low)) or not np.all(np.isfinite(space.high)):
+            raise ValueError("DiscretisedObservation needs finite observation bounds")
+        self.low = space.low.astype(np.float64)
+        high = np.round((space.high - self.low) * self.scale)
+        self.observation_space = gym.spaces.Box(
+            np.zeros_like(high, dtype=np.float32), high.astype(np.float32), dtype=np.float32
+        )
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """The observation's grid cell."""
+        cells = np.round((np.asarray(observation, dtype=np.float64) - self.low) * self.scale)
+        return cells.astype(np.float32)
+
+
+MOUNTAINCAR_REPORT_SCALE = (10.0, 50.0)
+MOUNTAINCAR_REPORT_STEPS = 500
+
+
+def make_discretised_mountaincar(**kwargs: Any) -> gym.Env:
+    """MountainCar-v0 as the course report ran it: observations discretised by (10, 50) and a
+    500-step time limit (Gymnasium's is 200)."""
+    env = gym.make("MountainCar-v0", max_episode_steps=MOUNTAINCAR_REPORT_STEPS, **kwargs)
+    return DiscretisedObservation(env, MOUNTAINCAR_REPORT_SCALE)
