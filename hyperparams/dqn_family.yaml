@@ -11,7 +11,8 @@
 morl/MOLunarLander-v0:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, LunarLander-v3 ("tuned"; published 154.4 +- 79.2 at
-    100k steps, one run), under the gymnasium weighting
+    100k steps, one run); here dqn's median final evaluation is 264.9 at 150k under the
+    gymnasium weighting
   steps: 150000
   settings:
     hidden_sizes: [256, 256]
@@ -30,7 +31,8 @@ morl/MOLunarLander-v0:
       source: >-
         morl's measurements (benchmarks/RESULTS.md): at one gradient step per transition
         prioritized replay diverged in 2 of 3 seeds; one step per 4 transitions (the thesis's
-        replay ratio) with double Q-learning reached 200 in every seed
+        replay ratio) with double Q-learning reaches 200 at its best evaluation in every seed,
+        but its final evaluations stay below (median 124.0 at 150k)
       settings:
         gradient_steps: 1
         double_q: true
@@ -56,7 +58,7 @@ Acrobot-v1:
 CartPole-v1:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1 ("almost tuned"; published 500.0 +- 0.0
-    at 50k steps)
+    at 50k steps; here a final 500 in 3 of 6 seeds, median 405.9)
   steps: 50000
   settings:
     hidden_sizes: [256, 256]
