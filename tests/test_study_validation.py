@@ -144,7 +144,7 @@ def test_unknown_names_suggest_the_closest(tmp_path, capsys):
         "study.yaml: 4 errors in the study file",
         "study.yaml:4: envs[0].id: unknown env 'CartPol-v1'; did you mean 'CartPole-v1'? "
         "(allowed: any registered gymnasium id, e.g. morl/MOLunarLander-v0, "
-        "morl/MOLunarLanderContinuous-v0, CartPole-v1)",
+        "morl/MOLunarLanderContinuous-v0, morl/MountainCarDiscretised-v0, CartPole-v1)",
         f"study.yaml:6: agents[0].preset: unknown agent preset 'pdqm'; did you mean 'pdqn'? "
         f"(allowed: {presets})",
         "study.yaml:7: agents[0].overrides.learning_rat: unknown hyperparameter 'learning_rat'; "
