@@ -124,7 +124,7 @@ def _run_search_study(
     with layout.lock():
         _start_afresh(layout, fresh, out)
         try:
-            searching.open_search(loaded, layout)
+            opened = searching.open_search(loaded, layout)
         except searching.SearchChangedError as error:
             print(f"morl study: {error}", file=sys.stderr)
             return 2
@@ -133,6 +133,7 @@ def _run_search_study(
         failed = searching.run_search(
             loaded,
             layout,
+            opened,
             backend=backend,
             address=address,
             workers=workers,

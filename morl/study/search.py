@@ -149,6 +149,12 @@ def episode_scores(episodes: Any, objectives: tuple[str, ...]) -> np.ndarray:
     return column.to_numpy(dtype=np.float64)
 
 
+def solve_threshold(objective: SearchObjective, env: EnvInfo) -> float | None:
+    """The score ``episodes_to_solve`` must reach: the objective's threshold, else the env's
+    reward_threshold (validation refuses a search where neither is known)."""
+    return env.reward_threshold if objective.threshold is None else objective.threshold
+
+
 def score_runs(
     objective: SearchObjective, env: EnvInfo, runs: list[RunFacts]
 ) -> tuple[float, dict[str, Any]]:
@@ -161,9 +167,7 @@ def score_runs(
     from morl.pareto import episodes_to_solve
 
     if objective.metric == "episodes_to_solve":
-        threshold = objective.threshold
-        if threshold is None:
-            threshold = env.reward_threshold
+        threshold = solve_threshold(objective, env)
         assert threshold is not None
         scores = [episode_scores(run.episodes, env.objectives) for run in runs]
         value, solved = episodes_to_solve(scores, threshold, objective.window)
@@ -418,14 +422,8 @@ class TrialWork:
     """A trial in flight: its Optuna trial, its runs and which of them are back."""
 
     trial: Any  # optuna.trial.Trial
-    overrides: dict[str, Any]
     runs: list[RunSpec]
     back: dict[str, RunOutcome | None] = field(default_factory=dict)  # None: done earlier
-
-    @property
-    def number(self) -> int:
-        """The trial's number in the Optuna study."""
-        return int(self.trial.number)
 
     @property
     def complete(self) -> bool:
@@ -471,7 +469,6 @@ class SearchScheduler:
         self.env = loaded.envs[0]
         self.pending: deque[RunSpec] = deque()
         self.waiting: dict[str, list[TrialWork]] = {}  # run id -> trials that need it
-        self.told: list[int] = []
         self.asked = len(study.trials)
         # Trials a killed driver left running go first, with the parameters they were given
         # (a driver killed while a trial was being asked may have left some unset: Optuna's
@@ -501,7 +498,7 @@ class SearchScheduler:
             self._with_pruning(run, trial.number)
             for run in trial_runs(self.loaded, trial.number, overrides)
         ]
-        work = TrialWork(trial, overrides, runs)
+        work = TrialWork(trial, runs)
         trial.set_user_attr("overrides", overrides)
         trial.set_user_attr("run_ids", [run.run_id for run in runs])
         for run in runs:
@@ -518,9 +515,6 @@ class SearchScheduler:
         if self.oracle is None:
             return run
         objective = self.search.objective
-        threshold = objective.threshold
-        if threshold is None:
-            threshold = self.env.reward_threshold
         check = PruningCheck(
             self.oracle[0],
             self.oracle[1],
@@ -529,7 +523,7 @@ class SearchScheduler:
             run.seed,
             objective.metric,
             self.env.objectives,
-            threshold,
+            solve_threshold(objective, self.env),
             objective.window,
         )
         return replace(run, pruning=check)
@@ -573,12 +567,12 @@ class SearchScheduler:
             else:
                 trial.set_user_attr("error", f"its {self.search.objective.metric} is {value}")
                 self.study.tell(trial, state=TrialState.FAIL)
-        self.told.append(work.number)
 
 
 def run_search(
     loaded: LoadedStudy,
     layout: ResultsLayout,
+    opened: tuple[optuna.Study, Any] | None = None,
     *,
     backend: str = "local",
     address: str | None = None,
@@ -587,12 +581,13 @@ def run_search(
     out: TextIO | None = None,
 ) -> list[RunOutcome]:
     """Run the study's search to ``search.trials`` trials (resuming a killed one); returns
-    the outcomes of the runs that failed."""
+    the outcomes of the runs that failed. ``opened``: ``open_search``'s study and storage, if
+    the caller has them already."""
     from morl.study.backends import default_workers, make_backend
     from morl.study.runner import drive
 
     out = out or sys.stdout
-    study, storage = open_search(loaded, layout)
+    study, storage = opened or open_search(loaded, layout)
     search = loaded.study.search
     assert search is not None
     head = (

@@ -390,9 +390,7 @@ def _metric_words(loaded: LoadedStudy) -> str:
     assert search is not None
     objective = search.objective
     if objective.metric == "episodes_to_solve":
-        threshold = objective.threshold
-        if threshold is None:
-            threshold = loaded.envs[0].reward_threshold
+        threshold = searching.solve_threshold(objective, loaded.envs[0])
         return (
             f": the first training episode at which the mean score of the last "
             f"{objective.window} episodes reaches {threshold:g}, minus {objective.window}, on "
