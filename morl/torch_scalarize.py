@@ -104,27 +104,41 @@ def _argmax_lowest(scores: torch.Tensor) -> torch.Tensor:
     return torch.where(scores.isnan(), float("-inf"), scores).argmax(dim=-1)
 
 
-def _lexicographic_best(scalarizer: Lexicographic, q: torch.Tensor) -> torch.Tensor:
+def _lexicographic_best(
+    scalarizer: Lexicographic, q: torch.Tensor, accrued: torch.Tensor | None
+) -> torch.Tensor:
     alive = torch.ones(q.shape[:-1], dtype=torch.bool, device=q.device)
-    for objective, threshold in scalarizer.comparison_keys:
+    for objective, threshold, slack in scalarizer.comparison_keys:
         key = q[..., objective]
         if threshold is not None:
+            if accrued is not None:
+                key = key + accrued[..., objective].unsqueeze(-1)
             key = key.clamp(max=threshold)
         key = torch.where(alive & ~key.isnan(), key, float("-inf"))
-        alive &= key == key.amax(dim=-1, keepdim=True)
+        alive &= key >= key.amax(dim=-1, keepdim=True) - slack
     return alive.to(torch.uint8).argmax(dim=-1)
 
 
-def best(scalarizer: Scalarizer, q: torch.Tensor) -> torch.Tensor:
+def best(
+    scalarizer: Scalarizer, q: torch.Tensor, accrued: torch.Tensor | None = None
+) -> torch.Tensor:
     """``scalarizer``'s greedy action for ``q[..., A, d]``: a LongTensor ``[...]`` on q's device.
 
-    For utility scalarizers ``argmax_a u(q[..., a, :])``; for lexicographic the TLO order of
-    ``morl.scalarizers.Lexicographic``. Ties go to the lowest index, NaN ranks lowest.
+    For utility scalarizers ``argmax_a u(q[..., a, :])``; for lexicographic the rule of
+    ``morl.scalarizers.Lexicographic`` (thresholds, slack, and ``accrued[..., d]``, the reward
+    already collected, which only a lexicographic ordering takes). Ties go to the lowest
+    index, NaN ranks lowest.
     """
     values = _as_tensor(scalarizer, q, actions=True)
     with torch.no_grad():
         if type(scalarizer) is Lexicographic:
-            return _lexicographic_best(scalarizer, values)
+            if accrued is not None:
+                accrued = _as_tensor(scalarizer, accrued, actions=False).to(values)
+            return _lexicographic_best(scalarizer, values, accrued)
+        if accrued is not None:
+            raise ValueError(
+                f"accrued is taken by lexicographic orderings only, not by {scalarizer.name!r}"
+            )
         hook = getattr(scalarizer, "torch_best", None)
         if hook is not None:
             return hook(values)

@@ -14,19 +14,34 @@ __all__ = ["Lexicographic"]
 
 
 class Lexicographic(Scalarizer):
-    """Thresholded lexicographic ordering (TLO); an ordering only, it has no utility.
+    """Thresholded lexicographic ordering (TLO) with optional slack; an ordering, no utility.
 
-    ``order = (o_1, ..., o_d)`` ranks the objectives, most important first, and ``t_i`` is the
-    optional threshold of objective ``i``. Two value vectors ``a`` and ``b`` are compared by the
-    keys below, one after the other; the first key that differs decides, larger wins:
+    ``order = (o_1, ..., o_d)`` ranks the objectives, most important first; ``t_i`` is the
+    optional threshold of objective ``i`` and ``s_i >= 0`` its optional slack (0 where not
+    given). ``best`` narrows the set of candidate actions, starting from all of them, with one
+    key after the other; larger is better:
 
-    1. for ``k = 1 .. d-1``: ``min(a_{o_k}, t_{o_k})`` (the raw ``a_{o_k}`` where ``o_k`` has no
-       threshold): beyond its threshold an objective is "good enough" and stops counting;
-    2. the last objective ``a_{o_d}``, unclipped (it takes no threshold);
-    3. remaining ties: the raw values ``a_{o_k}`` of the thresholded objectives, in order;
-    4. in ``best``, a tie on every key goes to the lowest action index.
+    1. for ``k = 1 .. d-1``, the key ``min(c_{o_k} + q_{o_k}, t_{o_k})`` (no ``min`` where
+       ``o_k`` has no threshold): beyond its threshold an objective is "good enough" and stops
+       counting. ``c`` is the reward already accrued in the episode (``accrued``; 0 unless
+       given), so a threshold bounds the episode's whole return, not only its future part;
+    2. the last objective ``q_{o_d}``, unclipped (it takes neither threshold nor slack);
+    3. remaining ties: the raw ``q_{o_k}`` of the thresholded objectives, in order;
+    4. a tie on every key goes to the lowest action index.
 
-    Without thresholds this is plain lexicographic order. NaN ranks below every number.
+    At each key the candidates that stay are those within the key's slack of the best
+    candidate: ``key(a) >= max_{a' candidate} key(a') - s``. Slack 0 keeps the exact ties
+    only; without slack and thresholds this is plain lexicographic order. NaN ranks below
+    every number.
+
+    Why slack: with learned values the higher objectives almost never tie exactly, so a
+    slack-free order is decided by the first objective alone, its estimation noise included.
+    Where that objective is sparse (the lander's landing, +-100 once per episode) its action
+    values differ by noise at most states and the later objectives never get a say. A slack
+    of about the noise level lets them decide among actions the first objective cannot tell
+    apart, while an action that really is worse on it (by more than the slack) stays out.
+    This is slack-based lexicographic action selection as in Wray et al. (2015) and
+    Skalse et al. (2022).
 
     Worked example, ``order = (0, 1)`` and ``thresholds = {0: 10}``, actions::
 
@@ -36,16 +51,20 @@ class Lexicographic(Scalarizer):
 
     so ``best = 0`` (``a``), where plain lexicographic order picks ``b`` (15 > 12). With
     ``b = (15, 1)`` instead, ``a`` and ``b`` tie on keys 1 and 2, and key 3 (raw ``v_0``: 12 < 15)
-    gives ``b``.
+    gives ``b``. With ``slack = {0: 2}`` as well, ``c`` (8 >= 10 - 2) stays in at key 1 and wins
+    key 2 with 9; with ``accrued = (3, 0)``, ``c``'s key 1 is ``min(3 + 8, 10) = 10``, a tie.
 
-    A consequence, when every objective but the last has a threshold (the usual TLO set-up): an
-    action that meets every threshold beats one that misses any, and among actions that miss
-    some, the one that meets the longer run of thresholds, counted in order, wins.
+    A consequence, when every objective but the last has a threshold and no slack (the usual
+    TLO set-up): an action that meets every threshold beats one that misses any, and among
+    actions that miss some, the one that meets the longer run of thresholds, counted in
+    order, wins.
 
     Args:
         order: a permutation of the objectives, by index or (with ``objectives``) by name.
         thresholds: ``t``, a mapping objective (index or name) -> number, or a list with one entry
             (a number or None) per objective index; None or empty for plain lexicographic order.
+        slack: ``s``, in the same forms as ``thresholds``, each a number >= 0; None or empty for
+            none.
         objectives: optional objective names, one per objective, in the reward vector's order.
     """
 
@@ -56,6 +75,7 @@ class Lexicographic(Scalarizer):
         order: Sequence[int | str],
         thresholds: Mapping[int | str, float] | Sequence[float | None] | None = None,
         objectives: Sequence[str] | None = None,
+        slack: Mapping[int | str, float] | Sequence[float | None] | None = None,
     ) -> None:
         if isinstance(order, (str, bytes)) or not isinstance(order, Sequence) or not order:
             raise ValueError(
@@ -72,34 +92,41 @@ class Lexicographic(Scalarizer):
                 "must appear exactly once"
             )
         self._order = indices
-        self._thresholds = self._check_thresholds(thresholds)
-        # The comparison keys of the rule above, as (objective, threshold or None) pairs.
-        self._keys: tuple[tuple[int, float | None], ...] = (
-            tuple((objective, self._thresholds.get(objective)) for objective in indices[:-1])
-            + ((indices[-1], None),)
+        self._thresholds = self._per_objective("thresholds", thresholds)
+        self._slack = self._per_objective("slack", slack)
+        # The comparison keys of the rule above: (objective, threshold or None, slack).
+        self._keys: tuple[tuple[int, float | None, float], ...] = (
+            tuple(
+                (objective, self._thresholds.get(objective), self._slack.get(objective, 0.0))
+                for objective in indices[:-1]
+            )
+            + ((indices[-1], None, 0.0),)
             + tuple(
-                (objective, None) for objective in indices[:-1] if objective in self._thresholds
+                (objective, None, 0.0)
+                for objective in indices[:-1]
+                if objective in self._thresholds
             )
         )
 
-    def _check_thresholds(self, thresholds: Any) -> dict[int, float]:
-        if thresholds is None:
+    def _per_objective(self, parameter: str, given: Any) -> dict[int, float]:
+        """``thresholds`` or ``slack`` as ``{objective index: number}``, checked."""
+        if given is None:
             return {}
-        if isinstance(thresholds, Mapping):
+        if isinstance(given, Mapping):
             items = [
-                (self.objective_index(key, parameter=f"thresholds[{key!r}]"), key, value)
-                for key, value in thresholds.items()
+                (self.objective_index(key, parameter=f"{parameter}[{key!r}]"), key, value)
+                for key, value in given.items()
             ]
-        elif isinstance(thresholds, Sequence) and not isinstance(thresholds, (str, bytes)):
-            if len(thresholds) != self.num_objectives:
+        elif isinstance(given, Sequence) and not isinstance(given, (str, bytes)):
+            if len(given) != self.num_objectives:
                 raise ValueError(
-                    f"thresholds={describe(thresholds)} has {len(thresholds)} entries; a list "
+                    f"{parameter}={describe(given)} has {len(given)} entries; a list "
                     f"needs one per objective ({self.num_objectives}), None where there is none"
                 )
-            items = [(i, i, value) for i, value in enumerate(thresholds) if value is not None]
+            items = [(i, i, value) for i, value in enumerate(given) if value is not None]
         else:
             raise ValueError(
-                f"thresholds={describe(thresholds)} is not allowed; expected a mapping objective "
+                f"{parameter}={describe(given)} is not allowed; expected a mapping objective "
                 "-> number, a list with a number or None per objective, or None"
             )
         checked: dict[int, float] = {}
@@ -107,16 +134,16 @@ class Lexicographic(Scalarizer):
         allowed = ", ".join(str(self.objective_label(i)) for i in self._order[:-1]) or "none"
         for index, key, value in items:
             if index in checked:
-                raise ValueError(f"thresholds: objective {key!r} is given more than once")
-            if not is_real_number(value):
+                raise ValueError(f"{parameter}: objective {key!r} is given more than once")
+            if not is_real_number(value) or (parameter == "slack" and not value >= 0):
+                expected = "a number >= 0" if parameter == "slack" else "a number (not NaN)"
                 raise ValueError(
-                    f"thresholds[{key!r}]={describe(value)} is not allowed; expected a number "
-                    "(not NaN)"
+                    f"{parameter}[{key!r}]={describe(value)} is not allowed; expected {expected}"
                 )
             if index == last:
                 raise ValueError(
-                    f"thresholds[{key!r}]: {self.objective_label(last)!r} is last in order and is "
-                    f"compared unclipped, so it takes no threshold; allowed: {allowed}"
+                    f"{parameter}[{key!r}]: {self.objective_label(last)!r} is last in order and "
+                    f"decides exactly, so it takes no {parameter}; allowed: {allowed}"
                 )
             checked[index] = float(value)
         return dict(sorted(checked.items()))
@@ -132,32 +159,53 @@ class Lexicographic(Scalarizer):
         return dict(self._thresholds)
 
     @property
-    def comparison_keys(self) -> tuple[tuple[int, float | None], ...]:
-        """The keys of the rule, in order: ``(objective, threshold)``; None means unclipped."""
+    def slack(self) -> dict[int, float]:
+        """``{objective index: s_i}`` for the objectives with slack (a copy)."""
+        return dict(self._slack)
+
+    @property
+    def comparison_keys(self) -> tuple[tuple[int, float | None, float], ...]:
+        """The keys of the rule, in order: ``(objective, threshold, slack)``; a threshold of
+        None means unclipped."""
         return self._keys
 
-    def best(self, q: Any) -> Any:
-        """The TLO-greatest action of ``q[..., A, d]``: int64 ``[...]``, ties to the lowest index."""
+    def best(self, q: Any, accrued: Any = None) -> Any:
+        """The greatest action of ``q[..., A, d]`` under the rule above: int64 ``[...]``.
+
+        ``accrued``: the reward ``c[..., d]`` already collected in each episode, added to ``q``
+        where a threshold clips it (it cannot change the other keys); None for 0.
+        """
         values = self.as_action_values(q)
+        if accrued is not None:
+            extra = self.as_values(accrued)
+            clipped = [objective for objective, threshold, _ in self._keys if threshold is not None]
+            values = values.copy()
+            values[..., clipped] += np.expand_dims(extra[..., clipped], -2)
         alive = np.ones(values.shape[:-1], dtype=bool)
-        for objective, threshold in self._keys:
+        for objective, threshold, slack in self._keys:
             key = values[..., objective]
             if threshold is not None:
                 key = np.minimum(key, threshold)
             key = np.where(alive & ~np.isnan(key), key, -np.inf)
-            alive &= key == key.max(axis=-1, keepdims=True)
+            alive &= key >= key.max(axis=-1, keepdims=True) - slack
         return np.argmax(alive, axis=-1).astype(np.int64)[()]
 
     def params(self) -> dict[str, Any]:
-        """``{"order": [...], "thresholds": {...}, "objectives": [...] | None}``.
+        """``{"order": [...], "thresholds": {...}, "objectives": [...] | None}``, and
+        ``"slack": {...}`` where there is slack (so that the configs, and the study run ids
+        hashed from them, of orderings without slack stay as they were).
 
-        Objectives appear by name where names are known, else by index (threshold keys as
-        strings, as JSON requires).
+        Objectives appear by name where names are known, else by index (keys as strings, as
+        JSON requires).
         """
-        return {
+        params: dict[str, Any] = {
             "order": [self.objective_label(i) for i in self._order],
-            "thresholds": {
-                str(self.objective_label(i)): value for i, value in self._thresholds.items()
-            },
+            "thresholds": self._labelled(self._thresholds),
             "objectives": list(self.objectives) if self.objectives is not None else None,
         }
+        if self._slack:
+            params["slack"] = self._labelled(self._slack)
+        return params
+
+    def _labelled(self, values: dict[int, float]) -> dict[str, float]:
+        return {str(self.objective_label(i)): value for i, value in values.items()}

@@ -137,6 +137,51 @@ def test_lexicographic_worked_example_of_the_docstring():
     assert tlo.best(np.array([[12, 1], [12, 1]])) == 0  # full tie -> lowest index
 
 
+def test_lexicographic_slack_keeps_near_ties_for_the_next_objective():
+    # The docstring's example with slack 2 on objective 0: c (8 >= 10 - 2) stays in at key 1
+    # and wins key 2; without slack it is out.
+    q = np.array([[12, 1], [15, 0], [8, 9]])
+    assert Lexicographic([0, 1], thresholds={0: 10}, slack={0: 2}).best(q) == 2
+    assert Lexicographic([0, 1], thresholds={0: 10}, slack={0: 1.9}).best(q) == 0
+    # Slack without a threshold: within 3 of the best raw value 15 are 12 and 15, not 8.
+    assert Lexicographic([0, 1], slack={0: 3}).best(q) == 0
+    assert Lexicographic([0, 1], slack={0: 7}).best(q) == 2
+    # Slack is measured from the best candidate still in, not from all actions: key 1
+    # (objective 1) leaves actions 0 and 2, so objective 0's best is 3, not action 1's 9.
+    q3 = np.array([[0, 5, 7], [9, 1, 9], [3, 5, 3]])
+    assert Lexicographic([1, 0, 2], slack={0: 4}).best(q3) == 0  # 0 >= 3 - 4; then 7 > 3
+    assert Lexicographic([1, 0, 2], slack={0: 2}).best(q3) == 2  # 0 < 3 - 2: out
+    assert Lexicographic([1, 0, 2], slack={1: 4}).best(q3) == 1  # 1 >= 5 - 4: all stay; 9 wins
+
+
+def test_lexicographic_thresholds_count_the_accrued_reward():
+    tlo = Lexicographic([0, 1], thresholds={0: 10})
+    q = np.array([[12, 1], [15, 0], [8, 9]])
+    # 3 already accrued on objective 0: c's 3 + 8 = 11 meets the threshold too, and wins on 1.
+    assert tlo.best(q) == 0
+    assert tlo.best(q, accrued=[3, 0]) == 2
+    assert tlo.best(q, accrued=[1, 0]) == 0  # 1 + 8 = 9 still misses 10
+    # Accrued reward on an objective without a threshold changes no order.
+    assert tlo.best(q, accrued=[0, 100]) == 0
+    # Batched: one accrued vector per state.
+    batch = np.stack([q, q])
+    np.testing.assert_array_equal(tlo.best(batch, accrued=[[0, 0], [3, 0]]), [0, 2])
+    # Negative accrued reward pushes an objective below its threshold: with -5, only b
+    # (15 - 5 = 10) still meets it.
+    assert tlo.best(np.array([[12, 1], [15, 0]]), accrued=[-5, 0]) == 1
+
+
+def test_lexicographic_slack_round_trips_and_leaves_old_configs_alone():
+    with_slack = Lexicographic([0, 1, 2], {0: 5}, slack=[1.5, 2, None])
+    assert with_slack.slack == {0: 1.5, 1: 2.0}
+    assert with_slack.params()["slack"] == {"0": 1.5, "1": 2.0}
+    assert scalarizers.from_config(with_slack.to_config()) == with_slack
+    assert with_slack != Lexicographic([0, 1, 2], {0: 5})
+    assert "slack" not in Lexicographic([0, 1, 2], {0: 5}).params()
+    parsed = scalarizers.get('lexicographic:order=[0,1,2];thresholds={"0":5};slack={"0":1.5,"1":2}')
+    assert parsed == with_slack
+
+
 def test_lexicographic_with_names_and_order():
     tlo = Lexicographic(
         order=["fuel", "landing", "shaping", "leg_first"],
@@ -194,6 +239,9 @@ def test_lexicographic_thresholds_as_list():
         ),
         (lambda: Lexicographic([0, 1], thresholds={5: 1}), ["thresholds[5]", "index 5", "0..1"]),
         (lambda: Lexicographic([0, 1], thresholds={1: 1}), ["thresholds[1]", "last", "allowed: 0"]),
+        (lambda: Lexicographic([0, 1], slack={1: 1}), ["slack[1]", "last", "allowed: 0"]),
+        (lambda: Lexicographic([0, 1], slack={0: -1}), ["slack[0]", "-1", ">= 0"]),
+        (lambda: Lexicographic([0, 1], slack=[1]), ["slack", "1 entries", "one per objective"]),
         (
             lambda: Lexicographic([0, 1], thresholds={0: float("nan")}),
             ["thresholds[0]", "nan", "number"],
@@ -260,7 +308,7 @@ def test_available_lists_every_builtin_with_its_parameters():
         "objectives": {"required": False, "default": None},
     }
     assert set(listing["chebyshev"]["params"]) == {"weights", "reference", "objectives"}
-    assert set(listing["lexicographic"]["params"]) == {"order", "thresholds", "objectives"}
+    assert set(listing["lexicographic"]["params"]) == {"order", "thresholds", "objectives", "slack"}
     assert listing["thesis"]["params"] == {}
     assert "max_i" in listing["chebyshev"]["summary"]
     json.dumps(listing)  # JSON-able, for `morl` listings

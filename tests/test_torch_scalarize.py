@@ -21,6 +21,8 @@ BUILTINS = [
     Lexicographic([2, 0, 1]),
     Lexicographic([1, 0, 3, 2], thresholds={1: 1.0, 3: 0.0}),
     Lexicographic([0, 1], thresholds={0: -1.0}),
+    Lexicographic([1, 0, 3, 2], thresholds={1: 1.0}, slack={1: 1.0, 0: 0.5}),
+    Lexicographic([2, 0, 1], slack={2: 2.0}),
 ]
 
 
@@ -52,6 +54,19 @@ def test_best_agrees_with_numpy_on_random_inputs_with_ties(scalarizer, dtype):
             same_rows = (q[..., :, None, :] == q[..., None, :, :]).all(-1).sum()
             ties_seen += int(same_rows > np.prod(q.shape[:-1]))  # more than the diagonal
     assert ties_seen > 0  # the tie rule was exercised
+
+
+@pytest.mark.parametrize("scalarizer", [s for s in BUILTINS if not s.has_utility], ids=repr)
+def test_lexicographic_best_with_accrued_reward_agrees_with_numpy(scalarizer):
+    rng = np.random.default_rng(2)
+    for trial in range(40):
+        q = _random_q(rng, scalarizer, tied=trial % 2 == 0)
+        accrued = rng.integers(-2, 3, size=(*q.shape[:-2], scalarizer.num_objectives))
+        expected = np.asarray(scalarizer.best(q, accrued=accrued.astype(np.float64)))
+        got = ts.best(scalarizer, torch.as_tensor(q), accrued=torch.as_tensor(accrued))
+        np.testing.assert_array_equal(got.numpy(), expected)
+    with pytest.raises(ValueError, match="accrued is taken by lexicographic orderings only"):
+        ts.best(Linear([1.0, 1.0]), torch.zeros(3, 2), accrued=torch.zeros(2))
 
 
 @pytest.mark.parametrize("scalarizer", [s for s in BUILTINS if s.has_utility], ids=repr)

@@ -171,6 +171,30 @@ class AgentConfig(Hyperparameters):
     torch_threads: int = _doc(
         "torch.set_num_threads for the run; small nets are fastest on one thread.", default=1
     )
+    envelope: bool = _doc(
+        "Envelope Q-learning (Yang et al., 2019): one network Q(s, w) conditioned on the linear "
+        "weights w (the observation and w, concatenated, are its input; vector outputs), trained "
+        "for all w at once with the envelope target, so that one run holds a policy for every "
+        "w. It acts under weights drawn uniformly from the simplex at each episode start; the "
+        "run's linear scalarizer is its default preference (evaluation, render). Torch backend.",
+        default=False,
+    )
+    envelope_weights: int = _doc(
+        "Envelope: weights drawn (uniformly from the simplex) for each gradient step; each "
+        "replayed transition is learned under every one of them, and its target maximises "
+        "w . Q(s', a, w') over the actions a and these weights w'.",
+        default=4,
+    )
+    homotopy_start: float = _doc(
+        "Envelope: weight lambda of the scalar loss |w . (y - Q)| against the vector loss "
+        "(1 - lambda) at the first step; annealed linearly to homotopy_end.",
+        default=0.0,
+    )
+    homotopy_end: float = _doc("Envelope: lambda at the end of the annealing.", default=1.0)
+    homotopy_steps: int | None = _doc(
+        "Envelope: transitions over which lambda is annealed; None means the run's length.",
+        default=None,
+    )
 
     def __post_init__(self) -> None:
         problems, need = self._checker()
@@ -205,6 +229,25 @@ class AgentConfig(Hyperparameters):
         need(self.priority_metric in PRIORITY_METRICS, "priority_metric", str(PRIORITY_METRICS))
         need(self.backend in BACKENDS, "backend", str(BACKENDS))
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
+        need(self.envelope_weights >= 1, "envelope_weights", ">= 1")
+        need(0.0 <= self.homotopy_start <= 1.0, "homotopy_start", "0..1")
+        need(0.0 <= self.homotopy_end <= 1.0, "homotopy_end", "0..1")
+        need(
+            self.homotopy_steps is None or self.homotopy_steps >= 1,
+            "homotopy_steps",
+            "None or >= 1",
+        )
+        if self.envelope:
+            if self.backend == "numpy":
+                problems.append(
+                    "backend='numpy' does not implement envelope's weight-conditioned network "
+                    "(allowed: backend='torch' or 'auto')"
+                )
+            if self.vector_mode is False:
+                problems.append(
+                    "envelope=True learns vector Q-values, but vector_mode=False "
+                    "(allowed: vector_mode=true or none)"
+                )
         # Options that would silently do nothing are mistakes worth reporting.
         if not self.use_target_network:
             if self.double_q:
@@ -224,7 +267,7 @@ class AgentConfig(Hyperparameters):
         """Whether this config learns vector Q-values with ``scalarizer`` (see vector_mode)."""
         if self.vector_mode is not None:
             return self.vector_mode
-        return not bool(getattr(scalarizer, "is_linear", False))
+        return self.envelope or not bool(getattr(scalarizer, "is_linear", False))
 
     def scalarizer_problem(self, scalarizer: Any) -> str | None:
         """Why these hyperparameters cannot train with ``scalarizer``, or None if they can.
@@ -236,6 +279,12 @@ class AgentConfig(Hyperparameters):
         name = getattr(scalarizer, "name", scalarizer)
         is_linear = bool(getattr(scalarizer, "is_linear", False))
         vector = self.uses_vector_mode(scalarizer)
+        if self.envelope and not is_linear:
+            return (
+                f"envelope learns the policies of linear weights; {name!r} is not linear: use "
+                "a linear scalarizer (its weights are the default preference), or a vector-mode "
+                "DQN preset (dqn, pdqn, ...) for Chebyshev or lexicographic orderings"
+            )
         if not vector and not is_linear:
             return (
                 f"scalar mode (vector_mode=false) needs a linear scalarizer; {name!r} is not "

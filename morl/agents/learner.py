@@ -99,6 +99,9 @@ class OffPolicyLearner:
         without_utility=True,
         note="any scalarizer: linear ones in scalar or vector mode, others in vector mode",
     )
+    # Whether the numpy gradient step implements this learner's network (a weight-conditioned
+    # one, as Envelope's, it does not).
+    numpy_backend = True
 
     def __init__(
         self,
@@ -135,7 +138,7 @@ class OffPolicyLearner:
         torch.set_num_threads(config.torch_threads)
         generator = torch.Generator().manual_seed(self.seed)
         self.online = QNetwork(
-            self.obs_shape[0],
+            self.network_input_dim(),
             self.num_actions,
             self.reward_dim if self.vector_mode else None,
             config.hidden_sizes,
@@ -148,9 +151,14 @@ class OffPolicyLearner:
             self.target.requires_grad_(False)
         backend = config.backend
         if backend == "auto":
-            backend = "numpy" if self.device.type == "cpu" else "torch"
+            backend = "numpy" if self.device.type == "cpu" and self.numpy_backend else "torch"
         if backend == "numpy" and self.device.type != "cpu":
             raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        if backend == "numpy" and not self.numpy_backend:
+            raise ValueError(
+                f"backend 'numpy' does not implement {type(self).__name__}'s network "
+                "(allowed: backend='torch' or 'auto')"
+            )
         self.backend = backend
         self.optimizer: torch.optim.Optimizer | NumpyAdam
         if backend == "numpy":
@@ -207,6 +215,10 @@ class OffPolicyLearner:
         self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
         self._rows = np.arange(config.batch_size)
 
+    def network_input_dim(self) -> int:
+        """Width of the Q-network's input: the flat observation."""
+        return self.obs_shape[0]
+
     # ---------------------------------------------------------------- tensors bound to the batch
     def _bind_batch_tensors(self) -> None:
         """Tensors that alias the replay's preallocated batch arrays (copied once on CUDA)."""
@@ -259,12 +271,16 @@ class OffPolicyLearner:
         if n == 1:
             if epsilon > 0.0 and self.rng.random() < epsilon:
                 return self.rng.integers(self.num_actions, size=1)
-            return self.greedy_actions(obs)
+            return self.acting_greedy_actions(obs, explore)
         explore_mask = self.rng.random(n) < epsilon
         random_actions = self.rng.integers(self.num_actions, size=n)
         if explore_mask.all():
             return random_actions
-        return np.where(explore_mask, random_actions, self.greedy_actions(obs))
+        return np.where(explore_mask, random_actions, self.acting_greedy_actions(obs, explore))
+
+    def acting_greedy_actions(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+        """The greedy actions ``act`` falls back on (exploring or not): ``greedy_actions``."""
+        return self.greedy_actions(obs)
 
     def policy(self) -> Callable[[np.ndarray], int]:
         """Greedy policy for one (unbatched) observation, for evaluation and rendering."""
@@ -479,11 +495,17 @@ class OffPolicyLearner:
 
     def train_step(self) -> float:
         """One gradient step on a replayed minibatch; returns the loss."""
-        config = self.config
         batch = self.replay.sample(self.rng, self.beta)
         if self.backend == "numpy":
             return self._numpy_train_step(batch)
         self._load_batch(batch)
+        loss, q_taken, priorities = self._torch_loss()
+        return self._torch_update(batch, loss, q_taken, priorities)
+
+    def _torch_loss(self) -> tuple[torch.Tensor, torch.Tensor, Callable[[], torch.Tensor]]:
+        """The TD loss of the bound batch, Q(s, a) of its transitions (for the metrics), and
+        a function giving their new replay priorities (called only with prioritized replay)."""
+        config = self.config
         targets = self._targets()
         q = self.online(self._batch["obs"])
         q_taken = q.gather(1, self._action_index).squeeze(1)
@@ -495,6 +517,22 @@ class OffPolicyLearner:
             loss = (self._batch["weights"] * elementwise).mean()
         else:
             loss = loss_fn(q_taken, targets)
+
+        def priorities() -> torch.Tensor:
+            q_detached = q_taken.detach()
+            return self._priorities(targets - q_detached, q_detached, targets)
+
+        return loss, q_taken, priorities
+
+    def _torch_update(
+        self,
+        batch: Batch,
+        loss: torch.Tensor,
+        q_taken: torch.Tensor,
+        priorities: Callable[[], torch.Tensor],
+    ) -> float:
+        """Check the loss, step the optimiser on it, and keep the metrics and priorities."""
+        config = self.config
         value = float(loss.detach())
         if not math.isfinite(value):
             raise NonFiniteLossError(self.steps, self.updates, value)
@@ -517,9 +555,8 @@ class OffPolicyLearner:
         self._loss_count += 1
         if config.prioritized:
             with torch.no_grad():
-                q_detached = q_taken.detach()
-                priorities = self._priorities(targets - q_detached, q_detached, targets)
-            self.replay.update_priorities(batch.indices, priorities.cpu().numpy())
+                new_priorities = priorities()
+            self.replay.update_priorities(batch.indices, new_priorities.cpu().numpy())
         return value
 
     # --------------------------------------------------------------------------- checkpoints
@@ -583,8 +620,13 @@ class OffPolicyLearner:
         """Rebuild a learner from ``state_dict``'s output (see ``load_state_dict``)."""
         from morl import scalarizers
 
+        config = AgentConfig.from_dict(state["config"])
+        if config.envelope and cls is OffPolicyLearner:
+            from morl.agents.envelope import EnvelopeLearner
+
+            cls = EnvelopeLearner
         learner = cls(
-            AgentConfig.from_dict(state["config"]),
+            config,
             tuple(state["obs_shape"]),
             state["num_actions"],
             state["reward_dim"],

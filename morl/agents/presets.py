@@ -16,6 +16,19 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
         "dueling_dqn": MappingProxyType({"dueling": True}),
         "pdqn": MappingProxyType({"prioritized": True}),
         "n_step_dqn": MappingProxyType({"n_step": 3}),
+        "envelope": MappingProxyType(
+            {
+                "envelope": True,
+                "hidden_sizes": (256, 256),
+                "learning_rate": 3e-4,
+                "batch_size": 64,
+                "train_every": 1,
+                "target_update_every": 200,
+                "max_grad_norm": 1.0,
+                "prioritized": True,
+                "learning_starts": 100,
+            }
+        ),
     }
 )
 
@@ -27,5 +40,7 @@ PRESET_DESCRIPTIONS: MappingProxyType[str, str] = MappingProxyType(
         "dueling_dqn": "dqn with a dueling value/advantage head",
         "pdqn": "dqn with proportional prioritized replay (sum tree, alpha, annealed beta)",
         "n_step_dqn": "dqn with 3-step returns",
+        "envelope": "Envelope Q-learning: one weight-conditioned Q(s, w) for every linear "
+        "preference (multi-policy), with prioritized replay",
     }
 )

@@ -18,6 +18,7 @@ from morl.agents import ddpg_config, on_policy_config, presets
 from morl.agents.config import AgentConfig, Hyperparameters
 from morl.agents.ddpg import DDPGLearner
 from morl.agents.ddpg_config import DDPGConfig
+from morl.agents.envelope import EnvelopeLearner
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig
@@ -77,7 +78,8 @@ RUN_SETTINGS = ("num_envs",)
 
 
 def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    return OffPolicyLearner(
+    learner_class = EnvelopeLearner if config.envelope else OffPolicyLearner
+    return learner_class(
         config, observation_space.shape, int(action_space.n), reward_dim, scalarizer, **kwargs
     )
 
