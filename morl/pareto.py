@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from morl.policy_front import POLICY, policy_points
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -42,6 +44,7 @@ SOLVED_WINDOW = 100
 PARETO_MEANS = "pareto_means.csv"  # the front of configuration means (front_of_means)
 SEED_INDICATORS_FILE = "indicators_seeds.csv"  # per-seed indicators over seeds
 NORMALISATION_FILE = "normalisation.json"  # the bounds of normalised indicators
+POINTS_FILE = "points.csv"  # the points of the analysis (a run, or a multi-policy run's weight)
 
 
 def _as_points(points: ArrayLike, name: str = "points") -> np.ndarray:
@@ -131,6 +134,9 @@ class Analysis:
     utility_partitions: int | None = None
     # Per env label: the bounds the indicators were normalised by (see ``normalisation``).
     normalisation: dict[str, dict[str, Any]] | None = None
+    # The points the fronts and indicators are taken over: the summary's rows, with a
+    # multi-policy run's row replaced by a row per weight of its front (``policy`` column).
+    points: pd.DataFrame | None = None
 
 
 def mean_column(objective: str) -> str:
@@ -158,20 +164,22 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     loaded = load_study(layout.study_file)
     runs = expand(loaded)
     summary = summarize(layout, loaded, runs, random_episodes)
+    # The points of the analysis: a run each, or a point per weight of a multi-policy run.
+    points = policy_points(summary, multi_policy_fronts(layout, loaded, runs))
     objectives = tuple(loaded.pareto_objectives)
     reference = tuple(loaded.study.pareto.reference)
-    front = pareto_front(summary, objectives)
+    front = pareto_front(points, objectives)
     weights = _utility_weights(len(objectives), loaded.study.pareto.utility_partitions)
-    means = front_of_means(summary, objectives)
+    means = front_of_means(points, objectives)
     scaling = normalisation(loaded)
     if scaling is None:
-        table = indicators(summary, objectives, reference, weights)
-        by_seed = seed_indicators(summary, objectives, reference, weights)
+        table = indicators(points, objectives, reference, weights)
+        by_seed = seed_indicators(points, objectives, reference, weights)
     else:
         # Indicators on returns scaled to [0, 1] by each env's bounds, the reference too.
         tables, seed_tables = [], []
         for env, scale in scaling.items():
-            scaled = normalised(summary[summary[env_column(summary)] == env], objectives, scale)
+            scaled = normalised(points[points[env_column(points)] == env], objectives, scale)
             scaled_reference = tuple(scale["reference_normalised"])
             tables.append(indicators(scaled, objectives, scaled_reference, weights))
             seed_tables.append(seed_indicators(scaled, objectives, scaled_reference, weights))
@@ -185,6 +193,7 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     for frame in (table, by_seed):
         frame.insert(2, "normalised", scaling is not None)
     atomic_write_bytes(layout.summary, summary.to_parquet(index=False))
+    atomic_write_text(layout.root / POINTS_FILE, points.to_csv(index=False))
     atomic_write_text(layout.pareto, front.to_csv(index=False))
     atomic_write_text(layout.indicators, table.to_csv(index=False))
     atomic_write_text(layout.root / PARETO_MEANS, means.to_csv(index=False))
@@ -203,7 +212,38 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
         utility_weights=weights,
         utility_partitions=loaded.study.pareto.utility_partitions,
         normalisation=scaling,
+        points=points,
     )
+
+
+def multi_policy_fronts(
+    layout: ResultsLayout, loaded: LoadedStudy, runs: list[RunSpec]
+) -> dict[str, pd.DataFrame]:
+    """The weight-grid fronts (``morl.policy_front.run_front``) of the study's finished
+    multi-policy runs, by run id; evaluated once, then read from each run's folder."""
+    from morl.policy_front import is_multi_policy, run_front
+    from morl.study.expand import env_labels
+
+    pareto = loaded.study.pareto
+    envs = dict(zip(env_labels(loaded.study), loaded.envs, strict=True))
+    fronts = {}
+    for run in runs:
+        config = run.config
+        if not layout.is_done(run.run_id) or not is_multi_policy(
+            config["agent"], config["overrides"]
+        ):
+            continue
+        env = envs[run.env_label]
+        fronts[run.run_id] = run_front(
+            layout.run_dir(run.run_id),
+            config["env_id"],
+            config["env_kwargs"],
+            tuple(env.objectives),
+            pareto.policy_weights,
+            pareto.policy_episodes,
+            run.seed,
+        )
+    return fronts
 
 
 def normalisation(loaded: LoadedStudy) -> dict[str, dict[str, Any]] | None:
@@ -553,8 +593,11 @@ def _set_indicators(
 
 
 def _configurations(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
-    # A configuration is a study entry bar its seed: its env, agent and scalarizer labels.
-    return list(frame.groupby([env_column(frame), "agent", "scalarizer"], sort=True))
+    # A configuration is a study entry bar its seed: its env, agent and scalarizer labels,
+    # and the weights of a multi-policy run's point.
+    if POLICY not in frame.columns:
+        frame = frame.assign(**{POLICY: ""})
+    return list(frame.groupby([env_column(frame), "agent", "scalarizer", POLICY], sort=True))
 
 
 def front_of_means(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
@@ -568,16 +611,22 @@ def front_of_means(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.Dat
     columns = [mean_column(o) for o in objectives]
     finished = _finished(summary, objectives)
     rows = []
-    for (env, agent, scalarizer), runs in _configurations(finished):
+    for (env, agent, scalarizer, policy), runs in _configurations(finished):
         points = runs[columns].to_numpy(dtype=np.float64)
-        row = {ENV: env, "agent": agent, "scalarizer": scalarizer, "seeds": len(points)}
+        row = {
+            ENV: env,
+            "agent": agent,
+            "scalarizer": scalarizer,
+            POLICY: policy,
+            "seeds": len(points),
+        }
         for objective, mean, half in zip(
             objectives, points.mean(axis=0), mean_interval(points), strict=True
         ):
             row[mean_column(objective)] = float(mean)
             row[f"ci_{objective}"] = float(half)
         rows.append(row)
-    names = [ENV, "agent", "scalarizer", "seeds"]
+    names = [ENV, "agent", "scalarizer", POLICY, "seeds"]
     for objective in objectives:
         names += [mean_column(objective), f"ci_{objective}"]
     table = pd.DataFrame(rows, columns=names)

@@ -571,6 +571,8 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
     root = Path(root)
     figures = root / "figures"
     summary, objectives = analysis.summary, analysis.objectives
+    # Fronts are drawn over the analysis's points (a multi-policy run gives one per weight).
+    points = analysis.points if analysis.points is not None else summary
     written = []
     done = summary[summary["status"] == "done"]
     if len(done):
@@ -579,7 +581,7 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
         if len(objectives) >= 2:
             written.append(
                 plot_pareto_front(
-                    summary,
+                    points,
                     analysis.front,
                     objectives[0],
                     objectives[1],
@@ -599,7 +601,7 @@ def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Pat
                 )
             written.append(
                 plot_attainment(
-                    summary,
+                    points,
                     objectives[0],
                     objectives[1],
                     figures / "attainment.png",

@@ -183,12 +183,16 @@ _IN_LABEL = ("objectives", "weights")
 
 def expand(loaded: LoadedStudy) -> list[RunSpec]:
     """Every run of the study, in grid order (env, agent, scalarizer, weights, seed)."""
+    from morl.study.validate import scalarizer_entry_name
+
     study = loaded.study
     scalarizers: list[tuple[str, dict[str, Any]]] = []
+    entries: list[str] = []  # the entry each expanded scalarizer came from
     for spec, spec_params, points in zip(
         study.scalarizers, loaded.params, loaded.weights, strict=True
     ):
         base_label = spec.label or spec.name
+        entries += [scalarizer_entry_name(spec)] * (1 if points is None else len(points))
         if points is None:
             label = base_label
             if spec.label is None and "weights" in spec_params:
@@ -219,7 +223,11 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
             # records them as overrides, so that it reads as what it trained.
             overrides = overrides_for(agent.hyperparams, agent.preset, env.id, agent.overrides)
             hyperparameters = make_config(agent.preset, overrides).to_dict()
-            for label, (_, scalarizer) in zip(scalarizer_labels, scalarizers, strict=True):
+            for label, (_, scalarizer), entry in zip(
+                scalarizer_labels, scalarizers, entries, strict=True
+            ):
+                if agent.scalarizers is not None and entry not in agent.scalarizers:
+                    continue
                 for seed in study.seeds:
                     config = {
                         "env_id": env.id,

@@ -74,6 +74,12 @@ class AgentSpec(_Strict):
     )
     overrides: dict[str, Any] = Field(default_factory=dict, description="hyperparameters by name")
     label: str | None = Field(default=None, description="the name shown in tables and plots")
+    scalarizers: Annotated[list[str], Field(min_length=1)] | None = Field(
+        default=None,
+        description="the scalarizer entries (by label, or name where unlabelled) this agent "
+        "trains with; all of them when left out. A multi-policy agent (envelope) learns every "
+        "linear weight in one run, so it needs one entry, not a sweep",
+    )
 
     @field_validator("hyperparams")
     @classmethod
@@ -206,6 +212,14 @@ class ParetoSpec(_Strict):
     )
     bounds: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
         default=None, description="[low, high] of each Pareto objective's episode return"
+    )
+    policy_weights: Annotated[int, Field(gt=0)] = Field(
+        default=20,
+        description="equally spaced weights a multi-policy run (envelope) is evaluated under; "
+        "each weight's policy is one point of the analysis",
+    )
+    policy_episodes: Annotated[int, Field(gt=0)] = Field(
+        default=5, description="evaluation episodes per weight of a multi-policy run"
     )
 
     @field_validator("reference")

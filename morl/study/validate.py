@@ -202,9 +202,23 @@ def _check_agent_scalarizer_pairs(
     for spec, spec_params, points in zip(study.scalarizers, params, weights, strict=True):
         first = dict(spec_params) if points is None else {**spec_params, "weights": list(points[0])}
         built.append(scalarizers.get(spec.name, **first))
+    entries = [scalarizer_entry_name(spec) for spec in study.scalarizers]
     for index, agent in enumerate(study.agents):
+        if agent.scalarizers is not None:
+            unknown = [name for name in agent.scalarizers if name not in entries]
+            for name in unknown:
+                issues.append(
+                    StudyIssue(
+                        ("agents", index, "scalarizers"),
+                        unknown_name("scalarizer entry", name, entries),
+                    )
+                )
+            if unknown:
+                continue
         config = make_config(agent.preset, _agent_overrides(agent, envs[0] if envs else None))
         for position, scalarizer in enumerate(built):
+            if agent.scalarizers is not None and entries[position] not in agent.scalarizers:
+                continue
             problem = config.scalarizer_problem(scalarizer)
             if problem is not None:
                 issues.append(
@@ -214,6 +228,11 @@ def _check_agent_scalarizer_pairs(
                         f"{problem}",
                     )
                 )
+
+
+def scalarizer_entry_name(spec: ScalarizerSpec) -> str:
+    """How ``agents[].scalarizers`` names a scalarizer entry: its label, else its name."""
+    return spec.label or spec.name
 
 
 def _with_objective_names(spec: ScalarizerSpec, envs: list[EnvInfo]) -> dict[str, Any]:

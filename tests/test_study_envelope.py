@@ -1,0 +1,112 @@
+"""A multi-policy run (Envelope) in a study: trained once for every weight, evaluated by the
+analysis under equally spaced weights, each weight's policy a point beside single-policy runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from morl.pareto import analyse
+from morl.policy_front import equally_spaced_weights, policy_label
+from morl.study.runner import run_study
+from morl.study.validate import StudyValidationError, load_study_text
+
+STUDY = """\
+name: envelope_small
+output: {output}
+envs:
+  - id: deep-sea-treasure-v0
+agents:
+  - preset: envelope
+    overrides: {{learning_starts: 50, batch_size: 16, hidden_sizes: [32, 32]}}
+    scalarizers: [default]
+  - preset: dqn
+    scalarizers: [sweep]
+scalarizers:
+  - name: linear
+    label: default
+    params: {{weights: [1, 1]}}
+  - name: linear
+    label: sweep
+    sweep:
+      list:
+        - [1, 0]
+        - [0, 1]
+seeds: [0, 1]
+steps: 400
+evaluation: {{every: 0, episodes: 1}}
+pareto:
+  reference: [0, -25]
+  policy_weights: 3
+  policy_episodes: 2
+"""
+
+
+def test_equally_spaced_weights_cover_the_simplex():
+    for d, count in ((2, 3), (3, 10), (4, 20)):
+        weights = equally_spaced_weights(d, count)
+        assert weights.shape == (count, d)
+        np.testing.assert_allclose(weights.sum(axis=1), 1.0)
+        assert (weights >= 0).all()
+        assert len(np.unique(weights.round(6), axis=0)) == count
+    np.testing.assert_allclose(
+        equally_spaced_weights(2, 3), [[0, 1], [0.5, 0.5], [1, 0]], atol=0.01
+    )
+    np.testing.assert_array_equal(equally_spaced_weights(3, 7), equally_spaced_weights(3, 7))
+
+
+def test_envelope_front_joins_the_analysis_beside_single_policy_runs(tmp_path):
+    study = tmp_path / "study.yaml"
+    study.write_text(STUDY.format(output=tmp_path))
+    assert run_study(study, workers=1, progress=False, analyse=False) == 0
+    root = tmp_path / "envelope_small"
+    analyse(root)
+    summary = pd.read_parquet(root / "summary.parquet")
+    runs = summary[summary["agent"] != "random"]
+    # The envelope trains once per seed (its one entry); dqn once per swept weight and seed.
+    assert sorted(runs["agent"].value_counts().items()) == [("dqn", 4), ("envelope", 2)]
+    points = pd.read_csv(root / "points.csv", keep_default_na=False)
+    envelope = points[points["agent"] == "envelope"]
+    assert len(envelope) == 2 * 3  # 2 seeds x 3 weights
+    assert set(envelope["policy"]) == {policy_label(w) for w in equally_spaced_weights(2, 3)}
+    assert (points.loc[points["agent"] == "dqn", "policy"] == "").all()
+    # Each run's front is cached in its folder with the settings it was taken with.
+    for run_id in runs.loc[runs["agent"] == "envelope", "run_id"]:
+        folder = root / "runs" / run_id
+        front = pd.read_csv(folder / "front.csv")
+        assert len(front) == 3 and (front["episodes"] == 2).all()
+        assert json.loads((folder / "front.json").read_text()) == {
+            "weights": 3,
+            "episodes": 2,
+            "seed": int(runs.loc[runs["run_id"] == run_id, "seed"].iloc[0]),
+        }
+        # A weight's utility is its own w . mean return.
+        np.testing.assert_allclose(
+            front["utility_mean"],
+            front["weight_treasure"] * front["mean_treasure"]
+            + front["weight_time_penalty"] * front["mean_time_penalty"],
+        )
+    # The front of means has a row per envelope weight, and per dqn scalarizer.
+    means = pd.read_csv(root / "pareto_means.csv", keep_default_na=False)
+    assert len(means[means["agent"] == "envelope"]) == 3
+    assert (means.loc[means["agent"] == "envelope", "seeds"] == 2).all()
+    assert len(means[means["agent"] == "dqn"]) == 2
+    # Per-seed indicators are taken over each agent's own points too.
+    by_seed = pd.read_csv(root / "indicators_seeds.csv")
+    assert set(by_seed["scope"]) == {"overall", "dqn", "envelope"}
+    # A second analysis reads the cached fronts instead of evaluating again.
+    cached = {p: p.stat().st_mtime_ns for p in root.glob("runs/*/front.csv")}
+    analyse(root)
+    assert {p: p.stat().st_mtime_ns for p in root.glob("runs/*/front.csv")} == cached
+
+
+def test_agent_scalarizers_must_name_entries_of_the_study(tmp_path):
+    text = STUDY.format(output=tmp_path).replace("scalarizers: [sweep]", "scalarizers: [swep]")
+    with pytest.raises(StudyValidationError) as error:
+        load_study_text(text)
+    message = str(error.value)
+    assert "agents[1].scalarizers" in message and "did you mean 'sweep'?" in message
+    assert "allowed: default, sweep" in message
