@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
-.PHONY: demo test lint format bench clean
+.PHONY: demo test lint format bench peers clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,15 @@ $(VENV)/.installed-bench: pyproject.toml | $(PY)
 	$(drop_old_name)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	touch $@ $(VENV)/.installed-dev $(VENV)/.installed-base
+
+# morl-baselines (benchmarks/envelope_peer.py) in a venv of its own, beside morl.
+PEERS_VENV ?= .venv-peers
+peers: $(PEERS_VENV)/.installed
+$(PEERS_VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/python -m pip install -q --upgrade pip
+	$(PEERS_VENV)/bin/python -m pip install -q -e '.[peers]'
+	touch $@
 
 demo: $(VENV)/.installed-base
 	$(VENV)/bin/morl study studies/quickstart.yaml

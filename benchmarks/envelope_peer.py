@@ -1,0 +1,162 @@
+"""Envelope Q-learning: morl's against morl-baselines' on MO-Gymnasium's mo-lunar-lander-v3.
+
+Both sides train for the same steps and are evaluated by the same protocol, morl-baselines'
+own front evaluation: its ``policy_evaluation_mo`` under each of its 100 ``equally_spaced_weights``
+(5 episodes each), with the undiscounted and the discounted (gamma 0.99) vector returns. The
+front is the non-dominated set of those 100 points; hypervolume (reference point
+[-101, -1001, -101, -101], the one morl-baselines uses for this env) and expected utility (over
+its 50 equally spaced weights) come from morl-baselines' ``performance_indicators``.
+
+morl-baselines needs its own environment (it pins pygame next to MO-Gymnasium's pygame-ce, and
+imports wandb): ``make peers`` builds ``.venv-peers`` with it and morl. Run there, one side and
+one seed per call, one at a time (each side is timed):
+
+    .venv-peers/bin/python benchmarks/envelope_peer.py --side morl --seed 0
+    .venv-peers/bin/python benchmarks/envelope_peer.py --side morl-baselines --seed 0
+
+Each call writes ``benchmarks/results/envelope-<side>-seed<N>.json`` (wall time of training and
+of evaluation, HV and EUM, discounted and undiscounted, the front) and prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+ENV_ID = "mo-lunar-lander-v3"
+REFERENCE = [-101.0, -1001.0, -101.0, -101.0]
+FRONT_WEIGHTS = 100
+FRONT_EPISODES = 5
+UTILITY_WEIGHTS = 50
+GAMMA = 0.99
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+class MorlEvalAdapter:
+    """morl's Envelope learner behind the two things ``policy_evaluation_mo`` asks of an
+    agent: ``eval(obs, w)`` and ``gamma``."""
+
+    def __init__(self, learner) -> None:
+        self.learner = learner
+        self.gamma = float(learner.config.gamma)
+
+    def eval(self, obs, w):  # noqa: A003 - the peer's name for it
+        return int(self.learner.greedy_actions(np.asarray(obs, np.float32)[None], w)[0])
+
+
+def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float]:
+    """Train morl's ``envelope`` preset on the env; returns the agent and the wall seconds."""
+    import tempfile
+
+    from morl.agents.checkpoint import load_agent
+    from morl.train import TrainConfig, train
+
+    config = TrainConfig(
+        env_id=ENV_ID,
+        agent="envelope",
+        scalarizer={"name": "linear", "params": {"weights": [1.0, 1.0, 1.0, 1.0]}},
+        seed=seed,
+        steps=steps,
+        overrides=overrides,
+        eval_every=0,
+        eval_episodes=1,
+    )
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as folder:
+        result = train(config, out_dir=folder, progress=False)
+    wall = time.perf_counter() - start
+    learner, _ = load_agent(result.checkpoint)
+    return MorlEvalAdapter(learner), wall
+
+
+def train_peer(seed: int, steps: int) -> tuple[object, float]:
+    """Train morl-baselines' Envelope with its defaults, logging off; returns it and the wall
+    seconds."""
+    import mo_gymnasium
+    import torch
+    from morl_baselines.multi_policy.envelope.envelope import Envelope
+
+    torch.set_num_threads(1)
+    env = mo_gymnasium.make(ENV_ID)
+    agent = Envelope(env, log=False, seed=seed, device="cpu")
+    start = time.perf_counter()
+    agent.train(total_timesteps=steps, eval_env=None, ref_point=np.array(REFERENCE))
+    return agent, time.perf_counter() - start
+
+
+def evaluate(agent, seed: int, count: int = FRONT_WEIGHTS, episodes: int = FRONT_EPISODES) -> dict:
+    """morl-baselines' front evaluation of ``agent`` and its indicators."""
+    import mo_gymnasium
+    from morl_baselines.common.evaluation import policy_evaluation_mo
+    from morl_baselines.common.pareto import filter_pareto_dominated
+    from morl_baselines.common.performance_indicators import expected_utility, hypervolume
+    from morl_baselines.common.weights import equally_spaced_weights
+
+    env = mo_gymnasium.make(ENV_ID)
+    env.reset(seed=10_000 + seed)
+    weights = equally_spaced_weights(4, count)
+    utility_weights = equally_spaced_weights(4, UTILITY_WEIGHTS)
+    start = time.perf_counter()
+    undiscounted, discounted = [], []
+    for w in weights:
+        _, _, vector, discounted_vector = policy_evaluation_mo(agent, env, w, rep=episodes)
+        undiscounted.append(np.asarray(vector, dtype=float))
+        discounted.append(np.asarray(discounted_vector, dtype=float))
+    seconds = time.perf_counter() - start
+    out: dict = {"evaluation_seconds": seconds}
+    reference = np.array(REFERENCE)
+    for name, points in (("undiscounted", undiscounted), ("discounted", discounted)):
+        front = filter_pareto_dominated(points)
+        out[name] = {
+            "hypervolume": float(hypervolume(reference, front)),
+            "expected_utility": float(expected_utility(front, weights_set=utility_weights)),
+            "cardinality": len(front),
+            "points": [p.tolist() for p in points],
+        }
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--side", choices=["morl", "morl-baselines"], required=True)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=50_000)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="morl override"
+    )
+    parser.add_argument("--front-weights", type=int, default=FRONT_WEIGHTS, help="smoke tests")
+    parser.add_argument("--front-episodes", type=int, default=FRONT_EPISODES, help="smoke tests")
+    args = parser.parse_args()
+    os.environ.setdefault("WANDB_MODE", "disabled")
+    overrides = dict(item.split("=", 1) for item in args.set)
+    if args.side == "morl":
+        agent, wall = train_morl(args.seed, args.steps, overrides)
+    else:
+        agent, wall = train_peer(args.seed, args.steps)
+    record = {
+        "side": args.side,
+        "seed": args.seed,
+        "steps": args.steps,
+        "overrides": overrides,
+        "train_seconds": wall,
+        "steps_per_second": args.steps / wall,
+        "front_weights": args.front_weights,
+        "front_episodes": args.front_episodes,
+        **evaluate(agent, args.seed, args.front_weights, args.front_episodes),
+    }
+    RESULTS.mkdir(exist_ok=True)
+    path = RESULTS / f"envelope-{args.side}-seed{args.seed}.json"
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    summary = {k: v for k, v in record.items() if k not in ("undiscounted", "discounted")}
+    for name in ("undiscounted", "discounted"):
+        summary[name] = {k: v for k, v in record[name].items() if k != "points"}
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
