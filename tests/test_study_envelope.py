@@ -110,3 +110,14 @@ def test_agent_scalarizers_must_name_entries_of_the_study(tmp_path):
     message = str(error.value)
     assert "agents[1].scalarizers" in message and "did you mean 'sweep'?" in message
     assert "allowed: default, sweep" in message
+
+
+def test_an_agent_may_train_for_its_own_steps(tmp_path):
+    from morl.study.expand import expand
+
+    text = STUDY.format(output=tmp_path).replace(
+        "    scalarizers: [default]\n", "    scalarizers: [default]\n    steps: 1200\n"
+    )
+    runs = expand(load_study_text(text))
+    steps = {(run.agent, run.config["steps"]) for run in runs}
+    assert steps == {("envelope", 1200), ("dqn", 400)}

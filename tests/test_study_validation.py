@@ -75,7 +75,7 @@ def test_unknown_key_suggests_the_closest(tmp_path, capsys):
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 2 errors in the study file
-        study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: hyperparams, label, overrides, preset, scalarizers)
+        study.yaml:6: agents[0].presett: unknown key 'presett'; did you mean 'preset'? (allowed: hyperparams, label, overrides, preset, scalarizers, steps)
         study.yaml:16: seed: unknown key 'seed'; did you mean 'seeds'? (allowed: agents, device, envs, evaluation, name, num_envs, output, pareto, scalarizers, search, seeds, steps)
         """)
 

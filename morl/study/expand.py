@@ -236,7 +236,7 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
                         "overrides": dict(overrides),
                         "scalarizer": scalarizer,
                         "seed": seed,
-                        "steps": study.steps,
+                        "steps": agent.steps or study.steps,
                         "eval_every": study.evaluation.every,
                         "eval_episodes": study.evaluation.episodes,
                         "num_envs": study.num_envs,

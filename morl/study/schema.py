@@ -74,6 +74,9 @@ class AgentSpec(_Strict):
     )
     overrides: dict[str, Any] = Field(default_factory=dict, description="hyperparameters by name")
     label: str | None = Field(default=None, description="the name shown in tables and plots")
+    steps: Annotated[int, Field(gt=0)] | None = Field(
+        default=None, description="environment steps of this agent's runs; the study's if left out"
+    )
     scalarizers: Annotated[list[str], Field(min_length=1)] | None = Field(
         default=None,
         description="the scalarizer entries (by label, or name where unlabelled) this agent "

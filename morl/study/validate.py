@@ -463,6 +463,16 @@ def _check_search(
 
     search = study.search
     assert search is not None
+    for index, agent in enumerate(study.agents):
+        if agent.steps is not None or agent.scalarizers is not None:
+            field = "steps" if agent.steps is not None else "scalarizers"
+            issues.append(
+                StudyIssue(
+                    ("agents", index, field),
+                    f"a study with a search trains its one agent with the study's steps and "
+                    f"scalarizer; remove agents[{index}].{field}",
+                )
+            )
     counts = {
         "envs": len(study.envs),
         "agents": len(study.agents),

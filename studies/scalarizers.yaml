@@ -1,0 +1,38 @@
+# Linear, Chebyshev and lexicographic preferences on the lander, each with vector-mode DQN and
+# the shipped tuned settings: does each learn to land, and what does each trade away?
+# 9 runs of 150k steps (about 40 minutes of one core per 9 runs; 20 on 2 cores):
+#   morl study studies/scalarizers.yaml
+# Goal (issue 12): >= 80% landings at the final evaluation, median of the 3 seeds, for each.
+name: scalarizers
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: dqn
+    hyperparams: tuned
+    # Vector Q for all three, so that only the preference differs between them.
+    overrides: {vector_mode: true}
+scalarizers:
+  # Gymnasium's own weighting: landing + shaping + fuel.
+  - name: gymnasium
+  # The weighted distance to a utopian point (landing 100, one leg-first, shaping 300, no fuel).
+  - name: chebyshev
+    params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0]}
+  # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
+  # actions within 5 of the best landing value (a noise level of the learned values; see
+  # benchmarks/RESULTS.md, "The lexicographic agent on the lander"), then within 1 of the best
+  # shaping value, for the next objective to decide.
+  - name: lexicographic
+    params:
+      order: [landing, shaping, fuel, leg_first]
+      thresholds: {landing: 50}
+      slack: {landing: 5, shaping: 1}
+seeds: [0, 1, 2]
+steps: 150000
+evaluation:
+  every: 10000
+  episodes: 10
+pareto:
+  objectives: [landing, shaping, fuel]
+  # Below any episode: landing >= -100, shaping above the lander's documented bound (-2417),
+  # fuel >= -0.3 a step over at most 1000 steps.
+  reference: [-101, -2418, -301]
