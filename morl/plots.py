@@ -640,6 +640,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         f"Pareto objectives: {', '.join(analysis.objectives)} (maximised); hypervolume "
         f"reference point {list(analysis.reference)}.",
         *_discount_note(summary),
+        *_policy_note(analysis),
         *_normalisation_note(analysis),
         "",
         *_seed_sections(analysis),
@@ -706,6 +707,23 @@ def _normalisation_note(analysis: Analysis) -> list[str]:
             "(normalisation.json). Figures and fronts keep the raw returns."
         )
     return lines
+
+
+def _policy_note(analysis: Analysis) -> list[str]:
+    # How a multi-policy run's points came about, where there are any.
+    points = analysis.points
+    if points is None or "policy" not in points or not (points["policy"] != "").any():
+        return []
+    multi = points[points["policy"] != ""]
+    agents = ", ".join(f"`{a}`" for a in sorted(multi["agent"].unique()))
+    weights = multi.groupby("run_id")["policy"].nunique().max()
+    episodes = int(multi["episodes"].max()) if "episodes" in multi else None
+    played = f", {episodes} episodes each" if episodes else ""
+    return [
+        f"Multi-policy runs ({agents}) were evaluated greedily under {weights} equally spaced "
+        f"weights{played} (each run's `front.csv`); each weight's policy is one point of the "
+        "fronts and indicators below (`points.csv`, column `policy`)."
+    ]
 
 
 def _discount_note(summary: pd.DataFrame) -> list[str]:

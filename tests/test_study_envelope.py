@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from morl.pareto import analyse
+from morl.plots import plot_results
 from morl.policy_front import equally_spaced_weights, policy_label
 from morl.study.runner import run_study
 from morl.study.validate import StudyValidationError, load_study_text
@@ -97,9 +98,13 @@ def test_envelope_front_joins_the_analysis_beside_single_policy_runs(tmp_path):
     # Per-seed indicators are taken over each agent's own points too.
     by_seed = pd.read_csv(root / "indicators_seeds.csv")
     assert set(by_seed["scope"]) == {"overall", "dqn", "envelope"}
-    # A second analysis reads the cached fronts instead of evaluating again.
+    # A second analysis (with the figures and report) reads the cached fronts instead of
+    # evaluating again, and the report says how the points were taken.
     cached = {p: p.stat().st_mtime_ns for p in root.glob("runs/*/front.csv")}
-    analyse(root)
+    plot_results(root)
+    report = (root / "report.md").read_text()
+    assert "Multi-policy runs (`envelope`) were evaluated greedily under 3 equally spaced" in report
+    assert "2 episodes each" in report and (root / "figures" / "pareto_front.png").is_file()
     assert {p: p.stat().st_mtime_ns for p in root.glob("runs/*/front.csv")} == cached
 
 
