@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
-.PHONY: demo test lint format bench peers clean
+.PHONY: demo test lint format bench peers figs figs-quick clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,12 @@ $(PEERS_VENV)/.installed: pyproject.toml
 	$(PEERS_VENV)/bin/python -m pip install -q --upgrade pip
 	$(PEERS_VENV)/bin/python -m pip install -q -e '.[peers]'
 	touch $@
+
+# The published figures and tables beside ours (paper_figs/REPORT.md, paper_figs/out/).
+figs: $(VENV)/.installed-base
+	$(PY) paper_figs/thesis.py && $(PY) paper_figs/report.py
+figs-quick: $(VENV)/.installed-base
+	$(PY) paper_figs/thesis.py --quick && $(PY) paper_figs/report.py
 
 demo: $(VENV)/.installed-base
 	$(VENV)/bin/morl study studies/quickstart.yaml

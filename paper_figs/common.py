@@ -1,0 +1,108 @@
+"""What the paper_figs scripts share: the budget (published or quick), running a study file
+through ``morl.study.runner.run_study``, reading its runs' logs, and the figure style.
+
+Every script takes ``--quick`` (fewer seeds and steps, labelled as such in its figures and in
+REPORT.md) and writes ``paper_figs/out/<name>*.png`` and ``paper_figs/out/<name>.json``, the
+numbers that ``paper_figs/report.py`` sets beside the published ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE / "out"
+RESULTS = OUT / "results"  # the studies' results folders
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Seeds and steps of one reproduction; ``quick`` marks a reduced one."""
+
+    seeds: tuple[int, ...]
+    steps: int
+    quick: bool
+
+    @property
+    def label(self) -> str:
+        """How figures and the report name the budget."""
+        kind = "QUICK (reduced budget)" if self.quick else "published budget"
+        return f"{kind}: {len(self.seeds)} seeds x {self.steps:,} steps"
+
+
+def parse_budget(
+    description: str, full: Budget, quick: Budget, argv: list[str] | None = None
+) -> Budget:
+    """``--quick`` picks ``quick``, else ``full``."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--quick", action="store_true", help=quick.label)
+    args = parser.parse_args(argv)
+    return quick if args.quick else full
+
+
+def run_study_text(name: str, text: str) -> tuple[Path, float]:
+    """Write the study ``text`` as ``out/studies/<name>.yaml`` and run it (resuming what is
+    already done); returns its results folder and the wall seconds of this call."""
+    from morl.study.runner import run_study
+
+    studies = OUT / "studies"
+    studies.mkdir(parents=True, exist_ok=True)
+    path = studies / f"{name}.yaml"
+    path.write_text(text)
+    start = time.perf_counter()
+    status = run_study(path, progress=True, analyse=True)
+    if status != 0:
+        raise SystemExit(f"study {path} ended with status {status}; see its results folder")
+    return RESULTS / name, time.perf_counter() - start
+
+
+def finished_runs(root: Path) -> pd.DataFrame:
+    """The study's summary rows of finished runs."""
+    summary = pd.read_parquet(root / "summary.parquet")
+    return summary[summary["status"] == "done"].reset_index(drop=True)
+
+
+def run_log(root: Path, run_id: str, name: str) -> pd.DataFrame:
+    """A run's ``episodes.csv``, ``metrics.csv`` or ``evaluations.csv``."""
+    return pd.read_csv(root / "runs" / run_id / f"{name}.csv")
+
+
+def final_evaluation(root: Path, run_id: str) -> dict[str, Any]:
+    """A run's ``final_evaluation.json``."""
+    return json.loads((root / "runs" / run_id / "final_evaluation.json").read_text())
+
+
+def running_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """The mean of the last ``window`` values at each index (of fewer at the start)."""
+    array = np.asarray(values, dtype=np.float64)
+    cumulative = np.concatenate([[0.0], np.cumsum(array)])
+    end = np.arange(1, len(array) + 1)
+    begin = np.maximum(0, end - window)
+    return (cumulative[end] - cumulative[begin]) / (end - begin)
+
+
+def median_spread(values: list[float]) -> dict[str, float]:
+    """Median, min and max over seeds."""
+    array = np.asarray(values, dtype=np.float64)
+    return {
+        "median": float(np.median(array)),
+        "min": float(array.min()),
+        "max": float(array.max()),
+        "seeds": len(array),
+    }
+
+
+def write_numbers(name: str, numbers: dict[str, Any]) -> Path:
+    """``out/<name>.json``, for the report."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / f"{name}.json"
+    path.write_text(json.dumps(numbers, indent=1, default=float) + "\n")
+    return path

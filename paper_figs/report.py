@@ -1,0 +1,90 @@
+"""Write ``paper_figs/REPORT.md`` from the numbers the scripts left in ``paper_figs/out/``:
+each published figure or claim beside ours, with the budget, the wall time and the verdict.
+
+    .venv/bin/python paper_figs/report.py
+"""
+
+from __future__ import annotations
+
+import json
+
+from common import HERE, OUT
+
+PENDING = [
+    "The course report: episodes to solve CartPole-v1 (tutorial setting: 685 episodes; tuned "
+    "setting: 54), Acrobot-v1 (154), MountainCar-v0 with its state discretisation "
+    "(`morl/MountainCarDiscretised-v0`; about -400 with PER), and the one-step / n-step / "
+    "full-return actor-critic comparison.",
+    "The TF-Agents DQN tutorial on CartPole (average return of 10 episodes every 1,000 steps "
+    "beside a random policy).",
+    "CleanRL's tables: DQN at 500k (CartPole 488.69 +- 16.11, Acrobot -91.54 +- 7.20, "
+    "MountainCar -194.95 +- 8.48), PPO (CartPole 488.75 +- 18.40, Acrobot -82.48 +- 5.93, "
+    "MountainCar -200), DDPG.",
+]
+
+
+def _value(value: object) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k}: {_value(v)}" for k, v in value.items())
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def thesis_section(numbers: dict, name: str) -> list[str]:
+    """The thesis's claims beside ours."""
+    lines = [
+        f"## The thesis: BasicDQN, DQN and PDQN on the lander (`{name}`)",
+        "",
+        f"Budget: {numbers['budget']}; figure 4.7's PDQN run is longer (see its figure). Wall "
+        f"time of the studies: {numbers['wall_seconds'] / 60:.1f} min (0 where every run was "
+        "already done). Figures: `out/thesis_fig4_1.png` to `out/thesis_fig4_7.png`.",
+        "",
+        "| the thesis's claim | measured as | ours | holds here |",
+        "| --- | --- | --- | --- |",
+    ]
+    for claim, result in numbers["claims"].items():
+        verdict = "yes" if result["holds"] else "**no**"
+        lines.append(f"| {claim} | {result['measure']} | {_value(result['values'])} | {verdict} |")
+    lines += ["", "Final evaluations (median over seeds, min to max in brackets):", ""]
+    lines += ["| agent | weighting | Gymnasium score | own utility | landing rate |"]
+    lines += ["| --- | --- | --- | --- | --- |"]
+    for agent, entry in numbers["agents"].items():
+        for weighting, values in entry.items():
+            cells = []
+            for key in ("final_gymnasium_score", "final_utility", "final_landing_rate"):
+                v = values[key]
+                cells.append(f"{v['median']:.1f} [{v['min']:.1f}, {v['max']:.1f}]")
+            lines.append(f"| {agent} | {weighting} | " + " | ".join(cells) + " |")
+    lines.append("")
+    if "QUICK" in numbers["budget"]:
+        lines += [
+            "This is the quick budget: the runs are a fraction of the thesis's, so a claim "
+            "that needs a converged agent cannot hold here; `make figs` runs the published "
+            "budget.",
+            "",
+        ]
+    return lines
+
+
+def main() -> None:
+    lines = [
+        "# paper_figs: the published results beside ours",
+        "",
+        "Written by `paper_figs/report.py` from `paper_figs/out/*.json` (`make figs` at the "
+        "published budgets, `make figs-quick` at reduced ones, labelled QUICK).",
+        "",
+    ]
+    for name in ("thesis", "thesis-quick"):
+        path = OUT / f"{name}.json"
+        if path.is_file():
+            lines += thesis_section(json.loads(path.read_text()), name)
+    lines += ["## Not reproduced yet", ""]
+    lines += [f"- {item}" for item in PENDING]
+    lines.append("")
+    (HERE / "REPORT.md").write_text("\n".join(lines))
+    print(f"wrote {HERE / 'REPORT.md'}")
+
+
+if __name__ == "__main__":
+    main()
