@@ -15,8 +15,6 @@ PENDING = [
     "setting: 54), Acrobot-v1 (154), MountainCar-v0 with its state discretisation "
     "(`morl/MountainCarDiscretised-v0`; about -400 with PER), and the one-step / n-step / "
     "full-return actor-critic comparison.",
-    "The TF-Agents DQN tutorial on CartPole (average return of 10 episodes every 1,000 steps "
-    "beside a random policy).",
     "CleanRL's tables: DQN at 500k (CartPole 488.69 +- 16.11, Acrobot -91.54 +- 7.20, "
     "MountainCar -194.95 +- 8.48), PPO (CartPole 488.75 +- 18.40, Acrobot -82.48 +- 5.93, "
     "MountainCar -200), DDPG.",
@@ -67,6 +65,35 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
     return lines
 
 
+def tutorial_section(numbers: dict, name: str) -> list[str]:
+    """The TF-Agents tutorial's average return beside ours."""
+    final, best = numbers["final_average_return"], numbers["best_average_return"]
+    reached = [step for step in numbers["first_step_at_published"].values() if step is not None]
+    gap = (
+        "Every seed ends at the plateau."
+        if final["min"] >= numbers["published"]
+        else f"{len(reached)} of {final['seeds']} seeds reach the plateau at some evaluation; "
+        "the final evaluation is below it where the table says so."
+    )
+    return [
+        f"## The TF-Agents DQN tutorial, CartPole-v0 (`{name}`)",
+        "",
+        f"Budget: {numbers['budget']}. Wall time: {numbers['wall_seconds']:.0f} s. Figure: "
+        f"`out/{name}.png`.",
+        "",
+        "| | published | ours: median [min, max] over seeds |",
+        "| --- | --- | --- |",
+        f"| average return of 10 episodes, at the end | {numbers['published']:g} (the plot's "
+        f"plateau) | {final['median']:.1f} [{final['min']:.1f}, {final['max']:.1f}] |",
+        f"| best evaluation | | {best['median']:.1f} [{best['min']:.1f}, {best['max']:.1f}] |",
+        f"| random policy | computed in the tutorial, no figure | {numbers['random_average_return']:.1f} |",
+        f"| first step at the plateau | | {', '.join(f'{s:,.0f}' for s in reached) or 'never'} |",
+        "",
+        gap,
+        "",
+    ]
+
+
 def main() -> None:
     lines = [
         "# paper_figs: the published results beside ours",
@@ -79,6 +106,10 @@ def main() -> None:
         path = OUT / f"{name}.json"
         if path.is_file():
             lines += thesis_section(json.loads(path.read_text()), name)
+    for name in ("tutorial", "tutorial-quick"):
+        path = OUT / f"{name}.json"
+        if path.is_file():
+            lines += tutorial_section(json.loads(path.read_text()), name)
     lines += ["## Not reproduced yet", ""]
     lines += [f"- {item}" for item in PENDING]
     lines.append("")

@@ -1,0 +1,120 @@
+"""The TF-Agents DQN tutorial on CartPole: its settings as morl ``dqn`` overrides, the average
+return over 10 greedy episodes every 1,000 steps beside a random policy's.
+
+The tutorial's settings: CartPole-v0 (episodes of at most 200 steps), a 100-50 ReLU network,
+Adam 1e-3, batch 64, 100 initial random steps, one collect step and one gradient step per
+iteration, 10k iterations, squared TD loss, and TF-Agents' DqnAgent defaults for what it leaves
+unset (epsilon-greedy 0.1, the target network updated every step, gamma 1). Its published
+plot rises to the maximum of 200 within the 10k iterations.
+
+    .venv/bin/python paper_figs/tutorial.py [--quick]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from common import (
+    OUT,
+    RESULTS,
+    Budget,
+    final_evaluation,
+    finished_runs,
+    median_spread,
+    parse_budget,
+    run_log,
+    run_study_text,
+    write_numbers,
+)
+
+FULL = Budget(seeds=(0, 1, 2, 3, 4), steps=10_000, quick=False)
+QUICK = Budget(seeds=(0, 1), steps=10_000, quick=True)
+SETTINGS = {
+    "hidden_sizes": [100, 50],
+    "leaky_relu_slope": 0.0,  # ReLU
+    "learning_rate": 1.0e-3,
+    "batch_size": 64,
+    "learning_starts": 100,
+    "train_every": 1,
+    "gradient_steps": 1,
+    "target_update_every": 1,
+    "gamma": 1.0,
+    "loss": "mse",
+    "epsilon_start": 0.1,
+    "epsilon_end": 0.1,
+    "buffer_size": 100_000,
+}
+PUBLISHED = 200.0  # the top of the tutorial's average-return plot, CartPole-v0's maximum
+
+
+def study_text(name: str, budget: Budget) -> str:
+    """The tutorial as a study file."""
+    settings = ", ".join(f"{k}: {v}" for k, v in SETTINGS.items())
+    return (
+        f"# paper_figs/tutorial.py ({budget.label})\n"
+        f"name: {name}\n"
+        f"output: {RESULTS}\n"
+        "envs:\n  - id: CartPole-v0\n"
+        f"agents:\n  - preset: dqn\n    label: tf-agents-tutorial\n    overrides: {{{settings}}}\n"
+        "scalarizers:\n  - name: linear\n    params: {weights: [1]}\n"
+        f"seeds: {list(budget.seeds)}\n"
+        f"steps: {budget.steps}\n"
+        "evaluation:\n  every: 1000\n  episodes: 10\n"
+        "pareto:\n  reference: [0]\n"
+    )
+
+
+def main() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
+    name = "tutorial" + ("-quick" if budget.quick else "")
+    root, seconds = run_study_text(name, study_text(name, budget))
+    runs = finished_runs(root)
+    summary = pd.read_parquet(root / "summary.parquet")
+    random_return = float(summary.loc[summary["agent"] == "random", "mean_reward"].iloc[0])
+    curves = []
+    for run_id in runs["run_id"]:
+        log = run_log(root, run_id, "evaluations")
+        curves.append(log.groupby("step")["return_reward"].mean().rename(run_id))
+    table = pd.concat(curves, axis=1)
+    figure, axis = plt.subplots(figsize=(6, 4))
+    for column in table.columns:
+        axis.plot(table.index, table[column], color="tab:blue", alpha=0.25, linewidth=0.8)
+    axis.plot(
+        table.index, table.median(axis=1), color="tab:blue", label="morl dqn, median of seeds"
+    )
+    axis.axhline(random_return, color="0.4", linestyle="--", label="random policy")
+    axis.axhline(PUBLISHED, color="tab:green", linestyle=":", label="the tutorial's plateau (200)")
+    axis.set(xlabel="iteration (environment step)", ylabel="average return (10 episodes)")
+    axis.set_title(f"TF-Agents DQN tutorial, CartPole-v0\n{budget.label}", fontsize=10)
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(OUT / f"{name}.png", dpi=130)
+    plt.close(figure)
+    finals = [final_evaluation(root, run_id)["mean"][0] for run_id in runs["run_id"]]
+    numbers = {
+        "budget": budget.label,
+        "wall_seconds": seconds,
+        "published": PUBLISHED,
+        "final_average_return": median_spread(finals),
+        "best_average_return": median_spread(list(table.max(axis=0))),
+        "random_average_return": random_return,
+        "first_step_at_published": {
+            str(column): (
+                float(table.index[np.argmax(table[column].to_numpy() >= PUBLISHED)])
+                if (table[column] >= PUBLISHED).any()
+                else None
+            )
+            for column in table.columns
+        },
+    }
+    write_numbers(name, numbers)
+    print(numbers)
+
+
+if __name__ == "__main__":
+    main()
