@@ -15,9 +15,7 @@ PENDING = [
     "setting: 54), Acrobot-v1 (154), MountainCar-v0 with its state discretisation "
     "(`morl/MountainCarDiscretised-v0`; about -400 with PER), and the one-step / n-step / "
     "full-return actor-critic comparison.",
-    "CleanRL's tables: DQN at 500k (CartPole 488.69 +- 16.11, Acrobot -91.54 +- 7.20, "
-    "MountainCar -194.95 +- 8.48), PPO (CartPole 488.75 +- 18.40, Acrobot -82.48 +- 5.93, "
-    "MountainCar -200), DDPG.",
+    "CleanRL's DDPG table: it is on MuJoCo tasks, which this library does not ship.",
 ]
 
 
@@ -94,6 +92,34 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
     ]
 
 
+def cleanrl_section(numbers: dict, name: str) -> list[str]:
+    """CleanRL's DQN and PPO table beside ours."""
+    lines = [
+        f"## CleanRL's DQN and PPO tables (`{name}`)",
+        "",
+        f"Budget: {numbers['budget']}. Wall time of the study: "
+        f"{numbers['wall_seconds'] / 60:.1f} min. Figure: `out/{name}.png`. CleanRL reports "
+        "the training episodes' return (mean +- std over seeds); ours: the mean of the last 100 "
+        "training episodes and the final greedy evaluation, median [min, max] over seeds.",
+        "",
+        "| agent | env | CleanRL | ours, last 100 training episodes | ours, final evaluation "
+        "| gap |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in numbers["rows"]:
+        last, final = row["last_100_training_episodes"], row["final_evaluation"]
+        gap = last["median"] - row["published"]
+        within = abs(gap) <= max(2 * row["published_std"], 10.0)
+        verdict = "within 2 std" if within else f"**{gap:+.1f}**"
+        lines.append(
+            f"| {row['agent']} | {row['env']} | {row['published']:g} +- {row['published_std']:g} "
+            f"| {last['median']:.1f} [{last['min']:.1f}, {last['max']:.1f}] "
+            f"| {final['median']:.1f} [{final['min']:.1f}, {final['max']:.1f}] | {verdict} |"
+        )
+    lines.append("")
+    return lines
+
+
 def main() -> None:
     lines = [
         "# paper_figs: the published results beside ours",
@@ -110,6 +136,10 @@ def main() -> None:
         path = OUT / f"{name}.json"
         if path.is_file():
             lines += tutorial_section(json.loads(path.read_text()), name)
+    for name in ("cleanrl", "cleanrl-quick"):
+        path = OUT / f"{name}.json"
+        if path.is_file():
+            lines += cleanrl_section(json.loads(path.read_text()), name)
     lines += ["## Not reproduced yet", ""]
     lines += [f"- {item}" for item in PENDING]
     lines.append("")

@@ -1,0 +1,132 @@
+"""CleanRL's DQN and PPO tables on CartPole-v1, Acrobot-v1 and MountainCar-v0, at 500k steps.
+
+DQN with CleanRL's ``dqn.py`` defaults as ``dqn`` overrides (a 120-84 ReLU network, Adam
+2.5e-4, replay of 10k, batch 128, learning from 10k steps, a gradient step every 10, the target
+copied every 500, epsilon linear from 1 to 0.05 over half the run, squared TD loss); PPO is
+morl's ``ppo`` preset, which holds CleanRL's ``ppo.py`` defaults. CleanRL reports the
+training episodes' return; ours is given both ways: the mean of the last 100 training episodes
+(CleanRL's kind of number) and the final greedy evaluation, each a median over seeds.
+
+CleanRL's DDPG table is on MuJoCo tasks, which this library does not ship; it is not here.
+
+    .venv/bin/python paper_figs/cleanrl.py [--quick]
+"""
+
+from __future__ import annotations
+
+from common import (
+    OUT,
+    RESULTS,
+    Budget,
+    final_evaluation,
+    finished_runs,
+    median_spread,
+    parse_budget,
+    run_log,
+    run_study_text,
+    write_numbers,
+)
+
+FULL = Budget(seeds=(0, 1, 2), steps=500_000, quick=False)
+QUICK = Budget(seeds=(0, 1), steps=100_000, quick=True)
+ENVS = ("CartPole-v1", "Acrobot-v1", "MountainCar-v0")
+DQN_SETTINGS = {
+    "hidden_sizes": [120, 84],
+    "leaky_relu_slope": 0.0,
+    "learning_rate": 2.5e-4,
+    "buffer_size": 10_000,
+    "batch_size": 128,
+    "learning_starts": 10_000,
+    "train_every": 10,
+    "gradient_steps": 1,
+    "target_update_every": 500,
+    "epsilon_start": 1.0,
+    "epsilon_end": 0.05,
+    "epsilon_schedule": "linear",
+    "loss": "mse",
+}
+PUBLISHED = {  # CleanRL's reported episodic returns at 500k steps (mean +- std over seeds)
+    ("cleanrl-dqn", "CartPole-v1"): (488.69, 16.11),
+    ("cleanrl-dqn", "Acrobot-v1"): (-91.54, 7.20),
+    ("cleanrl-dqn", "MountainCar-v0"): (-194.95, 8.48),
+    ("ppo", "CartPole-v1"): (488.75, 18.40),
+    ("ppo", "Acrobot-v1"): (-82.48, 5.93),
+    ("ppo", "MountainCar-v0"): (-200.0, 0.0),
+}
+
+
+def study_text(name: str, budget: Budget) -> str:
+    """Both agents on the three envs as one study file."""
+    settings = dict(DQN_SETTINGS, epsilon_decay_steps=budget.steps // 2)
+    overrides = ", ".join(f"{k}: {v}" for k, v in settings.items())
+    envs = "".join(f"  - id: {env}\n" for env in ENVS)
+    return (
+        f"# paper_figs/cleanrl.py ({budget.label})\n"
+        f"name: {name}\n"
+        f"output: {RESULTS}\n"
+        f"envs:\n{envs}"
+        "agents:\n"
+        f"  - preset: dqn\n    label: cleanrl-dqn\n    overrides: {{{overrides}}}\n"
+        "  - preset: ppo\n"
+        "scalarizers:\n  - name: linear\n    params: {weights: [1]}\n"
+        f"seeds: {list(budget.seeds)}\n"
+        f"steps: {budget.steps}\n"
+        f"evaluation:\n  every: {budget.steps // 10}\n  episodes: 10\n"
+        "pareto:\n  reference: [-1000]\n"
+    )
+
+
+def main() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
+    name = "cleanrl" + ("-quick" if budget.quick else "")
+    root, seconds = run_study_text(name, study_text(name, budget))
+    runs = finished_runs(root)
+    figure, axes = plt.subplots(1, len(ENVS), figsize=(5 * len(ENVS), 3.8))
+    rows = []
+    for axis, env in zip(axes, ENVS, strict=True):
+        for agent, color in (("cleanrl-dqn", "tab:blue"), ("ppo", "tab:orange")):
+            chosen = runs[(runs["env"] == env) & (runs["agent"] == agent)]
+            curves, last, finals = [], [], []
+            for run_id in chosen["run_id"]:
+                evaluations = run_log(root, run_id, "evaluations")
+                curves.append(evaluations.groupby("step")["return_reward"].mean().rename(run_id))
+                episodes = run_log(root, run_id, "episodes")["return_reward"].to_numpy()
+                last.append(float(episodes[-100:].mean()))
+                finals.append(float(final_evaluation(root, run_id)["mean"][0]))
+            table = pd.concat(curves, axis=1)
+            axis.plot(table.index, table.median(axis=1), color=color, label=f"{agent} (median)")
+            axis.fill_between(
+                table.index, table.min(axis=1), table.max(axis=1), color=color, alpha=0.2
+            )
+            published, spread = PUBLISHED[(agent, env)]
+            axis.axhline(published, color=color, linestyle=":", label=f"CleanRL {agent}")
+            rows.append(
+                {
+                    "agent": agent,
+                    "env": env,
+                    "published": published,
+                    "published_std": spread,
+                    "last_100_training_episodes": median_spread(last),
+                    "final_evaluation": median_spread(finals),
+                    "wall_seconds": median_spread(list(chosen["wall_seconds"])),
+                }
+            )
+        axis.set(title=env, xlabel="environment step", ylabel="greedy evaluation return")
+        axis.legend(fontsize=7)
+    figure.suptitle(f"CleanRL's DQN and PPO settings in morl ({budget.label})", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(OUT / f"{name}.png", dpi=130)
+    plt.close(figure)
+    write_numbers(name, {"budget": budget.label, "wall_seconds": seconds, "rows": rows})
+    for row in rows:
+        print(row["agent"], row["env"], row["published"], row["last_100_training_episodes"])
+
+
+if __name__ == "__main__":
+    main()
