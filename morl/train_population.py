@@ -66,6 +66,11 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
         return f"agent {first.agent!r} is not of the DQN family; populations batch that family"
     if agent_config.dueling:
         return "the population kernels do not implement the dueling head"
+    if agent_config.epsilon_schedule == "per_episode":
+        return (
+            "the members of a population share one exploration rate, by steps; the per_episode "
+            "schedule differs per member"
+        )
     if agent_config.envelope:
         return "the population kernels do not implement envelope's weight-conditioned network"
     return None

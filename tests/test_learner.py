@@ -335,3 +335,31 @@ def test_cuda_device_trains_and_its_checkpoint_loads_on_the_cpu():
     clone, _ = load_agent(checkpoint_bytes(agent), device="cpu")
     obs = np.random.default_rng(2).standard_normal((4, OBS)).astype(np.float32)
     np.testing.assert_allclose(clone.q_values(obs), agent.q_values(obs), rtol=1e-5, atol=1e-6)
+
+
+def test_per_episode_epsilon_decays_at_each_episode_end_and_survives_a_checkpoint():
+    agent = learner(
+        epsilon_schedule="per_episode", epsilon_start=1.0, epsilon_decay=0.5, epsilon_end=0.1
+    )
+    rng = np.random.default_rng(0)
+    seen = []
+    for t in range(8):
+        obs = rng.standard_normal((1, OBS)).astype(np.float32)
+        agent.observe(
+            VectorStep(
+                obs=obs,
+                actions=np.zeros(1, np.int64),
+                rewards=np.zeros((1, D), np.float32),
+                next_obs=obs,
+                terminated=np.array([t in (1, 4)]),
+                truncated=np.array([t == 6]),
+            )
+        )
+        seen.append(agent.epsilon)
+    # Episodes end at steps 1, 4 and 6: 1 -> 0.5 -> 0.25 -> 0.125; never below the end value.
+    assert seen == [1.0, 0.5, 0.5, 0.5, 0.25, 0.25, 0.125, 0.125]
+    assert epsilon_at(agent.config, 0, episodes=10) == 0.1
+    restored = load_agent(checkpoint_bytes(agent))[0]
+    assert restored.episodes == 3 and restored.epsilon == 0.125
+    with pytest.raises(ValueError, match="epsilon_decay"):
+        AgentConfig(epsilon_decay=0.0)

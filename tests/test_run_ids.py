@@ -128,3 +128,28 @@ def test_a_changed_env_default_changes_the_id(monkeypatch):
     monkeypatch.setattr(MOLunarLander.__init__, "__defaults__", tuple(defaults))
     assert run_identity(lander)["env_settings"]["terminal_shaping_and_fuel"] is True
     assert run_id(lander) != before
+
+
+def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
+    from morl.agents import make_config
+    from morl.study.expand import LATER_OPTIONS, run_identity
+
+    config = {
+        "env_id": "CartPole-v1",
+        "env_kwargs": {},
+        "agent": "dqn",
+        "overrides": {},
+        "scalarizer": {"name": "linear", "params": {"weights": [1.0]}},
+        "seed": 0,
+        "steps": 1000,
+        "eval_every": 0,
+        "eval_episodes": 1,
+        "num_envs": 1,
+        "device": "cpu",
+    }
+    hyperparameters = run_identity(config)["hyperparameters"]
+    defaults = make_config("dqn").to_dict()
+    assert all(defaults[name] == value for name, value in LATER_OPTIONS.items())
+    assert not set(LATER_OPTIONS) & set(hyperparameters)
+    changed = run_identity({**config, "overrides": {"epsilon_decay": 0.9}})["hyperparameters"]
+    assert changed["epsilon_decay"] == 0.9

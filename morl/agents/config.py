@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-EPSILON_SCHEDULES = ("exponential", "linear")
+EPSILON_SCHEDULES = ("exponential", "linear", "per_episode")
 LOSSES = ("huber", "mse")
 PRIORITY_METRICS = ("auto", "scalarized", "utility", "norm")
 BACKENDS = ("auto", "numpy", "torch")
@@ -131,8 +131,13 @@ class AgentConfig(Hyperparameters):
     )
     epsilon_schedule: str = _doc(
         f"Epsilon decay, one of {EPSILON_SCHEDULES}: exponential multiplies by a constant factor "
-        "each step so that it reaches the end value at epsilon_decay_steps; linear interpolates.",
+        "each step so that it reaches the end value at epsilon_decay_steps; linear interpolates; "
+        "per_episode multiplies by epsilon_decay at every episode's end (over all envs), down "
+        "to the end value, as the classic DQN tutorials do.",
         default="exponential",
+    )
+    epsilon_decay: float = _doc(
+        "The per_episode schedule's factor per finished episode.", default=0.995
     )
     prioritized: bool = _doc(
         "Proportional prioritized replay (sum tree); new transitions get the maximum priority.",
@@ -223,6 +228,7 @@ class AgentConfig(Hyperparameters):
         need(0.0 <= self.epsilon_start <= 1.0, "epsilon_start", "0..1")
         need(self.epsilon_decay_steps >= 1, "epsilon_decay_steps", ">= 1")
         need(self.epsilon_schedule in EPSILON_SCHEDULES, "epsilon_schedule", str(EPSILON_SCHEDULES))
+        need(0.0 < self.epsilon_decay <= 1.0, "epsilon_decay", "0 < epsilon_decay <= 1")
         need(self.priority_alpha >= 0, "priority_alpha", ">= 0")
         need(0.0 <= self.priority_beta_start <= 1.0, "priority_beta_start", "0..1")
         need(self.priority_eps > 0, "priority_eps", "> 0")

@@ -76,9 +76,12 @@ def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
     return diff * diff, 2.0 * diff
 
 
-def epsilon_at(config: AgentConfig, step: int) -> float:
-    """Exploration rate after ``step`` environment transitions."""
+def epsilon_at(config: AgentConfig, step: int, episodes: int = 0) -> float:
+    """Exploration rate after ``step`` environment transitions and ``episodes`` finished
+    episodes (only the per_episode schedule counts those)."""
     start, end, horizon = config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps
+    if config.epsilon_schedule == "per_episode":
+        return max(end, start * config.epsilon_decay**episodes)
     fraction = min(1.0, step / horizon)
     if config.epsilon_schedule == "linear" or start == 0.0 or end == 0.0:
         # A geometric decay cannot start or end at 0; fall back to linear there.
@@ -197,6 +200,7 @@ class OffPolicyLearner:
         self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
 
         self.steps = 0  # environment transitions seen
+        self.episodes = 0  # episodes finished (terminated or truncated), over all envs
         self.updates = 0  # gradient steps taken
         self.last_loss = float("nan")
         # Per-update metrics, read by ``take_metrics``. The loss is summed at every update
@@ -241,7 +245,7 @@ class OffPolicyLearner:
     @property
     def epsilon(self) -> float:
         """Current exploration rate."""
-        return epsilon_at(self.config, self.steps)
+        return epsilon_at(self.config, self.steps, self.episodes)
 
     @property
     def beta(self) -> float:
@@ -306,6 +310,7 @@ class OffPolicyLearner:
             push(i, obs[i], actions[i], rewards[i], next_obs[i], terminated[i], truncated[i])
         before = self.steps
         self.steps = after = before + obs.shape[0]
+        self.episodes += int(np.count_nonzero(np.logical_or(terminated, truncated)))
         config = self.config
         metrics: dict[str, float] = {}
         if after >= config.learning_starts and len(self.replay) >= config.batch_size:
@@ -575,6 +580,7 @@ class OffPolicyLearner:
             "num_envs": self.num_envs,
             "seed": self.seed,
             "steps": self.steps,
+            "episodes": self.episodes,
             "updates": self.updates,
             "epsilon": self.epsilon,
             "rng": self.rng.bit_generator.state,
@@ -604,6 +610,7 @@ class OffPolicyLearner:
             self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.steps = int(state["steps"])
+        self.episodes = int(state.get("episodes", 0))  # older checkpoints did not count them
         self.updates = int(state["updates"])
         self.rng.bit_generator.state = state["rng"]
         if state.get("replay") is not None:

@@ -258,6 +258,7 @@ class PopulationLearner:
                     step.truncated[i],
                 )
             member.steps = before + step.obs.shape[0]
+            member.episodes += int(np.count_nonzero(np.logical_or(step.terminated, step.truncated)))
         self.steps = after = before + first.num_envs
         metrics: list[dict[str, float]] = [{} for _ in self.members]
         if not active:

@@ -26,6 +26,17 @@ Format 1 hashed the unresolved preset name and overrides."""
 EXECUTION_ONLY = ("backend", "device", "torch_threads")
 """Agent hyperparameters (and run settings) that change how a run executes, not its results."""
 
+LATER_OPTIONS: dict[str, Any] = {
+    "envelope": False,
+    "envelope_weights": 4,
+    "homotopy_start": 0.0,
+    "homotopy_end": 1.0,
+    "homotopy_steps": None,
+    "epsilon_decay": 0.995,
+}
+"""Hyperparameters added after results format 2, at the default that trains exactly as before
+they existed: left out of the identity at that value, so that earlier runs keep their ids."""
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -97,7 +108,10 @@ def run_identity(
                 key for key in (config.get("overrides") or {}) if key not in EXECUTION_ONLY
             ),
             "hyperparameters": {
-                key: value for key, value in resolved.items() if key not in EXECUTION_ONLY
+                key: value
+                for key, value in resolved.items()
+                if key not in EXECUTION_ONLY
+                and not (key in LATER_OPTIONS and value == LATER_OPTIONS[key])
             },
             "scalarizer_weights": weights,
         }
