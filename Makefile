@@ -42,9 +42,9 @@ $(PEERS_VENV)/.installed: pyproject.toml
 
 # The published figures and tables beside ours (paper_figs/REPORT.md, paper_figs/out/).
 figs: $(VENV)/.installed-base
-	$(PY) paper_figs/thesis.py && $(PY) paper_figs/tutorial.py && $(PY) paper_figs/cleanrl.py && $(PY) paper_figs/report.py
+	$(PY) paper_figs/thesis.py && $(PY) paper_figs/tutorial.py && $(PY) paper_figs/cleanrl.py && $(PY) paper_figs/course_report.py && $(PY) paper_figs/report.py
 figs-quick: $(VENV)/.installed-base
-	$(PY) paper_figs/thesis.py --quick && $(PY) paper_figs/tutorial.py --quick && $(PY) paper_figs/cleanrl.py --quick && $(PY) paper_figs/report.py
+	$(PY) paper_figs/thesis.py --quick && $(PY) paper_figs/tutorial.py --quick && $(PY) paper_figs/cleanrl.py --quick && $(PY) paper_figs/course_report.py --quick && $(PY) paper_figs/report.py
 
 demo: $(VENV)/.installed-base
 	$(VENV)/bin/morl study studies/quickstart.yaml

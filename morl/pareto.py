@@ -221,6 +221,9 @@ def multi_policy_fronts(
 ) -> dict[str, pd.DataFrame]:
     """The weight-grid fronts (``morl.policy_front.run_front``) of the study's finished
     multi-policy runs, by run id; evaluated once, then read from each run's folder."""
+    import warnings
+
+    from morl.agents.checkpoint import CheckpointError
     from morl.policy_front import is_multi_policy, run_front
     from morl.study.expand import env_labels
 
@@ -234,15 +237,23 @@ def multi_policy_fronts(
         ):
             continue
         env = envs[run.env_label]
-        fronts[run.run_id] = run_front(
-            layout.run_dir(run.run_id),
-            config["env_id"],
-            config["env_kwargs"],
-            tuple(env.objectives),
-            pareto.policy_weights,
-            pareto.policy_episodes,
-            run.seed,
-        )
+        try:
+            fronts[run.run_id] = run_front(
+                layout.run_dir(run.run_id),
+                config["env_id"],
+                config["env_kwargs"],
+                tuple(env.objectives),
+                pareto.policy_weights,
+                pareto.policy_episodes,
+                run.seed,
+            )
+        except CheckpointError as error:
+            # One unreadable checkpoint keeps its run's own row; the rest is analysed.
+            warnings.warn(
+                f"run {run.run_id}: its front was not evaluated ({error}); the analysis uses "
+                "its final evaluation as one point",
+                stacklevel=2,
+            )
     return fronts
 
 
@@ -549,6 +560,8 @@ def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataF
 
     columns = [mean_column(o) for o in objectives]
     keep = ["run_id", "agent", "scalarizer", "seed", *columns]
+    if POLICY in summary.columns:
+        keep.insert(3, POLICY)  # which weight of a multi-policy run a point is
     parts = []
     for env, scope, rows in _scopes(_finished(summary, objectives)):
         front = rows.iloc[non_dominated(rows[columns].to_numpy())]
@@ -595,8 +608,8 @@ def _set_indicators(
 def _configurations(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
     # A configuration is a study entry bar its seed: its env, agent and scalarizer labels,
     # and the weights of a multi-policy run's point.
-    if POLICY not in frame.columns:
-        frame = frame.assign(**{POLICY: ""})
+    policy = frame[POLICY].fillna("") if POLICY in frame.columns else ""
+    frame = frame.assign(**{POLICY: policy})
     return list(frame.groupby([env_column(frame), "agent", "scalarizer", POLICY], sort=True))
 
 

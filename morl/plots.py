@@ -712,9 +712,11 @@ def _normalisation_note(analysis: Analysis) -> list[str]:
 def _policy_note(analysis: Analysis) -> list[str]:
     # How a multi-policy run's points came about, where there are any.
     points = analysis.points
-    if points is None or "policy" not in points or not (points["policy"] != "").any():
+    if points is None or "policy" not in points:
         return []
-    multi = points[points["policy"] != ""]
+    multi = points[points["policy"].fillna("") != ""]
+    if not len(multi):
+        return []
     agents = ", ".join(f"`{a}`" for a in sorted(multi["agent"].unique()))
     weights = multi.groupby("run_id")["policy"].nunique().max()
     episodes = int(multi["episodes"].max()) if "episodes" in multi else None

@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 
 FRONT_FILE = "front.csv"
 POLICY = "policy"  # the column that names a point's weights; empty for a single-policy run
+# Summary columns of a multi-policy run's own evaluation (under its default weights) that no
+# weight's point shares: cleared on the points.
+DEFAULT_WEIGHT_ONLY = ("utility_std", "gymnasium_score", "solved_", "episodes_to_solve")
 # The seed of the energy method's layout of the weights (the one MO-Gymnasium-based peers use,
 # so that their fronts and ours are taken under the same weights).
 WEIGHT_LAYOUT_SEED = 42
@@ -157,6 +160,10 @@ def policy_points(summary: pd.DataFrame, fronts: dict[str, pd.DataFrame]) -> pd.
             parts.append(row.to_frame().T)
             continue
         expanded = pd.DataFrame([row] * len(front)).reset_index(drop=True)
+        # What the run's own (default-weight) evaluation measured is not the weights' points.
+        for column in expanded.columns:
+            if column.startswith(DEFAULT_WEIGHT_ONLY):
+                expanded[column] = float("nan")
         for column in front.columns:
             expanded[column] = front[column].to_numpy()
         parts.append(expanded)

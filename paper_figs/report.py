@@ -11,10 +11,6 @@ import json
 from common import HERE, OUT
 
 PENDING = [
-    "The course report: episodes to solve CartPole-v1 (tutorial setting: 685 episodes; tuned "
-    "setting: 54), Acrobot-v1 (154), MountainCar-v0 with its state discretisation "
-    "(`morl/MountainCarDiscretised-v0`; about -400 with PER), and the one-step / n-step / "
-    "full-return actor-critic comparison.",
     "CleanRL's DDPG table: it is on MuJoCo tasks, which this library does not ship.",
 ]
 
@@ -120,6 +116,48 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
     return lines
 
 
+def course_section(numbers: dict, name: str) -> list[str]:
+    """The course report's episodes to solve and returns beside ours."""
+    lines = [
+        f"## The course report: episodes to solve (`{name}`)",
+        "",
+        f"Budget: {numbers['budget']} per run. Wall time of the studies: "
+        f"{numbers['wall_seconds'] / 60:.1f} min. Solved: Gymnasium's reward threshold as the "
+        "mean of 100 training episodes (the report does not state its own); episodes to solve "
+        "count the episodes before that window.",
+        "",
+        "| setting | env | published | ours: episodes to solve | seeds solved | final "
+        "evaluation | gap |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in numbers["rows"]:
+        published = row["published"]
+        solved, final = row["episodes_to_solve"], row["final_evaluation"]
+        ours = (
+            f"{solved['median']:.0f} [{solved['min']:.0f}, {solved['max']:.0f}]"
+            if solved
+            else "not solved"
+        )
+        shown, gap = "-", ""
+        if "episodes_to_solve" in published:
+            shown = f"{published['episodes_to_solve']} episodes"
+            gap = (
+                f"{solved['median'] - published['episodes_to_solve']:+.0f} episodes"
+                if solved
+                else "**not solved within the budget**"
+            )
+        elif "final_return" in published:
+            shown = f"about {published['final_return']} (final return)"
+            gap = f"{final['median'] - published['final_return']:+.1f}"
+        lines.append(
+            f"| {row['setting']} ({row['preset']}) | {row['env']} | {shown} | {ours} "
+            f"| {row['solved_seeds']}/{row['seeds']} "
+            f"| {final['median']:.1f} [{final['min']:.1f}, {final['max']:.1f}] | {gap} |"
+        )
+    lines.append("")
+    return lines
+
+
 def main() -> None:
     lines = [
         "# paper_figs: the published results beside ours",
@@ -136,6 +174,10 @@ def main() -> None:
         path = OUT / f"{name}.json"
         if path.is_file():
             lines += tutorial_section(json.loads(path.read_text()), name)
+    for name in ("course_report", "course_report-quick"):
+        path = OUT / f"{name}.json"
+        if path.is_file():
+            lines += course_section(json.loads(path.read_text()), name)
     for name in ("cleanrl", "cleanrl-quick"):
         path = OUT / f"{name}.json"
         if path.is_file():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -135,8 +136,10 @@ class Lexicographic(Scalarizer):
         for index, key, value in items:
             if index in checked:
                 raise ValueError(f"{parameter}: objective {key!r} is given more than once")
-            if not is_real_number(value) or (parameter == "slack" and not value >= 0):
-                expected = "a number >= 0" if parameter == "slack" else "a number (not NaN)"
+            if not is_real_number(value) or (
+                parameter == "slack" and not (value >= 0 and math.isfinite(value))
+            ):
+                expected = "a finite number >= 0" if parameter == "slack" else "a number (not NaN)"
                 raise ValueError(
                     f"{parameter}[{key!r}]={describe(value)} is not allowed; expected {expected}"
                 )
@@ -146,6 +149,9 @@ class Lexicographic(Scalarizer):
                     f"decides exactly, so it takes no {parameter}; allowed: {allowed}"
                 )
             checked[index] = float(value)
+        if parameter == "slack":
+            # Slack 0 is no slack: left out, so that both spell one scalarizer.
+            checked = {index: value for index, value in checked.items() if value > 0}
         return dict(sorted(checked.items()))
 
     @property
@@ -176,15 +182,13 @@ class Lexicographic(Scalarizer):
         where a threshold clips it (it cannot change the other keys); None for 0.
         """
         values = self.as_action_values(q)
-        if accrued is not None:
-            extra = self.as_values(accrued)
-            clipped = [objective for objective, threshold, _ in self._keys if threshold is not None]
-            values = values.copy()
-            values[..., clipped] += np.expand_dims(extra[..., clipped], -2)
+        extra = None if accrued is None else self.as_values(accrued)
         alive = np.ones(values.shape[:-1], dtype=bool)
         for objective, threshold, slack in self._keys:
             key = values[..., objective]
             if threshold is not None:
+                if extra is not None:
+                    key = key + extra[..., objective, None]
                 key = np.minimum(key, threshold)
             key = np.where(alive & ~np.isnan(key), key, -np.inf)
             alive &= key >= key.max(axis=-1, keepdims=True) - slack

@@ -178,6 +178,7 @@ def test_lexicographic_slack_round_trips_and_leaves_old_configs_alone():
     assert scalarizers.from_config(with_slack.to_config()) == with_slack
     assert with_slack != Lexicographic([0, 1, 2], {0: 5})
     assert "slack" not in Lexicographic([0, 1, 2], {0: 5}).params()
+    assert Lexicographic([0, 1, 2], {0: 5}, slack={0: 0.0}) == Lexicographic([0, 1, 2], {0: 5})
     parsed = scalarizers.get('lexicographic:order=[0,1,2];thresholds={"0":5};slack={"0":1.5,"1":2}')
     assert parsed == with_slack
 
@@ -241,6 +242,7 @@ def test_lexicographic_thresholds_as_list():
         (lambda: Lexicographic([0, 1], thresholds={1: 1}), ["thresholds[1]", "last", "allowed: 0"]),
         (lambda: Lexicographic([0, 1], slack={1: 1}), ["slack[1]", "last", "allowed: 0"]),
         (lambda: Lexicographic([0, 1], slack={0: -1}), ["slack[0]", "-1", ">= 0"]),
+        (lambda: Lexicographic([0, 1], slack={0: float("inf")}), ["slack[0]", "inf", "finite"]),
         (lambda: Lexicographic([0, 1], slack=[1]), ["slack", "1 entries", "one per objective"]),
         (
             lambda: Lexicographic([0, 1], thresholds={0: float("nan")}),

@@ -126,3 +126,21 @@ def test_an_agent_may_train_for_its_own_steps(tmp_path):
     runs = expand(load_study_text(text))
     steps = {(run.agent, run.config["steps"]) for run in runs}
     assert steps == {("envelope", 1200), ("dqn", 400)}
+
+
+def test_agent_scalarizers_refuse_a_name_that_two_entries_share(tmp_path):
+    text = STUDY.format(output=tmp_path).replace("    label: default\n", "")
+    text = text.replace("    label: sweep\n", "").replace("[default]", "[linear]")
+    with pytest.raises(StudyValidationError, match="'linear' names 2 scalarizer entries"):
+        load_study_text(text)
+
+
+def test_entries_that_differ_only_in_steps_get_labels_of_their_own(tmp_path):
+    from morl.study.expand import agent_labels
+
+    text = STUDY.format(output=tmp_path).replace(
+        "  - preset: dqn\n    scalarizers: [sweep]\n",
+        "  - preset: dqn\n    scalarizers: [sweep]\n  - preset: dqn\n    steps: 800\n",
+    )
+    labels = agent_labels(load_study_text(text).study)
+    assert labels[0] == "envelope" and len(set(labels)) == 3

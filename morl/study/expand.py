@@ -167,12 +167,22 @@ def agent_labels(study: Study) -> list[str]:
         [
             (
                 agent.label or _agent_name(agent),
-                {"preset": agent.preset, "hyperparams": agent.hyperparams, **agent.overrides},
-                agent.overrides,
+                {
+                    "preset": agent.preset,
+                    "hyperparams": agent.hyperparams,
+                    **agent.overrides,
+                    **_budget(agent),
+                },
+                {**agent.overrides, **_budget(agent)},
             )
             for agent in study.agents
         ]
     )
+
+
+def _budget(agent: Any) -> dict[str, Any]:
+    # An entry's own steps tell it apart from one on the study's budget.
+    return {} if agent.steps is None else {"steps": agent.steps}
 
 
 def _agent_name(agent: Any) -> str:

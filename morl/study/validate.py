@@ -203,17 +203,23 @@ def _check_agent_scalarizer_pairs(
         first = dict(spec_params) if points is None else {**spec_params, "weights": list(points[0])}
         built.append(scalarizers.get(spec.name, **first))
     entries = [scalarizer_entry_name(spec) for spec in study.scalarizers]
+    names = list(dict.fromkeys(entries))
     for index, agent in enumerate(study.agents):
         if agent.scalarizers is not None:
-            unknown = [name for name in agent.scalarizers if name not in entries]
-            for name in unknown:
-                issues.append(
-                    StudyIssue(
-                        ("agents", index, "scalarizers"),
-                        unknown_name("scalarizer entry", name, entries),
+            wrong = False
+            for name in agent.scalarizers:
+                if name not in entries:
+                    message = unknown_name("scalarizer entry", name, names)
+                elif entries.count(name) > 1:
+                    message = (
+                        f"{name!r} names {entries.count(name)} scalarizer entries; give them "
+                        "labels to choose between them"
                     )
-                )
-            if unknown:
+                else:
+                    continue
+                wrong = True
+                issues.append(StudyIssue(("agents", index, "scalarizers"), message))
+            if wrong:
                 continue
         config = make_config(agent.preset, _agent_overrides(agent, envs[0] if envs else None))
         for position, scalarizer in enumerate(built):

@@ -1,0 +1,137 @@
+"""The course report: DQN with prioritized replay and a target network, and actor-critic
+(one-step, n-step, full return), counted in episodes to solve.
+
+- CartPole-v1, the tutorial setting (batch 64, epsilon x0.995 per episode, gamma 0.99, lr 5e-4,
+  2 x 64, the target copied every 20 steps, no PER): the report needed 685 episodes;
+- CartPole-v1, its tuned setting (batch 183, epsilon x0.946 per episode, gamma 0.8241, lr 8.6e-5,
+  4 x 90, the target every 28 steps, PER alpha 0.308): 54 episodes;
+- Acrobot-v1 with the tutorial setting: 154 episodes;
+- MountainCar-v0 with the report's state discretisation (``morl/MountainCarDiscretised-v0``,
+  500 steps) and PER: about -400, beside the undiscretised env;
+- the one-step / n-step / full-return actor-critic presets on CartPole-v1.
+
+Where the report is silent, the tutorial's choices fill in (ReLU, epsilon from 1 to 0.01, a
+gradient step every 4 transitions, replay of 100k from the first batch), and "solved" is
+Gymnasium's reward threshold (CartPole-v1 475, Acrobot-v1 -100) over 100 training episodes.
+
+    .venv/bin/python paper_figs/course_report.py [--quick]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from common import (
+    RESULTS,
+    Budget,
+    final_evaluation,
+    finished_runs,
+    median_spread,
+    parse_budget,
+    run_study_text,
+    write_numbers,
+)
+
+FULL = Budget(seeds=(0, 1, 2), steps=300_000, quick=False)
+QUICK = Budget(seeds=(0, 1), steps=50_000, quick=True)
+TUTORIAL = {
+    "hidden_sizes": [64, 64],
+    "leaky_relu_slope": 0.0,
+    "learning_rate": 5.0e-4,
+    "batch_size": 64,
+    "gamma": 0.99,
+    "learning_starts": 64,
+    "buffer_size": 100_000,
+    "train_every": 4,
+    "target_update_every": 20,
+    "epsilon_schedule": "per_episode",
+    "epsilon_start": 1.0,
+    "epsilon_end": 0.01,
+    "epsilon_decay": 0.995,
+}
+TUNED = dict(
+    TUTORIAL,
+    hidden_sizes=[90, 90, 90, 90],
+    learning_rate=8.6e-5,
+    batch_size=183,
+    learning_starts=183,
+    gamma=0.8241,
+    target_update_every=28,
+    epsilon_decay=0.946,
+    priority_alpha=0.308,
+)
+# (label, preset, settings, env, published episodes to solve or final return)
+ENTRIES = (
+    ("tutorial", "dqn", TUTORIAL, "CartPole-v1", {"episodes_to_solve": 685}),
+    ("tuned", "pdqn", TUNED, "CartPole-v1", {"episodes_to_solve": 54}),
+    ("tutorial", "dqn", TUTORIAL, "Acrobot-v1", {"episodes_to_solve": 154}),
+    ("tutorial-per", "pdqn", TUTORIAL, "morl/MountainCarDiscretised-v0", {"final_return": -400}),
+    ("tutorial-per", "pdqn", TUTORIAL, "MountainCar-v0", {}),
+    ("ac_one_step", "ac_one_step", {}, "CartPole-v1", {}),
+    ("ac_n_step", "ac_n_step", {}, "CartPole-v1", {}),
+    ("ac_full_return", "ac_full_return", {}, "CartPole-v1", {}),
+)
+
+
+def _flow(settings: dict) -> str:
+    return "{" + ", ".join(f"{k}: {v}" for k, v in settings.items()) + "}"
+
+
+def study_text(name: str, env: str, entries: list[tuple], budget: Budget) -> str:
+    """One env's entries as a study file."""
+    agents = "".join(
+        f"  - preset: {preset}\n    label: {label}\n    overrides: {_flow(settings)}\n"
+        for label, preset, settings, _, _ in entries
+    )
+    return (
+        f"# paper_figs/course_report.py ({budget.label})\n"
+        f"name: {name}\n"
+        f"output: {RESULTS}\n"
+        f"envs:\n  - id: {env}\n"
+        f"agents:\n{agents}"
+        "scalarizers:\n  - name: linear\n    params: {weights: [1]}\n"
+        f"seeds: {list(budget.seeds)}\n"
+        f"steps: {budget.steps}\n"
+        f"evaluation:\n  every: {budget.steps // 10}\n  episodes: 10\n"
+        "pareto:\n  reference: [-1000]\n"
+    )
+
+
+def main() -> None:
+    budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
+    suffix = "-quick" if budget.quick else ""
+    rows, seconds = [], 0.0
+    envs = dict.fromkeys(entry[3] for entry in ENTRIES)
+    for env in envs:
+        entries = [entry for entry in ENTRIES if entry[3] == env]
+        name = "course-" + env.split("/")[-1].lower().replace("-v", "v") + suffix
+        root, wall = run_study_text(name, study_text(name, env, entries, budget))
+        seconds += wall
+        runs = finished_runs(root)
+        for label, preset, _, _, published in entries:
+            chosen = runs[runs["agent"] == label]
+            solved = chosen["episodes_to_solve"].to_numpy(dtype=float)
+            finals = [final_evaluation(root, run_id)["mean"][0] for run_id in chosen["run_id"]]
+            rows.append(
+                {
+                    "setting": label,
+                    "preset": preset,
+                    "env": env,
+                    "published": published,
+                    "solved_seeds": int(np.isfinite(solved).sum()),
+                    "seeds": len(chosen),
+                    "episodes_to_solve": median_spread(list(solved[np.isfinite(solved)]))
+                    if np.isfinite(solved).any()
+                    else None,
+                    "final_evaluation": median_spread(finals),
+                    "wall_seconds": median_spread(list(chosen["wall_seconds"])),
+                }
+            )
+    write_numbers(
+        "course_report" + suffix, {"budget": budget.label, "wall_seconds": seconds, "rows": rows}
+    )
+    for row in rows:
+        print(row["setting"], row["env"], row["published"], row["episodes_to_solve"])
+
+
+if __name__ == "__main__":
+    main()
