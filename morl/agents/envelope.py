@@ -225,3 +225,7 @@ class EnvelopeLearner(OffPolicyLearner):
         saved = state.get("acting_weights")
         if continue_episodes and saved is not None:
             self.acting_weights[...] = np.asarray(saved, dtype=np.float32)
+        else:
+            # Fresh episodes, fresh weights, from the restored random state (the ones drawn at
+            # construction were the run's first).
+            self.acting_weights = simplex_weights(self.rng, self.num_envs, self.reward_dim)
