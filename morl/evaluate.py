@@ -218,6 +218,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="seed of the evaluation episodes (default: the run's seed, its own episodes)",
     )
     eval_parser.add_argument("--device", default="cpu", help="torch device: cpu, cuda or cuda:N")
+    eval_parser.add_argument(
+        "--weights",
+        default=None,
+        help="a multi-policy (envelope) run's policy under these linear weights, e.g. 1,0,1,1 "
+        "(default: the run's own scalarizer's)",
+    )
     eval_parser.set_defaults(func=_eval_command)
 
     render_parser = subparsers.add_parser(
@@ -245,7 +251,7 @@ def _eval_command(args: argparse.Namespace) -> int:
         seed = config.seed if args.seed is None else args.seed
         episodes = config.eval_episodes if args.episodes is None else args.episodes
         evaluation = evaluate_episodes(
-            config.env_id, config.env_kwargs, learner.policy(), episodes, seed
+            config.env_id, config.env_kwargs, _policy(learner, args.weights), episodes, seed
         )
     # CheckpointError (a corrupt or unsafe file) is a ValueError with a one-line message.
     except (FileNotFoundError, ValueError, KeyError) as error:
@@ -264,6 +270,22 @@ def _eval_command(args: argparse.Namespace) -> int:
         label = "gymnasium score"
         print(f"{label:<{width}}  mean {scores.mean():10.3f}  std {scores.std():9.3f}")
     return 0
+
+
+def _policy(learner: Any, weights: str | None) -> Callable[[np.ndarray], Any]:
+    """The learner's greedy policy, under ``weights`` (comma-separated) where given."""
+    if weights is None:
+        return learner.policy()
+    if not hasattr(learner, "acting_weights"):
+        raise ValueError(
+            f"--weights {weights}: only a multi-policy run (envelope) has a policy per weight; "
+            "this one learned its scalarizer's alone"
+        )
+    try:
+        values = [float(part) for part in weights.split(",")]
+    except ValueError:
+        raise ValueError(f"--weights {weights!r}: expected numbers separated by commas") from None
+    return learner.policy(values)
 
 
 def _render_command(args: argparse.Namespace) -> int:

@@ -202,3 +202,26 @@ def test_the_registry_builds_it_for_the_lander_and_populations_refuse_it():
     assert agent.online.trunk[0].in_features == 8 + 4
     config = TrainConfig(env_id="morl/MOLunarLander-v0", agent="envelope", steps=1000)
     assert "envelope" in population_problem([config, config])
+
+
+def test_morl_eval_plays_an_envelope_run_under_given_weights(tmp_path, capsys):
+    from morl.cli import main
+    from morl.train import TrainConfig, train
+
+    envelope_run, dqn_run = tmp_path / "envelope", tmp_path / "dqn"
+    for agent, folder in (("envelope", envelope_run), ("dqn", dqn_run)):
+        config = TrainConfig(
+            env_id="deep-sea-treasure-v0",
+            agent=agent,
+            steps=200,
+            eval_every=0,
+            eval_episodes=1,
+            overrides={"learning_starts": 50, "batch_size": 8, "hidden_sizes": [8]},
+        )
+        train(config, out_dir=folder, progress=False)
+    assert main(["eval", str(envelope_run), "--episodes", "1", "--weights", "0.2,0.8"]) == 0
+    assert "treasure" in capsys.readouterr().out
+    assert main(["eval", str(envelope_run), "--weights", "1"]) == 2
+    assert "expected [2]" in capsys.readouterr().err
+    assert main(["eval", str(dqn_run), "--weights", "0.2,0.8"]) == 2
+    assert "only a multi-policy run (envelope)" in capsys.readouterr().err
