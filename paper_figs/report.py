@@ -166,22 +166,17 @@ def main() -> None:
         "published budgets, `make figs-quick` at reduced ones, labelled QUICK).",
         "",
     ]
-    for name in ("thesis", "thesis-quick"):
-        path = OUT / f"{name}.json"
-        if path.is_file():
-            lines += thesis_section(json.loads(path.read_text()), name)
-    for name in ("tutorial", "tutorial-quick"):
-        path = OUT / f"{name}.json"
-        if path.is_file():
-            lines += tutorial_section(json.loads(path.read_text()), name)
-    for name in ("course_report", "course_report-quick"):
-        path = OUT / f"{name}.json"
-        if path.is_file():
-            lines += course_section(json.loads(path.read_text()), name)
-    for name in ("cleanrl", "cleanrl-quick"):
-        path = OUT / f"{name}.json"
-        if path.is_file():
-            lines += cleanrl_section(json.loads(path.read_text()), name)
+    sections = (
+        ("thesis", thesis_section),
+        ("tutorial", tutorial_section),
+        ("course_report", course_section),
+        ("cleanrl", cleanrl_section),
+    )
+    for base, section in sections:
+        for name in (base, f"{base}-quick"):
+            path = OUT / f"{name}.json"
+            if path.is_file():
+                lines += section(json.loads(path.read_text()), name)
     lines += ["## Not reproduced yet", ""]
     lines += [f"- {item}" for item in PENDING]
     lines.append("")
