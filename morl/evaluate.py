@@ -276,7 +276,7 @@ def _policy(learner: Any, weights: str | None) -> Callable[[np.ndarray], Any]:
     """The learner's greedy policy, under ``weights`` (comma-separated) where given."""
     if weights is None:
         return learner.policy()
-    if not hasattr(learner, "acting_weights"):
+    if not getattr(learner, "multi_policy", False):
         raise ValueError(
             f"--weights {weights}: only a multi-policy run (envelope) has a policy per weight; "
             "this one learned its scalarizer's alone"

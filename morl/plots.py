@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, env_column, mean_column
+from morl.policy_front import POLICY
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -712,13 +713,13 @@ def _normalisation_note(analysis: Analysis) -> list[str]:
 def _policy_note(analysis: Analysis) -> list[str]:
     # How a multi-policy run's points came about, where there are any.
     points = analysis.points
-    if points is None or "policy" not in points:
+    if points is None or POLICY not in points:
         return []
-    multi = points[points["policy"].fillna("") != ""]
+    multi = points[points[POLICY].fillna("") != ""]
     if not len(multi):
         return []
     agents = ", ".join(f"`{a}`" for a in sorted(multi["agent"].unique()))
-    weights = multi.groupby("run_id")["policy"].nunique().max()
+    weights = multi.groupby("run_id")[POLICY].nunique().max()
     episodes = int(multi["episodes"].max()) if "episodes" in multi else None
     played = f", {episodes} episodes each" if episodes else ""
     return [

@@ -84,6 +84,7 @@ class EnvelopeLearner(OffPolicyLearner):
         "are its default one",
     )
     numpy_backend = False
+    multi_policy = True  # policy(weights) gives a policy for any linear weights
 
     def __init__(self, config: Any, *args: Any, **kwargs: Any) -> None:
         if not config.envelope:
