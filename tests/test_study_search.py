@@ -277,12 +277,17 @@ def test_search_killed_midway_resumes_with_every_trial_done_exactly_once(tmp_pat
     second = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
     assert second.returncode == 0, second.stderr
     after = _trials(tmp_path / "results", "killed")
-    # Four trials, numbered once each, all complete; the ones told before the kill unchanged,
-    # and those it left running finished with the parameters they had been given.
+    # Four trials, numbered once each, all complete with every parameter set; the ones told
+    # before the kill unchanged, and those it left running finished with the parameters they
+    # had been given (a kill in the middle of an ask leaves only some stored: the resumed
+    # driver keeps those and samples the rest).
     assert [t["number"] for t in after] == [0, 1, 2, 3]
     assert all(t["state"] == "COMPLETE" for t in after), after
+    names = {"learning_rate", "batch_size", "hidden_layers", "hidden_width"}
+    assert all(set(t["params"]) == names for t in after), after
     for old in before:
-        assert after[old["number"]]["params"] == old["params"]
+        stored = after[old["number"]]["params"]
+        assert {name: stored[name] for name in old["params"]} == old["params"]
         if old["state"] == "COMPLETE":
             assert after[old["number"]] == old
     # Every run once: the resumed driver trained only what was not done, and finished runs
