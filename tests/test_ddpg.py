@@ -116,6 +116,53 @@ def test_terminated_transitions_are_not_bootstrapped_and_truncated_ones_are():
     assert np.count_nonzero(discounts == 0.0) == 1
 
 
+def test_n_step_transitions_sum_the_discounted_rewards_and_bootstrap_gamma_to_the_n():
+    # Scalar rewards 1, 2, 3, ... (weights [1]); obs t is [t, 0, 0, 0, 0]; the episode
+    # terminates at t = 4 and the next one is truncated at t = 7.
+    agent = _learner(
+        gamma=0.5, n_step=3, scalarizer=scalarizers.Linear([1.0]), reward_dim=1, learning_starts=100
+    )
+    ends = {4: "terminated", 7: "truncated"}
+    for t in range(8):
+        obs = np.array([[t, 0, 0, 0, 0]], np.float32)
+        action = np.array([[0.25 * t - 1.0, 0.5]], np.float32)  # inside the Box
+        agent.act(obs)
+        agent._pending = agent.from_env_actions(action)
+        agent.observe(
+            VectorStep(
+                obs,
+                action,
+                np.array([[t + 1.0]], np.float32),
+                obs + np.array([[0.5, 0, 0, 0, 0]], np.float32),  # next obs t + 0.5, to tell
+                np.array([ends.get(t) == "terminated"]),
+                np.array([ends.get(t) == "truncated"]),
+            )
+        )
+    stored = len(agent.replay)
+    assert stored == 8
+    first_obs = agent.replay.obs[:stored, 0].tolist()
+    assert first_obs == [0, 1, 2, 3, 4, 5, 6, 7]
+    # t=0: 1 + .5*2 + .25*3, bootstrapped from obs 2.5 with .125; t=1: 2 + 1.5 + 1, from 3.5;
+    # t=2: 3 + 2 + (terminal at 4) 1.25, not bootstrapped; t=3: 4 + 2.5; t=4: 5 (terminal);
+    # t=5: 6 + 3.5 + 2, from 7.5 (truncated: bootstrapped) with .125; t=6: 7 + 4, .25; t=7: 8, .5.
+    np.testing.assert_allclose(
+        agent.replay.rewards[:stored, 0], [2.75, 4.5, 6.25, 6.5, 5.0, 11.5, 11.0, 8.0]
+    )
+    np.testing.assert_allclose(
+        agent.replay.discounts[:stored], [0.125, 0.125, 0.0, 0.0, 0.0, 0.125, 0.25, 0.5]
+    )
+    np.testing.assert_allclose(
+        agent.replay.next_obs[:stored, 0], [2.5, 3.5, 4.5, 4.5, 4.5, 7.5, 7.5, 7.5]
+    )
+    # Each transition keeps the action taken at its first step.
+    np.testing.assert_allclose(
+        agent.replay.actions[:stored, 0],
+        agent.from_env_actions(
+            np.stack([[0.25 * t - 1.0, 0.5] for t in range(8)]).astype(np.float32)
+        )[:, 0],
+    )
+
+
 # ------------------------------------------------------------------------------ Polyak
 def test_polyak_update_by_hand():
     target = [torch.tensor([1.0, 2.0]), torch.tensor([[0.0]])]
@@ -273,9 +320,10 @@ def test_seeded_runs_are_bit_identical(backend):
 
 
 @pytest.mark.parametrize(
-    ("backend", "noise"), [("numpy", "ornstein_uhlenbeck"), ("torch", "gaussian")]
+    ("backend", "noise", "n_step"),
+    [("numpy", "ornstein_uhlenbeck", 1), ("torch", "gaussian", 1), ("numpy", "gaussian", 3)],
 )
-def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise):
+def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise, n_step):
     env = gym.make("Pendulum-v1")
     agent = make_agent(
         "td3",
@@ -286,6 +334,7 @@ def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise):
             "learning_starts": 20,
             "backend": backend,
             "exploration": noise,
+            "n_step": n_step,
         },
         env.observation_space,
         env.action_space,
@@ -337,6 +386,7 @@ def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise):
         ({"target_policy_noise": -1.0}, "target_policy_noise=-1.0"),
         ({"exploration": "ou"}, "exploration='ou' (allowed: ('gaussian', 'ornstein_uhlenbeck'))"),
         ({"critic_action_layer": 2}, "critic_action_layer=2 (allowed: 0 to 1"),
+        ({"n_step": 0}, "n_step=0 (allowed: an integer >= 1)"),
     ],
 )
 def test_bad_hyperparameters_are_one_line_errors(overrides, says):

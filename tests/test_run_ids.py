@@ -153,3 +153,29 @@ def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
     assert not set(LATER_OPTIONS) & set(hyperparameters)
     changed = run_identity({**config, "overrides": {"epsilon_decay": 0.9}})["hyperparameters"]
     assert changed["epsilon_decay"] == 0.9
+
+
+def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_algorithms():
+    from morl.study.expand import run_id, run_identity
+
+    td3 = {
+        "env_id": "Pendulum-v1",
+        "env_kwargs": {},
+        "agent": "td3",
+        "overrides": {},
+        "scalarizer": {"name": "linear", "params": {"weights": [1.0]}},
+        "seed": 0,
+        "steps": 1000,
+        "eval_every": 0,
+        "eval_episodes": 1,
+        "num_envs": 1,
+        "device": "cpu",
+    }
+    # The id this run had before DDPG's n_step existed.
+    assert run_id(td3) == "882e78cfeb7d"
+    assert "n_step" not in run_identity(td3)["hyperparameters"]
+    three = run_identity({**td3, "overrides": {"n_step": 3}})["hyperparameters"]
+    assert three["n_step"] == 3
+    # The DQN family has had n_step from the start: its ids hash it at every value.
+    dqn = {**td3, "env_id": "CartPole-v1", "agent": "dqn"}
+    assert run_identity(dqn)["hyperparameters"]["n_step"] == 1

@@ -7,7 +7,8 @@ Per transition (after ``learning_starts`` steps of uniformly random actions), ev
 2. critic targets y = r + discount * Q'(s', a'), with a' = mu'(s') from the target actor;
    - ``target_policy_noise``: a' gets clipped Gaussian noise (TD3's target smoothing);
    - ``twin_critics``: two critics, and the smaller of their two target values (clipped double
-     Q); discount is gamma for a live or truncated next state and 0 for a terminal one;
+     Q); discount is gamma for a live or truncated next state and 0 for a terminal one
+     (``n_step`` > 1: r sums n discounted rewards, s' is n steps on and discount is gamma^n);
 3. one Adam step on the critics' squared error (summed over the critics);
 4. every ``policy_delay`` critic steps: one Adam step of the actor on -Q1(s, mu(s)), then a
    Polyak step of the target actor and critics (TD3's delayed updates).
@@ -35,6 +36,7 @@ from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor, 
 from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.exploration import make_noise
 from morl.agents.learner import BatchTensors, NonFiniteLossError
+from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam
 from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
@@ -216,6 +218,7 @@ class DDPGLearner:
             action_shape=(self.action_dim,),
             action_dtype=np.float32,
         )
+        self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
         self._bind_batch_tensors()
         self.steps = 0
         self.updates = 0  # critic gradient steps
@@ -288,13 +291,20 @@ class DDPGLearner:
         self._pending = None
         if actions is None or actions.shape[0] != step.obs.shape[0]:
             actions = self.from_env_actions(step.actions)
-        gamma = self.config.gamma
         terminated = np.asarray(step.terminated, dtype=bool)
-        add = self.replay.add
+        truncated = np.asarray(step.truncated, dtype=bool)
+        push = self.nstep.push
         for i in range(step.obs.shape[0]):
-            discount = 0.0 if terminated[i] else gamma
-            add(step.obs[i], actions[i], step.rewards[i], step.next_obs[i], discount)
-        self.noise.reset(terminated | np.asarray(step.truncated, dtype=bool))
+            push(
+                i,
+                step.obs[i],
+                actions[i],
+                step.rewards[i],
+                step.next_obs[i],
+                bool(terminated[i]),
+                bool(truncated[i]),
+            )
+        self.noise.reset(terminated | truncated)
         before = self.steps
         self.steps = after = before + step.obs.shape[0]
         config = self.config
@@ -489,6 +499,7 @@ class DDPGLearner:
             "critic_optimizer": copy.deepcopy(self.critic_optimizer.state_dict()),
             "noise": self.noise.state_dict(),
             "replay": self.replay.state_dict() if include_replay else None,
+            "nstep": self.nstep.state_dict() if include_replay else None,
         }
 
     def load_state_dict(self, state: dict[str, Any], continue_episodes: bool = False) -> None:
@@ -508,6 +519,11 @@ class DDPGLearner:
             self.replay.load_state_dict(state["replay"])
         if continue_episodes and state.get("noise"):
             self.noise.load_state_dict(state["noise"])
+        if state.get("nstep") is not None:
+            self.nstep.load_state_dict(state["nstep"])
+            if not continue_episodes:
+                # The envs start afresh: the saved partial windows end here as truncations.
+                self.nstep.flush_truncated()
 
     @classmethod
     def from_state_dict(

@@ -63,6 +63,12 @@ class DDPGConfig(Hyperparameters):
     )
     adam_eps: float = _doc("Adam epsilon.", default=1e-8)
     gamma: float = _doc("Discount factor.", default=0.99)
+    n_step: int = _doc(
+        "Multi-step returns: each stored transition sums n discounted rewards and bootstraps "
+        "from the n-th next state with gamma^n (0 when the episode terminated within the n "
+        "steps; a truncated one bootstraps from its last state). 1 is one-step DDPG/TD3.",
+        default=1,
+    )
     tau: float = _doc(
         "Polyak rate of the target networks: target <- tau * online + (1 - tau) * target, "
         "after each actor update. 1.0 copies.",
@@ -153,6 +159,7 @@ class DDPGConfig(Hyperparameters):
         need(self.adam_eps > 0, "adam_eps", "> 0")
         need(math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0, "gamma", "0 <= gamma <= 1")
         need(0.0 < self.tau <= 1.0, "tau", "0 < tau <= 1")
+        need(self.n_step >= 1, "n_step", "an integer >= 1")
         need(self.batch_size >= 1, "batch_size", ">= 1")
         need(self.buffer_size is None or self.buffer_size >= 1, "buffer_size", "None or >= 1")
         need(self.learning_starts >= 0, "learning_starts", ">= 0")

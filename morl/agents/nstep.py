@@ -4,11 +4,19 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-# (obs, action, reward vector, bootstrap obs, discount) -> None
-TransitionSink = Callable[[np.ndarray, int, np.ndarray, np.ndarray, float], object]
+# (obs, action, reward vector, bootstrap obs, discount) -> None; the action an int (discrete)
+# or an array (continuous)
+TransitionSink = Callable[[np.ndarray, Any, np.ndarray, np.ndarray, float], object]
+
+
+def _copied_action(action: Any) -> Any:
+    # A discrete action is kept as a plain int, a continuous one as its own copy (the caller
+    # may reuse its array).
+    return np.array(action, copy=True) if np.ndim(action) else int(action)
 
 
 class NStepAccumulator:
@@ -35,7 +43,7 @@ class NStepAccumulator:
         self,
         env_index: int,
         obs: np.ndarray,
-        action: int,
+        action: Any,
         reward: np.ndarray,
         next_obs: np.ndarray,
         terminated: bool,
@@ -47,7 +55,9 @@ class NStepAccumulator:
             self.sink(obs, action, reward, next_obs, 0.0 if terminated else self.gamma)
             return
         window = self.windows[env_index]
-        window.append((np.array(obs, copy=True), int(action), np.array(reward, dtype=np.float64)))
+        window.append(
+            (np.array(obs, copy=True), _copied_action(action), np.array(reward, dtype=np.float64))
+        )
         if terminated or truncated:
             while window:
                 self._emit(window, next_obs, terminated)
@@ -83,7 +93,9 @@ class NStepAccumulator:
         """The partial windows and last observations, as plain lists and arrays."""
         return {
             "n": self.n,
-            "windows": [[(o.copy(), a, r.copy()) for o, a, r in w] for w in self.windows],
+            "windows": [
+                [(o.copy(), _copied_action(a), r.copy()) for o, a, r in w] for w in self.windows
+            ],
             "last_next_obs": [None if o is None else o.copy() for o in self.last_next_obs],
         }
 
@@ -95,6 +107,7 @@ class NStepAccumulator:
                 f"this accumulator has n={self.n} with {len(self.windows)} envs"
             )
         self.windows = [
-            deque((o.copy(), int(a), r.copy()) for o, a, r in w) for w in state["windows"]
+            deque((o.copy(), _copied_action(a), r.copy()) for o, a, r in w)
+            for w in state["windows"]
         ]
         self.last_next_obs = [None if o is None else o.copy() for o in state["last_next_obs"]]

@@ -38,6 +38,10 @@ LATER_OPTIONS: dict[str, Any] = {
 """Hyperparameters added after results format 2, at the default that trains exactly as before
 they existed: left out of the identity at that value, so that earlier runs keep their ids."""
 
+LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {"ddpg_family": {"n_step": 1}}
+"""As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
+hyperparameter of the same name from the start, which its ids hash)."""
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -100,6 +104,9 @@ def run_identity(
         from morl.agents import recommended_num_envs
 
         identity["num_envs"] = recommended_num_envs(config["agent"])
+    from morl.agents import algorithm_of
+
+    later = {**LATER_OPTIONS, **LATER_OPTIONS_OF.get(algorithm_of(config["agent"]).name, {})}
     identity.update(
         {
             "results_format": RESULTS_FORMAT,
@@ -111,8 +118,7 @@ def run_identity(
             "hyperparameters": {
                 key: value
                 for key, value in resolved.items()
-                if key not in EXECUTION_ONLY
-                and not (key in LATER_OPTIONS and value == LATER_OPTIONS[key])
+                if key not in EXECUTION_ONLY and not (key in later and value == later[key])
             },
             "scalarizer_weights": weights,
         }
