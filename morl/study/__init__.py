@@ -55,6 +55,16 @@ def register(subparsers: Any) -> None:
         "alone, K caps a population at K runs",
     )
     parser.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="each run trained alone saves a checkpoint (with its replay) every STEPS steps "
+        "in <output>/<name>/partial/<id>/, so that a study killed midway resumes its runs "
+        "from there, not from step 0 (a resumed run goes on from fresh env resets, so it is "
+        "not bit-identical to an uninterrupted one; its run.json says where it resumed)",
+    )
+    parser.add_argument(
         "--no-analysis",
         action="store_true",
         help="skip the Pareto analysis and figures after the runs",
@@ -85,6 +95,7 @@ def _study_command(args: argparse.Namespace) -> int:
         address=args.address,
         workers=args.workers,
         population=population,
+        checkpoint_every=args.checkpoint_every,
         fresh=args.fresh,
         dry_run=args.dry_run,
         analyse=not args.no_analysis,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import concurrent.futures as futures
 import ctypes
+import json
 import multiprocessing
 import os
 import shlex
@@ -16,6 +17,7 @@ import sys
 import time
 import traceback
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 from morl.study.expand import RunSpec
@@ -57,6 +59,7 @@ def execute_run(
     hyperparameters: dict[str, Any] | None = None,
     command: str | None = None,
     pruning: Any | None = None,
+    checkpoint: tuple[str, int | None] | None = None,
 ) -> RunOutcome:
     """Train one run in this process and return its outcome; exceptions become failed outcomes.
 
@@ -65,7 +68,10 @@ def execute_run(
     them; ``config.json`` still holds ``config``, the study's own words. ``command``: the
     study driver's command line, for the run's records (a worker's own argv says nothing).
     ``pruning``: a search's training callback that stops the run (``RunPruned``) when the
-    search's pruner says so; the outcome is then marked pruned, not failed.
+    search's pruner says so; the outcome is then marked pruned, not failed. ``checkpoint``:
+    ``(folder, every)`` trains in ``folder`` with a checkpoint every ``every`` steps (None: the
+    run's default), resuming from the checkpoint an earlier, killed worker left there (see
+    ``train_resumable``).
     """
     _one_thread()
     start = time.perf_counter()
@@ -74,7 +80,11 @@ def execute_run(
 
         callbacks = () if pruning is None else (pruning,)
         training = training_config(config, hyperparameters)
-        result = train(training, progress=False, command=command, callbacks=callbacks)
+        if checkpoint is None:
+            result = train(training, progress=False, command=command, callbacks=callbacks)
+        else:
+            folder, every = checkpoint
+            result = train_resumable(training, Path(folder), every, command, callbacks)
         result.config = TrainConfig.from_dict(config)
     except RunPruned as pruned:
         seconds = time.perf_counter() - start
@@ -90,6 +100,52 @@ def execute_run(
     return RunOutcome(run_id, result, seconds=time.perf_counter() - start)
 
 
+def train_resumable(
+    config: Any,
+    folder: Path,
+    every: int | None,
+    command: str | None = None,
+    callbacks: tuple = (),
+) -> Any:
+    """Train ``config`` in ``folder`` as ``morl train --out`` does, with a checkpoint (replay
+    included) every ``every`` steps, and return its RunResult with the replay dropped from the
+    final checkpoint, as a run trained in memory has it.
+
+    A folder that already holds a checkpoint of this run (a killed worker's) is resumed from
+    it, as ``morl train --resume`` does: training goes on from freshly reset envs, so a resumed
+    run is not bit-identical to an uninterrupted one (its run.json records ``resumed_at_step``).
+    A folder whose run already finished (a driver killed before recording it) is read back.
+    """
+    from morl.agents.checkpoint import checkpoint_bytes, load_agent, read_checkpoint
+    from morl.runs import RunResult
+    from morl.train import train
+
+    existing = "overwrite"
+    if (folder / "checkpoint.pt").is_file():
+        saved_steps = int(read_checkpoint(folder / "checkpoint.pt")["agent"]["steps"])
+        final = folder / "final_evaluation.json"
+        if saved_steps < config.steps:
+            existing = "resume"
+        elif final.is_file() and json.loads(final.read_text()).get("step") == saved_steps:
+            existing = "finished"
+        # else: killed between its last checkpoint and its final evaluation; train afresh
+    if existing == "finished":
+        result = RunResult.load(folder)
+    else:
+        result = train(
+            config,
+            progress=False,
+            out_dir=folder,
+            checkpoint_every=every,
+            existing=existing,
+            command=command,
+            callbacks=callbacks,
+        )
+    agent, metadata = load_agent(result.checkpoint)
+    result.checkpoint = checkpoint_bytes(agent, metadata, include_replay=False)
+    return result
+
+
 class RunPruned(Exception):
     """A search's pruner stopped a run at ``step``."""
 
@@ -99,18 +155,20 @@ class RunPruned(Exception):
 
 
 def execute_task(
-    runs: list[tuple[str, dict[str, Any], dict[str, Any] | None, Any]], command: str | None = None
+    runs: list[tuple[str, dict[str, Any], dict[str, Any] | None, Any, Any]],
+    command: str | None = None,
 ) -> list[RunOutcome]:
-    """Train a task, one run or a population (``(run_id, config, hyperparameters, pruning)``
-    each, as ``execute_run`` takes them), in this process; returns each run's outcome, in
-    order. A population's members are never pruned: pruning is per run.
+    """Train a task, one run or a population (``(run_id, config, hyperparameters, pruning,
+    checkpoint)`` each, as ``execute_run`` takes them), in this process; returns each run's
+    outcome, in order. A population's members are never pruned nor checkpointed mid-run: both
+    are per run.
 
     A population's members fail alone: a NaN loss in one is that run's failed outcome, and the
     others finish. An error that stops the whole population fails each of its runs.
     """
     if len(runs) == 1:
-        run_id, config, hyperparameters, pruning = runs[0]
-        return [execute_run(run_id, config, hyperparameters, command, pruning)]
+        run_id, config, hyperparameters, pruning, checkpoint = runs[0]
+        return [execute_run(run_id, config, hyperparameters, command, pruning, checkpoint)]
     _one_thread()
     start = time.perf_counter()
     run_ids = [run_id for run_id, *_ in runs]
@@ -118,8 +176,8 @@ def execute_task(
         from morl.train import TrainConfig
         from morl.train_population import train_population
 
-        given = [TrainConfig.from_dict(config) for _, config, _, _ in runs]
-        training = [training_config(config, resolved) for _, config, resolved, _ in runs]
+        given = [TrainConfig.from_dict(config) for _, config, *_ in runs]
+        training = [training_config(config, resolved) for _, config, resolved, *_ in runs]
         results = train_population(training, progress=False, command=command)
     except Exception as error:
         seconds = time.perf_counter() - start
@@ -141,8 +199,10 @@ def execute_task(
 
 def _task_arguments(
     task: list[RunSpec],
-) -> list[tuple[str, dict[str, Any], dict[str, Any], Any]]:
-    return [(run.run_id, run.config, run.hyperparameters, run.pruning) for run in task]
+) -> list[tuple[str, dict[str, Any], dict[str, Any], Any, Any]]:
+    return [
+        (run.run_id, run.config, run.hyperparameters, run.pruning, run.checkpoint) for run in task
+    ]
 
 
 def driver_command() -> str:

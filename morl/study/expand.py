@@ -57,6 +57,9 @@ class RunSpec:
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     # A search's pruning callback for the worker (morl.study.search.PruningCheck), or None.
     pruning: Any = field(default=None, compare=False)
+    # Mid-run checkpoints: (the run's partial folder, steps between checkpoints or None for the
+    # run's default), or None to train in memory only (see ResultsLayout.partial_dir).
+    checkpoint: tuple[str, int | None] | None = field(default=None, compare=False)
 
     @property
     def env_id(self) -> str:

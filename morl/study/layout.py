@@ -6,6 +6,9 @@
         study.yaml            the resolved study (every default filled in)
         runs/<id>/            config.json, episodes.csv, evaluations.csv, final_evaluation.json,
                               checkpoint.pt, then done.json last; or error.json for a failed run
+        partial/<id>/         a run in progress with mid-run checkpoints (morl study
+                              --checkpoint-every): a morl train --out folder, resumed from its
+                              checkpoint after a kill and deleted once runs/<id>/ is written
         summary.parquet, pareto.csv, indicators.csv, figures/*.png, report.md
 
 A run counts as finished only when ``done.json`` exists, and it is written after every other file
@@ -18,6 +21,7 @@ import fcntl
 import hashlib
 import json
 import os
+import shutil
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -59,6 +63,23 @@ class ResultsLayout:
     def run_dir(self, run_id: str) -> Path:
         """The folder of one run."""
         return self.runs / run_id
+
+    def partial_dir(self, run_id: str) -> Path:
+        """Where a run with mid-run checkpoints trains until it is recorded in ``run_dir``."""
+        return self.root / "partial" / run_id
+
+    def has_partial(self, run_id: str) -> bool:
+        """Whether a run in progress left a mid-run checkpoint to resume from."""
+        return (self.partial_dir(run_id) / "checkpoint.pt").is_file()
+
+    def remove_partial(self, run_id: str) -> None:
+        """Delete a recorded run's partial folder (its checkpoint holds the replay: large)."""
+        folder = self.partial_dir(run_id)
+        if folder.is_dir():
+            shutil.rmtree(folder)
+        parent = folder.parent
+        if parent.is_dir() and not any(parent.iterdir()):
+            parent.rmdir()
 
     def is_done(self, run_id: str) -> bool:
         """Whether the run finished and all of its files were written."""

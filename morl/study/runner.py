@@ -11,6 +11,7 @@ import json
 import sys
 from collections import deque
 from collections.abc import Iterable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
@@ -31,6 +32,7 @@ def run_study(
     address: str | None = None,
     workers: int | None = None,
     population: str | int = "auto",
+    checkpoint_every: int | None = None,
     fresh: bool = False,
     dry_run: bool = False,
     analyse: bool = True,
@@ -45,6 +47,12 @@ def run_study(
 
     ``population``: ``"auto"`` (runs that differ only in scalarizer and seed train together,
     in populations sized for the machine), ``"off"``, or the largest population K.
+
+    ``checkpoint_every``: each run trained alone writes a checkpoint (replay included) every
+    this many steps into ``partial/<id>/``, and a driver started after a kill resumes such a
+    run from its checkpoint instead of from step 0 (``morl.study.backends.train_resumable``);
+    the local backend, or Ray without an address, whose workers share the driver's disk.
+    A run's partial folder, wherever it came from, is always resumed, never thrown away.
     """
     out = out or sys.stdout
     try:
@@ -53,6 +61,11 @@ def run_study(
         print(error.report(), file=sys.stderr)
         return 2
     layout = ResultsLayout(Path(loaded.study.output) / loaded.study.name)
+    if checkpoint_every is not None:
+        problem = _checkpointing_problem(checkpoint_every, backend, address, loaded)
+        if problem:
+            print(f"morl study: {problem}", file=sys.stderr)
+            return 2
     if loaded.study.search is not None:
         return _run_search_study(
             loaded, layout, backend, address, workers, fresh, dry_run, analyse, progress, out
@@ -83,6 +96,7 @@ def run_study(
             address=address,
             workers=workers,
             population=population,
+            checkpoint_every=checkpoint_every,
             progress=progress,
             out=out,
         )
@@ -151,6 +165,25 @@ def _run_search_study(
     return 1 if failed else 0
 
 
+def _checkpointing_problem(
+    every: int, backend: str, address: str | None, loaded: LoadedStudy
+) -> str | None:
+    if every < 1:
+        return f"--checkpoint-every must be at least 1 step, got {every}"
+    if backend == "ray" and address is not None:
+        return (
+            "--checkpoint-every writes each run's checkpoints into the results folder, which "
+            "the workers of a Ray cluster at --address may not share (allowed: the local "
+            "backend, or --backend ray without --address)"
+        )
+    if loaded.study.search is not None:
+        return (
+            "--checkpoint-every applies to grid studies; a search's trials train in memory "
+            "(allowed: a study file without a search: block)"
+        )
+    return None
+
+
 def _start_afresh(layout: ResultsLayout, fresh: bool, out: TextIO) -> None:
     # --fresh: the previous results move aside (never deleted), and the study starts anew.
     if fresh:
@@ -168,11 +201,13 @@ def execute_runs(
     address: str | None = None,
     workers: int | None = None,
     population: str | int = "auto",
+    checkpoint_every: int | None = None,
     progress: bool = True,
     out: TextIO | None = None,
 ) -> list[RunOutcome]:
     """Run every run without a done marker, alone or in populations (see ``run_study``);
-    return the outcomes of those that failed."""
+    return the outcomes of those that failed. A run with a partial folder (a mid-run
+    checkpoint) trains alone, resumed from it."""
     out = out or sys.stdout
     pending_runs = [run for run in runs if not layout.is_done(run.run_id)]
     already = len(runs) - len(pending_runs)
@@ -183,21 +218,32 @@ def execute_runs(
         print(head, file=out, flush=True)
         return []
     # Only unfinished runs are grouped: a population killed midway reruns just its
-    # unfinished members, in whatever populations they form now.
+    # unfinished members, in whatever populations they form now. A run with a checkpoint
+    # saved midway goes on alone from it.
+    resumed = [[run] for run in pending_runs if layout.has_partial(run.run_id)]
+    fresh_runs = [run for run in pending_runs if not layout.has_partial(run.run_id)]
     if backend == "local":
         planned = workers or default_workers()
-        pending = plan_tasks(pending_runs, population, planned)
+        pending = resumed + plan_tasks(fresh_runs, population, planned)
         # A pool starts all of its workers at once; more workers than tasks would idle.
         pool: Backend = make_backend(backend, address, min(planned, len(pending)))
     else:
         pool = make_backend(backend, address, workers)
-        pending = plan_tasks(pending_runs, population, pool.workers)
+        pending = resumed + plan_tasks(fresh_runs, population, pool.workers)
+    if checkpoint_every is not None and any(len(task) > 1 for task in pending):
+        print(
+            "--checkpoint-every: runs trained in populations are not checkpointed midway "
+            "(--population off checkpoints every run)",
+            file=out,
+        )
     where = f"backend {backend}" + (f" at {address}" if address else "")
     print(
         f"{head} ({where}, {pool.workers} workers{_describe_tasks(pending)})",
         file=out,
         flush=True,
     )
+    if resumed:
+        print(f"{len(resumed)} run(s) resume from their mid-run checkpoints", file=out)
     return drive(
         pool,
         TaskQueue(pending),
@@ -205,6 +251,7 @@ def execute_runs(
         already=already,
         desc=loaded.study.name,
         layout=layout,
+        checkpoint_every=checkpoint_every,
         progress=progress,
         out=out,
     )
@@ -242,12 +289,16 @@ def drive(
     already: int,
     desc: str,
     layout: ResultsLayout,
+    checkpoint_every: int | None = None,
     progress: bool = True,
     out: TextIO | None = None,
 ) -> list[RunOutcome]:
     """Keep ``pool``'s workers busy with ``source``'s tasks, record each run as it comes back
     (a pruned run leaves no folder), report it, and close the pool; returns the failed runs'
-    outcomes. ``total`` and ``already`` size the progress bar."""
+    outcomes. ``total`` and ``already`` size the progress bar. A run trained alone gets
+    mid-run checkpoints in its partial folder with ``checkpoint_every``, or when that folder
+    holds one already; its partial folder goes once the run is recorded (a failed run keeps
+    it, so that a rerun resumes)."""
     out = out or sys.stdout
     by_id: dict[str, RunSpec] = {}
     failed: list[RunOutcome] = []
@@ -267,6 +318,8 @@ def drive(
                 task = source.next_task()
                 if task is None:
                     break
+                if len(task) == 1:
+                    task = [_with_checkpoints(task[0], layout, checkpoint_every)]
                 by_id.update((run.run_id, run) for run in task)
                 pool.submit(task)
             if not pool.running:
@@ -280,7 +333,10 @@ def drive(
                 finished += 1
                 if outcome.ok:
                     layout.record_success(run.run_id, outcome.result, run.identity)
-                elif not outcome.pruned:
+                    layout.remove_partial(run.run_id)
+                elif outcome.pruned:
+                    layout.remove_partial(run.run_id)
+                else:
                     layout.record_failure(
                         run.run_id,
                         outcome.error or "unknown error",
@@ -302,6 +358,12 @@ def drive(
     bar.close()
     pool.close()
     return failed
+
+
+def _with_checkpoints(run: RunSpec, layout: ResultsLayout, every: int | None) -> RunSpec:
+    if every is None and not layout.has_partial(run.run_id):
+        return run
+    return replace(run, checkpoint=(str(layout.partial_dir(run.run_id)), every))
 
 
 def _describe_tasks(tasks: Sequence[list[RunSpec]]) -> str:
