@@ -80,14 +80,16 @@ def compare(
     agents: dict[str, str],
     published: dict[tuple[str, str], tuple[float, float]],
     window: int,
+    checkpoint_every: int | None = None,
 ) -> None:
     """Run the study file ``study`` and set each (agent, env) beside CleanRL's published
     training return (``published``: mean and std over seeds): a figure, one panel per env
     (``agents`` maps each label to its colour), and ``out/<name>.json``, ours as the mean of the
     last ``window`` training episodes (CleanRL's kind of number) and as the final greedy
-    evaluation, each a median over seeds."""
+    evaluation, each a median over seeds. ``checkpoint_every``: the study's mid-run
+    checkpoints (``morl study --checkpoint-every``)."""
     plt = pyplot()
-    root, seconds = run_study_text(name, study)
+    root, seconds = run_study_text(name, study, checkpoint_every)
     runs = finished_runs(root)
     figure, axes = plt.subplots(1, len(envs), figsize=(max(5 * len(envs), 6.5), 4.2), squeeze=False)
     rows = []

@@ -10,8 +10,11 @@ greedy evaluation, each a median over seeds.
 The MuJoCo envs need the ``figs`` extra (``pip install -e '.[figs]'``; ``make figs`` installs
 it). At the published budget the nine runs take about 80 minutes each on one core here (the
 DDPG update is compute-bound at these sizes; see ``benchmarks/RESULTS.md``, "DDPG and TD3"),
-so about 6 hours on 2 cores; a killed study resumes where it stopped. The quick budget (30k
-steps, of which the preset's first 25k are random warm-up) only shows that the pipeline runs.
+so about 6 hours on 2 cores, longer than one sitting: each run checkpoints every 50k steps
+(``morl study --checkpoint-every``), so a killed study goes on from the runs' last checkpoints,
+not from their starts (a resumed run starts fresh env episodes there, recorded in its
+run.json). The quick budget (30k steps, of which the preset's first 25k are random warm-up)
+only shows that the pipeline runs.
 
     .venv/bin/python paper_figs/cleanrl_ddpg.py [--quick]
 """
@@ -28,6 +31,7 @@ from common import (
 FULL = Budget(seeds=(0, 1, 2), steps=1_000_000, quick=False)
 QUICK = Budget(seeds=(0,), steps=30_000, quick=True)
 ENVS = {False: ("HalfCheetah-v4", "Walker2d-v4", "Hopper-v4"), True: ("HalfCheetah-v4",)}
+CHECKPOINT_EVERY = 50_000  # steps between a run's checkpoints at the published budget
 LAST_EPISODES = 10  # training episodes in ours beside CleanRL's number (1,000 steps each at most)
 PUBLISHED = {  # CleanRL's DDPG docs, ddpg_continuous_action.py, 3 seeds (mean +- std)
     "HalfCheetah-v4": (10374.07, 157.37),
@@ -54,7 +58,9 @@ def main() -> None:
     name = "cleanrl_ddpg" + budget.suffix
     published = {("cleanrl-ddpg", env): value for env, value in PUBLISHED.items()}
     study = study_text(name, envs, budget)
-    compare(name, budget, study, envs, {"cleanrl-ddpg": "tab:green"}, published, LAST_EPISODES)
+    every = None if budget.quick else CHECKPOINT_EVERY
+    colors = {"cleanrl-ddpg": "tab:green"}
+    compare(name, budget, study, envs, colors, published, LAST_EPISODES, every)
 
 
 if __name__ == "__main__":

@@ -104,9 +104,10 @@ def study_file(
     return f"# paper_figs/{script} ({budget.label})\n{body}"
 
 
-def run_study_text(name: str, text: str) -> tuple[Path, float]:
+def run_study_text(name: str, text: str, checkpoint_every: int | None = None) -> tuple[Path, float]:
     """Write the study ``text`` as ``out/studies/<name>.yaml`` and run it (resuming what is
-    already done); returns its results folder and the wall seconds of this call."""
+    already done; ``checkpoint_every``: mid-run checkpoints, so that a killed run goes on from
+    its last one); returns its results folder and the wall seconds of this call."""
     from morl.study.runner import run_study
 
     studies = OUT / "studies"
@@ -114,7 +115,7 @@ def run_study_text(name: str, text: str) -> tuple[Path, float]:
     path = studies / f"{name}.yaml"
     path.write_text(text)
     start = time.perf_counter()
-    status = run_study(path, progress=True, analyse=True)
+    status = run_study(path, progress=True, analyse=True, checkpoint_every=checkpoint_every)
     if status != 0:
         raise SystemExit(f"study {path} ended with status {status}; see its results folder")
     return RESULTS / name, time.perf_counter() - start
