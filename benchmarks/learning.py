@@ -230,6 +230,29 @@ DDPG_CASES = {
         200.0,
         reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
     ),
+    # The same with 3-step returns and gamma 0.99 (the td3_lander_nstep preset).
+    "td3_nstep_lander": Case(
+        CONTINUOUS_LANDER,
+        "td3_lander_nstep",
+        "gymnasium",
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+    ),
+    "td3_nstep_gym_lander": Case(
+        GYM_CONTINUOUS_LANDER,
+        "td3_lander_nstep",
+        None,
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+    ),
     # rl-zoo's own settings (400-300 nets), the reference runs at their 300k budget.
     "td3_zoo_lander": Case(
         CONTINUOUS_LANDER,

@@ -163,6 +163,24 @@ def test_n_step_transitions_sum_the_discounted_rewards_and_bootstrap_gamma_to_th
     )
 
 
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+def test_annealed_learning_rates_fall_linearly_with_the_steps_and_others_stay(backend):
+    def rates(agent):
+        return [
+            optimizer.lr if hasattr(optimizer, "lr") else optimizer.param_groups[0]["lr"]
+            for optimizer in (agent.actor_optimizer, agent.critic_optimizer)
+        ]
+
+    annealed = _learner(backend, anneal_learning_rate=True, critic_learning_rate=2e-3)
+    constant = _learner(backend, critic_learning_rate=2e-3)
+    for agent in (annealed, constant):
+        _feed(agent, 250)  # of total_steps=1000
+    assert rates(annealed) == pytest.approx([3e-4 * 0.75, 2e-3 * 0.75])
+    assert rates(constant) == pytest.approx([3e-4, 2e-3])
+    _feed(annealed, 750)
+    assert rates(annealed) == pytest.approx([0.0, 0.0])
+
+
 # ------------------------------------------------------------------------------ Polyak
 def test_polyak_update_by_hand():
     target = [torch.tensor([1.0, 2.0]), torch.tensor([[0.0]])]

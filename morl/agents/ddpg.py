@@ -313,10 +313,25 @@ class DDPGLearner:
         due = (after // config.train_every - before // config.train_every) * config.gradient_steps
         if not due:
             return {}
+        if config.anneal_learning_rate:
+            self._anneal_learning_rates()
         total = 0.0
         for _ in range(due):
             total += self.train_step()
         return {"critic_loss": total / due}
+
+    def _anneal_learning_rates(self) -> None:
+        # The fraction of the run still to go, from the steps taken: a resumed run carries on.
+        left = max(0.0, 1.0 - self.steps / max(1, self.total_steps))
+        for optimizer, rate in (
+            (self.actor_optimizer, self.config.actor_learning_rate),
+            (self.critic_optimizer, self.config.critic_learning_rate),
+        ):
+            if isinstance(optimizer, NumpyAdam):
+                optimizer.lr = rate * left
+            else:
+                for group in optimizer.param_groups:
+                    group["lr"] = rate * left
 
     def _record(self, name: str, value: float) -> None:
         self._metric_sums[name] += value

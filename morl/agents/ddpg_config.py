@@ -58,6 +58,11 @@ class DDPGConfig(Hyperparameters):
     )
     actor_learning_rate: float = _doc("Adam learning rate of the actor.", default=3e-4)
     critic_learning_rate: float = _doc("Adam learning rate of the critic(s).", default=3e-4)
+    anneal_learning_rate: bool = _doc(
+        "Decay both learning rates linearly to 0 over the run (by environment steps), as "
+        "rl-zoo's lin_ schedules do.",
+        default=False,
+    )
     critic_weight_decay: float = _doc(
         "L2 weight decay of the critic (Lillicrap et al.: 1e-2).", default=0.0
     )
@@ -216,6 +221,17 @@ _ZOO_LANDER = {
     "exploration_noise": 0.1,
 }
 
+# The lander preset for a working session: TD3 with the zoo's learning rate, discount and
+# warm-up on 128-128 nets and batches of 128, which the numpy step trains several times faster
+# than torch does (see benchmarks/RESULTS.md).
+_TD3_LANDER = {
+    **_TD3,
+    **_ZOO_LANDER,
+    "actor_hidden_sizes": (128, 128),
+    "critic_hidden_sizes": (128, 128),
+    "batch_size": 128,
+}
+
 # Each preset names only what it changes from DDPGConfig's defaults (CleanRL's DDPG).
 DDPG_PRESETS: dict[str, dict[str, Any]] = {
     "ddpg": {},
@@ -242,16 +258,11 @@ DDPG_PRESETS: dict[str, dict[str, Any]] = {
     "td3": dict(_TD3),
     "ddpg_zoo_lander": {**_ZOO_LANDER, "policy_delay": 1},
     "td3_zoo_lander": {**_ZOO_LANDER, **_TD3},
-    # The lander preset for a working session: TD3 with the zoo's learning rate, discount and
-    # warm-up on 128-128 nets and batches of 128, which the numpy step trains several times
-    # faster than torch does (see benchmarks/RESULTS.md).
-    "td3_lander": {
-        **_TD3,
-        **_ZOO_LANDER,
-        "actor_hidden_sizes": (128, 128),
-        "critic_hidden_sizes": (128, 128),
-        "batch_size": 128,
-    },
+    "td3_lander": dict(_TD3_LANDER),
+    # td3_lander with 3-step returns and gamma 0.99: the landing bonus, which comes about 25
+    # steps after touchdown (once the lander is at rest), reaches the touchdown's actions in
+    # fewer backups (benchmarks/RESULTS.md, "DDPG and TD3", the settings tried).
+    "td3_lander_nstep": {**_TD3_LANDER, "gamma": 0.99, "n_step": 3},
 }
 
 DDPG_DESCRIPTIONS: dict[str, str] = {
@@ -267,4 +278,5 @@ DDPG_DESCRIPTIONS: dict[str, str] = {
     "gamma 0.98, 10k warm-up)",
     "td3_lander": "TD3 for the continuous lander in a working session: 128-128 nets, batch 128, "
     "with rl-zoo's Adam 1e-3, gamma 0.98 and 10k warm-up",
+    "td3_lander_nstep": "td3_lander with 3-step returns and gamma 0.99",
 }

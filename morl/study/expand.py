@@ -38,7 +38,9 @@ LATER_OPTIONS: dict[str, Any] = {
 """Hyperparameters added after results format 2, at the default that trains exactly as before
 they existed: left out of the identity at that value, so that earlier runs keep their ids."""
 
-LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {"ddpg_family": {"n_step": 1}}
+LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
+    "ddpg_family": {"n_step": 1, "anneal_learning_rate": False}
+}
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
 hyperparameter of the same name from the start, which its ids hash)."""
 
