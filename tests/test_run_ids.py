@@ -130,14 +130,11 @@ def test_a_changed_env_default_changes_the_id(monkeypatch):
     assert run_id(lander) != before
 
 
-def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
-    from morl.agents import make_config
-    from morl.study.expand import LATER_OPTIONS, run_identity
-
-    config = {
-        "env_id": "CartPole-v1",
+def _train_config(agent: str, env_id: str) -> dict:
+    return {
+        "env_id": env_id,
         "env_kwargs": {},
-        "agent": "dqn",
+        "agent": agent,
         "overrides": {},
         "scalarizer": {"name": "linear", "params": {"weights": [1.0]}},
         "seed": 0,
@@ -147,6 +144,13 @@ def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
         "num_envs": 1,
         "device": "cpu",
     }
+
+
+def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
+    from morl.agents import make_config
+    from morl.study.expand import LATER_OPTIONS, run_identity
+
+    config = _train_config("dqn", "CartPole-v1")
     hyperparameters = run_identity(config)["hyperparameters"]
     defaults = make_config("dqn").to_dict()
     assert all(defaults[name] == value for name, value in LATER_OPTIONS.items())
@@ -158,24 +162,12 @@ def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
 def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_algorithms():
     from morl.study.expand import run_id, run_identity
 
-    td3 = {
-        "env_id": "Pendulum-v1",
-        "env_kwargs": {},
-        "agent": "td3",
-        "overrides": {},
-        "scalarizer": {"name": "linear", "params": {"weights": [1.0]}},
-        "seed": 0,
-        "steps": 1000,
-        "eval_every": 0,
-        "eval_episodes": 1,
-        "num_envs": 1,
-        "device": "cpu",
-    }
+    td3 = _train_config("td3", "Pendulum-v1")
     # The id this run had before DDPG's n_step existed.
     assert run_id(td3) == "882e78cfeb7d"
     assert "n_step" not in run_identity(td3)["hyperparameters"]
     three = run_identity({**td3, "overrides": {"n_step": 3}})["hyperparameters"]
     assert three["n_step"] == 3
     # The DQN family has had n_step from the start: its ids hash it at every value.
-    dqn = {**td3, "env_id": "CartPole-v1", "agent": "dqn"}
+    dqn = _train_config("dqn", "CartPole-v1")
     assert run_identity(dqn)["hyperparameters"]["n_step"] == 1
