@@ -253,6 +253,29 @@ DDPG_CASES = {
         200.0,
         reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
     ),
+    # And with one critic (the ddpg_lander_nstep preset).
+    "ddpg_nstep_lander": Case(
+        CONTINUOUS_LANDER,
+        "ddpg_lander_nstep",
+        "gymnasium",
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
+    ),
+    "ddpg_nstep_gym_lander": Case(
+        GYM_CONTINUOUS_LANDER,
+        "ddpg_lander_nstep",
+        None,
+        150_000,
+        {},
+        10_000,
+        10,
+        200.0,
+        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
+    ),
     # rl-zoo's own settings (400-300 nets), the reference runs at their 300k budget.
     "td3_zoo_lander": Case(
         CONTINUOUS_LANDER,

@@ -212,7 +212,7 @@ def test_an_env_the_agents_cannot_act_in(tmp_path, capsys):
     text = VALID.replace("id: morl/MOLunarLander-v0", "id: morl/MOLunarLanderContinuous-v0")
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:6: agents[0].preset: morl/MOLunarLanderContinuous-v0: agent 'dqn' (dqn_family) needs a Discrete action space, not Box(-1.0, 1.0, (2,), float32); presets that can: a2c, ac_one_step, ac_n_step, ac_full_return, ppo, ddpg, ddpg_lillicrap, td3, ddpg_zoo_lander, td3_zoo_lander, td3_lander, td3_lander_nstep
+        study.yaml:6: agents[0].preset: morl/MOLunarLanderContinuous-v0: agent 'dqn' (dqn_family) needs a Discrete action space, not Box(-1.0, 1.0, (2,), float32); presets that can: a2c, ac_one_step, ac_n_step, ac_full_return, ppo, ddpg, ddpg_lillicrap, td3, ddpg_zoo_lander, td3_zoo_lander, td3_lander, td3_lander_nstep, ddpg_lander_nstep
         """)
 
 

@@ -263,6 +263,10 @@ DDPG_PRESETS: dict[str, dict[str, Any]] = {
     # steps after touchdown (once the lander is at rest), reaches the touchdown's actions in
     # fewer backups (benchmarks/RESULTS.md, "DDPG and TD3", the settings tried).
     "td3_lander_nstep": {**_TD3_LANDER, "gamma": 0.99, "n_step": 3},
+    # The same without twin critics (one critic; target smoothing and delayed actor updates
+    # kept): TD3's clipped double Q keeps some seeds hovering over the pad to the end of the
+    # run, which a single critic does not (benchmarks/RESULTS.md, "DDPG and TD3").
+    "ddpg_lander_nstep": {**_TD3_LANDER, "gamma": 0.99, "n_step": 3, "twin_critics": False},
 }
 
 DDPG_DESCRIPTIONS: dict[str, str] = {
@@ -279,4 +283,6 @@ DDPG_DESCRIPTIONS: dict[str, str] = {
     "td3_lander": "TD3 for the continuous lander in a working session: 128-128 nets, batch 128, "
     "with rl-zoo's Adam 1e-3, gamma 0.98 and 10k warm-up",
     "td3_lander_nstep": "td3_lander with 3-step returns and gamma 0.99",
+    "ddpg_lander_nstep": "td3_lander_nstep with one critic (target smoothing and delayed "
+    "actor updates kept): the continuous lander's preset that lands within 150k steps",
 }
