@@ -206,76 +206,45 @@ ZOO_PENDULUM = {
     "exploration_noise": 0.1,
 }
 
+ZOO_TD3_LANDER = "rl-zoo TD3 207.5 +- 67.6 at 300k"
+ZOO_DDPG_LANDER = "rl-zoo DDPG 230.2 +- 92.4 at 300k"
+
+
+def lander_cases(name: str, preset: str, reference: str) -> dict[str, Case]:
+    """The continuous-lander goal (a final evaluation >= 200 within 150k steps) for ``preset``
+    on morl's lander (``<name>_lander``, the Gymnasium weighting) and on Box2D's
+    (``<name>_gym_lander``)."""
+    return {
+        f"{name}_lander": Case(
+            CONTINUOUS_LANDER,
+            preset,
+            "gymnasium",
+            150_000,
+            {},
+            10_000,
+            10,
+            200.0,
+            reference=reference,
+        ),
+        f"{name}_gym_lander": Case(
+            GYM_CONTINUOUS_LANDER,
+            preset,
+            None,
+            150_000,
+            {},
+            10_000,
+            10,
+            200.0,
+            reference=reference,
+        ),
+    }
+
+
 DDPG_CASES = {
-    # The continuous-lander goal: a final evaluation >= 200 within 150k steps.
-    "td3_lander": Case(
-        CONTINUOUS_LANDER,
-        "td3_lander",
-        "gymnasium",
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
-    ),
-    "td3_gym_lander": Case(
-        GYM_CONTINUOUS_LANDER,
-        "td3_lander",
-        None,
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
-    ),
-    # The same with 3-step returns and gamma 0.99 (the td3_lander_nstep preset).
-    "td3_nstep_lander": Case(
-        CONTINUOUS_LANDER,
-        "td3_lander_nstep",
-        "gymnasium",
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
-    ),
-    "td3_nstep_gym_lander": Case(
-        GYM_CONTINUOUS_LANDER,
-        "td3_lander_nstep",
-        None,
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
-    ),
-    # And with one critic (the ddpg_lander_nstep preset).
-    "ddpg_nstep_lander": Case(
-        CONTINUOUS_LANDER,
-        "ddpg_lander_nstep",
-        "gymnasium",
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
-    ),
-    "ddpg_nstep_gym_lander": Case(
-        GYM_CONTINUOUS_LANDER,
-        "ddpg_lander_nstep",
-        None,
-        150_000,
-        {},
-        10_000,
-        10,
-        200.0,
-        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
-    ),
+    **lander_cases("td3", "td3_lander", ZOO_TD3_LANDER),
+    # The same with 3-step returns and gamma 0.99, and with one critic besides.
+    **lander_cases("td3_nstep", "td3_lander_nstep", ZOO_TD3_LANDER),
+    **lander_cases("ddpg_nstep", "ddpg_lander_nstep", ZOO_DDPG_LANDER),
     # rl-zoo's own settings (400-300 nets), the reference runs at their 300k budget.
     "td3_zoo_lander": Case(
         CONTINUOUS_LANDER,
@@ -286,7 +255,7 @@ DDPG_CASES = {
         20_000,
         10,
         200.0,
-        reference="rl-zoo TD3 207.5 +- 67.6 at 300k",
+        reference=ZOO_TD3_LANDER,
     ),
     "ddpg_zoo_lander": Case(
         CONTINUOUS_LANDER,
@@ -297,7 +266,7 @@ DDPG_CASES = {
         20_000,
         10,
         200.0,
-        reference="rl-zoo DDPG 230.2 +- 92.4 at 300k",
+        reference=ZOO_DDPG_LANDER,
     ),
     "td3_pendulum": Case(
         "Pendulum-v1",
