@@ -38,7 +38,7 @@ from morl.agents.exploration import make_noise
 from morl.agents.learner import BatchTensors, NonFiniteLossError
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, set_learning_rate
 from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
 from morl.agents.replay import ReplayBuffer
 
@@ -323,15 +323,8 @@ class DDPGLearner:
     def _anneal_learning_rates(self) -> None:
         # The fraction of the run still to go, from the steps taken: a resumed run carries on.
         left = max(0.0, 1.0 - self.steps / max(1, self.total_steps))
-        for optimizer, rate in (
-            (self.actor_optimizer, self.config.actor_learning_rate),
-            (self.critic_optimizer, self.config.critic_learning_rate),
-        ):
-            if isinstance(optimizer, NumpyAdam):
-                optimizer.lr = rate * left
-            else:
-                for group in optimizer.param_groups:
-                    group["lr"] = rate * left
+        set_learning_rate(self.actor_optimizer, self.config.actor_learning_rate * left)
+        set_learning_rate(self.critic_optimizer, self.config.critic_learning_rate * left)
 
     def _record(self, name: str, value: float) -> None:
         self._metric_sums[name] += value

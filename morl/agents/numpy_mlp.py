@@ -194,6 +194,16 @@ class NumpyAdam:
         self.step_count = _load_torch_layout(self.flat, state_dict, moments)
 
 
+def set_learning_rate(optimizer: Any, rate: float) -> None:
+    """Set the learning rate of a torch optimizer (every parameter group) or of a numpy one
+    (``NumpyAdam``, ``NumpyRMSprop``)."""
+    if isinstance(optimizer, torch.optim.Optimizer):
+        for group in optimizer.param_groups:
+            group["lr"] = rate
+    else:
+        optimizer.lr = rate
+
+
 def adam_update(optimizer: Any, values: np.ndarray, grads: np.ndarray) -> None:
     """One step of torch.optim.Adam's arithmetic, in place on ``values`` of any shape, with
     ``optimizer``'s moments (``exp_avg``, ``exp_avg_sq``, ``_scratch``, shaped like ``values``),

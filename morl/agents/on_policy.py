@@ -29,7 +29,7 @@ from gymnasium import spaces
 
 from morl.agents.advantages import gae, n_step_returns
 from morl.agents.learner import NonFiniteLossError
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop, set_learning_rate
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
@@ -360,7 +360,7 @@ class OnPolicyLearner:
         if config.anneal_learning_rate:
             updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
             fraction = max(0.0, 1.0 - self.updates / updates_in_run)
-            self._set_learning_rate(config.learning_rate * fraction)
+            set_learning_rate(self.optimizer, config.learning_rate * fraction)
         size = max(1, batch // config.minibatches)
         totals: dict[str, float] = {}
         count = 0
@@ -392,13 +392,6 @@ class OnPolicyLearner:
         if self.backend == "numpy":
             return float(self.optimizer.lr)
         return float(self.optimizer.param_groups[0]["lr"])
-
-    def _set_learning_rate(self, rate: float) -> None:
-        if self.backend == "numpy":
-            self.optimizer.lr = rate
-        else:
-            for group in self.optimizer.param_groups:
-                group["lr"] = rate
 
     def _numpy_gradient_step(self, mb: dict[str, np.ndarray]) -> dict[str, float]:
         """The torch step's arithmetic in numpy (morl.agents.numpy_policy)."""

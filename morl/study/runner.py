@@ -220,8 +220,9 @@ def execute_runs(
     # Only unfinished runs are grouped: a population killed midway reruns just its
     # unfinished members, in whatever populations they form now. A run with a checkpoint
     # saved midway goes on alone from it.
-    resumed = [[run] for run in pending_runs if layout.has_partial(run.run_id)]
-    fresh_runs = [run for run in pending_runs if not layout.has_partial(run.run_id)]
+    partial = {run.run_id for run in pending_runs if layout.has_partial(run.run_id)}
+    resumed = [[run] for run in pending_runs if run.run_id in partial]
+    fresh_runs = [run for run in pending_runs if run.run_id not in partial]
     if backend == "local":
         planned = workers or default_workers()
         pending = resumed + plan_tasks(fresh_runs, population, planned)
