@@ -48,7 +48,10 @@ def study_text(name: str, envs: tuple[str, ...], budget: Budget) -> str:
         name,
         budget,
         [{"id": env} for env in envs],
-        [{"preset": "ddpg", "label": "cleanrl-ddpg"}],
+        # The numpy step trains these 256-256 nets faster than torch on a CPU (on HalfCheetah
+        # on 2026-12-21, 3.5 against 5.0 ms a step); the backend changes no result and no
+        # run id (an execution-only setting).
+        [{"preset": "ddpg", "label": "cleanrl-ddpg", "overrides": {"backend": "numpy"}}],
         pareto={"reference": [-10000]},
     )
 

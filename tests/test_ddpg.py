@@ -394,6 +394,28 @@ def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise, n_s
         assert torch.equal(a, b)
 
 
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+def test_the_greedy_policy_acts_with_the_actor_greedy_actor_names(backend):
+    obs = np.random.default_rng(1).standard_normal((4, 5)).astype(np.float32)
+
+    def actions_of(agent, module):
+        with torch.no_grad():
+            return agent.to_env_actions(module(torch.from_numpy(obs)).numpy())
+
+    for greedy_actor in ("online", "target"):
+        agent = _learner(
+            backend, greedy_actor=greedy_actor, tau=0.5, policy_delay=1, exploration_noise=0.0
+        )
+        _feed(agent, 40)
+        online, target = actions_of(agent, agent.actor), actions_of(agent, agent.actor_target)
+        assert not np.allclose(online, target, atol=1e-4)  # so the checks tell them apart
+        expected = online if greedy_actor == "online" else target
+        assert np.allclose(agent.act(obs, explore=False), expected, atol=1e-6)
+        assert np.allclose(agent.policy()(obs[0]), expected[0], atol=1e-6)
+        # Exploring acts with the online actor either way (its noise is 0 here).
+        assert np.allclose(agent.act(obs), online, atol=1e-6)
+
+
 # ------------------------------------------------------------------------------ bad input
 @pytest.mark.parametrize(
     ("overrides", "says"),
@@ -405,6 +427,7 @@ def test_a_checkpoint_restored_mid_run_continues_identically(backend, noise, n_s
         ({"exploration": "ou"}, "exploration='ou' (allowed: ('gaussian', 'ornstein_uhlenbeck'))"),
         ({"critic_action_layer": 2}, "critic_action_layer=2 (allowed: 0 to 1"),
         ({"n_step": 0}, "n_step=0 (allowed: an integer >= 1)"),
+        ({"greedy_actor": "average"}, "greedy_actor='average' (allowed: ('online', 'target'))"),
     ],
 )
 def test_bad_hyperparameters_are_one_line_errors(overrides, says):

@@ -206,6 +206,14 @@ class DDPGLearner:
         self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
         self._online_params = [*self._actor_params, *self._critic_params]
         self.numpy_actor = NumpyActor(self.actor) if self.device.type == "cpu" else None
+        self.greedy_actor = self.actor if config.greedy_actor == "online" else self.actor_target
+        if self.device.type != "cpu":
+            self.numpy_greedy_actor = None
+        elif self.greedy_actor is self.actor:
+            self.numpy_greedy_actor = self.numpy_actor
+        else:
+            # Views of the target's parameters, which the Polyak steps update in place.
+            self.numpy_greedy_actor = NumpyActor(self.actor_target)
 
         self.rng = np.random.default_rng(self.seed)
         self.noise = make_noise(config, self.num_envs, self.action_dim)
@@ -247,22 +255,24 @@ class DDPGLearner:
         normalised = (np.asarray(actions, dtype=np.float64) - self._bias) / self._scale
         return np.clip(normalised, -1.0, 1.0).astype(np.float32)
 
-    def actor_actions(self, obs: np.ndarray) -> np.ndarray:
-        """The actor's actions in [-1, 1] for observations [n, obs_dim]."""
+    def actor_actions(self, obs: np.ndarray, greedy: bool = False) -> np.ndarray:
+        """The online actor's actions in [-1, 1] for observations [n, obs_dim]; with
+        ``greedy``, those of the actor that ``greedy_actor`` names."""
         obs = np.asarray(obs, dtype=np.float32)
-        if self.numpy_actor is not None:
-            return self.numpy_actor(obs)
+        numpy_actor = self.numpy_greedy_actor if greedy else self.numpy_actor
+        if numpy_actor is not None:
+            return numpy_actor(obs)
         with torch.inference_mode():
             tensor = torch.as_tensor(obs, device=self.device)
-            return self.actor(tensor).cpu().numpy()
+            return (self.greedy_actor if greedy else self.actor)(tensor).cpu().numpy()
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """Actions for observations [n, obs_dim], in the env's bounds: uniformly random before
-        ``learning_starts``, then the actor's plus exploration noise (``explore``) or the
-        actor's alone."""
+        ``learning_starts``, then the online actor's plus exploration noise (``explore``), or
+        the greedy actor's alone (``greedy_actor``: the online or the target actor)."""
         n = np.asarray(obs).shape[0]
         if not explore:
-            return self.to_env_actions(self.actor_actions(obs))
+            return self.to_env_actions(self.actor_actions(obs, greedy=True))
         if self.steps < self.config.learning_starts:
             normalised = self.rng.uniform(-1.0, 1.0, size=(n, self.action_dim))
         else:

@@ -28,6 +28,7 @@ from typing import Any
 from morl.agents.config import BACKENDS, Hyperparameters, _doc
 
 EXPLORATION_NOISES = ("gaussian", "ornstein_uhlenbeck")
+GREEDY_ACTORS = ("online", "target")
 NUMPY_AUTO_MAX_WIDTH = 128  # the widest hidden layer for which 'auto' picks numpy (measured)
 
 
@@ -123,6 +124,13 @@ class DDPGConfig(Hyperparameters):
         "Clip each network's gradient L2 norm to this value; None disables clipping.",
         default=None,
     )
+    greedy_actor: str = _doc(
+        f"The actor the greedy (evaluation) policy acts with, one of {GREEDY_ACTORS}: 'online', "
+        "the one being trained, or 'target', the Polyak average of its recent weights (tau "
+        "above), which is steadier between gradient steps (weight averaging for a final "
+        "policy, as in Nikishin et al., 2018). Exploration always uses the online actor.",
+        default="online",
+    )
     vector_mode: bool = _doc(
         "True: the critic has one output per objective and the actor maximises w . Q. False: "
         "the critic learns the linearly scalarized return.",
@@ -172,6 +180,7 @@ class DDPGConfig(Hyperparameters):
         need(self.gradient_steps >= 1, "gradient_steps", ">= 1")
         need(self.policy_delay >= 1, "policy_delay", ">= 1")
         need(self.exploration in EXPLORATION_NOISES, "exploration", str(EXPLORATION_NOISES))
+        need(self.greedy_actor in GREEDY_ACTORS, "greedy_actor", str(GREEDY_ACTORS))
         for name in ("exploration_noise", "target_policy_noise", "target_noise_clip"):
             value = getattr(self, name)
             need(math.isfinite(value) and value >= 0, name, "a finite number >= 0")
@@ -265,8 +274,16 @@ DDPG_PRESETS: dict[str, dict[str, Any]] = {
     "td3_lander_nstep": {**_TD3_LANDER, "gamma": 0.99, "n_step": 3},
     # The same without twin critics (one critic; target smoothing and delayed actor updates
     # kept): TD3's clipped double Q keeps some seeds hovering over the pad to the end of the
-    # run, which a single critic does not (benchmarks/RESULTS.md, "DDPG and TD3").
-    "ddpg_lander_nstep": {**_TD3_LANDER, "gamma": 0.99, "n_step": 3, "twin_critics": False},
+    # run, which a single critic does not. Its greedy policy acts with the target actor, whose
+    # Polyak-averaged weights end the run steadier than the online actor's (benchmarks/
+    # RESULTS.md, "DDPG and TD3").
+    "ddpg_lander_nstep": {
+        **_TD3_LANDER,
+        "gamma": 0.99,
+        "n_step": 3,
+        "twin_critics": False,
+        "greedy_actor": "target",
+    },
 }
 
 DDPG_DESCRIPTIONS: dict[str, str] = {
@@ -284,5 +301,6 @@ DDPG_DESCRIPTIONS: dict[str, str] = {
     "with rl-zoo's Adam 1e-3, gamma 0.98 and 10k warm-up",
     "td3_lander_nstep": "td3_lander with 3-step returns and gamma 0.99",
     "ddpg_lander_nstep": "td3_lander_nstep with one critic (target smoothing and delayed "
-    "actor updates kept): the continuous lander's preset that lands within 150k steps",
+    "actor updates kept) and the target actor as its greedy policy: the continuous lander's "
+    "preset that lands within 150k steps",
 }
