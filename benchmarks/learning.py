@@ -367,6 +367,38 @@ def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
     }
 
 
+def case_config(
+    name: str,
+    seed: int,
+    steps: int | None = None,
+    extra_overrides: dict | None = None,
+    hyperparams: str = "case",
+):
+    """The TrainConfig of one seed of a case (optionally shorter, or with more overrides).
+
+    ``hyperparams``: "case" trains the case's own overrides; "tuned" replaces them with the
+    settings shipped in morl.hyperparams for its agent and env (``--hyperparams tuned``)."""
+    from morl import scalarizers
+    from morl.train import TrainConfig
+
+    case = CASES[name]
+    overrides = case.overrides
+    if hyperparams == "tuned":
+        overrides = tuned_settings(case.agent, case.env_id)
+    spec = case.scalarizer
+    return TrainConfig(
+        env_id=case.env_id,
+        agent=case.agent,
+        scalarizer=None if spec is None else scalarizers.parse(spec).to_config(),
+        seed=seed,
+        steps=case.steps if steps is None else steps,
+        overrides={**overrides, **(extra_overrides or {})},
+        eval_every=case.eval_every,
+        eval_episodes=case.eval_episodes,
+        num_envs=case.num_envs,
+    )
+
+
 def run_case(
     name: str,
     seeds: list[int],
@@ -375,33 +407,15 @@ def run_case(
     extra_overrides: dict | None = None,
     hyperparams: str = "case",
 ) -> dict:
-    """Train the case once per seed (optionally shorter, or with more overrides).
-
-    ``hyperparams``: "case" trains the case's own overrides; "tuned" replaces them with the
-    settings shipped in morl.hyperparams for its agent and env (``--hyperparams tuned``)."""
-    from morl import scalarizers
-    from morl.train import TrainConfig, train
+    """Train the case once per seed (``case_config`` says how); the per-seed records and
+    their summary."""
+    from morl.train import train
 
     case = CASES[name]
-    env_id, agent, spec, case_steps, overrides, eval_every, eval_episodes, target = case[:8]
-    steps = case_steps if steps is None else steps
-    if hyperparams == "tuned":
-        overrides = tuned_settings(agent, env_id)
-    overrides = {**overrides, **(extra_overrides or {})}
-    scalarizer = None if spec is None else scalarizers.parse(spec).to_config()
+    target = case.target
     per_seed = []
     for seed in seeds:
-        config = TrainConfig(
-            env_id=env_id,
-            agent=agent,
-            scalarizer=scalarizer,
-            seed=seed,
-            steps=steps,
-            overrides=overrides,
-            eval_every=eval_every,
-            eval_episodes=eval_episodes,
-            num_envs=case.num_envs,
-        )
+        config = case_config(name, seed, steps, extra_overrides, hyperparams)
         start = time.perf_counter()
         result = train(config, progress=progress)
         by_step: dict[int, list[float]] = {}
@@ -414,9 +428,9 @@ def run_case(
     return _summary(
         name,
         per_seed,
-        agent=agent,
-        scalarizer=spec,
-        steps=steps,
+        agent=case.agent,
+        scalarizer=case.scalarizer,
+        steps=config.steps,
         overrides=extra_overrides or {},
         hyperparams=hyperparams,
     )
