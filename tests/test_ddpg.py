@@ -414,6 +414,9 @@ def test_the_greedy_policy_acts_with_the_actor_greedy_actor_names(backend):
         assert np.allclose(agent.policy()(obs[0]), expected[0], atol=1e-6)
         # Exploring acts with the online actor either way (its noise is 0 here).
         assert np.allclose(agent.act(obs), online, atol=1e-6)
+        # A loaded checkpoint keeps the choice and the weights it acts with.
+        restored, _ = load_agent(checkpoint_bytes(agent))
+        assert np.array_equal(restored.act(obs, explore=False), agent.act(obs, explore=False))
 
 
 # ------------------------------------------------------------------------------ bad input
