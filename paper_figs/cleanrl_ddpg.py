@@ -8,12 +8,13 @@ the mean of the last 10 training episodes (up to 10k steps, CleanRL's kind of nu
 greedy evaluation, each a median over seeds.
 
 The MuJoCo envs need the ``figs`` extra (``pip install -e '.[figs]'``; ``make figs`` installs
-it). At the published budget the nine runs take about 110 minutes each here, two side by side
-(about 155 steps/s each on 2026-12-18; the DDPG update is compute-bound at these sizes, see
-``benchmarks/RESULTS.md``, "DDPG and TD3"), so about 8 hours on 2 cores, longer than one
-sitting: each run checkpoints every 50k steps
-(``morl study --checkpoint-every``), so a killed study goes on from the runs' last checkpoints,
-not from their starts (a resumed run starts fresh env episodes there, recorded in its
+it). At the published budget the nine runs take about 85 minutes each here, two side by side
+(about 200 steps/s each on 2026-12-21 with the numpy step; the DDPG update is compute-bound at
+these sizes, see ``benchmarks/RESULTS.md``, "DDPG and TD3"), so 6 to 7 hours on 2 cores, longer
+than one sitting. Finished runs are kept in git (``paper_figs/README.md``), so a later call
+trains only the rest; each run also checkpoints every 50k steps (``morl study
+--checkpoint-every``), so a killed study goes on from the runs' last checkpoints on the same
+machine, not from their starts (a resumed run starts fresh env episodes there, recorded in its
 run.json). The quick budget (30k steps, of which the preset's first 25k are random warm-up)
 only shows that the pipeline runs.
 
