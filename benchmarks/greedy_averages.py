@@ -30,6 +30,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from learning import CASES, case_config  # noqa: E402
 
+from morl.agents import algorithm_of  # noqa: E402
 from morl.agents.continuous_networks import NumpyActor  # noqa: E402
 from morl.agents.networks import NumpyQ  # noqa: E402
 from morl.evaluate import evaluate_episodes  # noqa: E402
@@ -59,12 +60,7 @@ def greedy_policy(agent: Any, network: torch.nn.Module) -> Callable[[np.ndarray]
         return lambda obs: agent.to_env_actions(actor(np.asarray(obs, np.float32)[None]))[0]
     q_network = NumpyQ(network)
 
-    def act(obs: np.ndarray) -> int:
-        q = q_network(np.asarray(obs, np.float32)[None])
-        best = agent.scalarizer.best(q) if agent.vector_mode else q.argmax(axis=1)
-        return int(np.asarray(best)[0])
-
-    return act
+    return lambda obs: int(agent.greedy_choice(q_network(np.asarray(obs, np.float32)[None]))[0])
 
 
 class OtherNetworks(Callback):
@@ -122,14 +118,13 @@ def main() -> None:
     args = parser.parse_args()
     if args.case not in CASES:
         raise SystemExit(f"unknown case {args.case!r}; cases: {', '.join(CASES)}")
+    # The run's own evaluations are the online network's (a DDPG preset may name another).
+    is_ddpg = algorithm_of(CASES[args.case].agent).name == "ddpg_family"
+    own_evaluations = {"greedy_actor": "online"} if is_ddpg else {}
     finals: dict[int, dict[str, float]] = {}
     every: dict[int, list[dict[str, float]]] = {}
     for seed in args.seeds:
-        config = case_config(args.case, seed, args.steps, hyperparams=args.hyperparams)
-        if config.agent.startswith(("ddpg", "td3")):  # the run's own evaluations: online
-            config = type(config)(
-                **{**config.to_dict(), "overrides": {**config.overrides, "greedy_actor": "online"}}
-            )
+        config = case_config(args.case, seed, args.steps, own_evaluations, args.hyperparams)
         others = OtherNetworks(tuple(args.rates))
         train(config, progress=False, callbacks=[others])
         finals[seed], every[seed] = others.rows[-1], others.rows

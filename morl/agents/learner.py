@@ -266,7 +266,11 @@ class OffPolicyLearner:
 
     def greedy_actions(self, obs: np.ndarray) -> np.ndarray:
         """Greedy actions [n] for observations [n, *obs_shape]."""
-        q = self.q_values(obs)
+        return self.greedy_choice(self.q_values(obs))
+
+    def greedy_choice(self, q: np.ndarray) -> np.ndarray:
+        """Greedy actions [n] from Q-values [n, A] (argmax) or [n, A, d] (the scalarizer's
+        ``best``, in vector mode)."""
         if self.vector_mode:
             return np.asarray(self.scalarizer.best(q), dtype=np.int64)
         return q.argmax(axis=1)

@@ -208,7 +208,7 @@ class PopulationLearner:
         for k, mask in enumerate(explore_masks):
             if mask is None:
                 continue
-            greedy = self._greedy_choice(k, q[k])
+            greedy = self.members[k].greedy_choice(q[k])
             actions[k] = greedy if n == 1 else np.where(mask, random_actions[k], greedy)
         return actions
 
@@ -218,14 +218,7 @@ class PopulationLearner:
         rows = np.zeros((len(self.members), 1, *obs.shape[1:]), dtype=np.float32)
         rows[members, 0] = obs
         q = self._greedy_q(rows)
-        return np.array([self._greedy_choice(k, q[k])[0] for k in members], dtype=np.int64)
-
-    def _greedy_choice(self, k: int, q: np.ndarray) -> np.ndarray:
-        """Member ``k``'s greedy actions [n] from its Q-values [n, A(, d)], as its own
-        ``greedy_actions`` chooses them (its scalarizer's ``best`` in vector mode)."""
-        if self.vector_mode:
-            return np.asarray(self.members[k].scalarizer.best(q), dtype=np.int64)
-        return q.argmax(axis=1)
+        return np.array([self.members[k].greedy_choice(q[k])[0] for k in members], dtype=np.int64)
 
     def _greedy_q(self, obs: np.ndarray) -> np.ndarray:
         """Every member's online Q-values for its observations [K, n, ...], in numpy."""
