@@ -16,11 +16,21 @@ evaluations during training).
     flock /tmp/morl-bench.lock .venv/bin/python benchmarks/population_speed.py --profile 8
 
 ``--profile K``: where a population of K spends its time, per member-step, by part.
+
+``--ceiling K``: the most any population of K could gain on this machine. Its learning
+arithmetic (each batched update's forward, backward and Adam, and acting's forward, timed as
+bare kernels on fixed arrays, with no replay, bookkeeping or Python loop around them) plus its
+env steps (timed inside a real population run) is a floor on a member-step; the solo step over
+that floor is the speed-up of a population with zero overhead. The same with the arithmetic at
+the core's large-matmul rate (a 1024-cube float32 matmul) bounds any kernel.
+
+    flock /tmp/morl-bench.lock .venv/bin/python benchmarks/population_speed.py --ceiling 8
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import statistics
 import time
@@ -79,8 +89,9 @@ def population_speed(size: int, steps: int) -> float:
     return size * steps / elapsed
 
 
-def profile(size: int, steps: int) -> None:
-    """Print where a population of ``size`` spends its time, per member-step."""
+def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
+    """Where a population of ``size`` spends its time, per member-step (us by part); printed
+    unless ``quiet``."""
     from morl.agents import population as population_module
     from morl.agents import population_math
     from morl.env_batch import EnvBatch
@@ -101,6 +112,7 @@ def profile(size: int, steps: int) -> None:
     for owner, name, label in parts:
         original = getattr(owner, name)
 
+        @functools.wraps(original)
         def timed(*args, _original=original, _label=label, **kwargs):
             start = time.perf_counter()
             try:
@@ -109,14 +121,109 @@ def profile(size: int, steps: int) -> None:
                 spent[_label] += time.perf_counter() - start
 
         setattr(owner, name, timed)
-    start = time.perf_counter()
-    train_population([member(index, steps) for index in range(size)])
-    total = time.perf_counter() - start
+    try:
+        start = time.perf_counter()
+        train_population([member(index, steps) for index in range(size)])
+        total = time.perf_counter() - start
+    finally:
+        for owner, name, _ in parts:
+            setattr(owner, name, getattr(owner, name).__wrapped__)
     member_steps = size * steps
-    print(f"population of {size}, {steps} steps: {total / member_steps * 1e6:.1f} us/member-step")
-    for _, _, label in parts:
-        share = spent[label] / total
-        print(f"  {label:42s} {spent[label] / member_steps * 1e6:7.1f} us  {share:6.1%}")
+    per_step = {label: spent[label] / member_steps * 1e6 for _, _, label in parts}
+    if not quiet:
+        print(
+            f"population of {size}, {steps} steps: {total / member_steps * 1e6:.1f} us/member-step"
+        )
+        for _, _, label in parts:
+            share = spent[label] / total
+            print(f"  {label:42s} {per_step[label]:7.1f} us  {share:6.1%}")
+    return per_step
+
+
+def _best_time(call, repeats: int) -> float:
+    """The fastest of ``repeats`` timings of ``call()``, in seconds (after one untimed call)."""
+    call()
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def learning_arithmetic(size: int) -> tuple[float, float]:
+    """The bare learning kernels of a population of ``size`` members of ``member``'s config:
+    (us per member-step, float operations per member-step)."""
+    import numpy as np
+
+    from morl.agents.networks import QNetwork
+    from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+    from morl.agents.registry import make_config
+
+    config = make_config("dqn")
+    obs_dim, actions, batch = 8, 4, config.batch_size
+
+    def network() -> QNetwork:
+        return QNetwork(obs_dim, actions, None, config.hidden_sizes, config.leaky_relu_slope)
+
+    online = StackedParameters([network() for _ in range(size)])
+    target = StackedParameters([network() for _ in range(size)])
+    online_math = StackedQNetworkMath(network(), online)
+    target_math = StackedQNetworkMath(network(), target)
+    adam = StackedAdam(online, config.learning_rate)
+    rng = np.random.default_rng(0)
+    obs = rng.standard_normal((size, batch, obs_dim), dtype=np.float32)
+    next_obs = rng.standard_normal((size, batch, obs_dim), dtype=np.float32)
+    act_obs = rng.standard_normal((size, 1, obs_dim), dtype=np.float32)
+    grad_q = rng.standard_normal((size, batch, actions), dtype=np.float32)
+
+    def update() -> None:  # a DQN update: the target's forward, the online forward and
+        target_math.forward(next_obs)  # backward (no double Q in the preset), Adam
+        cache: list = []
+        online_math.forward(obs, cache)
+        online_math.backward(cache, grad_q)
+        adam.step()
+
+    update_s = _best_time(update, 300)
+    act_s = _best_time(lambda: online_math.forward(act_obs), 1000)
+    us = (update_s / config.train_every + act_s) * 1e6 / size
+    # multiply-adds of one forward per sample, and of a backward (weight and input gradients,
+    # none for the input layer's input)
+    widths = (obs_dim, *config.hidden_sizes, actions)
+    macs = sum(a * b for a, b in zip(widths[:-1], widths[1:], strict=True))
+    backward = 2 * macs - widths[0] * widths[1]
+    flops = 2 * (batch * (2 * macs + backward) / config.train_every + macs)
+    return us, flops
+
+
+def matmul_rate() -> float:
+    """The core's float32 rate on a large matmul (1024 cubed), in FLOP/s."""
+    import numpy as np
+
+    a = np.ones((1024, 1024), dtype=np.float32)
+    return 2 * 1024**3 / _best_time(lambda: a @ a, 10)
+
+
+def ceiling(size: int, steps: int, solo_runs: int) -> None:
+    """Print the speed-up bound of a population of ``size`` on this machine (see --ceiling)."""
+    solo_us = 1e6 / solo_speed(steps, solo_runs)
+    parts = profile(size, steps, quiet=True)
+    env_us = parts["env steps (lander + wrappers)"]
+    arithmetic_us, flops = learning_arithmetic(size)
+    rate = matmul_rate()
+    peak_us = flops / rate * 1e6
+    print(f"solo step: {solo_us:.1f} us")
+    print(f"population of {size}, per member-step:")
+    print(f"  env steps (inside a population run)      {env_us:6.1f} us")
+    print(
+        f"  learning arithmetic, bare kernels        {arithmetic_us:6.1f} us "
+        f"({flops / 1e6:.2f} MFLOP, {flops / arithmetic_us / 1e3:.1f} GFLOP/s)"
+    )
+    print(
+        f"  the same FLOPs at the 1024-cube rate     {peak_us:6.1f} us ({rate / 1e9:.1f} GFLOP/s)"
+    )
+    print(f"zero-overhead ceiling: {solo_us / (env_us + arithmetic_us):.2f}x")
+    print(f"ceiling at the large-matmul rate: {solo_us / (env_us + peak_us):.2f}x")
 
 
 def main() -> None:
@@ -126,11 +233,17 @@ def main() -> None:
     parser.add_argument("--sizes", default="1,2,4,8,16,32", help="population sizes K")
     parser.add_argument("--solo-runs", type=int, default=3, help="solo runs to time")
     parser.add_argument("--profile", type=int, default=None, metavar="K", help="profile K")
+    parser.add_argument(
+        "--ceiling", type=int, default=None, metavar="K", help="the speed-up bound at K"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     train(member(0, 500), progress=False)  # imports and first-call costs, untimed
     if args.profile is not None:
         profile(args.profile, args.steps)
+        return
+    if args.ceiling is not None:
+        ceiling(args.ceiling, args.steps, args.solo_runs)
         return
     solo = solo_speed(args.steps, args.solo_runs)
     print(f"solo: {solo:.0f} steps/s ({1e6 / solo:.0f} us/step)", flush=True)
