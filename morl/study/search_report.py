@@ -220,9 +220,16 @@ def plot_history(trials: pd.DataFrame, loaded: LoadedStudy, path: Any) -> Any:
     axis.step(complete["trial"], best, where="post", color="C3", label="best so far")
     pruned = trials[trials["state"] == "pruned"]
     if len(pruned):
-        low = float(np.nanmin(values)) if len(values) else 0.0
+        # A pruned trial has no final value: mark its place along the bottom edge, where it
+        # cannot be read as a value (drawn at the best value, it looked like a best trial).
         axis.scatter(
-            pruned["trial"], [low] * len(pruned), marker="x", color="0.5", label="pruned trial"
+            pruned["trial"],
+            [0.03] * len(pruned),
+            transform=axis.get_xaxis_transform(),
+            marker="x",
+            color="0.5",
+            label="pruned trial (no final value)",
+            clip_on=False,
         )
     from matplotlib.ticker import MaxNLocator
 
