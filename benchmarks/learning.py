@@ -15,6 +15,7 @@ import json
 import os
 import statistics
 import time
+from collections.abc import Callable
 from typing import NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -436,6 +437,33 @@ def run_case(
     )
 
 
+def sb3_learn_with_evaluations(
+    model, steps: int, eval_every: int, evaluate: Callable[[], float]
+) -> dict[int, float]:
+    """Train an SB3 ``model`` for ``steps`` in one ``learn`` call, scoring it with
+    ``evaluate()`` each time its step count passes a multiple of ``eval_every``; the curve
+    (step -> score).
+
+    One call, not one per evaluation: SB3 measures its schedules (DQN's exploration, annealed
+    learning rates) against the total of the ``learn`` call, so ``learn(eval_every,
+    reset_num_timesteps=False)`` in a loop restarts every schedule from the end of the last
+    chunk (DQN's epsilon reached its end value within the first chunk and never rose again).
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    curve: dict[int, float] = {}
+
+    class Evaluations(BaseCallback):
+        def _on_step(self) -> bool:
+            due = self.num_timesteps // eval_every * eval_every
+            if due >= eval_every and due not in curve:
+                curve[due] = evaluate()
+            return True
+
+    model.learn(steps, callback=Evaluations())
+    return curve
+
+
 def run_sb3_case(name: str, seeds: list[int]) -> dict:
     """The same case with stable-baselines3's DQN, mapped from the morl hyperparameters.
 
@@ -490,19 +518,20 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
             device="cpu",
             verbose=0,
         )
-        start = time.perf_counter()
-        curve = {}
-        for done in range(eval_every, steps + 1, eval_every):
-            model.learn(eval_every, reset_num_timesteps=False)
+
+        def evaluate(model=model, seed=seed) -> float:
             returns = evaluate_policy(
                 env_id,
                 {},
-                lambda obs, model=model: int(model.predict(obs, deterministic=True)[0]),
+                lambda obs: int(model.predict(obs, deterministic=True)[0]),
                 eval_episodes,
                 seed,
             )
             utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
-            curve[done] = float(utilities.mean())
+            return float(utilities.mean())
+
+        start = time.perf_counter()
+        curve = sb3_learn_with_evaluations(model, steps, eval_every, evaluate)
         per_seed.append(_seed_record(seed, curve, target, time.perf_counter() - start))
         print(json.dumps({"case": name, "peer": "sb3", **per_seed[-1]}), flush=True)
     return _summary(name, per_seed, peer="sb3")
@@ -581,18 +610,18 @@ def run_sb3_on_policy_case(name: str, seeds: list[int]) -> dict:
         model = getattr(stable_baselines3, algorithm)(
             "MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs
         )
-        start = time.perf_counter()
-        curve = {}
-        for done in range(case.eval_every, case.steps + 1, case.eval_every):
-            model.learn(case.eval_every, reset_num_timesteps=False)
 
-            def act(obs, model=model):
+        def evaluate(model=model, seed=seed) -> float:
+            def act(obs):
                 action = model.predict(obs, deterministic=True)[0]
                 return int(action) if action.ndim == 0 else action
 
             returns = evaluate_policy(case.env_id, {}, act, case.eval_episodes, seed)
             utilities = returns @ scalarizer.weights if scalarizer is not None else returns[:, 0]
-            curve[done] = float(utilities.mean())
+            return float(utilities.mean())
+
+        start = time.perf_counter()
+        curve = sb3_learn_with_evaluations(model, case.steps, case.eval_every, evaluate)
         per_seed.append(_seed_record(seed, curve, case.target, time.perf_counter() - start))
         print(json.dumps({"case": name, "peer": "sb3", **per_seed[-1]}), flush=True)
     return _summary(name, per_seed, peer=f"sb3 {algorithm}")
