@@ -389,3 +389,22 @@ def test_random_steps_act_uniformly_at_random_whatever_the_schedule():
     assert taken[50:] == [greedy] * 10  # no update yet (learning_starts 100): still greedy
     with pytest.raises(ValueError, match="random_steps"):
         AgentConfig(random_steps=-1)
+
+
+def test_torch_init_draws_nn_linear_default_ranges_from_the_run_seed():
+    def weights(**overrides):
+        return [p.detach().clone() for p in learner(**overrides).online.parameters()]
+
+    glorot, torch_init = weights(), weights(init="torch")
+    assert all(torch.equal(a, b) for a, b in zip(torch_init, weights(init="torch"), strict=True))
+    linears = [m for m in learner(init="torch").online.modules() if isinstance(m, torch.nn.Linear)]
+    for layer in linears:
+        bound = 1.0 / np.sqrt(layer.in_features)  # nn.Linear's default, weights and biases
+        assert layer.weight.abs().max() <= bound and layer.bias.abs().max() <= bound
+        assert layer.bias.abs().min() > 0  # drawn, not zeroed
+        # Spread over the range: a uniform draw of this many values nears its bound.
+        assert layer.weight.abs().max() > 0.8 * bound
+    assert all(torch.count_nonzero(p) == 0 for p in glorot[1::2])  # Glorot: zero biases
+    assert not torch.equal(glorot[0], torch_init[0])
+    with pytest.raises(ValueError, match=r"init='he'.*glorot.*torch"):
+        make_config("dqn", {"init": "he"})

@@ -12,6 +12,7 @@ EPSILON_SCHEDULES = ("exponential", "linear", "per_episode")
 LOSSES = ("huber", "mse")
 PRIORITY_METRICS = ("auto", "scalarized", "utility", "norm")
 BACKENDS = ("auto", "numpy", "torch")
+INITS = ("glorot", "torch")
 
 
 class UnknownHyperparameterError(KeyError):
@@ -80,6 +81,13 @@ class AgentConfig(Hyperparameters):
         "Widths of the hidden layers of the Q-network MLP.", default=(64, 64, 32)
     )
     leaky_relu_slope: float = _doc("Negative slope of the leaky ReLU activations.", default=0.01)
+    init: str = _doc(
+        f"Initialisation of the Q-network's linear layers, one of {INITS}: 'glorot' (Glorot "
+        "uniform weights, zero biases; the thesis's Keras default) or 'torch' (PyTorch's own "
+        "nn.Linear default, which stable-baselines3's networks keep and so rl-zoo's tuned "
+        "settings were found with).",
+        default="glorot",
+    )
     dueling: bool = _doc(
         "Dueling head: Q = V + A - mean(A), with separate value and advantage outputs.",
         default=False,
@@ -229,6 +237,7 @@ class AgentConfig(Hyperparameters):
         need(0.0 < self.tau <= 1.0, "tau", "0 < tau <= 1")
         need(self.n_step >= 1, "n_step", ">= 1")
         need(self.loss in LOSSES, "loss", str(LOSSES))
+        need(self.init in INITS, "init", str(INITS))
         need(self.max_grad_norm is None or self.max_grad_norm > 0, "max_grad_norm", "None or > 0")
         need(0.0 <= self.epsilon_end <= 1.0, "epsilon_end", "0..1")
         need(0.0 <= self.epsilon_start <= 1.0, "epsilon_start", "0..1")

@@ -151,6 +151,7 @@ class OffPolicyLearner:
             config.leaky_relu_slope,
             config.dueling,
             generator=generator,
+            init=config.init,
         ).to(self.device)
         self.target = copy.deepcopy(self.online) if config.use_target_network else None
         if self.target is not None:

@@ -1,10 +1,28 @@
-"""Q-networks: an MLP with leaky ReLU and Glorot-uniform weights, scalar or vector valued."""
+"""Q-networks: an MLP with leaky ReLU and Glorot-uniform (or PyTorch-default) weights, scalar or
+vector valued."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import torch
 from torch import nn
+
+
+def init_linear(layer: nn.Linear, init: str, generator: torch.Generator | None) -> None:
+    """Initialise ``layer`` from ``generator``: 'glorot' (Glorot uniform weights, zero biases)
+    or 'torch' (nn.Linear's own default: Kaiming uniform with a = sqrt(5), i.e. weights and
+    biases uniform in +-1/sqrt(fan_in))."""
+    if init == "glorot":
+        nn.init.xavier_uniform_(layer.weight, generator=generator)
+        nn.init.zeros_(layer.bias)
+    elif init == "torch":
+        nn.init.kaiming_uniform_(layer.weight, a=math.sqrt(5), generator=generator)
+        bound = 1.0 / math.sqrt(layer.in_features)
+        nn.init.uniform_(layer.bias, -bound, bound, generator=generator)
+    else:
+        raise ValueError(f"unknown init {init!r} (allowed: glorot, torch)")
 
 
 class QNetwork(nn.Module):
@@ -24,6 +42,7 @@ class QNetwork(nn.Module):
         leaky_relu_slope: float = 0.01,
         dueling: bool = False,
         generator: torch.Generator | None = None,
+        init: str = "glorot",
     ) -> None:
         super().__init__()
         self.obs_dim = int(obs_dim)
@@ -42,8 +61,7 @@ class QNetwork(nn.Module):
         self.value_head = nn.Linear(width, self.values_per_action) if self.dueling else None
         for module in self.modules():
             if isinstance(module, nn.Linear):
-                nn.init.xavier_uniform_(module.weight, generator=generator)
-                nn.init.zeros_(module.bias)
+                init_linear(module, init, generator)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         features = self.trunk(obs)

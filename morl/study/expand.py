@@ -39,7 +39,8 @@ LATER_OPTIONS: dict[str, Any] = {
 they existed: left out of the identity at that value, so that earlier runs keep their ids."""
 
 LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
-    "ddpg_family": {"n_step": 1, "anneal_learning_rate": False, "greedy_actor": "online"}
+    "dqn_family": {"init": "glorot"},
+    "ddpg_family": {"n_step": 1, "anneal_learning_rate": False, "greedy_actor": "online"},
 }
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
 hyperparameter of the same name from the start, which its ids hash)."""
