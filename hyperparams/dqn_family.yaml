@@ -29,12 +29,13 @@ morl/MOLunarLander-v0:
   presets:
     pdqn:
       source: >-
-        morl's measurements (benchmarks/RESULTS.md): at one gradient step per transition
-        prioritized replay diverged in 2 of 3 seeds; one step per 4 transitions (the thesis's
-        replay ratio) with double Q-learning reaches 200 at its best evaluation in every seed,
-        but its final evaluations stay below (median 124.0 at 150k)
+        the family's settings with the PER paper's quarter step size (Schaul et al. 2016) and
+        double Q-learning; morl's measurements (benchmarks/RESULTS.md, "Tuned settings"): at
+        150k a median final 268.2 on seeds 0 1 2 and 157.6 on seeds 3 4 5 (at the full step
+        size prioritized replay diverged in 2 of 3 seeds; one gradient step per 4 transitions
+        ended at 148.1 on seeds 0 1 2)
       settings:
-        gradient_steps: 1
+        learning_rate: 1.575e-4
         double_q: true
 
 Acrobot-v1:

@@ -62,7 +62,8 @@ def test_morl_train_with_tuned_settings_trains_them_under_set(tmp_path, capsys):
     assert trained["train_every"] == 256 and trained["hidden_sizes"] == [256, 256]
     # pdqn's refinement on the lander goes on top of the family's settings there.
     lander = overrides_for("tuned", "pdqn", "morl/MOLunarLander-v0")
-    assert lander["gradient_steps"] == 1 and lander["double_q"] is True
+    assert lander["learning_rate"] == 1.575e-4 and lander["double_q"] is True
+    assert lander["gradient_steps"] == 4  # the family's, under pdqn's refinement
     assert overrides_for("tuned", "dqn", "morl/MOLunarLander-v0")["gradient_steps"] == 4
     capsys.readouterr()
     bad = ["train", "--env", "Pendulum-v1", "--agent", "td3", "--hyperparams", "tuned"]
