@@ -1,8 +1,8 @@
 # Tuned settings of the DQN family (basic_dqn, dqn, double_dqn, dueling_dqn, pdqn, n_step_dqn),
 # by env id. Each preset keeps its own options; `settings` replace the thesis defaults, and an
 # entry's `presets` refine them for one preset. Measured figures: benchmarks/RESULTS.md
-# ("Tuned settings", with the commands). The network keeps the presets' leaky ReLU and Glorot
-# initialisation.
+# ("Tuned settings", with the commands). The network keeps the presets' leaky ReLU, and their Glorot
+# initialisation unless an entry sets init (torch: PyTorch's default, as in SB3).
 # rl-baselines3-zoo's DQN keys as morl's: train_freq -> train_every; gradient_steps -1 (as many
 # as the env steps collected) -> gradient_steps = train_every; target_update_interval (env
 # steps) -> target_update_every; exploration_fraction x n_timesteps -> epsilon_decay_steps,
@@ -59,9 +59,12 @@ Acrobot-v1:
 CartPole-v1:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1 ("almost tuned"; published 500.0 +- 0.0
-    at 50k steps; here a final 500 in 3 of 6 seeds, median 405.9)
+    at 50k steps), with PyTorch's default initialisation, which SB3's networks have (here
+    every one of 6 seeds ends at 468 or above, median 485.3; with Glorot's a final 500 in 3 of
+    6 seeds)
   steps: 50000
   settings:
+    init: torch
     hidden_sizes: [256, 256]
     learning_rate: 2.3e-3
     batch_size: 64
