@@ -312,3 +312,24 @@ def test_a_scalarizer_given_as_a_spec_string_means_its_name_and_params(tmp_path,
     bad = VALID.replace("  - name: gymnasium\n", '  - name: "linear:[1,0,1"\n')
     err = _check(tmp_path, capsys, bad)
     assert "scalarizers[0].name" in err.splitlines()[1] or "scalarizers[0]" in err
+
+
+def _needs_a_missing_dependency(**kwargs):
+    import gymnasium
+
+    raise gymnasium.error.DependencyNotInstalled(
+        "Widget is not installed, run `pip install widget`"
+    )
+
+
+def test_an_env_whose_dependency_is_missing_is_a_one_line_error(tmp_path, capsys):
+    import gymnasium
+
+    env_id = "morl-test/NeedsWidget-v0"
+    if env_id not in gymnasium.registry:
+        gymnasium.register(env_id, entry_point=_needs_a_missing_dependency)
+    text = VALID.replace("morl/MOLunarLander-v0", env_id)
+    err = _check(tmp_path, capsys, text)
+    assert "Traceback" not in err
+    assert err.splitlines()[1].startswith("study.yaml:4: envs[0].id: cannot make environment")
+    assert "Widget is not installed, run `pip install widget`" in err

@@ -62,7 +62,9 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
         if isinstance(creator, str):
             creator = load_env_creator(creator)
         parameters = inspect.signature(creator).parameters.values()
-    except (TypeError, ValueError, ImportError, AttributeError):
+    except (TypeError, ValueError, ImportError, AttributeError, gymnasium.error.Error):
+        # gymnasium.error.DependencyNotInstalled (e.g. MuJoCo absent) is not an ImportError;
+        # making the env says so to the user, where the study is validated.
         return None
     if any(parameter.kind is parameter.VAR_KEYWORD for parameter in parameters):
         return None

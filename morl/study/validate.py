@@ -303,11 +303,11 @@ def _check_env(
         objectives, threshold, action_space = registry.env_facts(env_id, kwargs)
         bounds = registry.env_return_bounds(env_id, kwargs)
     except Exception as error:  # any failure to build the env is the user's to see
-        issues.append(
-            StudyIssue(
-                ("envs", index, "kwargs"), f"cannot make {env_id} with these kwargs: {error}"
-            )
-        )
+        # make_env's own errors already say "cannot make environment ...".
+        text = str(error)
+        if not text.startswith("cannot make"):
+            text = f"cannot make {env_id}{' with these kwargs' if kwargs else ''}: {text}"
+        issues.append(StudyIssue(("envs", index, "kwargs" if kwargs else "id"), text))
         return None
     return EnvInfo(env_id, dict(kwargs), objectives, threshold, action_space, bounds)
 
