@@ -135,6 +135,10 @@ def env_ids() -> tuple[str, ...]:
     return tuple(sorted(gym.registry))
 
 
+class EnvCreationError(ValueError):
+    """gymnasium could not make the env; the message names it and says why."""
+
+
 def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with a vector reward (see the module docstring).
 
@@ -150,7 +154,7 @@ def make_env(env_id: str, **kwargs: Any) -> gym.Env:
         hint = ""
         if isinstance(error, gym.error.NameNotFound) and not _mo_gymnasium_installed():
             hint = " (MO-Gymnasium's ids need mo-gymnasium: pip install mo-gymnasium)"
-        raise ValueError(f"cannot make environment {env_id!r}: {error}{hint}") from error
+        raise EnvCreationError(f"cannot make environment {env_id!r}: {error}{hint}") from error
     return VectorRewardEnv(env)
 
 

@@ -322,7 +322,7 @@ def _needs_a_missing_dependency(**kwargs):
     )
 
 
-def test_an_env_whose_dependency_is_missing_is_a_one_line_error(tmp_path, capsys):
+def test_an_env_whose_dependency_is_missing_is_a_located_study_error(tmp_path, capsys):
     import gymnasium
 
     env_id = "morl-test/NeedsWidget-v0"

@@ -9,6 +9,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from morl.agents.config import INITS
+
 
 def init_linear(layer: nn.Linear, init: str, generator: torch.Generator | None) -> None:
     """Initialise ``layer`` from ``generator``: 'glorot' (Glorot uniform weights, zero biases)
@@ -22,7 +24,7 @@ def init_linear(layer: nn.Linear, init: str, generator: torch.Generator | None) 
         bound = 1.0 / math.sqrt(layer.in_features)
         nn.init.uniform_(layer.bias, -bound, bound, generator=generator)
     else:
-        raise ValueError(f"unknown init {init!r} (allowed: glorot, torch)")
+        raise ValueError(f"unknown init {init!r} (allowed: {', '.join(INITS)})")
 
 
 class QNetwork(nn.Module):

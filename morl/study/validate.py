@@ -299,14 +299,16 @@ def _check_env(
         )
     if unknown:
         return None
+    from morl.envs.adapters import EnvCreationError  # with the envs, as registry imports it
+
     try:
         objectives, threshold, action_space = registry.env_facts(env_id, kwargs)
         bounds = registry.env_return_bounds(env_id, kwargs)
+    except EnvCreationError as error:  # gymnasium's refusal, already naming the env
+        issues.append(StudyIssue(("envs", index, "kwargs" if kwargs else "id"), str(error)))
+        return None
     except Exception as error:  # any failure to build the env is the user's to see
-        # make_env's own errors already say "cannot make environment ...".
-        text = str(error)
-        if not text.startswith("cannot make"):
-            text = f"cannot make {env_id}{' with these kwargs' if kwargs else ''}: {text}"
+        text = f"cannot make {env_id}{' with these kwargs' if kwargs else ''}: {error}"
         issues.append(StudyIssue(("envs", index, "kwargs" if kwargs else "id"), text))
         return None
     return EnvInfo(env_id, dict(kwargs), objectives, threshold, action_space, bounds)
