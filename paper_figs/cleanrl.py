@@ -11,7 +11,7 @@ value loss (the larger of the clipped and unclipped errors), which morl's ``clip
 training episodes' return; ours is given both ways: the mean of the last 100 training episodes
 (CleanRL's kind of number) and the final greedy evaluation, each a median over seeds.
 
-CleanRL's DDPG table is on MuJoCo tasks, which this library does not ship; it is not here.
+CleanRL's DDPG table, on MuJoCo tasks, is ``cleanrl_ddpg.py``'s (it needs the ``figs`` extra).
 
     .venv/bin/python paper_figs/cleanrl.py [--quick]
 """
