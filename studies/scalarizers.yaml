@@ -24,6 +24,8 @@ scalarizers:
   # Gymnasium's own weighting: landing + shaping + fuel.
   - name: gymnasium
   # The weighted distance to a utopian point (landing 100, one leg-first, shaping 300, no fuel).
+  # At these weights shaping's distance is the largest at every step measured, so this agent
+  # maximises shaping alone (benchmarks/RESULTS.md, "Why the lexicographic agent still fails").
   - name: chebyshev
     params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0]}
   # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
