@@ -23,6 +23,7 @@ from common import (
     Budget,
     final_mean,
     finished_runs,
+    finished_so_far,
     last_episodes,
     median_spread,
     parse_budget,
@@ -87,15 +88,24 @@ def compare(
     (``agents`` maps each label to its colour), and ``out/<name>.json``, ours as the mean of the
     last ``window`` training episodes (CleanRL's kind of number) and as the final greedy
     evaluation, each a median over seeds. ``checkpoint_every``: the study's mid-run
-    checkpoints (``morl study --checkpoint-every``)."""
+    checkpoints (``morl study --checkpoint-every``). With ``budget.finished_only`` nothing is
+    trained: the runs finished so far are reported, and the numbers say how many there are."""
     plt = pyplot()
-    root, seconds = run_study_text(name, study, checkpoint_every)
+    if budget.finished_only:
+        root, seconds = finished_so_far(name, study), None
+    else:
+        root, seconds = run_study_text(name, study, checkpoint_every)
     runs = finished_runs(root)
     figure, axes = plt.subplots(1, len(envs), figsize=(max(5 * len(envs), 6.5), 4.2), squeeze=False)
     rows = []
     for axis, env in zip(axes[0], envs, strict=True):
         for agent, color in agents.items():
             chosen = runs[(runs["env"] == env) & (runs["agent"] == agent)]
+            if chosen.empty:  # only with --finished-only: no run of this pair has finished
+                axis.text(
+                    0.5, 0.5, f"{agent}: no finished run yet", ha="center", transform=axis.transAxes
+                )
+                continue
             last = [
                 float(last_episodes(root, run_id, "return_reward", window).mean())
                 for run_id in chosen["run_id"]
@@ -122,13 +132,17 @@ def compare(
             xlabel="environment step",
             ylabel="return (median of seeds; band: min-max)",
         )
-        axis.legend(fontsize=7)
+        if axis.get_legend_handles_labels()[0]:
+            axis.legend(fontsize=7)
     names = " and ".join(agent[8:].upper() for agent in agents)
     figure.suptitle(f"CleanRL's {names} settings in morl\n{budget.label}", fontsize=10)
     figure.tight_layout()
     figure.savefig(OUT / f"{name}.png", dpi=130)
     plt.close(figure)
-    write_numbers(name, {"budget": budget.label, "wall_seconds": seconds, "rows": rows})
+    planned = len(budget.seeds) * len(envs) * len(agents)
+    numbers = {"budget": budget.label, "wall_seconds": seconds, "rows": rows}
+    numbers["runs"] = {"finished": len(runs), "planned": planned}
+    write_numbers(name, numbers)
     for row in rows:
         print(row["agent"], row["env"], row["published"], row["training_return"])
 

@@ -16,9 +16,11 @@ trains only the rest; each run also checkpoints every 50k steps (``morl study
 --checkpoint-every``), so a killed study goes on from the runs' last checkpoints on the same
 machine, not from their starts (a resumed run starts fresh env episodes there, recorded in its
 run.json). The quick budget (30k steps, of which the preset's first 25k are random warm-up)
-only shows that the pipeline runs.
+only shows that the pipeline runs. ``--finished-only`` trains nothing and writes the table and
+figure from the runs finished so far (REPORT.md says how many, and keeps the script in its list
+of those not run to the end).
 
-    .venv/bin/python paper_figs/cleanrl_ddpg.py [--quick]
+    .venv/bin/python paper_figs/cleanrl_ddpg.py [--quick] [--finished-only]
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ def study_text(name: str, envs: tuple[str, ...], budget: Budget) -> str:
 
 
 def main() -> None:
-    budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
+    budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK, offer_finished_only=True)
     envs = ENVS[budget.quick]
     name = "cleanrl_ddpg" + budget.suffix
     published = {("cleanrl-ddpg", env): value for env, value in PUBLISHED.items()}

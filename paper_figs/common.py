@@ -10,6 +10,7 @@ numbers that ``paper_figs/report.py`` sets beside the published ones.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from collections.abc import Sequence
@@ -32,6 +33,7 @@ class Budget:
     seeds: tuple[int, ...]
     steps: int
     quick: bool
+    finished_only: bool = False  # train nothing: report the runs finished so far
 
     @property
     def suffix(self) -> str:
@@ -42,17 +44,33 @@ class Budget:
     def label(self) -> str:
         """How figures and the report name the budget."""
         kind = "QUICK (reduced budget)" if self.quick else "published budget"
-        return f"{kind}: {len(self.seeds)} seeds x {self.steps:,} steps"
+        label = f"{kind}: {len(self.seeds)} seeds x {self.steps:,} steps"
+        return label + (", the runs finished so far" if self.finished_only else "")
 
 
 def parse_budget(
-    description: str, full: Budget, quick: Budget, argv: list[str] | None = None
+    description: str,
+    full: Budget,
+    quick: Budget,
+    argv: list[str] | None = None,
+    offer_finished_only: bool = False,
 ) -> Budget:
-    """``--quick`` picks ``quick``, else ``full``."""
+    """``--quick`` picks ``quick``, else ``full``; with ``offer_finished_only``, the script
+    also takes ``--finished-only`` (for studies longer than one sitting)."""
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--quick", action="store_true", help=quick.label)
+    if offer_finished_only:
+        parser.add_argument(
+            "--finished-only",
+            action="store_true",
+            help="train nothing: the table and figure from the runs finished so far "
+            "(REPORT.md still lists the script as not run to the end)",
+        )
     args = parser.parse_args(argv)
-    return quick if args.quick else full
+    budget = quick if args.quick else full
+    if getattr(args, "finished_only", False):
+        budget = dataclasses.replace(budget, finished_only=True)
+    return budget
 
 
 def pyplot() -> Any:
@@ -110,15 +128,41 @@ def run_study_text(name: str, text: str, checkpoint_every: int | None = None) ->
     its last one); returns its results folder and the wall seconds of this call."""
     from morl.study.runner import run_study
 
-    studies = OUT / "studies"
-    studies.mkdir(parents=True, exist_ok=True)
-    path = studies / f"{name}.yaml"
-    path.write_text(text)
+    path = write_study_text(name, text)
     start = time.perf_counter()
     status = run_study(path, progress=True, analyse=True, checkpoint_every=checkpoint_every)
     if status != 0:
         raise SystemExit(f"study {path} ended with status {status}; see its results folder")
     return RESULTS / name, time.perf_counter() - start
+
+
+def finished_so_far(name: str, text: str) -> Path:
+    """The results folder of study ``name`` (file ``text``), its summary re-read from the runs
+    finished so far (``morl pareto``'s analysis), for ``--finished-only``; nothing is trained.
+    In a fresh clone, which holds only the finished runs, the study's resolved copy is written
+    first."""
+    from morl.pareto import analyse
+    from morl.study.layout import ResultsLayout
+    from morl.study.validate import load_study
+
+    layout = ResultsLayout(RESULTS / name)
+    if not layout.runs.is_dir():
+        raise SystemExit(
+            f"--finished-only: {layout.root} holds no runs yet; run the script without it first"
+        )
+    if not layout.study_file.is_file():
+        layout.write_study(load_study(write_study_text(name, text)).resolved())
+    analyse(layout.root)
+    return layout.root
+
+
+def write_study_text(name: str, text: str) -> Path:
+    """Write the study ``text`` as ``out/studies/<name>.yaml``; returns its path."""
+    studies = OUT / "studies"
+    studies.mkdir(parents=True, exist_ok=True)
+    path = studies / f"{name}.yaml"
+    path.write_text(text)
+    return path
 
 
 def finished_runs(root: Path) -> pd.DataFrame:

@@ -185,11 +185,17 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
     rows = numbers["rows"]
     agents = sorted({row["agent"].removeprefix("cleanrl-").upper() for row in rows})
     window = rows[0]["last_training_episodes"]
+    seconds = numbers["wall_seconds"]
+    wall = (
+        "none (it trained nothing: `--finished-only`)"
+        if seconds is None
+        else f"{seconds / 60:.1f} min"
+    )
     lines = [
         f"## CleanRL's {' and '.join(agents)} table (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}. Wall time of the script's last call: "
-        f"{numbers['wall_seconds'] / 60:.1f} min. Figure: `out/{name}.png`. CleanRL reports "
+        f"Budget: {numbers['budget']}. Wall time of the script's last call: {wall}. "
+        f"Figure: `out/{name}.png`. CleanRL reports "
         "the training episodes' return (mean +- std over seeds); ours: the mean of the last "
         f"{window} training episodes and the final greedy evaluation, median [min, max] over "
         "seeds. The gap is ours (training) minus CleanRL's; within 2 std means within twice "
@@ -213,13 +219,28 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
             f"| {_spread(last)} | {_spread(final)} | {verdict} |"
         )
     lines.append("")
+    finished, planned = _runs(numbers)
+    if finished < planned:
+        seeds = ", ".join(f"{row['env']} {row['final_evaluation']['seeds']}" for row in rows)
+        lines += [
+            f"**Partial: {finished} of {planned} runs finished** (seeds per env: {seeds}); "
+            "the medians are over the finished seeds, and an env without one has no row.",
+            "",
+        ]
     if "QUICK" in numbers["budget"]:
         lines += ["This is the quick budget: a fraction of CleanRL's, so the gaps say little.", ""]
     elif outside:
         lines += [f"Outside CleanRL's spread: {', '.join(outside)}.", ""]
     else:
-        lines += ["Every row is within CleanRL's spread over seeds.", ""]
+        so_far = " so far" if finished < planned else ""
+        lines += [f"Every row is within CleanRL's spread over seeds{so_far}.", ""]
     return lines
+
+
+def _runs(numbers: dict) -> tuple[int, int]:
+    """Finished and planned runs behind a script's numbers (all of them where not recorded)."""
+    runs = numbers.get("runs")
+    return (1, 1) if runs is None else (runs["finished"], runs["planned"])
 
 
 def _episodes(value: float | None, solved: bool = True) -> str:
@@ -325,10 +346,19 @@ def main() -> None:
             path = OUT / f"{name}.json"
             if path.is_file():
                 lines += section(json.loads(path.read_text()), name)
-    missing = [base for base, _ in sections if not (OUT / f"{base}.json").is_file()]
+    missing = []
+    for base, _ in sections:
+        path = OUT / f"{base}.json"
+        if not path.is_file():
+            missing.append(f"- `paper_figs/{base}.py` (`make figs` runs it)")
+        elif (runs := _runs(json.loads(path.read_text())))[0] < runs[1]:
+            missing.append(
+                f"- `paper_figs/{base}.py`: {runs[0]} of {runs[1]} runs finished (`make figs` "
+                "trains the rest)"
+            )
     if missing:
         lines += ["## Not run at the published budget yet", ""]
-        lines += [f"- `paper_figs/{base}.py` (`make figs` runs it)" for base in missing]
+        lines += missing
         lines.append("")
     (HERE / "REPORT.md").write_text("\n".join(lines))
     print(f"wrote {HERE / 'REPORT.md'}")
