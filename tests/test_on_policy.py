@@ -192,6 +192,41 @@ def test_full_return_updates_once_per_episode():
     assert learner._length == learner.steps - sum(int(r) for r in finished)
 
 
+def test_whole_episodes_shorter_than_the_minibatches_still_update():
+    """A CartPole episode of a fresh policy is far shorter than 64 steps: it is split into
+    one-sample minibatches (empty ones gave a NaN loss)."""
+    config, _ = _config("ac_full_return", minibatches=64)
+    env = make_vector_env("CartPole-v1", 1)
+    learner = _learner(env, config, 1, 300, seed=0)
+    finished, _ = _run(learner, env, 300)
+    assert min(finished) < 64
+    assert learner.updates == len(finished) > 0
+
+
+def test_full_return_anneals_over_the_run_s_steps():
+    """An update per episode: the rate at each update is the share of the run still ahead
+    of that episode."""
+    steps = 400
+    config, _ = _config("ac_full_return", anneal_learning_rate=True)
+    env = make_vector_env("CartPole-v1", 1)
+    learner = _learner(env, config, 1, steps, seed=0)
+    finished, _ = _run(learner, env, steps)
+    lengths = [int(r) for r in finished]  # CartPole pays 1 a step
+    optimizer = learner.optimizer
+    rate = optimizer.param_groups[0]["lr"] if hasattr(optimizer, "param_groups") else optimizer.lr
+    before_last = sum(lengths) - lengths[-1]
+    assert rate == pytest.approx(config.learning_rate * (1 - before_last / steps))
+    assert rate < 0.5 * config.learning_rate
+
+
+def test_more_minibatches_than_a_rollout_holds_is_refused():
+    config, num_envs = _config("ppo", minibatches=513)  # 128 steps x 4 envs
+    env = make_vector_env("CartPole-v1", num_envs)
+    with pytest.raises(ValueError, match=r"minibatches=513 is more than the 512 samples"):
+        _learner(env, config, num_envs, 100)
+    assert config.num_envs_problem(5) is None  # 640 samples
+
+
 def test_scalar_mode_learns_w_dot_r_and_vector_mode_each_objective():
     weights = [5.0, 50.0, 1.0, 1.0]
     env = make_vector_env("morl/MOLunarLander-v0", 2)

@@ -301,6 +301,19 @@ def test_an_agent_that_cannot_train_with_a_scalarizer(tmp_path, capsys):
         """)
 
 
+def test_an_agent_that_cannot_train_on_the_runs_envs(tmp_path, capsys):
+    """PPO's rollout (128 steps x its 4 envs) cannot be split into 5000 minibatches; every
+    run would fail once it started."""
+    text = VALID.replace(
+        "  - preset: dqn\n    overrides: {learning_rate: 0.0005}",
+        "  - preset: ppo\n    overrides: {minibatches: 5000}",
+    )
+    assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:7: agents[0].overrides: agent 'ppo': minibatches=5000 is more than the 512 samples of a rollout (n_steps=128 x num_envs=4); allowed: 1 to 512
+        """)
+
+
 def test_a_scalarizer_given_as_a_spec_string_means_its_name_and_params(tmp_path, capsys):
     text = VALID.replace(
         "  - name: linear\n    params:\n      weights: [1, 0, 1, 1]\n",

@@ -81,11 +81,9 @@ class OnPolicyLearner:
         problem = config.scalarizer_problem(scalarizer)
         if problem is not None:
             raise ValueError(problem)
-        if config.advantage == "full_return" and self.num_envs != 1:
-            raise ValueError(
-                f"advantage='full_return' trains on whole episodes of one env, got num_envs="
-                f"{self.num_envs} (allowed: num_envs=1, or advantage='gae' / 'n_step')"
-            )
+        problem = config.num_envs_problem(self.num_envs)
+        if problem is not None:
+            raise ValueError(problem)
         self.weights = linear_weights(scalarizer, self.reward_dim)
         self.vector_mode = bool(config.vector_mode)
         if isinstance(action_space, spaces.Discrete):
@@ -358,15 +356,21 @@ class OnPolicyLearner:
                 for key, value in arrays.items()
             }
         if config.anneal_learning_rate:
-            updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
-            fraction = max(0.0, 1.0 - self.updates / updates_in_run)
+            if config.advantage == "full_return":
+                # An update per episode, of any length: the share of the run before this one.
+                fraction = max(0.0, 1.0 - (self.steps - batch) / max(1, self.total_steps))
+            else:
+                updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
+                fraction = max(0.0, 1.0 - self.updates / updates_in_run)
             set_learning_rate(self.optimizer, config.learning_rate * fraction)
-        size = max(1, batch // config.minibatches)
+        # Whole-episode rollouts can be shorter than minibatches: then one sample each.
+        minibatches = min(config.minibatches, batch)
+        size = max(1, batch // minibatches)
         totals: dict[str, float] = {}
         count = 0
         for _ in range(config.epochs):
-            order = self.rng.permutation(batch) if config.minibatches > 1 else None
-            for start in range(0, size * config.minibatches, size):
+            order = self.rng.permutation(batch) if minibatches > 1 else None
+            for start in range(0, size * minibatches, size):
                 if order is None:
                     minibatch = data
                 else:

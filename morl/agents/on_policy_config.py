@@ -81,7 +81,11 @@ class OnPolicyConfig(Hyperparameters):
         default=None,
     )
     epochs: int = _doc("Passes over each rollout.", default=1)
-    minibatches: int = _doc("Minibatches per pass (the rollout is split evenly).", default=1)
+    minibatches: int = _doc(
+        "Minibatches per pass (the rollout is split evenly; at most n_steps x num_envs, and a "
+        "whole-episode rollout shorter than this is split into one-sample minibatches).",
+        default=1,
+    )
     target_kl: float | None = _doc(
         "Stop a rollout's passes early once the approximate KL to the rollout's policy exceeds "
         "this; None: never.",
@@ -140,6 +144,23 @@ class OnPolicyConfig(Hyperparameters):
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
+
+    def num_envs_problem(self, num_envs: int) -> str | None:
+        """Why this learner cannot train on ``num_envs`` parallel envs, or None if it can."""
+        if self.advantage == "full_return":
+            if num_envs == 1:
+                return None
+            return (
+                f"advantage='full_return' trains on whole episodes of one env, got num_envs="
+                f"{num_envs} (allowed: num_envs=1, or advantage='gae' / 'n_step')"
+            )
+        rollout = self.n_steps * num_envs
+        if self.minibatches > rollout:
+            return (
+                f"minibatches={self.minibatches} is more than the {rollout} samples of a rollout "
+                f"(n_steps={self.n_steps} x num_envs={num_envs}); allowed: 1 to {rollout}"
+            )
+        return None
 
     def scalarizer_problem(self, scalarizer: Any) -> str | None:
         """Why this learner cannot train with ``scalarizer``, or None if it can.

@@ -196,7 +196,7 @@ def _check_agent_scalarizer_pairs(
     """Every agent must be able to train with every scalarizer (e.g. scalar mode needs a linear
     one); otherwise each such run would fail only once it starts."""
     from morl import scalarizers
-    from morl.agents import make_config
+    from morl.agents import make_config, recommended_num_envs
 
     built = []
     for spec, spec_params, points in zip(study.scalarizers, params, weights, strict=True):
@@ -222,6 +222,11 @@ def _check_agent_scalarizer_pairs(
             if wrong:
                 continue
         config = make_config(agent.preset, _agent_overrides(agent, envs[0] if envs else None))
+        num_envs_problem = getattr(config, "num_envs_problem", None)  # on-policy learners
+        num_envs = study.num_envs or recommended_num_envs(agent.preset)
+        if num_envs_problem is not None and (problem := num_envs_problem(num_envs)):
+            where = ("num_envs",) if study.num_envs else ("agents", index, "overrides")
+            issues.append(StudyIssue(where, f"agent {agent.preset!r}: {problem}"))
         for position, scalarizer in enumerate(built):
             if agent.scalarizers is not None and entries[position] not in agent.scalarizers:
                 continue
