@@ -189,7 +189,10 @@ ON_POLICY_PRESETS: dict[str, dict[str, Any]] = {
     "ac_one_step": {"num_envs": 1, "n_steps": 1, "advantage": "n_step", "return_steps": 1},
     "ac_n_step": {"num_envs": 1, "n_steps": 5, "advantage": "n_step", "return_steps": None},
     "ac_full_return": {"num_envs": 1, "n_steps": 1, "advantage": "full_return"},
-    # CleanRL's PPO defaults for classic control.
+    # CleanRL's PPO defaults for classic control, but for three of its loss details: Adam's
+    # epsilon (CleanRL 1e-5), the value loss's scale (CleanRL halves the squared error before
+    # its 0.5) and its clipping (CleanRL's is on: the larger of the clipped and unclipped
+    # errors). paper_figs/cleanrl.py sets the first two for CleanRL's table.
     "ppo": {
         "num_envs": 4,
         "n_steps": 128,
@@ -211,5 +214,6 @@ ON_POLICY_DESCRIPTIONS: dict[str, str] = {
     "ac_n_step": "n-step actor-critic: an update every n = n_steps steps (default 5), each "
     "step's return bootstrapped at the rollout's end (return_steps fixes the horizon instead)",
     "ac_full_return": "full-return actor-critic: REINFORCE with a learned baseline, per episode",
-    "ppo": "PPO: clipped surrogate, GAE(0.95), 4 epochs of 4 minibatches (CleanRL's defaults)",
+    "ppo": "PPO: clipped surrogate, GAE(0.95), 4 epochs of 4 minibatches (CleanRL's "
+    "classic-control rollout and update sizes)",
 }
