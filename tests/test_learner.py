@@ -391,6 +391,27 @@ def test_random_steps_act_uniformly_at_random_whatever_the_schedule():
         AgentConfig(random_steps=-1)
 
 
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+def test_annealing_decays_the_learning_rate_by_steps_and_survives_a_checkpoint(backend):
+    def rate(agent):
+        optimizer = agent.optimizer
+        return optimizer.param_groups[0]["lr"] if backend == "torch" else optimizer.lr
+
+    agent = learner(total_steps=400, anneal_learning_rate=True, backend=backend)
+    feed(agent, 200)  # the last update at transition 200: half the run to go
+    assert rate(agent) == pytest.approx(agent.config.learning_rate * 0.5)
+    clone, _ = load_agent({"agent": agent.state_dict(include_replay=True), "metadata": {}})
+    feed(agent, 100, seed=1)
+    feed(clone, 100, seed=1)
+    assert rate(agent) == rate(clone) == pytest.approx(agent.config.learning_rate * 0.25)
+    obs = np.random.default_rng(5).standard_normal((4, OBS)).astype(np.float32)
+    np.testing.assert_array_equal(clone.q_values(obs), agent.q_values(obs))
+    plain = learner(total_steps=400, backend=backend)
+    feed(plain, 300)
+    assert rate(plain) == plain.config.learning_rate
+    assert not np.array_equal(plain.q_values(obs), agent.q_values(obs))
+
+
 def test_torch_init_draws_nn_linear_default_ranges_from_the_run_seed():
     def weights(**overrides):
         return [p.detach().clone() for p in learner(**overrides).online.parameters()]

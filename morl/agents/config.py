@@ -93,6 +93,11 @@ class AgentConfig(Hyperparameters):
         default=False,
     )
     learning_rate: float = _doc("Adam learning rate.", default=1e-3)
+    anneal_learning_rate: bool = _doc(
+        "Decay the learning rate linearly to 0 over the run (by environment steps), as "
+        "rl-zoo's lin_ schedules do.",
+        default=False,
+    )
     adam_eps: float = _doc("Adam epsilon (numerical floor of the denominator).", default=1e-8)
     gamma: float = _doc("Discount factor.", default=0.99)
     batch_size: int = _doc("Transitions per gradient step.", default=64)

@@ -38,7 +38,7 @@ from morl.agents.exploration import make_noise
 from morl.agents.learner import BatchTensors, NonFiniteLossError
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, set_learning_rate
+from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, linearly_decayed, set_learning_rate
 from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
 from morl.agents.replay import ReplayBuffer
 
@@ -331,10 +331,12 @@ class DDPGLearner:
         return {"critic_loss": total / due}
 
     def _anneal_learning_rates(self) -> None:
-        # The fraction of the run still to go, from the steps taken: a resumed run carries on.
-        left = max(0.0, 1.0 - self.steps / max(1, self.total_steps))
-        set_learning_rate(self.actor_optimizer, self.config.actor_learning_rate * left)
-        set_learning_rate(self.critic_optimizer, self.config.critic_learning_rate * left)
+        config, steps, total = self.config, self.steps, self.total_steps
+        actor_rate = linearly_decayed(config.actor_learning_rate, steps, total)
+        set_learning_rate(self.actor_optimizer, actor_rate)
+        set_learning_rate(
+            self.critic_optimizer, linearly_decayed(config.critic_learning_rate, steps, total)
+        )
 
     def _record(self, name: str, value: float) -> None:
         self._metric_sums[name] += value

@@ -28,7 +28,13 @@ from gymnasium import spaces
 from morl.agents.config import AgentConfig
 from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
+from morl.agents.numpy_mlp import (
+    FlatParameters,
+    NumpyAdam,
+    QNetworkMath,
+    linearly_decayed,
+    set_learning_rate,
+)
 from morl.agents.prioritized import PrioritizedReplayBuffer
 from morl.agents.protocol import Supports, VectorStep, set_run_settings
 from morl.agents.replay import Batch, ReplayBuffer
@@ -324,6 +330,9 @@ class OffPolicyLearner:
         if after >= config.learning_starts and len(self.replay) >= config.batch_size:
             due = after // config.train_every - before // config.train_every
             if due:
+                if config.anneal_learning_rate:
+                    rate = linearly_decayed(config.learning_rate, after, self.total_steps)
+                    set_learning_rate(self.optimizer, rate)
                 total = 0.0
                 for _ in range(due * config.gradient_steps):
                     total += self.train_step()

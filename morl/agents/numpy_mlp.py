@@ -194,6 +194,12 @@ class NumpyAdam:
         self.step_count = _load_torch_layout(self.flat, state_dict, moments)
 
 
+def linearly_decayed(rate: float, steps: int, total_steps: int) -> float:
+    """``rate`` decayed linearly to 0 over a run of ``total_steps`` steps, ``steps`` taken: from
+    the steps alone, so that a resumed run carries on where it stopped."""
+    return rate * max(0.0, 1.0 - steps / max(1, total_steps))
+
+
 def set_learning_rate(optimizer: Any, rate: float) -> None:
     """Set the learning rate of a torch optimizer (every parameter group) or of a numpy one
     (``NumpyAdam``, ``NumpyRMSprop``)."""

@@ -29,7 +29,13 @@ from gymnasium import spaces
 
 from morl.agents.advantages import gae, n_step_returns
 from morl.agents.learner import NonFiniteLossError
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, NumpyRMSprop, set_learning_rate
+from morl.agents.numpy_mlp import (
+    FlatParameters,
+    NumpyAdam,
+    NumpyRMSprop,
+    linearly_decayed,
+    set_learning_rate,
+)
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
@@ -357,12 +363,12 @@ class OnPolicyLearner:
             }
         if config.anneal_learning_rate:
             if config.advantage == "full_return":
-                # An update per episode, of any length: the share of the run before this one.
-                fraction = max(0.0, 1.0 - (self.steps - batch) / max(1, self.total_steps))
+                # An update per episode, of any length: from the steps before this episode's.
+                rate = linearly_decayed(config.learning_rate, self.steps - batch, self.total_steps)
             else:
                 updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
-                fraction = max(0.0, 1.0 - self.updates / updates_in_run)
-            set_learning_rate(self.optimizer, config.learning_rate * fraction)
+                rate = linearly_decayed(config.learning_rate, self.updates, updates_in_run)
+            set_learning_rate(self.optimizer, rate)
         # Whole-episode rollouts can be shorter than minibatches: then one sample each.
         minibatches = min(config.minibatches, batch)
         size = max(1, batch // minibatches)

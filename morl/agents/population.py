@@ -32,7 +32,7 @@ from morl.agents.learner import (
     td_loss_terms,
 )
 from morl.agents.networks import NumpyQ
-from morl.agents.numpy_mlp import QNetworkMath
+from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
 from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch
@@ -262,6 +262,10 @@ class PopulationLearner:
                 config.gradient_steps
             )
             if due:
+                if config.anneal_learning_rate:
+                    optimizer = self.optimizer if self.backend == "numpy" else self.torch_optimizer
+                    rate = linearly_decayed(config.learning_rate, after, first.total_steps)
+                    set_learning_rate(optimizer, rate)
                 totals = np.zeros(len(self.members))
                 for _ in range(due):
                     totals += self.train_step()
