@@ -29,14 +29,16 @@ morl/MOLunarLander-v0:
   presets:
     pdqn:
       source: >-
-        the family's settings with the PER paper's quarter step size (Schaul et al. 2016) and
-        double Q-learning; morl's measurements (benchmarks/RESULTS.md, "Tuned settings"): at
-        150k a median final 268.2 on seeds 0 1 2 and 157.6 on seeds 3 4 5 (at the full step
-        size prioritized replay diverged in 2 of 3 seeds; one gradient step per 4 transitions
-        ended at 148.1 on seeds 0 1 2)
+        the family's settings with the PER paper's quarter step size (Schaul et al. 2016),
+        double Q-learning, and the learning rate annealed linearly to 0 over the run (as
+        rl-zoo's lin_ schedules); morl's measurements (benchmarks/RESULTS.md, "Tuned
+        settings"): at 150k a median final 235.8 on seeds 0 1 2 and 250.3 on seeds 3 4 5
+        (without annealing 268.2 and 157.6: its greedy policy drifted from its best by the end;
+        at the full step size prioritized replay diverged in 2 of 3 seeds)
       settings:
         learning_rate: 1.575e-4
         double_q: true
+        anneal_learning_rate: true
 
 Acrobot-v1:
   source: >-

@@ -86,8 +86,8 @@ def thesis_gaps(numbers: dict) -> list[str]:
         "The thesis's settings do not converge in stable-baselines3's DQN either, on this "
         "lander or on Box2D's (`benchmarks/RESULTS.md`, \"The thesis settings, beside SB3's "
         'DQN"), so the gap is the setting at this budget rather than this implementation. '
-        "With `--hyperparams tuned` dqn ends above 200 and pdqn does not yet "
-        '(`benchmarks/RESULTS.md`, "Tuned settings").'
+        "With `--hyperparams tuned` dqn and pdqn each end above 200 (median of 3 seeds; "
+        '`benchmarks/RESULTS.md`, "Tuned settings").'
     )
     notes = [
         (

@@ -64,6 +64,8 @@ def test_morl_train_with_tuned_settings_trains_them_under_set(tmp_path, capsys):
     # pdqn's refinement on the lander goes on top of the family's settings there.
     lander = overrides_for("tuned", "pdqn", "morl/MOLunarLander-v0")
     assert lander["learning_rate"] == 1.575e-4 and lander["double_q"] is True
+    assert lander["anneal_learning_rate"] is True
+    assert "anneal_learning_rate" not in overrides_for("tuned", "dqn", "morl/MOLunarLander-v0")
     assert lander["gradient_steps"] == 4  # the family's, under pdqn's refinement
     assert overrides_for("tuned", "dqn", "morl/MOLunarLander-v0")["gradient_steps"] == 4
     capsys.readouterr()
