@@ -61,12 +61,14 @@ Acrobot-v1:
 CartPole-v1:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1 ("almost tuned"; published 500.0 +- 0.0
-    at 50k steps), with PyTorch's default initialisation, which SB3's networks have (here
-    every one of 6 seeds ends at 468 or above, median 485.3; with Glorot's a final 500 in 3 of
-    6 seeds)
+    at 50k steps), with PyTorch's default initialisation, which SB3's networks have, and the
+    learning rate annealed linearly to 0 over the run (here a final 500 in 5 of 6 seeds,
+    median 500; without annealing every seed ends at 468 or above, median 485.3; with
+    Glorot's initialisation a final 500 in 3 of 6 seeds)
   steps: 50000
   settings:
     init: torch
+    anneal_learning_rate: true
     hidden_sizes: [256, 256]
     learning_rate: 2.3e-3
     batch_size: 64

@@ -61,6 +61,7 @@ def test_morl_train_with_tuned_settings_trains_them_under_set(tmp_path, capsys):
     assert trained["batch_size"] == 32  # --set on top
     assert trained["train_every"] == 256 and trained["hidden_sizes"] == [256, 256]
     assert trained["init"] == "torch"  # CartPole's entry: PyTorch's initialisation
+    assert trained["anneal_learning_rate"] is True
     # pdqn's refinement on the lander goes on top of the family's settings there.
     lander = overrides_for("tuned", "pdqn", "morl/MOLunarLander-v0")
     assert lander["learning_rate"] == 1.575e-4 and lander["double_q"] is True
