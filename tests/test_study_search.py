@@ -21,6 +21,7 @@ from morl.study.errors import StudyValidationError
 from morl.study.layout import DONE_MARKER
 from morl.study.runner import run_study
 from morl.study.search import PruningOracle, overrides_of
+from morl.study.search_report import parameter_importance
 from morl.study.validate import load_study_text
 
 SEARCH = """\
@@ -192,6 +193,24 @@ def test_pruning_oracle_reports_the_seed_mean_and_prunes_a_trial_below_the_media
     assert oracle.report(running.number, 2, 0, 200, 5.0) is False  # not reported yet
     assert oracle.report(running.number, 2, 1, 200, 5.0) is True
     assert oracle.report(running.number, 2, 0, 300, 99.0) is True
+
+
+def test_the_importance_table_has_one_row_per_parameter_and_ranks_the_one_that_matters():
+    """Three searched parameters, an objective that depends on the learning rate alone."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    for _ in range(30):
+        trial = study.ask()
+        rate = trial.suggest_float("learning_rate", 1e-5, 1e-2, log=True)
+        trial.suggest_int("batch_size", 16, 256)
+        trial.suggest_categorical("gamma", [0.9, 0.99])
+        study.tell(trial, float(np.log10(rate)))
+    table, note = parameter_importance(study)
+    assert sorted(table["parameter"]) == ["batch_size", "gamma", "learning_rate"]
+    assert table.iloc[0]["parameter"] == "learning_rate" and table.iloc[0]["importance"] > 0.8
+    assert table["importance"].sum() == pytest.approx(1.0)
+    assert "fANOVA" in note
+    assert parameter_importance(optuna.create_study())[0] is None  # no trial: no table
 
 
 def _trials(results: Path, name: str) -> list[dict]:
