@@ -140,9 +140,10 @@ def compare(
     figure.savefig(OUT / f"{name}.png", dpi=130)
     plt.close(figure)
     planned = len(budget.seeds) * len(envs) * len(agents)
-    numbers = {"budget": budget.label, "wall_seconds": seconds, "rows": rows}
-    numbers["runs"] = {"finished": len(runs), "planned": planned}
-    write_numbers(name, numbers)
+    runs_count = {"finished": len(runs), "planned": planned}
+    write_numbers(
+        name, {"budget": budget.label, "wall_seconds": seconds, "rows": rows, "runs": runs_count}
+    )
     for row in rows:
         print(row["agent"], row["env"], row["published"], row["training_return"])
 

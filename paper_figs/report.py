@@ -341,17 +341,18 @@ def main() -> None:
         ("cleanrl", cleanrl_section),
         ("cleanrl_ddpg", cleanrl_section),
     )
+    loaded: dict[str, dict] = {}
     for base, section in sections:
         for name in (base, f"{base}-quick"):
             path = OUT / f"{name}.json"
             if path.is_file():
-                lines += section(json.loads(path.read_text()), name)
+                loaded[name] = json.loads(path.read_text())
+                lines += section(loaded[name], name)
     missing = []
     for base, _ in sections:
-        path = OUT / f"{base}.json"
-        if not path.is_file():
+        if base not in loaded:
             missing.append(f"- `paper_figs/{base}.py` (`make figs` runs it)")
-        elif (runs := _runs(json.loads(path.read_text())))[0] < runs[1]:
+        elif (runs := _runs(loaded[base]))[0] < runs[1]:
             missing.append(
                 f"- `paper_figs/{base}.py`: {runs[0]} of {runs[1]} runs finished (`make figs` "
                 "trains the rest)"

@@ -41,6 +41,11 @@ class Hyperparameters:
 
         return problems, need
 
+    def num_envs_problem(self, num_envs: int) -> str | None:
+        """Why this learner cannot train on ``num_envs`` parallel envs, or None if it can (any
+        number, unless an algorithm's config says otherwise)."""
+        return None
+
     @classmethod
     def names(cls) -> tuple[str, ...]:
         """Names of every hyperparameter, in declaration order."""

@@ -222,9 +222,8 @@ def _check_agent_scalarizer_pairs(
             if wrong:
                 continue
         config = make_config(agent.preset, _agent_overrides(agent, envs[0] if envs else None))
-        num_envs_problem = getattr(config, "num_envs_problem", None)  # on-policy learners
         num_envs = study.num_envs or recommended_num_envs(agent.preset)
-        if num_envs_problem is not None and (problem := num_envs_problem(num_envs)):
+        if problem := config.num_envs_problem(num_envs):
             where = ("num_envs",) if study.num_envs else ("agents", index, "overrides")
             issues.append(StudyIssue(where, f"agent {agent.preset!r}: {problem}"))
         for position, scalarizer in enumerate(built):
