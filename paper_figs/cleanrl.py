@@ -29,6 +29,7 @@ from common import (
     parse_budget,
     pyplot,
     run_study_text,
+    run_wall_seconds,
     study_file,
     training_panel,
     write_numbers,
@@ -124,7 +125,7 @@ def compare(
                     "last_training_episodes": window,
                     "training_return": median_spread(last),
                     "final_evaluation": median_spread(finals),
-                    "wall_seconds": median_spread(list(chosen["wall_seconds"])),
+                    "wall_seconds": run_wall_seconds(chosen),
                 }
             )
         axis.set(

@@ -273,6 +273,13 @@ def median_spread(values: list[float]) -> dict[str, float]:
     }
 
 
+def run_wall_seconds(runs: pd.DataFrame) -> dict[str, float]:
+    """Median, min and max over ``runs`` (summary rows) of each run's own training clock, from
+    its run.json; the members of a population share the population's clock, so each reports
+    the time the population took."""
+    return median_spread(list(runs["wall_seconds"]))
+
+
 def write_numbers(name: str, numbers: dict[str, Any]) -> Path:
     """``out/<name>.json``, for the report."""
     OUT.mkdir(parents=True, exist_ok=True)

@@ -35,6 +35,7 @@ from common import (
     pyplot,
     run_log,
     run_study_text,
+    run_wall_seconds,
     running_mean,
     study_file,
     write_numbers,
@@ -187,7 +188,7 @@ def main() -> None:
                     # have counted with it: its own threshold is not stated.
                     "episodes_to_195": at_195[0] if at_195[1] else None,
                     "final_evaluation": median_spread(finals),
-                    "wall_seconds": median_spread(list(chosen["wall_seconds"])),
+                    "wall_seconds": run_wall_seconds(chosen),
                 }
             )
     draw(panels, budget)

@@ -16,6 +16,22 @@ def _spread(value: dict) -> str:
     return f"{value['median']:.1f} [{value['min']:.1f}, {value['max']:.1f}]"
 
 
+def _minutes(value: dict) -> str:
+    """A median [min, max] cell of ``common.run_wall_seconds``'s numbers, in minutes (in
+    seconds where every run took under two minutes)."""
+    if value["max"] < 120:
+        return f"{value['median']:.0f} [{value['min']:.0f}, {value['max']:.0f}] s"
+    return f"{value['median'] / 60:.1f} [{value['min'] / 60:.1f}, {value['max'] / 60:.1f}] min"
+
+
+# How the report's per-run wall times are taken (the runs' clocks are in their run.json).
+RUN_WALL = (
+    "Wall time per run: each run's own training clock, median [min, max] over "
+    "seeds (runs trained together in a population share its clock, so each shows the "
+    "population's time)."
+)
+
+
 def _value(value: object) -> str:
     if isinstance(value, dict):
         return ", ".join(f"{k}: {_value(v)}" for k, v in value.items())
@@ -30,8 +46,9 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
     lines = [
         f"## The thesis: BasicDQN, DQN, PDQN and A2C on the lander (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}; figure 4.7's PDQN run is longer (see its figure). Wall "
-        f"time of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call whose "
+        f"Budget: {numbers['budget']}; figure 4.7's PDQN run is longer (see its figure; wall "
+        f"time per run {_minutes(numbers['long_wall_seconds'])}). {RUN_WALL} Wall time "
+        f"of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call whose "
         "runs were already done only re-analyses them). Figures: "
         f"`out/thesis_fig4_1{tag}.png` to `out/thesis_fig4_7{tag}.png`; "
         "the A2C row (the thesis has no figure of it): "
@@ -44,14 +61,17 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
         verdict = "yes" if result["holds"] else "**no**"
         lines.append(f"| {claim} | {result['measure']} | {_value(result['values'])} | {verdict} |")
     lines += ["", "Final evaluations (median over seeds, min to max in brackets):", ""]
-    lines += ["| agent | weighting | Gymnasium score | own utility | landing rate |"]
-    lines += ["| --- | --- | --- | --- | --- |"]
+    lines += [
+        "| agent | weighting | Gymnasium score | own utility | landing rate | wall time per run |"
+    ]
+    lines += ["| --- | --- | --- | --- | --- | --- |"]
     for agent, entry in numbers["agents"].items():
         for weighting, values in entry.items():
             cells = []
             for key in ("final_gymnasium_score", "final_utility", "final_landing_rate"):
                 v = values[key]
                 cells.append(_spread(v))
+            cells.append(_minutes(values["wall_seconds"]))
             lines.append(f"| {agent} | {weighting} | " + " | ".join(cells) + " |")
     lines.append("")
     if "QUICK" in numbers["budget"]:
@@ -114,7 +134,7 @@ def thesis_gaps(numbers: dict) -> list[str]:
         "The custom lander: the landing rate is lower under the thesis weighting for "
         f"{', '.join(lower_rate) or 'no agent'}"
         + (
-            f"; {', '.join(never)} land under neither weighting, so the rate cannot show it"
+            f"; {', '.join(never)} {'lands' if len(never) == 1 else 'land'} under neither weighting, so the rate cannot show it"
             if never
             else ""
         )
@@ -163,7 +183,7 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
     return [
         f"## The TF-Agents DQN tutorial, CartPole-v0 (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}. Wall time of the script's last call: "
+        f"Budget: {numbers['budget']}. {RUN_WALL} Wall time of the script's last call: "
         f"{numbers['wall_seconds']:.0f} s. Figure: "
         f"`out/{name}.png`.",
         "",
@@ -174,6 +194,7 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
         f"| best evaluation | | {_spread(best)} |",
         f"| random policy | computed in the tutorial, no figure | {numbers['random_average_return']:.1f} |",
         f"| first step at the plateau | | {', '.join(f'{s:,.0f}' for s in reached) or 'never'} |",
+        f"| wall time per run | | {_minutes(numbers['run_wall_seconds'])} |",
         "",
         gap,
         "",
@@ -194,7 +215,7 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
     lines = [
         f"## CleanRL's {' and '.join(agents)} table (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}. Wall time of the script's last call: {wall}. "
+        f"Budget: {numbers['budget']}. {RUN_WALL} Wall time of the script's last call: {wall}. "
         f"Figure: `out/{name}.png`. CleanRL reports "
         "the training episodes' return (mean +- std over seeds); ours: the mean of the last "
         f"{window} training episodes and the final greedy evaluation, median [min, max] over "
@@ -202,8 +223,8 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
         "CleanRL's spread over seeds, or 10, whichever is larger.",
         "",
         f"| agent | env | CleanRL | ours, last {window} training episodes | ours, final "
-        "evaluation | gap |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "evaluation | gap | wall time per run |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     outside = []
     for row in rows:
@@ -216,7 +237,7 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
             outside.append(f"{row['agent']} on {row['env']}")
         lines.append(
             f"| {row['agent']} | {row['env']} | {row['published']:g} +- {row['published_std']:g} "
-            f"| {_spread(last)} | {_spread(final)} | {verdict} |"
+            f"| {_spread(last)} | {_spread(final)} | {verdict} | {_minutes(row['wall_seconds'])} |"
         )
     lines.append("")
     finished, planned = _runs(numbers)
@@ -255,7 +276,8 @@ def course_section(numbers: dict, name: str) -> list[str]:
         f"## The course report: episodes to solve (`{name}`)",
         "",
         f"Budget: {numbers['budget']} per run. Wall time of the script's last call: "
-        f"{numbers['wall_seconds'] / 60:.1f} min. Solved: Gymnasium's reward threshold as the "
+        f"{numbers['wall_seconds'] / 60:.1f} min. {RUN_WALL} Solved: Gymnasium's reward "
+        "threshold as the "
         "mean of 100 training episodes (the report does not state its own). Episodes to solve "
         "as the report counts them: on the seeds' mean curve (a masked mean where runs have "
         "different numbers of episodes), the first episode at which the mean of the last 100 "
@@ -263,8 +285,8 @@ def course_section(numbers: dict, name: str) -> list[str]:
         "episodes it has, a lower bound. Each seed's own count is beside it.",
         "",
         "| setting | env | published | ours: episodes to solve (seeds' mean curve) | per seed "
-        "| best mean of 100 training episodes | final evaluation | gap |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| best mean of 100 training episodes | final evaluation | gap | wall time per run |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in numbers["rows"]:
         published, final = row["published"], row["final_evaluation"]
@@ -284,7 +306,8 @@ def course_section(numbers: dict, name: str) -> list[str]:
             gap = f"{final['median'] - published['final_return']:+.1f}"
         lines.append(
             f"| {row['setting']} ({row['preset']}) | {row['env']} | {shown} | {ours} "
-            f"| {per_seed} | {_spread(row['best_window_mean'])} | {_spread(final)} | {gap} |"
+            f"| {per_seed} | {_spread(row['best_window_mean'])} | {_spread(final)} | {gap} "
+            f"| {_minutes(row['wall_seconds'])} |"
         )
     lines.append("")
     if "QUICK" in numbers["budget"]:

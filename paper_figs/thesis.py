@@ -27,6 +27,7 @@ from common import (
     pyplot,
     run_log,
     run_study_text,
+    run_wall_seconds,
     running_mean,
     study_file,
     write_numbers,
@@ -168,6 +169,7 @@ def main() -> None:
                 "final_utility": median_spread([r["utility_mean"] for r in results]),
                 "final_landing_rate": median_spread([landing_rate(r) for r in results]),
                 "last_episodes_reward_std": median_spread([float(np.std(x)) for x in last]),
+                "wall_seconds": run_wall_seconds(chosen),
             }
         numbers["agents"][agent] = entry
     scores = {
@@ -191,6 +193,7 @@ def main() -> None:
             for run_id in long_runs["run_id"]
         ]
     )
+    numbers["long_wall_seconds"] = run_wall_seconds(long_runs)
     numbers["claims"] = {
         "only PDQN on the standard lander converges": {
             "measure": f"median final Gymnasium score >= {SOLVED:g} for pdqn only (beside: "

@@ -23,6 +23,7 @@ from common import (
     parse_budget,
     pyplot,
     run_study_text,
+    run_wall_seconds,
     study_file,
     write_numbers,
 )
@@ -91,6 +92,7 @@ def main() -> None:
     numbers = {
         "budget": budget.label,
         "wall_seconds": seconds,
+        "run_wall_seconds": run_wall_seconds(runs),
         "published": PUBLISHED,
         "final_average_return": median_spread(finals),
         "best_average_return": median_spread(list(table.max(axis=0))),
