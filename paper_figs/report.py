@@ -16,9 +16,9 @@ def _spread(value: dict) -> str:
     return f"{value['median']:.1f} [{value['min']:.1f}, {value['max']:.1f}]"
 
 
-def _minutes(value: dict) -> str:
-    """A median [min, max] cell of ``common.run_wall_seconds``'s numbers, in minutes (in
-    seconds where every run took under two minutes)."""
+def _duration(value: dict) -> str:
+    """A median [min, max] cell of ``common.run_wall_seconds``'s numbers: in seconds where
+    every run took under two minutes, else in minutes."""
     if value["max"] < 120:
         return f"{value['median']:.0f} [{value['min']:.0f}, {value['max']:.0f}] s"
     return f"{value['median'] / 60:.1f} [{value['min'] / 60:.1f}, {value['max'] / 60:.1f}] min"
@@ -47,7 +47,7 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
         f"## The thesis: BasicDQN, DQN, PDQN and A2C on the lander (`{name}`)",
         "",
         f"Budget: {numbers['budget']}; figure 4.7's PDQN run is longer (see its figure; wall "
-        f"time per run {_minutes(numbers['long_wall_seconds'])}). {RUN_WALL} Wall time "
+        f"time per run {_duration(numbers['long_wall_seconds'])}). {RUN_WALL} Wall time "
         f"of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call whose "
         "runs were already done only re-analyses them). Figures: "
         f"`out/thesis_fig4_1{tag}.png` to `out/thesis_fig4_7{tag}.png`; "
@@ -71,7 +71,7 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
             for key in ("final_gymnasium_score", "final_utility", "final_landing_rate"):
                 v = values[key]
                 cells.append(_spread(v))
-            cells.append(_minutes(values["wall_seconds"]))
+            cells.append(_duration(values["wall_seconds"]))
             lines.append(f"| {agent} | {weighting} | " + " | ".join(cells) + " |")
     lines.append("")
     if "QUICK" in numbers["budget"]:
@@ -134,7 +134,8 @@ def thesis_gaps(numbers: dict) -> list[str]:
         "The custom lander: the landing rate is lower under the thesis weighting for "
         f"{', '.join(lower_rate) or 'no agent'}"
         + (
-            f"; {', '.join(never)} {'lands' if len(never) == 1 else 'land'} under neither weighting, so the rate cannot show it"
+            f"; {', '.join(never)} {'lands' if len(never) == 1 else 'land'} under neither "
+            "weighting, so the rate cannot show it"
             if never
             else ""
         )
@@ -194,7 +195,7 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
         f"| best evaluation | | {_spread(best)} |",
         f"| random policy | computed in the tutorial, no figure | {numbers['random_average_return']:.1f} |",
         f"| first step at the plateau | | {', '.join(f'{s:,.0f}' for s in reached) or 'never'} |",
-        f"| wall time per run | | {_minutes(numbers['run_wall_seconds'])} |",
+        f"| wall time per run | | {_duration(numbers['run_wall_seconds'])} |",
         "",
         gap,
         "",
@@ -237,7 +238,7 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
             outside.append(f"{row['agent']} on {row['env']}")
         lines.append(
             f"| {row['agent']} | {row['env']} | {row['published']:g} +- {row['published_std']:g} "
-            f"| {_spread(last)} | {_spread(final)} | {verdict} | {_minutes(row['wall_seconds'])} |"
+            f"| {_spread(last)} | {_spread(final)} | {verdict} | {_duration(row['wall_seconds'])} |"
         )
     lines.append("")
     finished, planned = _runs(numbers)
@@ -277,12 +278,11 @@ def course_section(numbers: dict, name: str) -> list[str]:
         "",
         f"Budget: {numbers['budget']} per run. Wall time of the script's last call: "
         f"{numbers['wall_seconds'] / 60:.1f} min. {RUN_WALL} Solved: Gymnasium's reward "
-        "threshold as the "
-        "mean of 100 training episodes (the report does not state its own). Episodes to solve "
-        "as the report counts them: on the seeds' mean curve (a masked mean where runs have "
-        "different numbers of episodes), the first episode at which the mean of the last 100 "
-        "reaches the threshold, minus 100; where that curve never gets there, the number of "
-        "episodes it has, a lower bound. Each seed's own count is beside it.",
+        "threshold as the mean of 100 training episodes (the report does not state its own). "
+        "Episodes to solve as the report counts them: on the seeds' mean curve (a masked mean "
+        "where runs have different numbers of episodes), the first episode at which the mean "
+        "of the last 100 reaches the threshold, minus 100; where that curve never gets there, "
+        "the number of episodes it has, a lower bound. Each seed's own count is beside it.",
         "",
         "| setting | env | published | ours: episodes to solve (seeds' mean curve) | per seed "
         "| best mean of 100 training episodes | final evaluation | gap | wall time per run |",
@@ -307,7 +307,7 @@ def course_section(numbers: dict, name: str) -> list[str]:
         lines.append(
             f"| {row['setting']} ({row['preset']}) | {row['env']} | {shown} | {ours} "
             f"| {per_seed} | {_spread(row['best_window_mean'])} | {_spread(final)} | {gap} "
-            f"| {_minutes(row['wall_seconds'])} |"
+            f"| {_duration(row['wall_seconds'])} |"
         )
     lines.append("")
     if "QUICK" in numbers["budget"]:
