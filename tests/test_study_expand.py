@@ -6,6 +6,7 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 import yaml
 
 from morl.cli import main
@@ -201,6 +202,27 @@ def test_the_shipped_study_files_are_valid_and_weights_is_the_thesis_grid():
     assert min(w[0] for w in sweep) == 0.0 and min(w[1] for w in sweep) == 0.0
     # Every agent sees every scalarizer with every seed.
     assert len(runs) == 3 * len(configs) * 3
+
+
+@pytest.mark.parametrize(
+    "name",
+    sorted(path.name for path in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")),
+)
+def test_every_shipped_study_file_validates_and_expands_to_distinct_runs(name):
+    runs = expand(load_study(Path(__file__).resolve().parents[1] / "studies" / name))
+    assert runs, f"studies/{name} expands to no runs"
+    assert len({run.run_id for run in runs}) == len(runs)
+
+
+def test_the_scalarizers_study_gives_each_kind_of_preference_three_seeds():
+    studies = Path(__file__).resolve().parents[1] / "studies"
+    runs = expand(load_study(studies / "scalarizers.yaml"))
+    seeds_by_kind: dict[str, set[int]] = {}
+    for run in runs:
+        kind = run.config["scalarizer"]["name"]
+        kind = "linear" if kind in ("linear", "gymnasium", "thesis") else kind
+        seeds_by_kind.setdefault(kind, set()).add(run.seed)
+    assert seeds_by_kind == {kind: {0, 1, 2} for kind in ("linear", "chebyshev", "lexicographic")}
 
 
 def _json_key(config: dict) -> str:
