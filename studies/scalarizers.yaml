@@ -9,17 +9,26 @@ envs:
 agents:
   # A linear preference is a scalar reward, w . r: scalar Q, the usual form (a vector Q
   # under the same weights landed less often: benchmarks/RESULTS.md, "studies/scalarizers.yaml").
+  # The learning rate decays linearly to 0 over the run, which steadies its last evaluations
+  # (RESULTS.md, "A learning rate annealed to 0").
   - preset: dqn
     hyperparams: tuned
-    label: dqn
+    label: dqn-annealed
+    overrides: {anneal_learning_rate: true}
     scalarizers: [gymnasium]
   # Chebyshev and lexicographic preferences are not sums of rewards: they rank actions by
-  # their vector of Q-values.
+  # their vector of Q-values. Chebyshev keeps the constant learning rate: annealed, it ends
+  # hovering over the pad on two seeds of three (RESULTS.md, same section).
   - preset: dqn
     hyperparams: tuned
     label: vector-dqn
     overrides: {vector_mode: true}
-    scalarizers: [chebyshev, lexicographic]
+    scalarizers: [chebyshev]
+  - preset: dqn
+    hyperparams: tuned
+    label: vector-dqn-annealed
+    overrides: {vector_mode: true, anneal_learning_rate: true}
+    scalarizers: [lexicographic]
 scalarizers:
   # Gymnasium's own weighting: landing + shaping + fuel.
   - name: gymnasium
@@ -29,14 +38,15 @@ scalarizers:
   - name: chebyshev
     params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0]}
   # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
-  # actions within 5 of the best landing value (a noise level of the learned values; see
-  # benchmarks/RESULTS.md, "The lexicographic agent on the lander"), then within 1 of the best
-  # shaping value, for the next objective to decide.
+  # actions within 10 of the best landing value (about the noise of the learned landing
+  # values, which a sparse +-100 leaves close together: benchmarks/RESULTS.md, "The
+  # lexicographic agent on the lander"), then within 1 of the best shaping value, for fuel to
+  # decide among them (it is what lets the lander stop firing and come to rest).
   - name: lexicographic
     params:
       order: [landing, shaping, fuel, leg_first]
       thresholds: {landing: 50}
-      slack: {landing: 5, shaping: 1}
+      slack: {landing: 10, shaping: 1}
 seeds: [0, 1, 2]
 steps: 150000
 evaluation:
