@@ -127,7 +127,8 @@ def plot_pareto_front(
     """Final mean returns of objectives ``x`` and ``y``, one point per run, front drawn.
 
     Points are coloured by agent and shaped by scalarizer; the overall front is a staircase
-    with each of its points labelled ``agent / scalarizer``. A random policy is a grey cross.
+    with each of its points labelled ``agent / scalarizer``. A random policy is a grey cross,
+    the hypervolume reference a black star (hollow, on the axes' edge, where it lies far off).
     """
     plt, sns, pd = _plotting()
     sns.set_theme(style="whitegrid")
@@ -160,10 +161,7 @@ def plot_pareto_front(
                 label=RANDOM_LABEL,
                 zorder=3,
             )
-        if reference is not None:
-            axis.scatter(
-                [reference[0]], [reference[1]], marker="+", s=80, color="red", label="HV reference"
-            )
+        _draw_reference(axis, reference)
         env_front = front[(front[front_by] == env) & (front["scope"] == OVERALL)]
         if len(env_front):
             _draw_front(
@@ -209,7 +207,8 @@ def plot_front_of_means(
 ) -> Path:
     """Each configuration's final mean returns of ``x`` and ``y`` over its seeds, with 95%
     interval bars (``morl.pareto.front_of_means``): the front of means as a staircase, its
-    points filled and labelled, dominated ones faded, the hypervolume reference a black star.
+    points filled and labelled, dominated ones faded, the hypervolume reference a black star
+    (hollow, on the axes' edge, where it lies far off).
     """
     plt, sns, pd = _plotting()
     sns.set_theme(style="whitegrid")
@@ -289,7 +288,13 @@ def plot_attainment(
             every = np.concatenate(sets)
             # A surface runs down from its first corner and left from its last one, to the
             # reference point (or the lowest run), so that the region it bounds shows.
-            low = reference if reference is not None else every.min(axis=0)
+            low = every.min(axis=0)
+            if reference is not None:
+                # To the reference where it is near the data; else a little past the data
+                # (the reference is then marked on the axes' edge).
+                low = low - 0.1 * np.maximum(every.max(axis=0) - low, 1e-9)
+                box = [(low[i], every[:, i].max()) for i in range(2)]
+                low = np.asarray(reference_placement(reference, *box)[0])
             for level, (name, color, style) in levels.items():
                 corners = surfaces[level]
                 if not len(corners):
@@ -311,18 +316,45 @@ def plot_attainment(
     return _save(figure, "attainment", Path(path), width)
 
 
+def reference_placement(
+    reference: Sequence[float], xlim: Sequence[float], ylim: Sequence[float]
+) -> tuple[tuple[float, float], bool]:
+    """Where to draw the hypervolume reference on axes that show ``xlim`` x ``ylim``, and
+    whether it was moved: a coordinate more than the axes' span beyond them (it would shrink
+    the data to a corner) is moved onto their edge; the other stays."""
+    placed = []
+    for value, limits in zip(reference[:2], (xlim, ylim), strict=True):
+        low, high = sorted(map(float, limits))
+        far = not (low - (high - low) <= float(value) <= high + (high - low))
+        placed.append(min(max(float(value), low), high) if far else float(value))
+    point = (placed[0], placed[1])
+    return point, point != (float(reference[0]), float(reference[1]))
+
+
 def _draw_reference(axis: Any, reference: Sequence[float] | None) -> None:
-    # The hypervolume reference point, a marker no scalarizer's points use.
-    if reference is not None:
-        axis.scatter(
-            [reference[0]],
-            [reference[1]],
-            marker="*",
-            s=160,
-            color="black",
-            label="HV reference",
-            zorder=4,
-        )
+    # The hypervolume reference point, a marker no scalarizer's points use. Call it after the
+    # data: a reference far below the data is marked, hollow, on the axes' edge with its
+    # coordinates, so that the points keep the plot.
+    if reference is None:
+        return
+    xlim, ylim = axis.get_xlim(), axis.get_ylim()
+    (x, y), moved = reference_placement(reference, xlim, ylim)
+    if not moved:
+        axis.scatter([x], [y], marker="*", s=160, color="black", label="HV reference", zorder=4)
+        return
+    axis.scatter(
+        [x],
+        [y],
+        marker="*",
+        s=160,
+        facecolors="none",
+        edgecolors="black",
+        label=f"HV reference ({reference[0]:.4g}, {reference[1]:.4g}), off the axes",
+        zorder=4,
+        clip_on=False,
+    )
+    axis.set_xlim(xlim)
+    axis.set_ylim(ylim)
 
 
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:

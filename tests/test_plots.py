@@ -258,3 +258,17 @@ def test_every_figure_renders_for_one_to_four_objectives_one_seed_and_a_failed_r
         _assert_png(
             plots.plot_attainment(frame, *pair, tmp_path / "a.png", (-30.0, -30.0)), "attainment"
         )
+
+
+def test_a_reference_far_below_the_data_is_marked_on_the_axes_edge():
+    reference_placement = plots.reference_placement
+    # Near the data (within one span of the axes, here 0..10 by 0..10): drawn where it is.
+    assert reference_placement([-5.0, -9.0], (0.0, 10.0), (0.0, 10.0)) == ((-5.0, -9.0), False)
+    # The lander's shaping reference, -2418, against shaping means of 100..300: moved onto the
+    # bottom edge, while landing's -101 (within the landing span) stays.
+    assert reference_placement([-101.0, -2418.0], (-250.0, 320.0), (100.0, 300.0)) == (
+        (-101.0, 100.0),
+        True,
+    )
+    # Both coordinates far: the corner.
+    assert reference_placement([-1e6, -1e6], (0.0, 1.0), (2.0, 3.0)) == ((0.0, 2.0), True)
