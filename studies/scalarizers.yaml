@@ -1,6 +1,6 @@
 # Linear, Chebyshev and lexicographic preferences on the lander, each with DQN and the shipped
 # tuned settings: does each learn to land, and what does each trade away?
-# 9 runs of 150k steps (about 40 minutes of one core per 9 runs; 20 on 2 cores):
+# 9 runs of 150k steps, 3 populations of 3 (62 min on one core beside other work):
 #   morl study studies/scalarizers.yaml
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
 name: scalarizers
