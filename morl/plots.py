@@ -286,12 +286,12 @@ def plot_attainment(
             levels.setdefault(n, ATTAINMENT_LEVELS[2])
             surfaces = {level: attainment_surface(sets, level) for level in levels}
             every = np.concatenate(sets)
-            # A surface runs down from its first corner and left from its last one, to the
-            # reference point (or the lowest run), so that the region it bounds shows.
+            # A surface runs down from its first corner and left from its last one, so that
+            # the region it bounds shows: to the lowest run without a reference; with one, to
+            # the reference where it is near the data, else a little past the data (the
+            # reference is then marked on the axes' edge).
             low = every.min(axis=0)
             if reference is not None:
-                # To the reference where it is near the data; else a little past the data
-                # (the reference is then marked on the axes' edge).
                 low = low - 0.1 * np.maximum(every.max(axis=0) - low, 1e-9)
                 box = [(low[i], every[:, i].max()) for i in range(2)]
                 low = np.asarray(reference_placement(reference, *box)[0])
@@ -332,9 +332,9 @@ def reference_placement(
 
 
 def _draw_reference(axis: Any, reference: Sequence[float] | None) -> None:
-    # The hypervolume reference point, a marker no scalarizer's points use. Call it after the
-    # data: a reference far below the data is marked, hollow, on the axes' edge with its
-    # coordinates, so that the points keep the plot.
+    # The hypervolume reference point, a marker no scalarizer's points use. Called after the
+    # data is drawn: a reference far beyond the data is marked, hollow, on the axes' edge
+    # with its coordinates, so that the points keep the plot.
     if reference is None:
         return
     xlim, ylim = axis.get_xlim(), axis.get_ylim()
