@@ -3,6 +3,8 @@
 # 9 runs of 150k steps, 3 populations of 3 (62 min on one core beside other work):
 #   morl study studies/scalarizers.yaml
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
+# Measured: median final landings per 10 of 10 / 9 / 8 (linear / Chebyshev / lexicographic) on
+# these seeds, and 5 / 5 / 5 on seeds 3 to 5 (benchmarks/RESULTS.md, "as shipped").
 name: scalarizers
 envs:
   - id: morl/MOLunarLander-v0
