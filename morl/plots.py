@@ -57,10 +57,9 @@ def _save(
     figure: Figure, name: str, path: Path, legend_width: float = 0.0, title_height: float = 0.0
 ) -> Path:
     figure.set_size_inches(*FIGURE_SIZES[name])
-    figure.tight_layout()
-    if legend_width:
-        # A grid's legend sits outside the axes on the right; keep that strip free for it.
-        figure.subplots_adjust(right=1.0 - legend_width)
+    # A grid's legend sits outside the axes on the right: the layout keeps that strip free, and
+    # spaces the panels within the rest (squeezing them afterwards let their labels touch).
+    figure.tight_layout(rect=(0.0, 0.0, 1.0 - legend_width, 1.0))
     if title_height:
         # A figure title above the panels: tight_layout does not leave room for it.
         figure.subplots_adjust(top=1.0 - title_height / FIGURE_SIZES[name][1])
