@@ -338,22 +338,21 @@ def _draw_reference(axis: Any, reference: Sequence[float] | None) -> None:
         return
     xlim, ylim = axis.get_xlim(), axis.get_ylim()
     (x, y), moved = reference_placement(reference, xlim, ylim)
-    if not moved:
-        axis.scatter([x], [y], marker="*", s=160, color="black", label="HV reference", zorder=4)
-        return
-    axis.scatter(
-        [x],
-        [y],
-        marker="*",
-        s=160,
-        facecolors="none",
-        edgecolors="black",
-        label=f"HV reference ({reference[0]:.4g}, {reference[1]:.4g}), off the axes",
-        zorder=4,
-        clip_on=False,
+    style = (
+        {
+            "facecolors": "none",
+            "edgecolors": "black",
+            "label": f"HV reference ({reference[0]:.4g}, {reference[1]:.4g}), off the axes",
+            "clip_on": False,
+        }
+        if moved
+        else {"color": "black", "label": "HV reference"}
     )
-    axis.set_xlim(xlim)
-    axis.set_ylim(ylim)
+    axis.scatter([x], [y], marker="*", s=160, zorder=4, **style)
+    if moved:
+        # On the edge, the star must not widen the axes it marks.
+        axis.set_xlim(xlim)
+        axis.set_ylim(ylim)
 
 
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:

@@ -9,10 +9,13 @@ from pathlib import Path
 import pytest
 import yaml
 
+from morl import scalarizers
 from morl.cli import main
 from morl.study.expand import expand, run_id
 from morl.study.validate import load_study, load_study_text
 from morl.train import TrainConfig
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 STUDY = """\
 name: grid
@@ -180,10 +183,9 @@ def test_different_scalarizers_never_share_a_label(tmp_path):
 
 
 def test_the_shipped_study_files_are_valid_and_weights_is_the_thesis_grid():
-    studies = Path(__file__).resolve().parent.parent / "studies"
-    quickstart = expand(load_study(studies / "quickstart.yaml"))
+    quickstart = expand(load_study(STUDIES / "quickstart.yaml"))
     assert quickstart and len({run.run_id for run in quickstart}) == len(quickstart)
-    runs = expand(load_study(studies / "weights.yaml"))
+    runs = expand(load_study(STUDIES / "weights.yaml"))
     assert {run.agent for run in runs} == {"basic_dqn", "dqn", "pdqn"}
     assert {run.seed for run in runs} == {0, 1, 2}
     assert {run.config["steps"] for run in runs} == {150_000}
@@ -204,23 +206,19 @@ def test_the_shipped_study_files_are_valid_and_weights_is_the_thesis_grid():
     assert len(runs) == 3 * len(configs) * 3
 
 
-@pytest.mark.parametrize(
-    "name",
-    sorted(path.name for path in (Path(__file__).resolve().parents[1] / "studies").glob("*.yaml")),
-)
+@pytest.mark.parametrize("name", sorted(path.name for path in STUDIES.glob("*.yaml")))
 def test_every_shipped_study_file_validates_and_expands_to_distinct_runs(name):
-    runs = expand(load_study(Path(__file__).resolve().parents[1] / "studies" / name))
+    runs = expand(load_study(STUDIES / name))
     assert runs, f"studies/{name} expands to no runs"
     assert len({run.run_id for run in runs}) == len(runs)
 
 
 def test_the_scalarizers_study_gives_each_kind_of_preference_three_seeds():
-    studies = Path(__file__).resolve().parents[1] / "studies"
-    runs = expand(load_study(studies / "scalarizers.yaml"))
+    runs = expand(load_study(STUDIES / "scalarizers.yaml"))
     seeds_by_kind: dict[str, set[int]] = {}
     for run in runs:
-        kind = run.config["scalarizer"]["name"]
-        kind = "linear" if kind in ("linear", "gymnasium", "thesis") else kind
+        scalarizer = scalarizers.from_config(run.config["scalarizer"])
+        kind = "linear" if scalarizer.is_linear else scalarizer.name
         seeds_by_kind.setdefault(kind, set()).add(run.seed)
     assert seeds_by_kind == {kind: {0, 1, 2} for kind in ("linear", "chebyshev", "lexicographic")}
 
