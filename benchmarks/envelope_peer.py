@@ -49,8 +49,9 @@ class MorlEvalAdapter:
         return int(self.learner.greedy_actions(np.asarray(obs, np.float32)[None], w)[0])
 
 
-def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float]:
-    """Train morl's ``envelope`` preset on the env; returns the agent and the wall seconds."""
+def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float, float]:
+    """Train morl's ``envelope`` preset on the env; returns the agent and the wall and CPU
+    seconds."""
     import tempfile
 
     from morl.agents.checkpoint import load_agent
@@ -66,17 +67,17 @@ def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float]:
         eval_every=0,
         eval_episodes=1,
     )
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory() as folder:
         result = train(config, out_dir=folder, progress=False)
-    wall = time.perf_counter() - start
-    learner, _ = load_agent(result.checkpoint)
-    return MorlEvalAdapter(learner), wall
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+        learner, _ = load_agent(result.checkpoint)
+    return MorlEvalAdapter(learner), wall, cpu
 
 
-def train_peer(seed: int, steps: int) -> tuple[object, float]:
+def train_peer(seed: int, steps: int) -> tuple[object, float, float]:
     """Train morl-baselines' Envelope with its defaults, logging off; returns it and the wall
-    seconds."""
+    and CPU seconds."""
     import mo_gymnasium
     import torch
     from morl_baselines.multi_policy.envelope.envelope import Envelope
@@ -84,9 +85,9 @@ def train_peer(seed: int, steps: int) -> tuple[object, float]:
     torch.set_num_threads(1)
     env = mo_gymnasium.make(ENV_ID)
     agent = Envelope(env, log=False, seed=seed, device="cpu")
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     agent.train(total_timesteps=steps, eval_env=None, ref_point=np.array(REFERENCE))
-    return agent, time.perf_counter() - start
+    return agent, time.perf_counter() - start, time.process_time() - cpu_start
 
 
 def evaluate(agent, seed: int, count: int = FRONT_WEIGHTS, episodes: int = FRONT_EPISODES) -> dict:
@@ -129,28 +130,31 @@ def main() -> None:
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="morl override"
     )
+    parser.add_argument("--tag", default="", help="suffix of the result file's name")
     parser.add_argument("--front-weights", type=int, default=FRONT_WEIGHTS, help="smoke tests")
     parser.add_argument("--front-episodes", type=int, default=FRONT_EPISODES, help="smoke tests")
     args = parser.parse_args()
     os.environ.setdefault("WANDB_MODE", "disabled")
     overrides = dict(item.split("=", 1) for item in args.set)
     if args.side == "morl":
-        agent, wall = train_morl(args.seed, args.steps, overrides)
+        agent, wall, cpu = train_morl(args.seed, args.steps, overrides)
     else:
-        agent, wall = train_peer(args.seed, args.steps)
+        agent, wall, cpu = train_peer(args.seed, args.steps)
     record = {
         "side": args.side,
         "seed": args.seed,
         "steps": args.steps,
         "overrides": overrides,
         "train_seconds": wall,
+        # The process's CPU time: the measure that holds when the machine is shared.
+        "train_cpu_seconds": cpu,
         "steps_per_second": args.steps / wall,
         "front_weights": args.front_weights,
         "front_episodes": args.front_episodes,
         **evaluate(agent, args.seed, args.front_weights, args.front_episodes),
     }
     RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"envelope-{args.side}-seed{args.seed}.json"
+    path = RESULTS / f"envelope-{args.side}-seed{args.seed}{args.tag}.json"
     path.write_text(json.dumps(record, indent=1) + "\n")
     summary = {k: v for k, v in record.items() if k not in ("undiscounted", "discounted")}
     for name in ("undiscounted", "discounted"):
