@@ -14,8 +14,9 @@ one seed per call, one at a time (each side is timed):
     .venv-peers/bin/python benchmarks/envelope_peer.py --side morl --seed 0
     .venv-peers/bin/python benchmarks/envelope_peer.py --side morl-baselines --seed 0
 
-Each call writes ``benchmarks/results/envelope-<side>-seed<N>.json`` (wall time of training and
-of evaluation, HV and EUM, discounted and undiscounted, the front) and prints it.
+Each call writes ``benchmarks/results/envelope-<side>-seed<N><tag>.json`` (wall time of training
+and of evaluation, CPU time of training, HV and EUM, discounted and undiscounted, the front) and
+prints it.
 """
 
 from __future__ import annotations
