@@ -218,9 +218,17 @@ def plot_front_of_means(
     palette = dict(zip(sorted(means["agent"].unique()), sns.color_palette(), strict=False))
     for axis, env in zip(axes[0], envs, strict=True):
         rows = means[means[by] == env].dropna(subset=columns)
+        agents_on_front = set(rows.loc[rows["on_front"], "agent"])
         for on_front, alpha, size in ((False, 0.3, 40), (True, 1.0, 80)):
             part = rows[rows["on_front"] == on_front]
             for agent, points in part.groupby("agent", sort=True):
+                # Each agent once in the legend: by its front points where it has any, else
+                # by its faded ones, so that an agent dominated everywhere is named too.
+                label = None
+                if on_front:
+                    label = str(agent)
+                elif agent not in agents_on_front:
+                    label = f"{agent} (all dominated)"
                 axis.errorbar(
                     points[columns[0]],
                     points[columns[1]],
@@ -232,7 +240,7 @@ def plot_front_of_means(
                     alpha=alpha,
                     elinewidth=1.0,
                     capsize=2,
-                    label=str(agent) if on_front else None,
+                    label=label,
                 )
         front = rows[rows["on_front"]]
         if len(front):

@@ -97,6 +97,27 @@ def test_front_of_means_with_interval_bars(tmp_path, summary, seeds):
     _assert_png(path, "front_of_means")
 
 
+def test_front_of_means_legend_names_every_agent(tmp_path, summary, monkeypatch):
+    from morl.pareto import front_of_means
+
+    means = front_of_means(summary, OBJECTIVES)
+    # One agent wholly dominated: it must still be named, and marked as such.
+    means.loc[means["agent"] == "pdqn", mean_column("landing")] -= 1000.0
+    means["on_front"] = means["agent"] != "pdqn"
+    legends = []
+    save = plots._save
+
+    def record(figure, *args, **kwargs):
+        legends.append([text.get_text() for text in figure.legends[0].get_texts()])
+        return save(figure, *args, **kwargs)
+
+    monkeypatch.setattr(plots, "_save", record)
+    plots.plot_front_of_means(means, *OBJECTIVES, tmp_path / "means.png")
+    (labels,) = legends
+    assert "dqn" in labels and "pdqn (all dominated)" in labels
+    assert "pdqn" not in labels and "dqn (all dominated)" not in labels
+
+
 def test_objective_pairs_and_final_returns(tmp_path, summary):
     _assert_png(
         plots.plot_objective_pairs(summary, OBJECTIVES, tmp_path / "pairs.png"), "objective_pairs"
