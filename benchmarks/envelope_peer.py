@@ -25,7 +25,9 @@ import argparse
 import json
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +52,14 @@ class MorlEvalAdapter:
         return int(self.learner.greedy_actions(np.asarray(obs, np.float32)[None], w)[0])
 
 
+def timed(work: Callable[[], Any]) -> tuple[Any, float, float]:
+    """Run ``work()``; returns its result and the wall and CPU seconds it took (CPU time is the
+    measure that holds when the machine is shared)."""
+    start, cpu_start = time.perf_counter(), time.process_time()
+    result = work()
+    return result, time.perf_counter() - start, time.process_time() - cpu_start
+
+
 def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float, float]:
     """Train morl's ``envelope`` preset on the env; returns the agent and the wall and CPU
     seconds."""
@@ -68,11 +78,9 @@ def train_morl(seed: int, steps: int, overrides: dict) -> tuple[object, float, f
         eval_every=0,
         eval_episodes=1,
     )
-    start, cpu_start = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory() as folder:
-        result = train(config, out_dir=folder, progress=False)
-        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-        learner, _ = load_agent(result.checkpoint)
+        result, wall, cpu = timed(lambda: train(config, out_dir=folder, progress=False))
+    learner, _ = load_agent(result.checkpoint)  # the checkpoint's bytes, held in the result
     return MorlEvalAdapter(learner), wall, cpu
 
 
@@ -86,9 +94,10 @@ def train_peer(seed: int, steps: int) -> tuple[object, float, float]:
     torch.set_num_threads(1)
     env = mo_gymnasium.make(ENV_ID)
     agent = Envelope(env, log=False, seed=seed, device="cpu")
-    start, cpu_start = time.perf_counter(), time.process_time()
-    agent.train(total_timesteps=steps, eval_env=None, ref_point=np.array(REFERENCE))
-    return agent, time.perf_counter() - start, time.process_time() - cpu_start
+    _, wall, cpu = timed(
+        lambda: agent.train(total_timesteps=steps, eval_env=None, ref_point=np.array(REFERENCE))
+    )
+    return agent, wall, cpu
 
 
 def evaluate(agent, seed: int, count: int = FRONT_WEIGHTS, episodes: int = FRONT_EPISODES) -> dict:
@@ -147,7 +156,6 @@ def main() -> None:
         "steps": args.steps,
         "overrides": overrides,
         "train_seconds": wall,
-        # The process's CPU time: the measure that holds when the machine is shared.
         "train_cpu_seconds": cpu,
         "steps_per_second": args.steps / wall,
         "front_weights": args.front_weights,
