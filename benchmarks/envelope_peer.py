@@ -16,7 +16,9 @@ one seed per call, one at a time (each side is timed):
 
 Each call writes ``benchmarks/results/envelope-<side>-seed<N><tag>.json`` (wall time of training
 and of evaluation, CPU time of training, HV and EUM, discounted and undiscounted, the front) and
-prints it.
+prints it. ``--table`` prints every result file there as one markdown table instead (no
+training), with the share of each run's undiscounted hypervolume that its best single point
+holds.
 """
 
 from __future__ import annotations
@@ -132,9 +134,39 @@ def evaluate(agent, seed: int, count: int = FRONT_WEIGHTS, episodes: int = FRONT
     return out
 
 
+def largest_point_share(points: list[list[float]], hypervolume: float) -> float:
+    """The hypervolume of the best single point (the box it spans against the reference) over
+    the hypervolume of all of them: near 1 when one evaluation point makes the indicator."""
+    reference = np.array(REFERENCE)
+    boxes = np.prod(np.clip(np.asarray(points, dtype=float) - reference, 0.0, None), axis=1)
+    return float(boxes.max() / hypervolume) if hypervolume > 0 else 0.0
+
+
+def print_table(folder: Path = RESULTS) -> None:
+    """Every ``envelope-*.json`` in ``folder`` as one markdown row: side, seed and tag, train
+    CPU seconds, the indicators, and the best single point's share of the hypervolume."""
+    print(
+        "| file | train CPU s | HV undisc. | EUM undisc. | best point's share of HV "
+        "| HV disc. | EUM disc. |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for path in sorted(folder.glob("envelope-*.json")):
+        record = json.loads(path.read_text())
+        plain, discounted = record["undiscounted"], record["discounted"]
+        share = largest_point_share(plain["points"], plain["hypervolume"])
+        print(
+            f"| {path.stem} | {record['train_cpu_seconds']:.0f} | {plain['hypervolume']:.3g} "
+            f"| {plain['expected_utility']:.2f} | {share:.2f} | {discounted['hypervolume']:.3g} "
+            f"| {discounted['expected_utility']:.2f} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--side", choices=["morl", "morl-baselines"], required=True)
+    parser.add_argument("--side", choices=["morl", "morl-baselines"])
+    parser.add_argument(
+        "--table", action="store_true", help="print the result files as one table; no training"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=50_000)
     parser.add_argument(
@@ -144,6 +176,11 @@ def main() -> None:
     parser.add_argument("--front-weights", type=int, default=FRONT_WEIGHTS, help="smoke tests")
     parser.add_argument("--front-episodes", type=int, default=FRONT_EPISODES, help="smoke tests")
     args = parser.parse_args()
+    if args.table:
+        print_table()
+        return
+    if args.side is None:
+        parser.error("--side is required unless --table is given")
     os.environ.setdefault("WANDB_MODE", "disabled")
     overrides = dict(item.split("=", 1) for item in args.set)
     if args.side == "morl":
