@@ -9,6 +9,9 @@ envs:
 agents:
   - preset: envelope
     steps: 300000
+    # One-step returns, as measured (benchmarks/RESULTS.md, "Envelope against a linear sweep");
+    # the preset's 3-step returns came later and are not measured on this study.
+    overrides: {n_step: 1}
     scalarizers: [gymnasium]
   - preset: dqn
     hyperparams: tuned

@@ -133,6 +133,34 @@ def test_training_steps_learn_with_the_homotopy_schedule():
     assert fixed.homotopy == 0.25
 
 
+def test_the_preset_replays_three_step_vector_returns():
+    agent = envelope(learning_starts=10_000)  # the preset's n_step; no gradient steps
+    assert agent.config.n_step == 3
+    gamma = agent.config.gamma
+    obs = np.zeros((1, OBS), np.float32)
+    rewards = [np.array([[1.0, -2.0]]), np.array([[0.0, 4.0]]), np.array([[3.0, 0.5]])]
+    for t, reward in enumerate(rewards):
+        agent.observe(
+            VectorStep(
+                obs=obs + t,
+                actions=np.array([2]),
+                rewards=reward.astype(np.float32),
+                next_obs=obs + t + 1,
+                terminated=np.array([False]),
+                truncated=np.array([False]),
+            )
+        )
+    # The first full window: s_0, a_0, r_0 + g r_1 + g^2 r_2 per objective, bootstrapped
+    # from s_3 with g^3.
+    replay = agent.replay
+    assert len(replay) == 1
+    expected = rewards[0] + gamma * rewards[1] + gamma**2 * rewards[2]
+    np.testing.assert_allclose(replay.rewards[0], expected[0], rtol=1e-6)
+    assert replay.discounts[0] == pytest.approx(gamma**3)
+    np.testing.assert_array_equal(replay.next_obs[0], obs[0] + 3)
+    assert replay.actions[0] == 2
+
+
 def test_each_env_draws_new_acting_weights_when_its_episode_ends():
     agent = envelope(num_envs=3)
     before = agent.acting_weights.copy()

@@ -27,6 +27,11 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
                 "max_grad_norm": 1.0,
                 "prioritized": True,
                 "learning_starts": 100,
+                # 3-step returns carry the lander's sparse landing reward back faster. They
+                # are off-policy for every weight but the episode's own, as n-step DQN's are
+                # for its greedy policy; chosen on held-out seeds (benchmarks/RESULTS.md,
+                # "3-step returns").
+                "n_step": 3,
             }
         ),
     }
@@ -41,6 +46,6 @@ PRESET_DESCRIPTIONS: MappingProxyType[str, str] = MappingProxyType(
         "pdqn": "dqn with proportional prioritized replay (sum tree, alpha, annealed beta)",
         "n_step_dqn": "dqn with 3-step returns",
         "envelope": "Envelope Q-learning: one weight-conditioned Q(s, w) for every linear "
-        "preference (multi-policy), with prioritized replay",
+        "preference (multi-policy), with prioritized replay and 3-step returns",
     }
 )
