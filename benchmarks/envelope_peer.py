@@ -139,7 +139,7 @@ def largest_point_share(points: list[list[float]], hypervolume: float) -> float:
     the hypervolume of all of them: near 1 when one evaluation point makes the indicator."""
     reference = np.array(REFERENCE)
     boxes = np.prod(np.clip(np.asarray(points, dtype=float) - reference, 0.0, None), axis=1)
-    return float(boxes.max() / hypervolume) if hypervolume > 0 else 0.0
+    return float(boxes.max() / hypervolume) if hypervolume > 0 and len(boxes) else 0.0
 
 
 def print_table(folder: Path = RESULTS) -> None:
