@@ -1,0 +1,166 @@
+"""How a lander run's final greedy policy ends its episodes, and what its Q-values say there.
+
+For each run folder (one written by ``morl train`` or by a study), its checkpoint plays fresh
+greedy episodes on the run's env (env seeds ``--first-seed`` onwards, none of them a training or
+evaluation seed of the run). It prints, per run:
+
+- how the episodes end: landed (at rest, landing +100), crashed (-100), or cut at the time limit,
+  and of those cut, how many were sitting on both legs at the end;
+- while both legs touch the ground: the share of steps whose greedy action fires an engine (at
+  rest only a run of no-op steps ends the episode with the landing bonus);
+- in vector mode, the landing objective's Q-values: their median over those steps (the value
+  the policy expects from sitting), and in the last ``--before`` steps before each crash the
+  median of the greedy action's landing value and of its spread over the actions (a value
+  that foresees the crash is near -100 there; one that does not is near 0).
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/greedy_outcomes.py RUN_DIR [RUN_DIR ...]
+
+Prints one markdown table with a row per run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from morl.agents.checkpoint import load_agent  # noqa: E402
+from morl.envs.adapters import make_env  # noqa: E402
+from morl.runs import TrainConfig  # noqa: E402
+
+# The lander's observation: [x, y, vx, vy, angle, spin, left leg down, right leg down].
+LEFT_LEG, RIGHT_LEG = 6, 7
+NOOP = 0
+
+
+@dataclass
+class Outcomes:
+    """What a run's greedy episodes came to (see the module docstring)."""
+
+    landed: int = 0
+    crashed: int = 0
+    time_limit: int = 0
+    time_limit_on_legs: int = 0
+    steps_on_legs: int = 0
+    firing_on_legs: int = 0
+    landing_values_on_legs: list[float] | None = None
+    landing_value_before_crash: list[float] | None = None
+    landing_spread_before_crash: list[float] | None = None
+
+
+def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainConfig, Outcomes]:
+    """Play ``episodes`` greedy episodes of the checkpoint in ``run``; see the module docstring."""
+    learner, metadata = load_agent(run / "checkpoint.pt")
+    if "train_config" not in metadata:
+        raise SystemExit(f"{run}: the checkpoint holds no training config, so its env is unknown")
+    config = TrainConfig.from_dict(metadata["train_config"])
+    objectives = tuple(metadata["objectives"])
+    if "landing" not in objectives:
+        raise SystemExit(
+            f"{run}: env {config.env_id} has objectives {list(objectives)}; this script reads "
+            "the lander's (landing, leg_first, shaping, fuel)"
+        )
+    landing = objectives.index("landing")
+    vector = bool(getattr(learner, "vector_mode", False))
+    env = make_env(config.env_id, **(config.env_kwargs or {}))
+    out = Outcomes(
+        landing_values_on_legs=[], landing_value_before_crash=[], landing_spread_before_crash=[]
+    )
+    try:
+        for k in range(episodes):
+            obs, _ = env.reset(seed=first_seed + k)
+            done = False
+            landing_return = 0.0
+            # The last `before` steps' (greedy action's landing value, spread over actions).
+            recent: deque[tuple[float, float]] = deque(maxlen=before)
+            while not done:
+                batch = np.asarray(obs, dtype=np.float32)[None]
+                q = learner.q_values(batch)
+                action = int(learner.greedy_choice(q)[0])
+                on_legs = obs[LEFT_LEG] > 0.5 and obs[RIGHT_LEG] > 0.5
+                if on_legs:
+                    out.steps_on_legs += 1
+                    out.firing_on_legs += action != NOOP
+                if vector:
+                    values = q[0, :, landing]
+                    recent.append((float(values[action]), float(np.ptp(values))))
+                    if on_legs:
+                        out.landing_values_on_legs.append(float(values[action]))
+                obs, reward, terminated, truncated, _ = env.step(action)
+                landing_return += float(np.asarray(reward)[landing])
+                done = terminated or truncated
+            if landing_return > 0:
+                out.landed += 1
+            elif landing_return < 0:
+                out.crashed += 1
+                out.landing_value_before_crash += [value for value, _ in recent]
+                out.landing_spread_before_crash += [spread for _, spread in recent]
+            else:
+                out.time_limit += 1
+                out.time_limit_on_legs += bool(obs[LEFT_LEG] > 0.5 and obs[RIGHT_LEG] > 0.5)
+    finally:
+        env.close()
+    return config, out
+
+
+def _median(values: list[float] | None) -> str:
+    return f"{np.median(values):.1f}" if values else "-"
+
+
+def table_row(run: Path, config: TrainConfig, out: Outcomes) -> str:
+    """One markdown row: the run, its scalarizer and seed, and its outcomes."""
+    scalarizer = (config.scalarizer or {}).get("name", "-")
+    firing = f"{out.firing_on_legs / out.steps_on_legs:.2f}" if out.steps_on_legs else "-"
+    cells = [
+        run.name,
+        scalarizer,
+        str(config.seed),
+        f"{out.landed} / {out.crashed} / {out.time_limit} ({out.time_limit_on_legs})",
+        firing,
+        _median(out.landing_values_on_legs),
+        _median(out.landing_value_before_crash),
+        _median(out.landing_spread_before_crash),
+    ]
+    return "| " + " | ".join(cells) + " |"
+
+
+HEADER = (
+    "| run | scalarizer | seed | landed / crashed / time limit (on both legs) "
+    "| firing on both legs | landing Q on both legs | landing Q before a crash "
+    "| its spread over actions |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the outcomes table for the run folders given."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders holding checkpoint.pt")
+    parser.add_argument("--episodes", type=int, default=20, help="greedy episodes per run")
+    parser.add_argument(
+        "--first-seed", type=int, default=5000, help="env seed of the first episode"
+    )
+    parser.add_argument(
+        "--before", type=int, default=10, help="steps before a crash whose values are read"
+    )
+    args = parser.parse_args(argv)
+    if args.episodes < 1 or args.before < 1:
+        parser.error("--episodes and --before must be at least 1")
+    missing = [str(run) for run in args.runs if not (run / "checkpoint.pt").is_file()]
+    if missing:
+        parser.error(f"no checkpoint.pt in {', '.join(missing)} (give run folders)")
+    print(HEADER)
+    for run in args.runs:
+        config, out = play(run, args.episodes, args.first_seed, args.before)
+        print(table_row(run, config, out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
