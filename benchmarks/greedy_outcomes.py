@@ -11,7 +11,8 @@ evaluation seed of the run). It prints, per run:
 - in vector mode, the landing objective's Q-values: their median over those steps (the value
   the policy expects from sitting), and in the last ``--before`` steps before each crash the
   median of the greedy action's landing value and of its spread over the actions (a value
-  that foresees the crash is near -100 there; one that does not is near 0).
+  that foresees the crash is near -100 there; one that does not is near 0), and the same
+  value in the last steps before each landing (one that foresees it is near +100).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/greedy_outcomes.py RUN_DIR [RUN_DIR ...]
 
@@ -53,6 +54,7 @@ class Outcomes:
     landing_values_on_legs: list[float] | None = None
     landing_value_before_crash: list[float] | None = None
     landing_spread_before_crash: list[float] | None = None
+    landing_value_before_landing: list[float] | None = None
 
 
 def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainConfig, Outcomes]:
@@ -71,7 +73,10 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
     vector = bool(getattr(learner, "vector_mode", False))
     env = make_env(config.env_id, **(config.env_kwargs or {}))
     out = Outcomes(
-        landing_values_on_legs=[], landing_value_before_crash=[], landing_spread_before_crash=[]
+        landing_values_on_legs=[],
+        landing_value_before_crash=[],
+        landing_spread_before_crash=[],
+        landing_value_before_landing=[],
     )
     try:
         for k in range(episodes):
@@ -98,6 +103,7 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
                 done = terminated or truncated
             if landing_return > 0:
                 out.landed += 1
+                out.landing_value_before_landing += [value for value, _ in recent]
             elif landing_return < 0:
                 out.crashed += 1
                 out.landing_value_before_crash += [value for value, _ in recent]
@@ -127,6 +133,7 @@ def table_row(run: Path, config: TrainConfig, out: Outcomes) -> str:
         _median(out.landing_values_on_legs),
         _median(out.landing_value_before_crash),
         _median(out.landing_spread_before_crash),
+        _median(out.landing_value_before_landing),
     ]
     return "| " + " | ".join(cells) + " |"
 
@@ -134,7 +141,8 @@ def table_row(run: Path, config: TrainConfig, out: Outcomes) -> str:
 HEADER = (
     "| run | scalarizer | seed | landed / crashed / time limit (on both legs) "
     "| firing on both legs | landing Q on both legs | landing Q before a crash "
-    "| its spread over actions |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+    "| its spread over actions | landing Q before a landing |\n"
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 )
 
 

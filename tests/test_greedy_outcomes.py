@@ -57,6 +57,7 @@ def test_outcomes_add_up_and_match_a_replay_of_the_same_episodes(lexicographic_r
     assert len(out.landing_value_before_crash) == 4 * out.crashed
     assert len(out.landing_spread_before_crash) == len(out.landing_value_before_crash)
     assert all(spread >= 0 for spread in out.landing_spread_before_crash)
+    assert len(out.landing_value_before_landing) <= 4 * out.landed
 
     # The same episodes replayed here end the same way.
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
