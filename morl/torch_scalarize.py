@@ -73,7 +73,11 @@ def _native_utility(scalarizer: Scalarizer, v: torch.Tensor) -> torch.Tensor | N
     if kind is Chebyshev:
         weights = _constant(scalarizer, "weights", scalarizer.chebyshev_weights, v)
         reference = _constant(scalarizer, "reference", scalarizer.reference, v)
-        return -(weights * (v - reference).abs()).amax(dim=-1)
+        distances = weights * (v - reference).abs()
+        worst = distances.amax(dim=-1)
+        if scalarizer.augmentation:
+            worst = worst + scalarizer.augmentation * distances.sum(dim=-1)
+        return -worst
     hook = getattr(scalarizer, "torch_utility", None)
     return hook(v) if hook is not None else None
 
@@ -81,7 +85,8 @@ def _native_utility(scalarizer: Scalarizer, v: torch.Tensor) -> torch.Tensor | N
 def utility(scalarizer: Scalarizer, v: torch.Tensor) -> torch.Tensor:
     """``scalarizer``'s utility ``u(v)`` of ``v[..., d]`` as a tensor ``[...]`` (differentiable).
 
-    Linear: ``u(v) = v @ w``; Chebyshev: ``u(v) = -max_i w_i * |v_i - z_i|``.
+    Linear: ``u(v) = v @ w``; Chebyshev: ``u(v) = -(max_i d_i + rho * sum_i d_i)`` with
+    ``d_i = w_i * |v_i - z_i|``.
 
     Raises:
         NoUtilityError: the scalarizer only ranks actions (lexicographic); use ``best``.

@@ -5,7 +5,8 @@ A scalarizer with ``d`` objectives has ``best(q)``, the preferred action of valu
 
 - ``linear(weights)``: ``u(v) = sum_i w_i v_i``; presets ``gymnasium`` ``w = (1, 0, 1, 1)`` and
   ``thesis`` ``w = (5, 50, 1, 1)`` over the lander's ``(landing, leg_first, shaping, fuel)``;
-- ``chebyshev(weights, reference)``: ``u(v) = -max_i w_i |v_i - z_i|``;
+- ``chebyshev(weights, reference, augmentation=rho)``: ``u(v) = -(max_i d_i + rho sum_i d_i)``,
+  ``d_i = w_i |v_i - z_i|`` (``rho = 0``: the plain weighted Chebyshev utility);
 - ``lexicographic(order, thresholds)``: thresholded lexicographic ordering, ``best`` only.
 
 Another project uses one on its own arrays in five lines:

@@ -1,25 +1,35 @@
-"""Weighted Chebyshev scalarization: the worst weighted distance to a reference point."""
+"""Weighted Chebyshev scalarization: the worst weighted distance to a reference point, with an
+optional augmentation by the sum of the distances."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .base import Scalarizer
-from .validation import check_real_vector, check_weights
+from .validation import check_real_vector, check_weights, describe, is_real_number
 
 __all__ = ["Chebyshev"]
 
 
 class Chebyshev(Scalarizer):
-    """Weighted Chebyshev utility ``u(v) = -max_i w_i * |v_i - z_i|``.
+    """Weighted Chebyshev utility ``u(v) = -(max_i w_i * |v_i - z_i| + rho * sum_i w_i * |v_i - z_i|)``.
 
-    ``z`` is the reference point. Choose it utopian, at or above every value that can be reached
+    ``rho`` is the augmentation, 0 by default (the plain weighted Chebyshev utility). ``z`` is
+    the reference point. Choose it utopian, at or above every value that can be reached
     (``v <= z``): there ``u`` never decreases when one objective improves, and unlike a weighted sum
     it can prefer any point of a non-convex Pareto front. Above ``z`` the distance grows again, so
     values past the reference are penalised.
+
+    Why augmentation: the plain utility sees one objective, the worst. Where that objective's
+    values tie (or differ by noise) the others get no say, so ``best`` may pick an action that
+    is worse on every other objective and no better on the worst: a weakly Pareto-optimal
+    choice. A small ``rho > 0`` makes the others count by their sum, which breaks such ties in
+    favour of the action that dominates (the augmented Chebyshev scalarization of Steuer and
+    Choo, 1983).
 
     ``best(q) = argmax_a u(q[..., a, :])``, ties to the lowest index.
 
@@ -27,10 +37,13 @@ class Chebyshev(Scalarizer):
         weights: ``w``, one non-negative weight per objective (``sum_i w_i > 0``).
         reference: ``z``, one finite number per objective.
         objectives: optional objective names, one per weight.
+        augmentation: ``rho``, a finite number >= 0.
 
     Example:
         >>> Chebyshev([1, 1], reference=[10, 10]).utility([[4, 9], [7, 7]])
         array([-6., -3.])
+        >>> Chebyshev([1, 1], reference=[10, 10], augmentation=0.5).utility([[4, 9], [6, 9]])
+        array([-9.5, -6.5])
     """
 
     name: ClassVar[str] = "chebyshev"
@@ -40,8 +53,15 @@ class Chebyshev(Scalarizer):
         weights: Sequence[float],
         reference: Sequence[float],
         objectives: Sequence[str] | None = None,
+        augmentation: float = 0.0,
     ) -> None:
         checked = check_weights(weights)
+        if not (is_real_number(augmentation) and math.isfinite(augmentation) and augmentation >= 0):
+            raise ValueError(
+                f"augmentation={describe(augmentation)} is not allowed; expected a finite "
+                "number >= 0 (0: the plain Chebyshev utility)"
+            )
+        self._augmentation = float(augmentation)
         super().__init__(checked.size, objectives)
         self._weights = checked
         self._reference = check_real_vector(
@@ -54,19 +74,33 @@ class Chebyshev(Scalarizer):
         return self._reference
 
     @property
+    def augmentation(self) -> float:
+        """``rho``, the weight of the sum of the distances (0: the plain Chebyshev utility)."""
+        return self._augmentation
+
+    @property
     def chebyshev_weights(self) -> np.ndarray:
         """``w``, a read-only float64 array (``weights`` is None: the utility is not linear)."""
         return self._weights
 
     def utility(self, v: Any) -> Any:
-        """``u(v) = -max_i w_i * |v_i - z_i|`` for ``v[..., d]``: an array ``[...]``."""
+        """``u(v)`` (above) for ``v[..., d]``: an array ``[...]``."""
         values = self.as_values(v)
-        return -np.max(self._weights * np.abs(values - self._reference), axis=-1)[()]
+        distances = self._weights * np.abs(values - self._reference)
+        worst = np.max(distances, axis=-1)
+        if self._augmentation:
+            worst = worst + self._augmentation * np.sum(distances, axis=-1)
+        return (-worst)[()]
 
     def params(self) -> dict[str, Any]:
-        """``{"weights": [...], "reference": [...], "objectives": [...] | None}``."""
-        return {
+        """``{"weights": [...], "reference": [...], "objectives": [...] | None}``, and
+        ``"augmentation"`` where it is not 0 (so that plain Chebyshev configs stay as they
+        were)."""
+        params: dict[str, Any] = {
             "weights": self._weights.tolist(),
             "reference": self._reference.tolist(),
             "objectives": list(self.objectives) if self.objectives is not None else None,
         }
+        if self._augmentation:
+            params["augmentation"] = self._augmentation
+        return params

@@ -118,6 +118,38 @@ def test_chebyshev_utility_formula():
     np.testing.assert_array_equal(scalarizer.chebyshev_weights, [1, 2])
 
 
+def test_augmented_chebyshev_breaks_a_tie_on_the_worst_objective_toward_the_dominating_action():
+    # Both actions are 6 from the reference on objective 0, the worst; action 1 is also closer
+    # on objective 1, so it dominates. The plain utility ties them (and best takes index 0).
+    q = np.array([[4.0, 5.0], [4.0, 9.0]])
+    plain = Chebyshev([1, 1], reference=[10, 10])
+    np.testing.assert_array_equal(plain.utility(q), [-6.0, -6.0])
+    assert plain.best(q) == 0
+    augmented = Chebyshev([1, 1], reference=[10, 10], augmentation=0.1)
+    # -(6 + 0.1 * (6 + 5)) and -(6 + 0.1 * (6 + 1)).
+    np.testing.assert_allclose(augmented.utility(q), [-7.1, -6.7])
+    assert augmented.best(q) == 1 and augmented.augmentation == 0.1
+    # The weights scale the sum too: with w = (1, 2) the distances are (6, 10) and (6, 2).
+    weighted = Chebyshev([1, 2], reference=[10, 10], augmentation=0.5)
+    np.testing.assert_allclose(weighted.utility(q), [-(10 + 8.0), -(6 + 4.0)])
+
+
+def test_augmentation_is_kept_in_the_config_only_where_it_is_not_zero():
+    plain = Chebyshev([1, 1], reference=[0, 0])
+    assert "augmentation" not in plain.params() and plain.augmentation == 0.0
+    augmented = Chebyshev([1, 1], reference=[0, 0], augmentation=0.05)
+    assert augmented.params()["augmentation"] == 0.05
+    assert scalarizers.from_config(augmented.to_config()) == augmented != plain
+    parsed = scalarizers.get("chebyshev:weights=[1,1];reference=[0,0];augmentation=0.05")
+    assert parsed == augmented
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf"), "0.1", True])
+def test_augmentation_must_be_a_finite_number_at_least_zero(bad):
+    with pytest.raises(ValueError, match=r"augmentation=.*expected a finite number >= 0"):
+        Chebyshev([1, 1], reference=[0, 0], augmentation=bad)
+
+
 def test_chebyshev_picks_a_non_convex_point_a_weighted_sum_cannot():
     # (0.45, 0.45) lies below the line between (1, 0) and (0, 1): no weights make it best
     # linearly, while Chebyshev with equal weights and a utopian reference prefers it.
@@ -309,7 +341,12 @@ def test_available_lists_every_builtin_with_its_parameters():
         "weights": {"required": True},
         "objectives": {"required": False, "default": None},
     }
-    assert set(listing["chebyshev"]["params"]) == {"weights", "reference", "objectives"}
+    assert set(listing["chebyshev"]["params"]) == {
+        "weights",
+        "reference",
+        "objectives",
+        "augmentation",
+    }
     assert set(listing["lexicographic"]["params"]) == {"order", "thresholds", "objectives", "slack"}
     assert listing["thesis"]["params"] == {}
     assert "max_i" in listing["chebyshev"]["summary"]

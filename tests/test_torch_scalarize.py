@@ -18,6 +18,7 @@ BUILTINS = [
     scalarizers.get("thesis"),
     Chebyshev([1.0, 0.5, 2.0], reference=[3.0, 3.0, 3.0]),
     Chebyshev([0.25, 1.0], reference=[0.0, -1.0]),
+    Chebyshev([1.0, 0.5, 2.0], reference=[3.0, 3.0, 3.0], augmentation=0.25),
     Lexicographic([2, 0, 1]),
     Lexicographic([1, 0, 3, 2], thresholds={1: 1.0, 3: 0.0}),
     Lexicographic([0, 1], thresholds={0: -1.0}),
