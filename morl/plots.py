@@ -363,6 +363,11 @@ def _draw_reference(axis: Any, reference: Sequence[float] | None) -> None:
         axis.set_ylim(ylim)
 
 
+# Characters per line of a point's label (agent / scalarizer): about half the width of a
+# one-panel figure's axes at the labels' font size.
+LABEL_LINE_WIDTH = 24
+
+
 def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> None:
     # Room around the points (every other artist is drawn by now) for labels that lean towards
     # the middle of the axes, so that they stay inside them.
@@ -370,6 +375,9 @@ def _label_points(axis: Any, labels: list[tuple[tuple[float, float], str]]) -> N
     middle = float(np.mean(axis.get_xlim()))
     for (px, py), text in labels:
         right = px <= middle
+        # Lines short enough for half the axes: a label leans from its point towards the
+        # middle, so half the axes' width is all the room it is sure to have.
+        text = "\n".join(wrap_label(line, LABEL_LINE_WIDTH) for line in text.split("\n"))
         axis.annotate(
             text,
             (px, py),

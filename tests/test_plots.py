@@ -293,3 +293,30 @@ def test_a_reference_far_below_the_data_is_marked_on_the_axes_edge():
     )
     # Both coordinates far: the corner.
     assert reference_placement([-1e6, -1e6], (0.0, 1.0), (2.0, 3.0)) == ((0.0, 2.0), True)
+
+
+def test_a_long_point_label_right_of_the_middle_stays_inside_the_axes():
+    # A point on the right leans its label to the left; the label of a long agent and
+    # scalarizer name must be broken into lines that fit before the axes' left edge.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    # The axes as wide as a one-panel figure's beside its legend (about 4 inches).
+    figure, axis = plt.subplots(figsize=(5.0, 4.0))
+    try:
+        axis.scatter([-50.0, 180.0, 93.0], [160.0, 220.0, 203.0])
+        label = "vector-dqn-annealed-mse / chebyshev-augmented"
+        plots._label_points(axis, [((93.0, 203.0), label)])
+        (annotation,) = axis.texts
+        assert all(
+            len(line) <= plots.LABEL_LINE_WIDTH for line in annotation.get_text().split("\n")
+        )
+        assert annotation.get_text().replace("\n", " ") == label
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        box, frame = annotation.get_window_extent(renderer), axis.get_window_extent(renderer)
+        assert frame.x0 <= box.x0 and box.x1 <= frame.x1
+    finally:
+        plt.close(figure)
