@@ -1,44 +1,45 @@
-# Linear, Chebyshev and lexicographic preferences on the lander, each with DQN and the shipped
-# tuned settings: does each learn to land, and what does each trade away?
-# 9 runs of 150k steps, 3 populations of 3 (62 min on one core beside other work):
-#   morl study studies/scalarizers.yaml
+# Linear, Chebyshev and lexicographic preferences on the lander, each with a DQN-family agent
+# and the shipped tuned settings: does each learn to land, and what does each trade away?
+# 9 runs of 150k steps, 2 populations (18 and 29 min, one per core):
+#   morl study studies/scalarizers.yaml --workers 2
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
-# Measured: median final landings per 10 of 10 / 9 / 8 (linear / Chebyshev / lexicographic) on
-# these seeds, and 5 / 5 / 5 on seeds 3 to 5 (benchmarks/RESULTS.md, "as shipped").
+# Measured (benchmarks/RESULTS.md, "Each preference with the learner its values need"): median
+# final landings per 10 of 8 / 9 / 8 (linear / Chebyshev / lexicographic) on these seeds,
+# 8 / 9 / 8 on seeds 3 to 5, and 8 / 9 / 6 on seeds 6 to 8: the lexicographic agent misses there.
 name: scalarizers
 envs:
   - id: morl/MOLunarLander-v0
 agents:
   # A linear preference is a scalar reward, w . r: scalar Q, the usual form (a vector Q
   # under the same weights landed less often: benchmarks/RESULTS.md, "studies/scalarizers.yaml").
-  # The learning rate decays linearly to 0 over the run, which steadies its last evaluations
-  # (RESULTS.md, "A learning rate annealed to 0").
-  - preset: dqn
+  # pdqn with its tuned settings (the thesis's best agent: prioritized replay, double Q, the
+  # learning rate annealed to 0) lands as often on fresh seeds as on these.
+  - preset: pdqn
     hyperparams: tuned
-    label: dqn-annealed
-    overrides: {anneal_learning_rate: true}
+    label: pdqn
     scalarizers: [gymnasium]
   # Chebyshev and lexicographic preferences are not sums of rewards: they rank actions by
-  # their vector of Q-values. Chebyshev keeps the constant learning rate: annealed, it ends
-  # hovering over the pad on two seeds of three (RESULTS.md, same section).
+  # their vector of Q-values, learned with the squared loss. Fitted with Huber's (delta 1), the
+  # +-100 landing reward leaves the landing values near 0 at every state, crashes included, so
+  # neither rule could see a crash coming (benchmarks/RESULTS.md, "What the landing values
+  # know"). The learning rate decays linearly to 0 over the run.
   - preset: dqn
     hyperparams: tuned
-    label: vector-dqn
-    overrides: {vector_mode: true}
-    scalarizers: [chebyshev]
-  - preset: dqn
-    hyperparams: tuned
-    label: vector-dqn-annealed
-    overrides: {vector_mode: true, anneal_learning_rate: true}
-    scalarizers: [lexicographic]
+    label: vector-dqn-annealed-mse
+    overrides: {vector_mode: true, anneal_learning_rate: true, loss: mse}
+    scalarizers: [chebyshev-augmented, lexicographic]
 scalarizers:
   # Gymnasium's own weighting: landing + shaping + fuel.
   - name: gymnasium
-  # The weighted distance to a utopian point (landing 100, one leg-first, shaping 300, no fuel).
-  # At these weights shaping's distance is the largest at every step measured, so this agent
-  # maximises shaping alone (benchmarks/RESULTS.md, "Why the lexicographic agent still fails").
+  # The weighted distance to a utopian point (landing 100, one leg-first, shaping 300, no fuel),
+  # augmented by half the sum of the distances. Shaping's distance is the largest at every
+  # step measured, so plain Chebyshev maximises shaping alone and is left to noise where
+  # shaping does not tell two actions apart: on the pad, between coming to rest and shuffling
+  # on its legs. The augmentation gives the other objectives a say there (RESULTS.md, "What
+  # the landing values know").
   - name: chebyshev
-    params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0]}
+    label: chebyshev-augmented
+    params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0], augmentation: 0.5}
   # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
   # actions within 10 of the best landing value (about the noise of the learned landing
   # values, which a sparse +-100 leaves close together: benchmarks/RESULTS.md, "The
