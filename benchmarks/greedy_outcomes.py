@@ -1,8 +1,8 @@
 """How a lander run's final greedy policy ends its episodes, and what its Q-values say there.
 
 For each run folder (one written by ``morl train`` or by a study), its checkpoint plays fresh
-greedy episodes on the run's env (env seeds ``--first-seed`` onwards, none of them a training or
-evaluation seed of the run). It prints, per run:
+greedy episodes on the run's env (env seeds ``--first-seed`` onwards; a run's own training and
+evaluation episodes draw seeds derived from its seed instead). It prints, per run:
 
 - how the episodes end: landed (at rest, landing +100), crashed (-100), or cut at the time limit,
   and of those cut, how many were sitting on both legs at the end;
