@@ -41,10 +41,12 @@ scalarizers:
     label: chebyshev-augmented
     params: {weights: [1, 1, 1, 1], reference: [100, 1, 300, 0], augmentation: 0.5}
   # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
-  # actions within 10 of the best landing value (about the noise of the learned landing
-  # values, which a sparse +-100 leaves close together: benchmarks/RESULTS.md, "The
-  # lexicographic agent on the lander"), then within 1 of the best shaping value, for fuel to
-  # decide among them (it is what lets the lander stop firing and come to rest).
+  # actions within 10 of the best landing value, then within 1 of the best shaping value, for
+  # fuel to decide among them (it is what lets the lander stop firing and come to rest). The
+  # 10 was chosen for Huber-fitted landing values (RESULTS.md, "The lexicographic agent on
+  # the lander"); with the squared loss the actions' landing values before a crash are 4 to 6
+  # apart, inside it, and slacks of 3 and 5 did no better on seeds 6 to 8 (RESULTS.md, "Each
+  # preference with the learner its values need").
   - name: lexicographic
     params:
       order: [landing, shaping, fuel, leg_first]
