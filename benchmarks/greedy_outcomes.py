@@ -25,20 +25,25 @@ import argparse
 import os
 import sys
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from morl.agents.checkpoint import load_agent  # noqa: E402
 from morl.envs.adapters import make_env  # noqa: E402
+from morl.evaluate import load_run_checkpoint  # noqa: E402
 from morl.runs import TrainConfig  # noqa: E402
 
 # The lander's observation: [x, y, vx, vy, angle, spin, left leg down, right leg down].
 LEFT_LEG, RIGHT_LEG = 6, 7
 NOOP = 0
+
+
+def on_both_legs(obs: np.ndarray) -> bool:
+    """Whether both of the lander's legs touch the ground in observation ``obs``."""
+    return bool(obs[LEFT_LEG] > 0.5 and obs[RIGHT_LEG] > 0.5)
 
 
 @dataclass
@@ -51,19 +56,18 @@ class Outcomes:
     time_limit_on_legs: int = 0
     steps_on_legs: int = 0
     firing_on_legs: int = 0
-    landing_values_on_legs: list[float] | None = None
-    landing_value_before_crash: list[float] | None = None
-    landing_spread_before_crash: list[float] | None = None
-    landing_value_before_landing: list[float] | None = None
+    landing_values_on_legs: list[float] = field(default_factory=list)
+    landing_value_before_crash: list[float] = field(default_factory=list)
+    landing_spread_before_crash: list[float] = field(default_factory=list)
+    landing_value_before_landing: list[float] = field(default_factory=list)
 
 
 def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainConfig, Outcomes]:
     """Play ``episodes`` greedy episodes of the checkpoint in ``run``; see the module docstring."""
-    learner, metadata = load_agent(run / "checkpoint.pt")
-    if "train_config" not in metadata:
-        raise SystemExit(f"{run}: the checkpoint holds no training config, so its env is unknown")
-    config = TrainConfig.from_dict(metadata["train_config"])
-    objectives = tuple(metadata["objectives"])
+    try:
+        learner, config, objectives = load_run_checkpoint(run / "checkpoint.pt")
+    except ValueError as error:
+        raise SystemExit(str(error)) from None
     if "landing" not in objectives:
         raise SystemExit(
             f"{run}: env {config.env_id} has objectives {list(objectives)}; this script reads "
@@ -72,12 +76,7 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
     landing = objectives.index("landing")
     vector = bool(getattr(learner, "vector_mode", False))
     env = make_env(config.env_id, **(config.env_kwargs or {}))
-    out = Outcomes(
-        landing_values_on_legs=[],
-        landing_value_before_crash=[],
-        landing_spread_before_crash=[],
-        landing_value_before_landing=[],
-    )
+    out = Outcomes()
     try:
         for k in range(episodes):
             obs, _ = env.reset(seed=first_seed + k)
@@ -89,7 +88,7 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
                 batch = np.asarray(obs, dtype=np.float32)[None]
                 q = learner.q_values(batch)
                 action = int(learner.greedy_choice(q)[0])
-                on_legs = obs[LEFT_LEG] > 0.5 and obs[RIGHT_LEG] > 0.5
+                on_legs = on_both_legs(obs)
                 if on_legs:
                     out.steps_on_legs += 1
                     out.firing_on_legs += action != NOOP
@@ -110,13 +109,13 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
                 out.landing_spread_before_crash += [spread for _, spread in recent]
             else:
                 out.time_limit += 1
-                out.time_limit_on_legs += bool(obs[LEFT_LEG] > 0.5 and obs[RIGHT_LEG] > 0.5)
+                out.time_limit_on_legs += on_both_legs(obs)
     finally:
         env.close()
     return config, out
 
 
-def _median(values: list[float] | None) -> str:
+def _median(values: list[float]) -> str:
     return f"{np.median(values):.1f}" if values else "-"
 
 

@@ -179,7 +179,16 @@ def evaluate_policy(
     return evaluate_episodes(env_id, env_kwargs, policy, episodes, seed).returns
 
 
-def _load(checkpoint: str, device: str):
+def load_run_checkpoint(
+    checkpoint: str | Path, device: str = "cpu"
+) -> tuple[Any, Any, tuple[str, ...]]:
+    """The agent of a checkpoint written by ``morl train``, its run's ``TrainConfig`` and the
+    env's objective names.
+
+    Raises:
+        ValueError: the checkpoint cannot be read (``CheckpointError``), or holds no training
+            config, so its env is unknown.
+    """
     from morl.agents.checkpoint import load_agent
     from morl.runs import TrainConfig
 
@@ -247,7 +256,7 @@ def _eval_command(args: argparse.Namespace) -> int:
     from morl.runs import episode_utility
 
     try:
-        learner, config, objectives = _load(args.checkpoint, args.device)
+        learner, config, objectives = load_run_checkpoint(args.checkpoint, args.device)
         seed = config.seed if args.seed is None else args.seed
         episodes = config.eval_episodes if args.episodes is None else args.episodes
         evaluation = evaluate_episodes(
@@ -292,7 +301,7 @@ def _render_command(args: argparse.Namespace) -> int:
     from morl.envs.adapters import make_env
 
     try:
-        learner, config, objectives = _load(args.checkpoint, args.device)
+        learner, config, objectives = load_run_checkpoint(args.checkpoint, args.device)
         from morl.envs import video
 
         env = make_env(config.env_id, **{**config.env_kwargs, "render_mode": "rgb_array"})

@@ -3,14 +3,13 @@ optional augmentation by the sum of the distances."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .base import Scalarizer
-from .validation import check_real_vector, check_weights, describe, is_real_number
+from .validation import check_non_negative_number, check_real_vector, check_weights
 
 __all__ = ["Chebyshev"]
 
@@ -56,12 +55,7 @@ class Chebyshev(Scalarizer):
         augmentation: float = 0.0,
     ) -> None:
         checked = check_weights(weights)
-        if not (is_real_number(augmentation) and math.isfinite(augmentation) and augmentation >= 0):
-            raise ValueError(
-                f"augmentation={describe(augmentation)} is not allowed; expected a finite "
-                "number >= 0 (0: the plain Chebyshev utility)"
-            )
-        self._augmentation = float(augmentation)
+        self._augmentation = check_non_negative_number("augmentation", augmentation)
         super().__init__(checked.size, objectives)
         self._weights = checked
         self._reference = check_real_vector(

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .base import Scalarizer
-from .validation import describe, is_real_number
+from .validation import check_non_negative_number, describe, is_real_number
 
 __all__ = ["Lexicographic"]
 
@@ -136,12 +135,12 @@ class Lexicographic(Scalarizer):
         for index, key, value in items:
             if index in checked:
                 raise ValueError(f"{parameter}: objective {key!r} is given more than once")
-            if not is_real_number(value) or (
-                parameter == "slack" and not (value >= 0 and math.isfinite(value))
-            ):
-                expected = "a finite number >= 0" if parameter == "slack" else "a number (not NaN)"
+            if parameter == "slack":
+                check_non_negative_number(f"{parameter}[{key!r}]", value)
+            elif not is_real_number(value):
                 raise ValueError(
-                    f"{parameter}[{key!r}]={describe(value)} is not allowed; expected {expected}"
+                    f"{parameter}[{key!r}]={describe(value)} is not allowed; expected a number "
+                    "(not NaN)"
                 )
             if index == last:
                 raise ValueError(

@@ -15,6 +15,7 @@ import numpy as np
 
 __all__ = [
     "check_integer",
+    "check_non_negative_number",
     "check_objective_names",
     "check_real_vector",
     "check_weights",
@@ -38,6 +39,14 @@ def check_integer(name: str, value: Any, minimum: int) -> int:
             f"{name}={describe(value)} is not allowed; expected an integer >= {minimum}"
         )
     return int(value)
+
+
+def check_non_negative_number(name: str, value: Any) -> float:
+    """Return ``value`` as a ``float`` if it is a finite real number ``>= 0``; else raise
+    ``ValueError``."""
+    if not (is_real_number(value) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name}={describe(value)} is not allowed; expected a finite number >= 0")
+    return float(value)
 
 
 def check_real_vector(
