@@ -16,7 +16,9 @@ evaluation episodes draw seeds derived from its seed instead). It prints, per ru
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/greedy_outcomes.py RUN_DIR [RUN_DIR ...]
 
-Prints one markdown table with a row per run.
+Prints one markdown table with a row per run. ``--scalarizer SPEC`` (a ``morl train`` spec)
+replays a vector-mode run's Q-values under another rule instead of the run's own: the values
+were learned under the run's rule, so this probes a rule at test time, it trains nothing.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np  # noqa: E402
 
 from morl.envs.adapters import make_env  # noqa: E402
 from morl.evaluate import load_run_checkpoint  # noqa: E402
-from morl.runs import TrainConfig  # noqa: E402
+from morl.runs import TrainConfig, resolve_scalarizer  # noqa: E402
 
 # The lander's observation: [x, y, vx, vy, angle, spin, left leg down, right leg down].
 LEFT_LEG, RIGHT_LEG = 6, 7
@@ -62,8 +64,11 @@ class Outcomes:
     landing_value_before_landing: list[float] = field(default_factory=list)
 
 
-def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainConfig, Outcomes]:
-    """Play ``episodes`` greedy episodes of the checkpoint in ``run``; see the module docstring."""
+def play(
+    run: Path, episodes: int, first_seed: int, before: int, scalarizer: str | None = None
+) -> tuple[TrainConfig, Outcomes]:
+    """Play ``episodes`` greedy episodes of the checkpoint in ``run``, ranking its vector
+    Q-values by ``scalarizer`` (a spec) where given; see the module docstring."""
     try:
         learner, config, objectives = load_run_checkpoint(run / "checkpoint.pt")
     except ValueError as error:
@@ -75,6 +80,19 @@ def play(run: Path, episodes: int, first_seed: int, before: int) -> tuple[TrainC
         )
     landing = objectives.index("landing")
     vector = bool(getattr(learner, "vector_mode", False))
+    if scalarizer is not None:
+        if not vector:
+            raise SystemExit(
+                f"{run}: --scalarizer ranks vector Q-values, but this run learned scalar Q "
+                "(vector_mode off); give a vector-mode run or leave --scalarizer out"
+            )
+        from morl import scalarizers
+
+        try:
+            spec = scalarizers.parse(scalarizer).to_config()
+            learner.scalarizer = resolve_scalarizer(spec, len(objectives), tuple(objectives))
+        except ValueError as error:
+            raise SystemExit(f"--scalarizer {scalarizer!r}: {error}") from None
     env = make_env(config.env_id, **(config.env_kwargs or {}))
     out = Outcomes()
     try:
@@ -119,9 +137,13 @@ def _median(values: list[float]) -> str:
     return f"{np.median(values):.1f}" if values else "-"
 
 
-def table_row(run: Path, config: TrainConfig, out: Outcomes) -> str:
-    """One markdown row: the run, its scalarizer and seed, and its outcomes."""
-    scalarizer = (config.scalarizer or {}).get("name", "-")
+def table_row(
+    run: Path, config: TrainConfig, out: Outcomes, replayed_under: str | None = None
+) -> str:
+    """One markdown row: the run, its scalarizer (or the spec it was replayed under) and seed,
+    and its outcomes."""
+    own = (config.scalarizer or {}).get("name", "-")
+    scalarizer = own if replayed_under is None else f"{own}, replayed under `{replayed_under}`"
     firing = f"{out.firing_on_legs / out.steps_on_legs:.2f}" if out.steps_on_legs else "-"
     cells = [
         run.name,
@@ -156,6 +178,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--before", type=int, default=10, help="steps before a crash whose values are read"
     )
+    parser.add_argument(
+        "--scalarizer",
+        metavar="SPEC",
+        help="rank a vector-mode run's Q-values by this scalarizer (a morl train spec) instead "
+        "of the run's own",
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1 or args.before < 1:
         parser.error("--episodes and --before must be at least 1")
@@ -164,8 +192,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no checkpoint.pt in {', '.join(missing)} (give run folders)")
     print(HEADER)
     for run in args.runs:
-        config, out = play(run, args.episodes, args.first_seed, args.before)
-        print(table_row(run, config, out), flush=True)
+        config, out = play(run, args.episodes, args.first_seed, args.before, args.scalarizer)
+        print(table_row(run, config, out, args.scalarizer), flush=True)
     return 0
 
 

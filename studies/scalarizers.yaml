@@ -5,7 +5,9 @@
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
 # Measured (benchmarks/RESULTS.md, "Each preference with the learner its values need"): median
 # final landings per 10 of 8 / 9 / 8 (linear / Chebyshev / lexicographic) on these seeds,
-# 8 / 9 / 8 on seeds 3 to 5, and 8 / 9 / 6 on seeds 6 to 8: the lexicographic agent misses there.
+# 8 / 9 / 8 on seeds 3 to 5, and 8 / 9 / 6 on seeds 6 to 8: the lexicographic agent misses there,
+# and seven changes to its entry did no better there (RESULTS.md, "The lexicographic agent on
+# seeds 6 to 8").
 name: scalarizers
 envs:
   - id: morl/MOLunarLander-v0

@@ -85,3 +85,52 @@ def test_the_table_has_a_row_per_run_and_refuses_a_folder_without_a_checkpoint(
     with pytest.raises(SystemExit):
         main([str(tmp_path), "--episodes", "1"])
     assert "no checkpoint.pt" in capsys.readouterr().err
+
+
+OWN_RULE = 'lexicographic:order=[0,2,3,1];thresholds={"0":50};slack={"0":10,"2":1}'
+FUEL_FIRST = "lexicographic:order=[3,2,0,1]"
+
+
+def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexicographic_run):
+    _, own = play(lexicographic_run, episodes=2, first_seed=70, before=4)
+    _, same = play(lexicographic_run, episodes=2, first_seed=70, before=4, scalarizer=OWN_RULE)
+    assert same == own  # the run's own rule, given as a spec, changes nothing
+
+    _, other = play(lexicographic_run, episodes=2, first_seed=70, before=4, scalarizer=FUEL_FIRST)
+    # Replayed here under the other rule: the same ends and the same landing values per step.
+    from morl import scalarizers
+
+    learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
+    learner.scalarizer = scalarizers.parse(FUEL_FIRST)
+    env = make_env("morl/MOLunarLander-v0")
+    landed = crashed = 0
+    values_before_crash: list[float] = []
+    for k in range(2):
+        obs, _ = env.reset(seed=70 + k)
+        done, landing, recent = False, 0.0, []
+        while not done:
+            q = learner.q_values(obs[None].astype(np.float32))
+            action = int(learner.greedy_choice(q)[0])
+            recent = (recent + [float(q[0, action, 0])])[-4:]
+            obs, reward, terminated, truncated, _ = env.step(action)
+            landing += float(reward[0])
+            done = terminated or truncated
+        landed += landing > 0
+        crashed += landing < 0
+        values_before_crash += recent if landing < 0 else []
+    env.close()
+    assert (other.landed, other.crashed) == (landed, crashed)
+    assert other.landing_value_before_crash == pytest.approx(values_before_crash)
+
+
+def test_a_rule_is_refused_for_scalar_q_and_a_bad_spec_is_named(
+    lexicographic_run, tmp_path, capsys
+):
+    scalar_run = tmp_path / "scalar"
+    arguments = ["train", "--env", "morl/MOLunarLander-v0", "--agent", "dqn", "--steps", "200"]
+    arguments += ["--eval-every", "0", "--eval-episodes", "1", "--out", str(scalar_run)]
+    assert morl_main([*arguments, "--no-progress"]) == 0
+    with pytest.raises(SystemExit, match="learned scalar Q"):
+        main([str(scalar_run), "--episodes", "1", "--scalarizer", FUEL_FIRST])
+    with pytest.raises(SystemExit, match="--scalarizer 'nonesuch'"):
+        main([str(lexicographic_run), "--episodes", "1", "--scalarizer", "nonesuch"])
