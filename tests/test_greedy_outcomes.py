@@ -10,6 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 from greedy_outcomes import main, play  # noqa: E402
 
+from morl import scalarizers  # noqa: E402
 from morl.agents.checkpoint import load_agent  # noqa: E402
 from morl.cli import main as morl_main  # noqa: E402
 from morl.envs.adapters import make_env  # noqa: E402
@@ -97,9 +98,8 @@ def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexic
     assert same == own  # the run's own rule, given as a spec, changes nothing
 
     _, other = play(lexicographic_run, episodes=2, first_seed=70, before=4, scalarizer=FUEL_FIRST)
+    assert other != own  # here the other rule acts otherwise
     # Replayed here under the other rule: the same ends and the same landing values per step.
-    from morl import scalarizers
-
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
     learner.scalarizer = scalarizers.parse(FUEL_FIRST)
     env = make_env("morl/MOLunarLander-v0")
@@ -123,9 +123,7 @@ def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexic
     assert other.landing_value_before_crash == pytest.approx(values_before_crash)
 
 
-def test_a_rule_is_refused_for_scalar_q_and_a_bad_spec_is_named(
-    lexicographic_run, tmp_path, capsys
-):
+def test_a_rule_is_refused_for_scalar_q_and_a_bad_spec_is_named(lexicographic_run, tmp_path):
     scalar_run = tmp_path / "scalar"
     arguments = ["train", "--env", "morl/MOLunarLander-v0", "--agent", "dqn", "--steps", "200"]
     arguments += ["--eval-every", "0", "--eval-episodes", "1", "--out", str(scalar_run)]
