@@ -34,6 +34,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from morl import scalarizers  # noqa: E402
 from morl.envs.adapters import make_env  # noqa: E402
 from morl.evaluate import load_run_checkpoint  # noqa: E402
 from morl.runs import TrainConfig, resolve_scalarizer  # noqa: E402
@@ -86,8 +87,6 @@ def play(
                 f"{run}: --scalarizer ranks vector Q-values, but this run learned scalar Q "
                 "(vector_mode off); give a vector-mode run or leave --scalarizer out"
             )
-        from morl import scalarizers
-
         try:
             spec = scalarizers.parse(scalarizer).to_config()
             learner.scalarizer = resolve_scalarizer(spec, len(objectives), tuple(objectives))

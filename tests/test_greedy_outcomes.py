@@ -46,6 +46,28 @@ def lexicographic_run(tmp_path_factory) -> Path:
     return out
 
 
+def replay_by_hand(learner, episodes: int, first_seed: int, before: int):
+    """Each episode's landing return, and the greedy action's landing values in the last
+    ``before`` steps of the episodes that crashed: the script's loop, written out here."""
+    env = make_env("morl/MOLunarLander-v0")
+    ends: list[float] = []
+    values_before_crash: list[float] = []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=first_seed + k)
+        done, landing, recent = False, 0.0, []
+        while not done:
+            q = learner.q_values(obs[None].astype(np.float32))
+            action = int(learner.greedy_choice(q)[0])
+            recent = (recent + [float(q[0, action, 0])])[-before:]
+            obs, reward, terminated, truncated, _ = env.step(action)
+            landing += float(reward[0])
+            done = terminated or truncated
+        ends.append(landing)
+        values_before_crash += recent if landing < 0 else []
+    env.close()
+    return ends, values_before_crash
+
+
 def test_outcomes_add_up_and_match_a_replay_of_the_same_episodes(lexicographic_run):
     config, out = play(lexicographic_run, episodes=3, first_seed=70, before=4)
     assert out.landed + out.crashed + out.time_limit == 3
@@ -61,19 +83,9 @@ def test_outcomes_add_up_and_match_a_replay_of_the_same_episodes(lexicographic_r
     assert len(out.landing_value_before_landing) <= 4 * out.landed
 
     # The same episodes replayed here end the same way.
+    assert config.env_id == "morl/MOLunarLander-v0"
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
-    env = make_env(config.env_id)
-    ends = []
-    for k in range(3):
-        obs, _ = env.reset(seed=70 + k)
-        done, landing = False, 0.0
-        while not done:
-            action = int(learner.greedy_choice(learner.q_values(obs[None].astype(np.float32)))[0])
-            obs, reward, terminated, truncated, _ = env.step(action)
-            landing += float(reward[0])
-            done = terminated or truncated
-        ends.append(landing)
-    env.close()
+    ends, _ = replay_by_hand(learner, episodes=3, first_seed=70, before=4)
     assert out.landed == sum(e > 0 for e in ends) and out.crashed == sum(e < 0 for e in ends)
 
 
@@ -102,24 +114,8 @@ def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexic
     # Replayed here under the other rule: the same ends and the same landing values per step.
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
     learner.scalarizer = scalarizers.parse(FUEL_FIRST)
-    env = make_env("morl/MOLunarLander-v0")
-    landed = crashed = 0
-    values_before_crash: list[float] = []
-    for k in range(2):
-        obs, _ = env.reset(seed=70 + k)
-        done, landing, recent = False, 0.0, []
-        while not done:
-            q = learner.q_values(obs[None].astype(np.float32))
-            action = int(learner.greedy_choice(q)[0])
-            recent = (recent + [float(q[0, action, 0])])[-4:]
-            obs, reward, terminated, truncated, _ = env.step(action)
-            landing += float(reward[0])
-            done = terminated or truncated
-        landed += landing > 0
-        crashed += landing < 0
-        values_before_crash += recent if landing < 0 else []
-    env.close()
-    assert (other.landed, other.crashed) == (landed, crashed)
+    ends, values_before_crash = replay_by_hand(learner, episodes=2, first_seed=70, before=4)
+    assert (other.landed, other.crashed) == (sum(e > 0 for e in ends), sum(e < 0 for e in ends))
     assert other.landing_value_before_crash == pytest.approx(values_before_crash)
 
 
