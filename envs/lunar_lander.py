@@ -115,6 +115,9 @@ _OBS_HIGH = np.array(
     dtype=np.float32,
 )
 _OBS_LOW = np.concatenate([-_OBS_HIGH[:6], np.zeros(2, dtype=np.float32)])
+# With ``observe_rest`` a ninth component, the share of the rest time served, in [0, 1].
+_REST_OBS_LOW = np.append(_OBS_LOW, np.float32(0.0))
+_REST_OBS_HIGH = np.append(_OBS_HIGH, np.float32(1.0))
 # Clip limits for the six continuous components, as Python floats for the hot path.
 _CLIP = tuple((float(lo), float(hi)) for lo, hi in zip(_OBS_LOW[:6], _OBS_HIGH[:6], strict=True))
 
@@ -460,6 +463,11 @@ class MOLunarLander(gym.Env):
             in the reward vector, as MO-Gymnasium's lander does. By default they are 0 on that
             step, where Gymnasium's reward is exactly +-100, so that weights (1, 0, 1, 1) give
             Gymnasium's reward at every step.
+        observe_rest: append a ninth observation, the share of the rest time served so far
+            (consecutive resting steps / REST_STEPS, in [0, 1]). The episode ends at rest after
+            REST_STEPS quiet steps in a row, a count that Gymnasium's eight observations do not
+            show; with this option the landing reward is a function of the observed state.
+            Off by default: the observation is then Gymnasium's.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": C.FPS}
@@ -487,6 +495,7 @@ class MOLunarLander(gym.Env):
         wind_power: float = 15.0,
         turbulence_power: float = 1.5,
         terminal_shaping_and_fuel: bool = False,
+        observe_rest: bool = False,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -511,8 +520,12 @@ class MOLunarLander(gym.Env):
         self.wind_power = float(wind_power)
         self.turbulence_power = float(turbulence_power)
         self.terminal_shaping_and_fuel = bool(terminal_shaping_and_fuel)
+        self.observe_rest = bool(observe_rest)
 
-        self.observation_space = spaces.Box(_OBS_LOW, _OBS_HIGH, dtype=np.float32)
+        if self.observe_rest:
+            self.observation_space = spaces.Box(_REST_OBS_LOW, _REST_OBS_HIGH, dtype=np.float32)
+        else:
+            self.observation_space = spaces.Box(_OBS_LOW, _OBS_HIGH, dtype=np.float32)
         if self.continuous:
             # (main, lateral): main < 0 is off, 0..1 maps to 50%..100% throttle; lateral in
             # (-0.5, 0.5) is off, beyond it the left (< -0.5) or right (> 0.5) engine fires at
@@ -841,19 +854,19 @@ class MOLunarLander(gym.Env):
             if not self.terminal_shaping_and_fuel:
                 shaping = fuel = 0.0
 
-        observation = _array(
-            (
-                px,
-                py,
-                pvx,
-                pvy,
-                angle,
-                pw,
-                1.0 if right_contact else 0.0,
-                1.0 if left_contact else 0.0,
-            ),
-            _FLOAT32,
+        features = (
+            px,
+            py,
+            pvx,
+            pvy,
+            angle,
+            pw,
+            1.0 if right_contact else 0.0,
+            1.0 if left_contact else 0.0,
         )
+        if self.observe_rest:
+            features = (*features, min(self._rest_steps, REST_STEPS) / REST_STEPS)
+        observation = _array(features, _FLOAT32)
         reward = _array((landing, leg_first, shaping, fuel), _FLOAT32)
         info = {
             "main_throttle": main,

@@ -11,6 +11,7 @@ import pytest
 import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, OBJECTIVES, InvalidActionError, MOLunarLander
 from morl.envs import constants as C
+from morl.envs.lunar_lander import REST_STEPS
 
 LANDING, LEG_FIRST, SHAPING, FUEL = range(4)
 # Height of the body's origin above the pad at which the feet (legs at their stops) hang just
@@ -96,6 +97,35 @@ def test_soft_landing_gives_plus_100_once():
     final_info = history[-1][1]
     assert final_info["legs_in_contact"] == 2
     assert final_info["gymnasium_reward"] == 100.0
+
+
+def test_observe_rest_counts_the_quiet_steps_to_the_landing_bonus():
+    """The ninth observation is the rest time served: it climbs by 1 / REST_STEPS a quiet step,
+    drops to 0 when an engine stirs the lander, reads 1 on the step that pays +100, and the
+    first eight observations are Gymnasium's, as without the option."""
+    plain, observed = make(), make(observe_rest=True)
+    assert observed.observation_space.shape == (9,)
+    assert observed.observation_space.low[8] == 0.0 and observed.observation_space.high[8] == 1.0
+    x, pad_y = pad_centre(plain)
+    for env in (plain, observed):
+        env.place_lander(x, pad_y + FEET_CLEARANCE, velocity=(0.0, -0.3))
+    rest_share, stirred = [], False
+    for _ in range(400):
+        # Once the lander has rested for ten steps, one main-engine burst stirs it.
+        action = 2 if not stirred and rest_share[-10:] == [*range(1, 11)] else 0
+        stirred = stirred or action == 2
+        plain_obs, plain_reward, plain_done, _, _ = plain.step(action)
+        obs, reward, terminated, _, _ = observed.step(action)
+        assert observed.observation_space.contains(obs)
+        np.testing.assert_array_equal(obs[:8], plain_obs)
+        np.testing.assert_array_equal(reward, plain_reward)
+        assert terminated == plain_done
+        rest_share.append(round(float(obs[8]) * REST_STEPS))
+        if terminated:
+            break
+    assert stirred and terminated and reward[LANDING] == 100.0
+    assert rest_share[-REST_STEPS:] == list(range(1, REST_STEPS + 1))
+    assert 0 in rest_share[rest_share.index(10) :], "the engine burst did not reset the count"
 
 
 def test_crash_gives_minus_100():

@@ -123,8 +123,11 @@ def test_a_changed_env_default_changes_the_id(monkeypatch):
     before = run_id(lander)
     assert run_identity(lander)["env_settings"]["terminal_shaping_and_fuel"] is False
     # As if a release changed the last step's reward convention by default.
+    names = MOLunarLander.__init__.__code__.co_varnames[
+        1 : MOLunarLander.__init__.__code__.co_argcount
+    ]
     defaults = list(MOLunarLander.__init__.__defaults__)
-    defaults[-1] = True
+    defaults[names.index("terminal_shaping_and_fuel") - len(names)] = True
     monkeypatch.setattr(MOLunarLander.__init__, "__defaults__", tuple(defaults))
     assert run_identity(lander)["env_settings"]["terminal_shaping_and_fuel"] is True
     assert run_id(lander) != before
@@ -157,6 +160,21 @@ def test_options_added_later_leave_the_ids_of_earlier_runs_alone():
     assert not set(LATER_OPTIONS) & set(hyperparameters)
     changed = run_identity({**config, "overrides": {"epsilon_decay": 0.9}})["hyperparameters"]
     assert changed["epsilon_decay"] == 0.9
+
+
+def test_an_env_option_added_later_leaves_the_ids_of_earlier_runs_alone():
+    from morl.study.expand import LATER_ENV_OPTIONS, run_id, run_identity
+
+    lander = {
+        **_train_config("dqn", "morl/MOLunarLander-v0"),
+        "scalarizer": {"name": "gymnasium", "params": {}},
+    }
+    # The id this run had before the lander's observe_rest option existed.
+    assert run_id(lander) == "24e25d3dc3a0"
+    assert not set(LATER_ENV_OPTIONS) & set(run_identity(lander)["env_settings"])
+    observed = {**lander, "env_kwargs": {"observe_rest": True}}
+    assert run_identity(observed)["env_settings"]["observe_rest"] is True
+    assert run_id(observed) != run_id(lander)
 
 
 def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_algorithms():

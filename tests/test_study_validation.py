@@ -269,7 +269,7 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
         """)
     # With the env right, the scalarizer's own check names the mistyped objective.
     assert _check(tmp_path, capsys, text.replace("gravty", "gravity")) == textwrap.dedent("""\

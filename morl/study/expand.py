@@ -45,6 +45,11 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
 hyperparameter of the same name from the start, which its ids hash)."""
 
+LATER_ENV_OPTIONS: dict[str, Any] = {"observe_rest": False}
+"""Env keyword arguments added after results format 2, at the default that gives the env as it
+was before they existed: left out of a run's env settings at that value, so that earlier runs
+keep their ids."""
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -105,7 +110,11 @@ def run_identity(
     # The env's defaults too: a changed default (a reward convention, say) changes the results.
     from morl.study.registry import env_settings
 
-    identity["env_settings"] = env_settings(config["env_id"], config.get("env_kwargs") or {})
+    identity["env_settings"] = {
+        key: value
+        for key, value in env_settings(config["env_id"], config.get("env_kwargs") or {}).items()
+        if not (key in LATER_ENV_OPTIONS and value == LATER_ENV_OPTIONS[key])
+    }
     if identity.get("num_envs") is None:  # the preset's choice, which may change
         from morl.agents import recommended_num_envs
 
