@@ -12,7 +12,12 @@ evaluation episodes draw seeds derived from its seed instead). It prints, per ru
   the policy expects from sitting), and in the last ``--before`` steps before each crash the
   median of the greedy action's landing value and of its spread over the actions (a value
   that foresees the crash is near -100 there; one that does not is near 0), and the same
-  value in the last steps before each landing (one that foresees it is near +100).
+  value in the last steps before each landing (one that foresees it is near +100);
+- under a lexicographic rule, which key narrowed the choice in those last steps: how many
+  actions the first key keeps before a crash (of the 4), and how often the action taken is not
+  the second key's best among those (a later key, fuel in the lander's usual order, overrode
+  it), with the median of the second objective's value given up there; before a crash and
+  before a landing.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/greedy_outcomes.py RUN_DIR [RUN_DIR ...]
 
@@ -38,9 +43,10 @@ from morl import scalarizers  # noqa: E402
 from morl.envs.adapters import make_env  # noqa: E402
 from morl.evaluate import load_run_checkpoint  # noqa: E402
 from morl.runs import TrainConfig, resolve_scalarizer  # noqa: E402
+from morl.scalarizers import Lexicographic  # noqa: E402
 
-# The lander's observation: [x, y, vx, vy, angle, spin, left leg down, right leg down].
-LEFT_LEG, RIGHT_LEG = 6, 7
+# The lander's observation: [x, y, vx, vy, angle, spin, right leg down, left leg down].
+RIGHT_LEG, LEFT_LEG = 6, 7
 NOOP = 0
 
 
@@ -63,6 +69,31 @@ class Outcomes:
     landing_value_before_crash: list[float] = field(default_factory=list)
     landing_spread_before_crash: list[float] = field(default_factory=list)
     landing_value_before_landing: list[float] = field(default_factory=list)
+    # Under a lexicographic rule (else empty): per step of the last `before` steps.
+    first_key_kept_before_crash: list[int] = field(default_factory=list)
+    overridden_before_crash: list[bool] = field(default_factory=list)
+    given_up_before_crash: list[float] = field(default_factory=list)  # where overridden
+    overridden_before_landing: list[bool] = field(default_factory=list)
+    given_up_before_landing: list[float] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class KeyReading:
+    """Which key of a lexicographic rule narrowed one step's choice."""
+
+    first_key_kept: int
+    overridden: bool  # the action taken is not the second key's best among the first's
+    given_up: float  # the second objective's value of that best, less the action taken's
+
+
+def read_keys(rule: Lexicographic, q: np.ndarray, action: int) -> KeyReading:
+    """The key reading of one step: ``q[A, d]`` ranked by ``rule``, ``action`` taken."""
+    first_key = rule.candidates(q)[0]
+    second = rule.comparison_keys[1][0]
+    best = int(np.argmax(np.where(first_key, q[:, second], -np.inf)))
+    return KeyReading(
+        int(first_key.sum()), action != best, float(q[best, second] - q[action, second])
+    )
 
 
 def play(
@@ -92,6 +123,9 @@ def play(
             learner.scalarizer = resolve_scalarizer(spec, len(objectives), tuple(objectives))
         except ValueError as error:
             raise SystemExit(f"--scalarizer {scalarizer!r}: {error}") from None
+    rule = learner.scalarizer if vector else None
+    if not (isinstance(rule, Lexicographic) and len(rule.comparison_keys) > 1):
+        rule = None
     env = make_env(config.env_id, **(config.env_kwargs or {}))
     out = Outcomes()
     try:
@@ -101,6 +135,7 @@ def play(
             landing_return = 0.0
             # The last `before` steps' (greedy action's landing value, spread over actions).
             recent: deque[tuple[float, float]] = deque(maxlen=before)
+            keys: deque[KeyReading] = deque(maxlen=before)
             while not done:
                 batch = np.asarray(obs, dtype=np.float32)[None]
                 q = learner.q_values(batch)
@@ -112,6 +147,8 @@ def play(
                 if vector:
                     values = q[0, :, landing]
                     recent.append((float(values[action]), float(np.ptp(values))))
+                if rule is not None:
+                    keys.append(read_keys(rule, q[0], action))
                     if on_legs:
                         out.landing_values_on_legs.append(float(values[action]))
                 obs, reward, terminated, truncated, _ = env.step(action)
@@ -120,10 +157,15 @@ def play(
             if landing_return > 0:
                 out.landed += 1
                 out.landing_value_before_landing += [value for value, _ in recent]
+                out.overridden_before_landing += [key.overridden for key in keys]
+                out.given_up_before_landing += [key.given_up for key in keys if key.overridden]
             elif landing_return < 0:
                 out.crashed += 1
                 out.landing_value_before_crash += [value for value, _ in recent]
                 out.landing_spread_before_crash += [spread for _, spread in recent]
+                out.first_key_kept_before_crash += [key.first_key_kept for key in keys]
+                out.overridden_before_crash += [key.overridden for key in keys]
+                out.given_up_before_crash += [key.given_up for key in keys if key.overridden]
             else:
                 out.time_limit += 1
                 out.time_limit_on_legs += on_both_legs(obs)
@@ -134,6 +176,14 @@ def play(
 
 def _median(values: list[float]) -> str:
     return f"{np.median(values):.1f}" if values else "-"
+
+
+def _overrides(overridden: list[bool], given_up: list[float]) -> str:
+    """The share of steps overridden, with the median value given up where they were."""
+    if not overridden:
+        return "-"
+    share = f"{np.mean(overridden):.2f}"
+    return f"{share} ({np.median(given_up):.2f})" if given_up else share
 
 
 def table_row(
@@ -154,6 +204,13 @@ def table_row(
         _median(out.landing_value_before_crash),
         _median(out.landing_spread_before_crash),
         _median(out.landing_value_before_landing),
+        (
+            f"{np.mean(out.first_key_kept_before_crash):.2f}"
+            if out.first_key_kept_before_crash
+            else "-"
+        ),
+        _overrides(out.overridden_before_crash, out.given_up_before_crash),
+        _overrides(out.overridden_before_landing, out.given_up_before_landing),
     ]
     return "| " + " | ".join(cells) + " |"
 
@@ -161,8 +218,10 @@ def table_row(
 HEADER = (
     "| run | scalarizer | seed | landed / crashed / time limit (on both legs) "
     "| firing on both legs | landing Q on both legs | landing Q before a crash "
-    "| its spread over actions | landing Q before a landing |\n"
-    "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    "| its spread over actions | landing Q before a landing "
+    "| first key keeps, before a crash | second key overridden, before a crash (given up) "
+    "| before a landing (given up) |\n"
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 )
 
 

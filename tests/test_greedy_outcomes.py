@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-from greedy_outcomes import main, play  # noqa: E402
+from greedy_outcomes import KeyReading, main, play, read_keys  # noqa: E402
 
 from morl import scalarizers  # noqa: E402
 from morl.agents.checkpoint import load_agent  # noqa: E402
@@ -46,26 +46,38 @@ def lexicographic_run(tmp_path_factory) -> Path:
     return out
 
 
+def own_rule_keys(q: np.ndarray, action: int) -> tuple[int, bool]:
+    """The run's own rule (landing clipped at 50 with slack 10, then shaping) read by hand: how
+    many actions the landing key keeps, and whether ``action`` is not shaping's best of them."""
+    landing = np.minimum(q[:, 0], 50.0)
+    kept = landing >= landing.max() - 10.0
+    return int(kept.sum()), action != int(np.argmax(np.where(kept, q[:, 2], -np.inf)))
+
+
 def replay_by_hand(learner, episodes: int, first_seed: int, before: int):
-    """Each episode's landing return, and the greedy action's landing values in the last
-    ``before`` steps of the episodes that crashed: the script's loop, written out here."""
+    """Each episode's landing return, and in the last ``before`` steps of the episodes that
+    crashed the greedy action's landing values and the own rule's key readings: the script's
+    loop, written out here."""
     env = make_env("morl/MOLunarLander-v0")
     ends: list[float] = []
     values_before_crash: list[float] = []
+    keys_before_crash: list[tuple[int, bool]] = []
     for k in range(episodes):
         obs, _ = env.reset(seed=first_seed + k)
-        done, landing, recent = False, 0.0, []
+        done, landing, recent, keys = False, 0.0, [], []
         while not done:
             q = learner.q_values(obs[None].astype(np.float32))
             action = int(learner.greedy_choice(q)[0])
             recent = (recent + [float(q[0, action, 0])])[-before:]
+            keys = (keys + [own_rule_keys(q[0], action)])[-before:]
             obs, reward, terminated, truncated, _ = env.step(action)
             landing += float(reward[0])
             done = terminated or truncated
         ends.append(landing)
         values_before_crash += recent if landing < 0 else []
+        keys_before_crash += keys if landing < 0 else []
     env.close()
-    return ends, values_before_crash
+    return ends, values_before_crash, keys_before_crash
 
 
 def test_outcomes_add_up_and_match_a_replay_of_the_same_episodes(lexicographic_run):
@@ -85,8 +97,24 @@ def test_outcomes_add_up_and_match_a_replay_of_the_same_episodes(lexicographic_r
     # The same episodes replayed here end the same way.
     assert config.env_id == "morl/MOLunarLander-v0"
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
-    ends, _ = replay_by_hand(learner, episodes=3, first_seed=70, before=4)
+    ends, _, keys_before_crash = replay_by_hand(learner, episodes=3, first_seed=70, before=4)
     assert out.landed == sum(e > 0 for e in ends) and out.crashed == sum(e < 0 for e in ends)
+    # The key readings before each crash: the landing key's survivors and shaping's overrides.
+    assert out.first_key_kept_before_crash == [kept for kept, _ in keys_before_crash]
+    assert out.overridden_before_crash == [overridden for _, overridden in keys_before_crash]
+    assert len(out.given_up_before_crash) == sum(out.overridden_before_crash)
+    assert all(given_up >= 0 for given_up in out.given_up_before_crash)
+    assert len(out.overridden_before_landing) <= 4 * out.landed
+
+
+def test_a_key_reading_names_the_first_keys_survivors_and_the_override():
+    rule = scalarizers.parse(OWN_RULE)  # landing (threshold 50, slack 10), shaping (slack 1), ...
+    # Columns: landing, leg_first, shaping, fuel. Landing keeps 0, 2 and 3 (within 10 of 5);
+    # action 1 has the best shaping but is out.
+    q = np.array([[0.0, 0, 1.0, -3], [-20.0, 0, 9.0, -1], [5.0, 0, 0.5, -1], [3.0, 0, 0.8, -2]])
+    assert read_keys(rule, q, action=2) == KeyReading(3, True, 0.5)
+    assert read_keys(rule, q, action=0) == KeyReading(3, False, 0.0)
+    assert rule.best(q) == 2  # fuel, within shaping's slack of 1, took action 2 over action 0
 
 
 def test_the_table_has_a_row_per_run_and_refuses_a_folder_without_a_checkpoint(
@@ -114,7 +142,7 @@ def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexic
     # Replayed here under the other rule: the same ends and the same landing values per step.
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
     learner.scalarizer = scalarizers.parse(FUEL_FIRST)
-    ends, values_before_crash = replay_by_hand(learner, episodes=2, first_seed=70, before=4)
+    ends, values_before_crash, _ = replay_by_hand(learner, episodes=2, first_seed=70, before=4)
     assert (other.landed, other.crashed) == (sum(e > 0 for e in ends), sum(e < 0 for e in ends))
     assert other.landing_value_before_crash == pytest.approx(values_before_crash)
 

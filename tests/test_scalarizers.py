@@ -186,6 +186,31 @@ def test_lexicographic_slack_keeps_near_ties_for_the_next_objective():
     assert Lexicographic([1, 0, 2], slack={1: 4}).best(q3) == 1  # 1 >= 5 - 4: all stay; 9 wins
 
 
+def test_lexicographic_candidates_show_which_key_narrowed_the_choice():
+    q = np.array([[12, 1], [15, 0], [8, 9]])  # the docstring's a, b, c
+    tlo = Lexicographic([0, 1], thresholds={0: 10})
+    # Keys: min(v_0, 10) drops c; v_1 drops b; raw v_0 (the tie-break) keeps a.
+    np.testing.assert_array_equal(
+        tlo.candidates(q), [[True, True, False], [True, False, False], [True, False, False]]
+    )
+    with_slack = Lexicographic([0, 1], thresholds={0: 10}, slack={0: 2})
+    np.testing.assert_array_equal(with_slack.candidates(q)[:2], [[True] * 3, [False, False, True]])
+    # The accrued reward counts where a threshold clips, as in best.
+    np.testing.assert_array_equal(tlo.candidates(q, accrued=np.array([3, 0]))[0], [True] * 3)
+
+
+def test_lexicographic_candidates_narrow_key_by_key_and_never_run_out():
+    rng = np.random.default_rng(0)
+    rule = Lexicographic([2, 0, 1], thresholds={2: 0.5}, slack={2: 0.3, 0: 0.2})
+    q = rng.normal(size=(500, 4, 3)).round(1)  # rounded, so that ties occur
+    left = rule.candidates(q)
+    assert left.shape == (500, len(rule.comparison_keys), 4)
+    assert left[:, -1].any(axis=-1).all() and (left[:, 1:] <= left[:, :-1]).all()
+    # The first key keeps exactly the actions within 0.3 of the best clipped value.
+    clipped = np.minimum(q[..., 2], 0.5)
+    np.testing.assert_array_equal(left[:, 0], clipped >= clipped.max(axis=-1, keepdims=True) - 0.3)
+
+
 def test_lexicographic_thresholds_count_the_accrued_reward():
     tlo = Lexicographic([0, 1], thresholds={0: 10})
     q = np.array([[12, 1], [15, 0], [8, 9]])
