@@ -88,6 +88,31 @@ def test_targets_by_hand_for_a_basic_dqn():
     np.testing.assert_allclose(agent.td_targets(batch), expected, rtol=1e-5, atol=1e-5)
 
 
+@pytest.mark.parametrize("vector_mode", [False, True])
+def test_advantage_learning_targets_by_hand(vector_mode):
+    """action_gap alpha: the target of (s, a) loses alpha * (Q(s, a*) - Q(s, a)), a* greedy."""
+    alpha = 0.6
+    agent = learner(vector_mode=vector_mode, use_target_network=False, action_gap=alpha)
+    plain = learner(vector_mode=vector_mode, use_target_network=False)
+    plain.load_state_dict(agent.state_dict())
+    batch = random_batch()
+    q_here = agent.q_values(batch.obs)  # [B, A] or [B, A, D]
+    rows = np.arange(len(batch.actions))
+    greedy = agent.greedy_choice(q_here)
+    gap = q_here[rows, greedy] - q_here[rows, batch.actions]
+    assert (gap != 0).any()  # the batch's actions are not all greedy
+    if not vector_mode:
+        assert (gap >= 0).all()  # a* is the argmax
+    expected = plain.td_targets(batch) - alpha * gap
+    np.testing.assert_allclose(agent.td_targets(batch), expected, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.0, "half"])
+def test_action_gap_outside_zero_to_one_is_refused(bad):
+    with pytest.raises(ValueError, match="action_gap"):
+        AgentConfig().with_overrides({"action_gap": bad})
+
+
 def test_epsilon_schedules():
     config = AgentConfig()
     assert epsilon_at(config, 0) == 1.0
@@ -290,6 +315,13 @@ def test_end_episodes_flushes_windows_as_truncations():
         {"loss": "mse", "max_grad_norm": 0.5, "use_target_network": False},
         {"prioritized": True, "vector_mode": True, "priority_metric": "norm"},
         {"prioritized": True, "dueling": True, "tau": 0.3, "target_update_every": 1},
+        {"action_gap": 0.5},
+        {
+            "action_gap": 0.9,
+            "vector_mode": True,
+            "use_target_network": False,
+            "scalarizer": scalarizers.get("lexicographic", order=[0, 2, 1], slack={0: 0.5}),
+        },
     ],
 )
 def test_numpy_backend_matches_torch_autograd_and_adam(options):

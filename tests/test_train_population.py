@@ -108,6 +108,8 @@ def test_which_runs_can_share_a_population():
     assert "differs from run 0" in population_problem([base, other_gamma])
     dueling = dataclasses.replace(base, agent="dueling_dqn")
     assert "dueling" in population_problem([dueling])
+    gap = dataclasses.replace(base, overrides={**base.overrides, "action_gap": 0.5})
+    assert "advantage learning" in population_problem([gap])
     a2c = dataclasses.replace(base, agent="a2c", overrides={})
     assert "not of the DQN family" in population_problem([a2c])
     torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})

@@ -143,6 +143,15 @@ class AgentConfig(Hyperparameters):
         default=False,
     )
     n_step: int = _doc("Length of the multi-step return (1 = one-step TD).", default=1)
+    action_gap: float = _doc(
+        "Advantage learning (Bellemare et al. 2016), 0 <= alpha < 1: the TD target of (s, a) "
+        "loses alpha * (Q(s, a*) - Q(s, a)), with a* the greedy action at s and both values from "
+        "the bootstrap network, which widens the gaps between the greedy action and the others "
+        "and keeps the greedy policy. Where a control step is short the true gaps are small, and "
+        "estimation noise can decide the greedy action; 0 is plain Q-learning. In vector mode "
+        "a* is the scalarizer's choice and each objective's value is corrected.",
+        default=0.0,
+    )
     loss: str = _doc(f"TD loss, one of {LOSSES} (Huber with delta 1).", default="huber")
     max_grad_norm: float | None = _doc(
         "Clip the gradient's global L2 norm to this value; None disables clipping.", default=None
@@ -279,6 +288,16 @@ class AgentConfig(Hyperparameters):
                     "envelope=True learns vector Q-values, but vector_mode=False "
                     "(allowed: vector_mode=true or none)"
                 )
+        if not (isinstance(self.action_gap, (int, float)) and 0.0 <= self.action_gap < 1.0):
+            problems.append(
+                f"action_gap={self.action_gap!r} is not allowed; expected a number with "
+                "0 <= action_gap < 1 (0: plain Q-learning)"
+            )
+        elif self.action_gap and self.envelope:
+            problems.append(
+                "action_gap applies to the DQN target, which envelope's target replaces "
+                "(allowed: action_gap=0 with envelope=true)"
+            )
         # Options that would silently do nothing are mistakes worth reporting.
         if not self.use_target_network:
             if self.double_q:
