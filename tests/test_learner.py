@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from morl import scalarizers
 from morl.agents import (
@@ -326,6 +328,39 @@ def test_end_episodes_flushes_windows_as_truncations():
 )
 def test_numpy_backend_matches_torch_autograd_and_adam(options):
     """The hand-written gradient step takes the same steps as torch's autograd and Adam."""
+    assert_backends_agree(options)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    vector_mode=st.booleans(),
+    dueling=st.booleans(),
+    target=st.sampled_from(["none", "hard", "double", "soft"]),
+    loss=st.sampled_from(["huber", "mse"]),
+    action_gap=st.sampled_from([0.0, 0.3, 0.9]),
+    n_step=st.sampled_from([1, 3]),
+)
+def test_numpy_backend_matches_torch_over_many_layouts(
+    vector_mode, dueling, target, loss, action_gap, n_step
+):
+    """The same agreement over combinations of the options the numpy path implements."""
+    options = {"vector_mode": vector_mode, "dueling": dueling, "loss": loss, "n_step": n_step}
+    options["action_gap"] = action_gap
+    options["use_target_network"] = target != "none"
+    options["double_q"] = target == "double"
+    if target == "soft":
+        options.update(tau=0.3, target_update_every=1)
+    # Adam divides by sqrt(v) + eps: where a gradient element is near eps (1e-8 by default),
+    # float rounding of that element moves its first step by a sizeable part of the learning
+    # rate (seen here: a gradient of 6e-9 gave 1.7e-5). A larger eps keeps each step a smooth
+    # function of its gradient, so the comparison checks the math; the cases above check the
+    # default eps.
+    options["adam_eps"] = 1e-4
+    assert_backends_agree(options)
+
+
+def assert_backends_agree(options):
+    """Train a torch and a numpy learner on the same data; assert they took the same steps."""
     agents = [learner(backend=b, **options) for b in ("torch", "numpy")]
     for agent in agents:
         feed(agent, 60, seed=4)  # same data and same seed: the same batches are drawn
@@ -346,7 +381,8 @@ def test_numpy_backend_matches_torch_autograd_and_adam(options):
         )
     # Checkpoints cross between the backends.
     crossed = learner(backend="torch", **options)
-    crossed.load_state_dict(fast.state_dict(include_replay=True))
+    # continue_episodes: the same episodes go on, so partial n-step windows stay open.
+    crossed.load_state_dict(fast.state_dict(include_replay=True), continue_episodes=True)
     obs = np.random.default_rng(1).standard_normal((3, OBS)).astype(np.float32)
     np.testing.assert_array_equal(crossed.q_values(obs), fast.q_values(obs))
     assert crossed.train_step() == pytest.approx(fast.train_step(), rel=1e-4)
