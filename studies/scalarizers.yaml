@@ -7,8 +7,9 @@
 # final landings per 10 of 8 / 9 / 8 (linear / Chebyshev / lexicographic) on these seeds,
 # 8 / 9 / 8 on seeds 3 to 5, and 8 / 9 / 6 on seeds 6 to 8: the lexicographic agent misses there,
 # and seven changes to its entry did no better there (RESULTS.md, "The lexicographic agent on
-# seeds 6 to 8"), nor did the rest count in the observation or a dueling head (RESULTS.md,
-# "The lexicographic agent: the rest count, a dueling head, and where its crashes come from").
+# seeds 6 to 8"), nor did the rest count in the observation, a dueling head or advantage
+# learning (RESULTS.md, "The lexicographic agent: the rest count, a dueling head, and where its
+# crashes come from").
 name: scalarizers
 envs:
   - id: morl/MOLunarLander-v0
