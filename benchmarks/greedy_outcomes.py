@@ -87,7 +87,11 @@ class KeyReading:
 
 
 def read_keys(rule: Lexicographic, q: np.ndarray, action: int) -> KeyReading:
-    """The key reading of one step: ``q[A, d]`` ranked by ``rule``, ``action`` taken."""
+    """The key reading of one step: ``q[A, d]`` ranked by ``rule``, ``action`` taken.
+
+    The second key's best is read from the raw values of its objective (its threshold, where it
+    has one, is not applied: the lander's usual second key, shaping, has none), so an action
+    taken on a tie there that a later key broke counts as overridden with 0 given up."""
     first_key = rule.candidates(q)[0]
     second = rule.comparison_keys[1][0]
     best = int(np.argmax(np.where(first_key, q[:, second], -np.inf)))
@@ -147,10 +151,10 @@ def play(
                 if vector:
                     values = q[0, :, landing]
                     recent.append((float(values[action]), float(np.ptp(values))))
-                if rule is not None:
-                    keys.append(read_keys(rule, q[0], action))
                     if on_legs:
                         out.landing_values_on_legs.append(float(values[action]))
+                if rule is not None:
+                    keys.append(read_keys(rule, q[0], action))
                 obs, reward, terminated, truncated, _ = env.step(action)
                 landing_return += float(np.asarray(reward)[landing])
                 done = terminated or truncated

@@ -5,13 +5,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 from greedy_outcomes import KeyReading, main, play, read_keys  # noqa: E402
 
 from morl import scalarizers  # noqa: E402
-from morl.agents.checkpoint import load_agent  # noqa: E402
+from morl.agents.checkpoint import load_agent, save_checkpoint  # noqa: E402
 from morl.cli import main as morl_main  # noqa: E402
 from morl.envs.adapters import make_env  # noqa: E402
 
@@ -139,12 +140,31 @@ def test_a_rule_given_replaces_the_runs_own_when_the_episodes_are_replayed(lexic
 
     _, other = play(lexicographic_run, episodes=2, first_seed=70, before=4, scalarizer=FUEL_FIRST)
     assert other != own  # here the other rule acts otherwise
+
     # Replayed here under the other rule: the same ends and the same landing values per step.
     learner, _ = load_agent(lexicographic_run / "checkpoint.pt")
     learner.scalarizer = scalarizers.parse(FUEL_FIRST)
     ends, values_before_crash, _ = replay_by_hand(learner, episodes=2, first_seed=70, before=4)
     assert (other.landed, other.crashed) == (sum(e > 0 for e in ends), sum(e < 0 for e in ends))
     assert other.landing_value_before_crash == pytest.approx(values_before_crash)
+
+
+def test_a_vector_rule_that_is_not_lexicographic_reads_landing_values_but_no_keys(
+    lexicographic_run, tmp_path
+):
+    # The run's network with noop's fuel value raised far above the others': under a fuel-only
+    # linear rule the lander never fires. Falling from env seeds 2 to 4, it sits on both legs
+    # for one step before the crash.
+    learner, metadata = load_agent(lexicographic_run / "checkpoint.pt")
+    with torch.no_grad():
+        learner.online.head.bias.view(4, 4)[0, 3] += 1000.0
+    falling = tmp_path / "falling"
+    save_checkpoint(falling / "checkpoint.pt", learner, metadata)
+    _, out = play(falling, episodes=3, first_seed=2, before=4, scalarizer="linear:[0,0,0,1]")
+    assert out.firing_on_legs == 0 and out.steps_on_legs == 3 and out.crashed == 3
+    assert len(out.landing_values_on_legs) == out.steps_on_legs
+    assert len(out.landing_value_before_crash) == 4 * out.crashed
+    assert out.first_key_kept_before_crash == out.overridden_before_crash == []
 
 
 def test_a_rule_is_refused_for_scalar_q_and_a_bad_spec_is_named(lexicographic_run, tmp_path):

@@ -91,14 +91,24 @@ def test_targets_by_hand_for_a_basic_dqn():
 
 
 @pytest.mark.parametrize("vector_mode", [False, True])
-def test_advantage_learning_targets_by_hand(vector_mode):
-    """action_gap alpha: the target of (s, a) loses alpha * (Q(s, a*) - Q(s, a)), a* greedy."""
+@pytest.mark.parametrize("target_network", [False, True])
+def test_advantage_learning_targets_by_hand(vector_mode, target_network):
+    """action_gap alpha: the target of (s, a) loses alpha * (Q(s, a*) - Q(s, a)), a* greedy,
+    both values from the bootstrap network (the target network where there is one)."""
     alpha = 0.6
-    agent = learner(vector_mode=vector_mode, use_target_network=False, action_gap=alpha)
-    plain = learner(vector_mode=vector_mode, use_target_network=False)
+    options = {"vector_mode": vector_mode, "use_target_network": target_network}
+    agent = learner(action_gap=alpha, **options)
+    if target_network:  # a target unlike the online network, so that the choice shows
+        torch.manual_seed(0)
+        with torch.no_grad():
+            for p in agent.target.parameters():
+                p.add_(torch.randn_like(p) * 0.5)
+    plain = learner(**options)
     plain.load_state_dict(agent.state_dict())
     batch = random_batch()
-    q_here = agent.q_values(batch.obs)  # [B, A] or [B, A, D]
+    bootstrap = agent.target if target_network else agent.online
+    with torch.no_grad():
+        q_here = bootstrap(torch.as_tensor(batch.obs)).numpy()  # [B, A] or [B, A, D]
     rows = np.arange(len(batch.actions))
     greedy = agent.greedy_choice(q_here)
     gap = q_here[rows, greedy] - q_here[rows, batch.actions]
@@ -318,6 +328,7 @@ def test_end_episodes_flushes_windows_as_truncations():
         {"prioritized": True, "vector_mode": True, "priority_metric": "norm"},
         {"prioritized": True, "dueling": True, "tau": 0.3, "target_update_every": 1},
         {"action_gap": 0.5},
+        {"action_gap": 0.5, "prioritized": True, "double_q": True},
         {
             "action_gap": 0.9,
             "vector_mode": True,

@@ -146,10 +146,13 @@ class AgentConfig(Hyperparameters):
     action_gap: float = _doc(
         "Advantage learning (Bellemare et al. 2016), 0 <= alpha < 1: the TD target of (s, a) "
         "loses alpha * (Q(s, a*) - Q(s, a)), with a* the greedy action at s and both values from "
-        "the bootstrap network, which widens the gaps between the greedy action and the others "
-        "and keeps the greedy policy. Where a control step is short the true gaps are small, and "
-        "estimation noise can decide the greedy action; 0 is plain Q-learning. In vector mode "
-        "a* is the scalarizer's choice and each objective's value is corrected.",
+        "the bootstrap network. At its fixed point each action's gap to a* is its one-step gap "
+        "divided by 1 - alpha. Where a control step is short the true gaps are small, and "
+        "estimation noise can decide the greedy action; 0 is plain Q-learning. Under argmax "
+        "and linear scalarizers the greedy policy is kept. In vector mode a* is the "
+        "scalarizer's choice and each objective's value is corrected, so under a rule with "
+        "slack or thresholds the widened gaps meet an unchanged slack: a slack s acts as about "
+        "s * (1 - alpha) on one-step gaps, and the rule's choices can change.",
         default=0.0,
     )
     loss: str = _doc(f"TD loss, one of {LOSSES} (Huber with delta 1).", default="huber")
