@@ -127,8 +127,8 @@ def play(
             learner.scalarizer = resolve_scalarizer(spec, len(objectives), tuple(objectives))
         except ValueError as error:
             raise SystemExit(f"--scalarizer {scalarizer!r}: {error}") from None
-    rule = learner.scalarizer if vector else None
-    if not (isinstance(rule, Lexicographic) and len(rule.comparison_keys) > 1):
+    rule = learner.scalarizer  # read key by key where it is a lexicographic rule of 2+ keys
+    if not (vector and isinstance(rule, Lexicographic) and len(rule.comparison_keys) > 1):
         rule = None
     env = make_env(config.env_id, **(config.env_kwargs or {}))
     out = Outcomes()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -180,17 +180,21 @@ class Lexicographic(Scalarizer):
         ``accrued``: the reward ``c[..., d]`` already collected in each episode, added to ``q``
         where a threshold clips it (it cannot change the other keys); None for 0.
         """
-        return np.argmax(self.candidates(q, accrued)[..., -1, :], axis=-1).astype(np.int64)[()]
+        *_, alive = self._narrowing(q, accrued)  # the last key's candidates, without a stack
+        return np.argmax(alive, axis=-1).astype(np.int64)[()]
 
     def candidates(self, q: Any, accrued: Any = None) -> np.ndarray:
         """The candidate actions left after each key of the rule: bool ``[..., K, A]`` for
         ``q[..., A, d]``, row ``k`` after ``comparison_keys[k]``. ``best`` is the first action
         of the last row; the rows show which key narrowed the choice (``accrued`` as in
         ``best``)."""
+        return np.stack(list(self._narrowing(q, accrued)), axis=-2)
+
+    def _narrowing(self, q: Any, accrued: Any) -> Iterator[np.ndarray]:
+        """The candidates ``[..., A]`` after each key in turn (the rule of the class docstring)."""
         values = self.as_action_values(q)
         extra = None if accrued is None else self.as_values(accrued)
         alive = np.ones(values.shape[:-1], dtype=bool)
-        rows = []
         for objective, threshold, slack in self._keys:
             key = values[..., objective]
             if threshold is not None:
@@ -199,8 +203,7 @@ class Lexicographic(Scalarizer):
                 key = np.minimum(key, threshold)
             key = np.where(alive & ~np.isnan(key), key, -np.inf)
             alive = alive & (key >= key.max(axis=-1, keepdims=True) - slack)
-            rows.append(alive)
-        return np.stack(rows, axis=-2)
+            yield alive
 
     def params(self) -> dict[str, Any]:
         """``{"order": [...], "thresholds": {...}, "objectives": [...] | None}``, and

@@ -380,29 +380,25 @@ class OffPolicyLearner:
             selector = self.online(next_obs)
         else:
             selector = next_q
+        next_value = next_q[self._arange_batch, self._greedy_tensor(selector)]
         if self.vector_mode:
-            from morl import torch_scalarize
-
-            next_actions = torch_scalarize.best(self.scalarizer, selector)
-            next_value = next_q[self._arange_batch, next_actions]
             targets = b["rewards"] + b["discounts"].unsqueeze(1) * next_value
         else:
-            next_actions = selector.argmax(dim=1, keepdim=True)
-            next_value = next_q.gather(1, next_actions).squeeze(1)
             targets = b["rewards"] @ self._weights_t + b["discounts"] * next_value
         if self.config.action_gap:
-            targets = targets - self.config.action_gap * self._gap(bootstrap(b["obs"]))
+            q_here = bootstrap(b["obs"])
+            rows, actions = self._arange_batch, b["actions"]
+            gap = q_here[rows, self._greedy_tensor(q_here)] - q_here[rows, actions]
+            targets = targets - self.config.action_gap * gap
         return targets
 
-    def _gap(self, q_here: torch.Tensor) -> torch.Tensor:
-        """Q(s, a*) - Q(s, a) of the bound batch, from the bootstrap network's ``q_here``."""
-        rows, actions = self._arange_batch, self._batch["actions"]
+    def _greedy_tensor(self, q: torch.Tensor) -> torch.Tensor:
+        """``greedy_choice`` on tensors: greedy actions [B] of Q-values [B, A] or [B, A, d]."""
         if self.vector_mode:
             from morl import torch_scalarize
 
-            greedy = torch_scalarize.best(self.scalarizer, q_here)
-            return q_here[rows, greedy] - q_here[rows, actions]
-        return q_here.max(dim=1).values - q_here[rows, actions]
+            return torch_scalarize.best(self.scalarizer, q)
+        return q.argmax(dim=1)
 
     def _numpy_targets(self, batch: Batch) -> np.ndarray:
         """The same TD targets as ``_targets``, computed by the numpy backend."""
@@ -412,20 +408,15 @@ class OffPolicyLearner:
             selector = self._online_math.forward(batch.next_obs)
         else:
             selector = next_q
+        next_value = next_q[self._rows, self.greedy_choice(selector)]
         if self.vector_mode:
-            next_actions = np.asarray(self.scalarizer.best(selector), dtype=np.int64)
-            next_value = next_q[self._rows, next_actions]
             targets = batch.rewards + batch.discounts[:, None] * next_value
         else:
-            next_value = next_q[self._rows, selector.argmax(axis=1)]
             targets = batch.rewards @ self.weights + batch.discounts * next_value
         if self.config.action_gap:
             q_here = bootstrap.forward(batch.obs)
-            if self.vector_mode:
-                greedy = np.asarray(self.scalarizer.best(q_here), dtype=np.int64)
-            else:
-                greedy = q_here.argmax(axis=1)
-            gap = q_here[self._rows, greedy] - q_here[self._rows, batch.actions]
+            rows = self._rows
+            gap = q_here[rows, self.greedy_choice(q_here)] - q_here[rows, batch.actions]
             targets = targets - self.config.action_gap * gap
         return targets
 

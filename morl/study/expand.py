@@ -110,11 +110,8 @@ def run_identity(
     # The env's defaults too: a changed default (a reward convention, say) changes the results.
     from morl.study.registry import env_settings
 
-    identity["env_settings"] = {
-        key: value
-        for key, value in env_settings(config["env_id"], config.get("env_kwargs") or {}).items()
-        if not (key in LATER_ENV_OPTIONS and value == LATER_ENV_OPTIONS[key])
-    }
+    settings = env_settings(config["env_id"], config.get("env_kwargs") or {})
+    identity["env_settings"] = _without_later_defaults(settings, LATER_ENV_OPTIONS)
     if identity.get("num_envs") is None:  # the preset's choice, which may change
         from morl.agents import recommended_num_envs
 
@@ -130,15 +127,21 @@ def run_identity(
             "overridden": sorted(
                 key for key in (config.get("overrides") or {}) if key not in EXECUTION_ONLY
             ),
-            "hyperparameters": {
-                key: value
-                for key, value in resolved.items()
-                if key not in EXECUTION_ONLY and not (key in later and value == later[key])
-            },
+            "hyperparameters": _without_later_defaults(
+                {key: value for key, value in resolved.items() if key not in EXECUTION_ONLY},
+                later,
+            ),
             "scalarizer_weights": weights,
         }
     )
     return identity
+
+
+def _without_later_defaults(values: dict[str, Any], later: dict[str, Any]) -> dict[str, Any]:
+    """``values`` less the options added later (``later``) that sit at their old default."""
+    return {
+        key: value for key, value in values.items() if not (key in later and value == later[key])
+    }
 
 
 def run_id(config: dict[str, Any], hyperparameters: dict[str, Any] | None = None) -> str:
