@@ -119,6 +119,80 @@ def test_advantage_learning_targets_by_hand(vector_mode, target_network):
     np.testing.assert_allclose(agent.td_targets(batch), expected, rtol=1e-5, atol=1e-5)
 
 
+@pytest.mark.parametrize("backend", ["torch", "numpy"])
+@pytest.mark.parametrize("double_q", [False, True])
+def test_a_discount_per_objective_in_the_replay_and_the_targets(backend, double_q):
+    """objective_gammas: each objective bootstraps with its own discount, 0 at a termination."""
+    gammas = [1.0, 0.5, 0.9]
+    agent = learner(vector_mode=True, objective_gammas=gammas, double_q=double_q, backend=backend)
+    rng = np.random.default_rng(0)
+    obs = rng.standard_normal((2, 1, OBS)).astype(np.float32)
+    for terminated in (False, True):
+        agent.observe(
+            VectorStep(
+                obs[0],
+                np.array([1]),
+                np.ones((1, D), np.float32),
+                obs[1],
+                np.array([terminated]),
+                np.array([False]),
+            )
+        )
+    stored = np.asarray(agent.replay.state_dict()["discounts"])
+    np.testing.assert_allclose(stored, [gammas, [0, 0, 0]], rtol=1e-6)
+    # By hand, on a batch with a discount vector per transition.
+    torch.manual_seed(0)
+    with torch.no_grad():
+        for p in agent.target.parameters():
+            p.add_(torch.randn_like(p) * 0.5)
+    batch = random_batch()
+    batch.discounts = np.where(
+        (batch.discounts > 0)[:, None], np.float32(gammas), np.float32(0)
+    ).astype(np.float32)
+    with torch.no_grad():
+        next_obs = torch.as_tensor(batch.next_obs)
+        next_q = agent.target(next_obs).numpy()
+        selector = agent.online(next_obs).numpy() if double_q else next_q
+    rows = np.arange(len(batch.actions))
+    expected = batch.rewards + batch.discounts * next_q[rows, agent.greedy_choice(selector)]
+    np.testing.assert_allclose(agent.td_targets(batch), expected, rtol=1e-5, atol=1e-5)
+    # With every discount at gamma it is the plain learner.
+    same = learner(vector_mode=True, objective_gammas=[0.99] * D, backend=backend)
+    plain = learner(vector_mode=True, backend=backend)
+    same.load_state_dict(plain.state_dict())
+    feed(same, 60, seed=2)
+    feed(plain, 60, seed=2)
+    probe = rng.standard_normal((4, OBS)).astype(np.float32)
+    np.testing.assert_array_equal(same.q_values(probe), plain.q_values(probe))
+
+
+@pytest.mark.parametrize(
+    "options,message",
+    [
+        ({"objective_gammas": [1.0, 1.5, 0.9]}, "objective_gammas"),
+        ({"objective_gammas": []}, "objective_gammas"),
+        ({"objective_gammas": [1.0, 0.9, 0.9], "vector_mode": False}, "needs vector Q-values"),
+        ({"objective_gammas": [1.0, 0.9], "vector_mode": True}, "has 2 discounts"),
+        ({"objective_gammas": [1.0, 0.9, 0.9], "envelope": True}, "envelope's target"),
+    ],
+)
+def test_objective_gammas_that_cannot_apply_are_refused(options, message):
+    with pytest.raises(ValueError, match=message):
+        learner(**options)
+
+
+def test_objective_gammas_without_a_scalarizer_count_is_checked_against_the_reward():
+    class SumOfObjectives:  # a plugin that does not say how many objectives it ranks
+        name, is_linear = "sum", False
+
+        def best(self, q):
+            return q.sum(axis=-1).argmax(axis=-1)
+
+    config = AgentConfig().with_overrides({"vector_mode": True, "objective_gammas": [1.0, 0.9]})
+    with pytest.raises(ValueError, match="reward has 3 objectives"):
+        OffPolicyLearner(config, (OBS,), ACTIONS, D, SumOfObjectives(), total_steps=100)
+
+
 @pytest.mark.parametrize("bad", [-0.1, 1.0, "half"])
 def test_action_gap_outside_zero_to_one_is_refused(bad):
     with pytest.raises(ValueError, match="action_gap"):
@@ -350,13 +424,16 @@ def test_numpy_backend_matches_torch_autograd_and_adam(options):
     loss=st.sampled_from(["huber", "mse"]),
     action_gap=st.sampled_from([0.0, 0.3, 0.9]),
     n_step=st.sampled_from([1, 3]),
+    objective_gammas=st.sampled_from([None, (1.0, 0.5, 0.9)]),
 )
 def test_numpy_backend_matches_torch_over_many_layouts(
-    vector_mode, dueling, target, loss, action_gap, n_step
+    vector_mode, dueling, target, loss, action_gap, n_step, objective_gammas
 ):
     """The same agreement over combinations of the options the numpy path implements."""
     options = {"vector_mode": vector_mode, "dueling": dueling, "loss": loss, "n_step": n_step}
     options["action_gap"] = action_gap
+    if vector_mode:  # a discount per objective needs vector Q-values
+        options["objective_gammas"] = objective_gammas
     options["use_target_network"] = target != "none"
     options["double_q"] = target == "double"
     if target == "soft":

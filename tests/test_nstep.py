@@ -93,3 +93,47 @@ def test_windows_are_per_environment_and_vector_rewards_sum_per_objective():
     np.testing.assert_allclose(rows[0][2], [1.5, 1.5])
     np.testing.assert_allclose(rows[10][2], [1.5, 3.0])
     assert rows[10][3] == 12 and rows[0][3] == 2
+
+
+class VectorSink(Sink):
+    def __call__(self, obs, action, reward, next_obs, discount):
+        self.rows.append(
+            (float(obs[0]), np.array(reward, np.float64), np.array(discount, np.float64))
+        )
+
+
+@pytest.mark.parametrize("end", ["terminated", "truncated"])
+def test_a_discount_per_objective_sums_each_objective_with_its_own_powers(end):
+    """gamma [1.0, 0.5]: the first objective's return is a plain sum, the second's discounted
+    by halves; the bootstrap factor is [1, 0.5**k], or 0 for both at a termination."""
+    sink = VectorSink()
+    acc = NStepAccumulator(2, np.array([1.0, 0.5]), 1, sink)
+    for t, last in enumerate([False, False, True]):
+        acc.push(
+            0,
+            np.array([t], np.float32),
+            t,
+            np.array([1.0, 4.0], np.float32),
+            np.array([t + 1], np.float32),
+            last and end == "terminated",
+            last and end == "truncated",
+        )
+    assert [r[0] for r in sink.rows] == [0, 1, 2]
+    np.testing.assert_allclose([r[1] for r in sink.rows], [[2, 6], [2, 6], [1, 4]])
+    bootstrapped = end == "truncated"
+    np.testing.assert_allclose(
+        [r[2] for r in sink.rows],
+        [
+            [1.0, 0.25],
+            [1.0, 0.25] if bootstrapped else [0, 0],
+            [1.0, 0.5] if bootstrapped else [0, 0],
+        ],
+    )
+
+
+def test_one_step_with_a_discount_per_objective():
+    sink = VectorSink()
+    acc = NStepAccumulator(1, np.array([1.0, 0.9]), 1, sink)
+    for terminated in (False, True):
+        acc.push(0, np.zeros(1), 0, np.ones(2), np.zeros(1), terminated, False)
+    np.testing.assert_allclose([r[2] for r in sink.rows], [[1.0, 0.9], [0, 0]])

@@ -105,6 +105,15 @@ class AgentConfig(Hyperparameters):
     )
     adam_eps: float = _doc("Adam epsilon (numerical floor of the denominator).", default=1e-8)
     gamma: float = _doc("Discount factor.", default=0.99)
+    objective_gammas: tuple[float, ...] | None = _doc(
+        "Vector mode only: one discount factor per objective, in the env's reward order, "
+        "replacing gamma for each objective's values. An objective paid once at the end of an "
+        "episode (the lander's landing bonus) can be left undiscounted (1.0), so that its "
+        "values read as the expected end reward however far away the end is, and a threshold "
+        "or slack on that objective means the same early in an episode as late. None: gamma "
+        "for every objective.",
+        default=None,
+    )
     batch_size: int = _doc("Transitions per gradient step.", default=64)
     buffer_size: int | None = _doc(
         "Replay capacity in transitions; None means the run's length in steps.", default=None
@@ -249,6 +258,18 @@ class AgentConfig(Hyperparameters):
             "a finite number > 0",
         )
         need(math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0, "gamma", "0 <= gamma <= 1")
+        need(
+            self.objective_gammas is None
+            or (
+                len(self.objective_gammas) > 0
+                and all(
+                    isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g <= 1.0
+                    for g in self.objective_gammas
+                )
+            ),
+            "objective_gammas",
+            "None or a non-empty list of discounts, each 0 <= gamma <= 1",
+        )
         need(self.batch_size >= 1, "batch_size", ">= 1")
         need(self.buffer_size is None or self.buffer_size >= 1, "buffer_size", "None or >= 1")
         need(self.learning_starts >= 0, "learning_starts", ">= 0")
@@ -301,6 +322,11 @@ class AgentConfig(Hyperparameters):
                 "action_gap applies to the DQN target, which envelope's target replaces "
                 "(allowed: action_gap=0 with envelope=true)"
             )
+        if self.objective_gammas is not None and self.envelope:
+            problems.append(
+                "objective_gammas applies to the DQN target, which envelope's target replaces "
+                "(allowed: objective_gammas=none with envelope=true)"
+            )
         # Options that would silently do nothing are mistakes worth reporting.
         if not self.use_target_network:
             if self.double_q:
@@ -338,6 +364,20 @@ class AgentConfig(Hyperparameters):
                 "a linear scalarizer (its weights are the default preference), or a vector-mode "
                 "DQN preset (dqn, pdqn, ...) for Chebyshev or lexicographic orderings"
             )
+        if self.objective_gammas is not None and not vector:
+            return (
+                "objective_gammas gives each objective's values their own discount, which needs "
+                f"vector Q-values; with {name!r} this config learns scalar ones (allowed: "
+                "vector_mode=true, or objective_gammas=none)"
+            )
+        count = getattr(scalarizer, "num_objectives", None)
+        if self.objective_gammas is not None and count is not None:
+            if len(self.objective_gammas) != int(count):
+                return (
+                    f"objective_gammas has {len(self.objective_gammas)} discounts but "
+                    f"{name!r} has {count} objectives: give one per objective, in the env's "
+                    "reward order"
+                )
         if not vector and not is_linear:
             return (
                 f"scalar mode (vector_mode=false) needs a linear scalarizer; {name!r} is not "
@@ -370,6 +410,7 @@ _EXPECTED = {
     "bool": "true or false",
     "bool | None": "true, false or none",
     "tuple[int, ...]": "a list of ints, e.g. [64,64,32]",
+    "tuple[float, ...] | None": "a list of numbers, e.g. [1.0, 0.99], or none",
 }
 
 
@@ -398,6 +439,12 @@ def _coerce(name: str, raw: Any, kind: str) -> Any:
         if "None" not in kind:
             raise ValueError(f"{name}=None is not allowed: expected {expected}")
         return None
+    if kind.startswith("tuple[float"):
+        if not isinstance(value, list | tuple) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value
+        ):
+            raise wrong()
+        return tuple(float(v) for v in value)
     if kind.startswith("tuple"):
         if not isinstance(value, list | tuple) or not all(
             isinstance(v, int) and not isinstance(v, bool) for v in value

@@ -196,6 +196,16 @@ class OffPolicyLearner:
         self.rng = np.random.default_rng(self.seed)
 
         capacity = config.buffer_size or max(self.total_steps, config.batch_size)
+        gamma: float | np.ndarray = config.gamma
+        if config.objective_gammas is not None:
+            gamma = np.asarray(config.objective_gammas, dtype=np.float64)
+            if gamma.shape != (self.reward_dim,):
+                raise ValueError(
+                    f"objective_gammas has {gamma.size} discounts but the environment's reward "
+                    f"has {self.reward_dim} objectives: give one per objective, in the reward's "
+                    "order"
+                )
+        per_objective = np.ndim(gamma) == 1
         if config.prioritized:
             self.replay: ReplayBuffer = PrioritizedReplayBuffer(
                 capacity,
@@ -204,10 +214,17 @@ class OffPolicyLearner:
                 config.batch_size,
                 alpha=config.priority_alpha,
                 eps=config.priority_eps,
+                per_objective_discounts=per_objective,
             )
         else:
-            self.replay = ReplayBuffer(capacity, self.obs_shape, self.reward_dim, config.batch_size)
-        self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
+            self.replay = ReplayBuffer(
+                capacity,
+                self.obs_shape,
+                self.reward_dim,
+                config.batch_size,
+                per_objective_discounts=per_objective,
+            )
+        self.nstep = NStepAccumulator(config.n_step, gamma, self.num_envs, self.replay.add)
 
         self.steps = 0  # environment transitions seen
         self.episodes = 0  # episodes finished (terminated or truncated), over all envs
@@ -382,7 +399,10 @@ class OffPolicyLearner:
             selector = next_q
         next_value = next_q[self._arange_batch, self._greedy_tensor(selector)]
         if self.vector_mode:
-            targets = b["rewards"] + b["discounts"].unsqueeze(1) * next_value
+            discounts = b["discounts"]
+            if discounts.ndim == 1:
+                discounts = discounts.unsqueeze(1)
+            targets = b["rewards"] + discounts * next_value
         else:
             targets = b["rewards"] @ self._weights_t + b["discounts"] * next_value
         if self.config.action_gap:
@@ -410,7 +430,11 @@ class OffPolicyLearner:
             selector = next_q
         next_value = next_q[self._rows, self.greedy_choice(selector)]
         if self.vector_mode:
-            targets = batch.rewards + batch.discounts[:, None] * next_value
+            discounts = batch.discounts
+            targets = (
+                batch.rewards
+                + (discounts[:, None] if discounts.ndim == 1 else discounts) * next_value
+            )
         else:
             targets = batch.rewards @ self.weights + batch.discounts * next_value
         if self.config.action_gap:

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 # (obs, action, reward vector, bootstrap obs, discount) -> None; the action an int (discrete)
-# or an array (continuous)
-TransitionSink = Callable[[np.ndarray, Any, np.ndarray, np.ndarray, float], object]
+# or an array (continuous); the discount a number, or one per objective (see NStepAccumulator)
+TransitionSink = Callable[[np.ndarray, Any, np.ndarray, np.ndarray, Any], object]
 
 
 def _copied_action(action: Any) -> Any:
@@ -26,18 +26,27 @@ class NStepAccumulator:
     m <= n steps. The discount is gamma^m when s_{t+m} may be bootstrapped (a live state, or
     the last state of a truncated episode) and 0 when the episode terminated inside the window:
     truncation is a time limit, not an end of the task, so its value still counts.
+
+    ``gamma`` is one discount, or one per objective ([d], in the reward's order): then each
+    objective's return is summed with its own powers and the discount emitted is a [d] array.
     """
 
-    def __init__(self, n: int, gamma: float, num_envs: int, sink: TransitionSink) -> None:
+    def __init__(
+        self, n: int, gamma: float | np.ndarray, num_envs: int, sink: TransitionSink
+    ) -> None:
         if n < 1:
             raise ValueError(f"n_step must be >= 1, got {n}")
         self.n = int(n)
-        self.gamma = float(gamma)
+        self.gamma = float(gamma) if np.ndim(gamma) == 0 else np.asarray(gamma, np.float64)
         self.sink = sink
         self.windows: list[deque] = [deque() for _ in range(num_envs)]
         # Each env's latest next observation: the bootstrap state if its episode is cut here.
         self.last_next_obs: list[np.ndarray | None] = [None] * num_envs
-        self.powers = self.gamma ** np.arange(self.n + 1)
+        # gamma^k for k = 0..n: [n + 1], or [n + 1, d] with a discount per objective
+        exponents = np.arange(self.n + 1).reshape(-1, *([1] * np.ndim(self.gamma)))
+        self.powers = np.asarray(self.gamma) ** exponents
+        # the bootstrap factor past a termination, in the discount's own shape
+        self.no_bootstrap = np.zeros_like(self.gamma) if np.ndim(self.gamma) else 0.0
 
     def push(
         self,
@@ -52,7 +61,9 @@ class NStepAccumulator:
         """Add one step of environment ``env_index``; emits what became complete."""
         if self.n == 1:
             # The common case needs no window (and no copies).
-            self.sink(obs, action, reward, next_obs, 0.0 if terminated else self.gamma)
+            self.sink(
+                obs, action, reward, next_obs, self.no_bootstrap if terminated else self.gamma
+            )
             return
         window = self.windows[env_index]
         window.append(
@@ -73,7 +84,7 @@ class NStepAccumulator:
         for k, (_, _, reward) in enumerate(window):
             total += self.powers[k] * reward
         first_obs, first_action, _ = window.popleft()
-        discount = 0.0 if terminated else float(self.powers[steps])
+        discount = self.no_bootstrap if terminated else self.powers[steps]
         self.sink(first_obs, first_action, total.astype(np.float32), last_obs, discount)
 
     def reset(self) -> None:

@@ -25,8 +25,16 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         alpha: float = 0.6,
         eps: float = 1e-6,
         obs_dtype: np.dtype | type = np.float32,
+        per_objective_discounts: bool = False,
     ) -> None:
-        super().__init__(capacity, obs_shape, reward_dim, batch_size, obs_dtype)
+        super().__init__(
+            capacity,
+            obs_shape,
+            reward_dim,
+            batch_size,
+            obs_dtype,
+            per_objective_discounts=per_objective_discounts,
+        )
         self.alpha = float(alpha)
         self.eps = float(eps)
         self.tree = SumTree(self.capacity)
@@ -41,7 +49,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         action: int,
         reward: np.ndarray,
         next_obs: np.ndarray,
-        discount: float,
+        discount: float | np.ndarray,
     ) -> int:
         slot = super().add(obs, action, reward, next_obs, discount)
         if self._num_pending < self.capacity:

@@ -12,7 +12,8 @@ class Batch:
     """A sampled minibatch. The arrays are reused by the next ``sample`` call: copy to keep.
 
     ``discounts`` is the bootstrap factor of each transition: gamma**k for a k-step return that
-    ends in a live or truncated state, 0 for one that ends in a terminal state.
+    ends in a live or truncated state, 0 for one that ends in a terminal state ([B, d] when each
+    objective has its own discount).
     """
 
     indices: np.ndarray  # int64 [B]
@@ -20,7 +21,7 @@ class Batch:
     actions: np.ndarray  # [B, *action_shape]: int64 indices, or float32 continuous actions
     rewards: np.ndarray  # float32 [B, d] (vector rewards, summed discounted over the k steps)
     next_obs: np.ndarray  # [B, *obs_shape]
-    discounts: np.ndarray  # float32 [B]
+    discounts: np.ndarray  # float32 [B], or [B, d] with a discount per objective
     weights: np.ndarray  # float32 [B] importance-sampling weights (ones for uniform replay)
 
 
@@ -28,7 +29,8 @@ class ReplayBuffer:
     """Ring buffer of transitions (obs, action, vector reward, next obs, discount).
 
     Actions are int64 indices by default; ``action_shape`` and ``action_dtype`` store continuous
-    actions instead (e.g. ``(2,)`` and float32). Everything is allocated once; ``sample`` gathers into preallocated batch arrays, so the
+    actions instead (e.g. ``(2,)`` and float32). ``per_objective_discounts`` stores a discount
+    per objective, [reward_dim] per transition, instead of one. Everything is allocated once; ``sample`` gathers into preallocated batch arrays, so the
     training loop allocates nothing per step.
     """
 
@@ -41,6 +43,7 @@ class ReplayBuffer:
         obs_dtype: np.dtype | type = np.float32,
         action_shape: tuple[int, ...] = (),
         action_dtype: np.dtype | type = np.int64,
+        per_objective_discounts: bool = False,
     ) -> None:
         if capacity < 1:
             raise ValueError(f"replay capacity must be >= 1, got {capacity}")
@@ -55,7 +58,8 @@ class ReplayBuffer:
         self.action_shape = tuple(action_shape)
         self.actions = np.zeros((self.capacity, *self.action_shape), dtype=action_dtype)
         self.rewards = np.zeros((self.capacity, self.reward_dim), dtype=np.float32)
-        self.discounts = np.zeros(self.capacity, dtype=np.float32)
+        discount_shape = (self.reward_dim,) if per_objective_discounts else ()
+        self.discounts = np.zeros((self.capacity, *discount_shape), dtype=np.float32)
         self.position = 0
         self.size = 0
         self.batch = Batch(
@@ -64,7 +68,7 @@ class ReplayBuffer:
             actions=np.zeros((self.batch_size, *self.action_shape), dtype=action_dtype),
             rewards=np.zeros((self.batch_size, self.reward_dim), dtype=np.float32),
             next_obs=np.zeros((self.batch_size, *self.obs_shape), dtype=obs_dtype),
-            discounts=np.zeros(self.batch_size, dtype=np.float32),
+            discounts=np.zeros((self.batch_size, *discount_shape), dtype=np.float32),
             weights=np.ones(self.batch_size, dtype=np.float32),
         )
 
@@ -77,7 +81,7 @@ class ReplayBuffer:
         action: int | np.ndarray,
         reward: np.ndarray,
         next_obs: np.ndarray,
-        discount: float,
+        discount: float | np.ndarray,
     ) -> int:
         """Store one transition, overwriting the oldest when full; returns its slot."""
         slot = self.position
@@ -115,7 +119,7 @@ class ReplayBuffer:
         np.take(self.actions, indices, axis=0, out=batch.actions)
         np.take(self.rewards, indices, axis=0, out=batch.rewards)
         np.take(self.next_obs, indices, axis=0, out=batch.next_obs)
-        np.take(self.discounts, indices, out=batch.discounts)
+        np.take(self.discounts, indices, axis=0, out=batch.discounts)
         return batch
 
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:

@@ -39,7 +39,12 @@ LATER_OPTIONS: dict[str, Any] = {
 they existed: left out of the identity at that value, so that earlier runs keep their ids."""
 
 LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
-    "dqn_family": {"init": "glorot", "anneal_learning_rate": False, "action_gap": 0.0},
+    "dqn_family": {
+        "init": "glorot",
+        "anneal_learning_rate": False,
+        "action_gap": 0.0,
+        "objective_gammas": None,
+    },
     "ddpg_family": {"n_step": 1, "anneal_learning_rate": False, "greedy_actor": "online"},
 }
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
