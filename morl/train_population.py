@@ -46,7 +46,7 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     """Why these runs cannot train as one population, or None when they can.
 
     They must share every setting but scalarizer and seed, and be DQN-family runs with a
-    plain (not dueling) Q-network and plain Q-learning targets (no action_gap, one discount).
+    plain (not dueling) Q-network and plain Q-learning targets (no action_gap).
     """
     from morl.agents import make_config
     from morl.agents.config import AgentConfig
@@ -75,8 +75,6 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
         return "the population kernels do not implement envelope's weight-conditioned network"
     if agent_config.action_gap:
         return "the population kernels do not implement advantage learning (action_gap)"
-    if agent_config.objective_gammas is not None:
-        return "the population kernels do not implement a discount per objective (objective_gammas)"
     return None
 
 

@@ -17,6 +17,7 @@ CONFIGS = {
     "double_per": {"double_q": True, "prioritized": True, "loss": "mse"},
     "vector_clipped": {"vector_mode": True, "max_grad_norm": 1.0, "n_step": 3},
     "annealed": {"anneal_learning_rate": True},
+    "own_discounts": {"vector_mode": True, "n_step": 3, "objective_gammas": (1.0, 0.5, 0.9)},
 }
 
 
@@ -139,7 +140,7 @@ def _drive_with_fixed_actions(learners, seeds, steps, population=None) -> None:
                 learner.observe(step)
 
 
-@pytest.mark.parametrize("name", ["dqn", "vector_clipped", "annealed"])
+@pytest.mark.parametrize("name", ["dqn", "vector_clipped", "annealed", "own_discounts"])
 def test_torch_path_members_equal_their_solo_runs_within_float32_rounding(name):
     # Measured: after 1,000 updates no weight of a member differs from its solo run's by more
     # than 1.2e-7 (one or two float32 ulps at the weights' scale, about 0.7); the batched

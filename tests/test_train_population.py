@@ -110,10 +110,6 @@ def test_which_runs_can_share_a_population():
     assert "dueling" in population_problem([dueling])
     gap = dataclasses.replace(base, overrides={**base.overrides, "action_gap": 0.5})
     assert "advantage learning" in population_problem([gap])
-    own_discounts = dataclasses.replace(
-        base, overrides={**base.overrides, "vector_mode": True, "objective_gammas": [1, 1, 1, 1]}
-    )
-    assert "a discount per objective" in population_problem([own_discounts])
     a2c = dataclasses.replace(base, agent="a2c", overrides={})
     assert "not of the DQN family" in population_problem([a2c])
     torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})

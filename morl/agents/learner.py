@@ -37,7 +37,7 @@ from morl.agents.numpy_mlp import (
 )
 from morl.agents.prioritized import PrioritizedReplayBuffer
 from morl.agents.protocol import Supports, VectorStep, set_run_settings
-from morl.agents.replay import Batch, ReplayBuffer
+from morl.agents.replay import Batch, ReplayBuffer, discounts_per_objective
 
 
 class NonFiniteLossError(RuntimeError):
@@ -399,9 +399,7 @@ class OffPolicyLearner:
             selector = next_q
         next_value = next_q[self._arange_batch, self._greedy_tensor(selector)]
         if self.vector_mode:
-            discounts = b["discounts"]
-            if discounts.ndim == 1:
-                discounts = discounts.unsqueeze(1)
+            discounts = discounts_per_objective(b["discounts"], b["rewards"])
             targets = b["rewards"] + discounts * next_value
         else:
             targets = b["rewards"] @ self._weights_t + b["discounts"] * next_value
@@ -430,11 +428,8 @@ class OffPolicyLearner:
             selector = next_q
         next_value = next_q[self._rows, self.greedy_choice(selector)]
         if self.vector_mode:
-            discounts = batch.discounts
-            targets = (
-                batch.rewards
-                + (discounts[:, None] if discounts.ndim == 1 else discounts) * next_value
-            )
+            discounts = discounts_per_objective(batch.discounts, batch.rewards)
+            targets = batch.rewards + discounts * next_value
         else:
             targets = batch.rewards @ self.weights + batch.discounts * next_value
         if self.config.action_gap:

@@ -35,7 +35,7 @@ from morl.agents.networks import NumpyQ
 from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
 from morl.agents.protocol import VectorStep
-from morl.agents.replay import Batch
+from morl.agents.replay import Batch, discounts_per_objective
 
 
 class _StepDetails(NamedTuple):
@@ -441,7 +441,8 @@ class PopulationLearner:
             for k, member in enumerate(self.members):
                 actions = torch_scalarize.best(member.scalarizer, selector[k])
                 values.append(next_q[k][rows, actions])
-            return b["rewards"] + b["discounts"].unsqueeze(-1) * torch.stack(values)
+            discounts = discounts_per_objective(b["discounts"], b["rewards"])
+            return b["rewards"] + discounts * torch.stack(values)
         next_actions = selector.argmax(dim=2, keepdim=True)
         next_value = next_q.gather(2, next_actions).squeeze(2)
         # The linear scalarizers of all members as one [K, d] weight matrix.
@@ -493,7 +494,8 @@ class PopulationLearner:
             rewards, discounts = batch["rewards"][k], batch["discounts"][k]
             if first.vector_mode:
                 actions = np.asarray(member.scalarizer.best(selector[k]), dtype=np.int64)
-                out.append(rewards + discounts[:, None] * next_q[k][rows, actions])
+                discounts = discounts_per_objective(discounts, rewards)
+                out.append(rewards + discounts * next_q[k][rows, actions])
             else:
                 value = next_q[k][rows, selector[k].argmax(axis=1)]
                 out.append(rewards @ member.weights + discounts * value)

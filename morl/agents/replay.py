@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +24,12 @@ class Batch:
     next_obs: np.ndarray  # [B, *obs_shape]
     discounts: np.ndarray  # float32 [B], or [B, d] with a discount per objective
     weights: np.ndarray  # float32 [B] importance-sampling weights (ones for uniform replay)
+
+
+def discounts_per_objective(discounts: Any, rewards: Any) -> Any:
+    """Bootstrap factors shaped like the vector ``rewards`` ([..., d], numpy or torch): as
+    stored where each objective has its own discount, else one per transition across d."""
+    return discounts if discounts.ndim == rewards.ndim else discounts[..., None]
 
 
 class ReplayBuffer:
