@@ -139,13 +139,18 @@ class EnvCreationError(ValueError):
     """gymnasium could not make the env; the message names it and says why."""
 
 
-def make_env(env_id: str, **kwargs: Any) -> gym.Env:
+def make_env(env_id: str, action_repeat: int = 1, **kwargs: Any) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with a vector reward (see the module docstring).
 
     MO-Gymnasium's ids work when mo-gymnasium is installed. The passive environment checker is
     off by default (``disable_env_checker=True``): it warns about vector rewards and costs time
-    on every step; pass ``disable_env_checker=False`` to keep it.
+    on every step; pass ``disable_env_checker=False`` to keep it. ``action_repeat`` above 1
+    holds each action for that many steps of the env (``morl.envs.wrappers.ActionRepeat``,
+    outside its time limit, so ``max_episode_steps`` still counts the env's own steps).
     """
+    from morl.envs.wrappers import ActionRepeat
+
+    ActionRepeat.check_repeat(action_repeat)
     ensure_registered(env_id)
     kwargs.setdefault("disable_env_checker", True)
     try:
@@ -155,6 +160,8 @@ def make_env(env_id: str, **kwargs: Any) -> gym.Env:
         if isinstance(error, gym.error.NameNotFound) and not _mo_gymnasium_installed():
             hint = " (MO-Gymnasium's ids need mo-gymnasium: pip install mo-gymnasium)"
         raise EnvCreationError(f"cannot make environment {env_id!r}: {error}{hint}") from error
+    if action_repeat > 1:
+        env = ActionRepeat(env, action_repeat)
     return VectorRewardEnv(env)
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from morl.scalarizers import Scalarizer, from_config
 
-__all__ = ["ScalarizedReward"]
+__all__ = ["ActionRepeat", "ScalarizedReward"]
 
 
 def _env_attr(env: gym.Env, name: str) -> Any:
@@ -72,6 +72,61 @@ class ScalarizedReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
             )
         info["vector_reward"] = vector
         return observation, float(self.scalarizer.utility(vector)), terminated, truncated, info
+
+
+class ActionRepeat(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Hold each action for ``repeat`` steps of ``env``; the reward is their sum.
+
+    An agent then decides ``repeat`` times less often, and each decision moves the env by
+    ``repeat`` steps: at the lander's 50 steps a second one action changes little, so its
+    Q-values differ little between actions beside their noise, and a rule that compares them
+    (a lexicographic slack) is left to that noise; holding an action widens the differences.
+    The repeat stops early where an episode ends (terminated or truncated), so a time limit
+    inside this wrapper still counts the env's own steps. ``info`` is the last step's, with
+    ``info["gymnasium_reward"]`` (the lander's scalar Gymnasium reward) summed where the env
+    gives it and ``info["repeated_steps"]`` the steps taken. A discount then applies per
+    decision, not per step of ``env``.
+
+    Args:
+        env: any gymnasium env; its reward may be a float or a vector.
+        repeat: steps of ``env`` per action, an integer >= 1 (1 changes nothing).
+
+    Raises:
+        ValueError: ``repeat`` is not an integer >= 1.
+    """
+
+    def __init__(self, env: gym.Env, repeat: int) -> None:
+        self.check_repeat(repeat)
+        gym.utils.RecordConstructorArgs.__init__(self, repeat=int(repeat))
+        gym.Wrapper.__init__(self, env)
+        self.repeat = int(repeat)
+
+    @staticmethod
+    def check_repeat(repeat: Any) -> None:
+        """Raise ValueError unless ``repeat`` is an integer >= 1."""
+        if isinstance(repeat, bool) or not isinstance(repeat, (int, np.integer)) or repeat < 1:
+            raise ValueError(
+                f"action_repeat={repeat!r} is invalid; it must be an integer >= 1 (1 holds "
+                "each action for one step, as without the option)"
+            )
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        """Step ``env`` with ``action`` up to ``repeat`` times; return the summed reward."""
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        total = np.array(reward, dtype=np.float64)  # a copy: the env may reuse its buffer
+        score = info.get("gymnasium_reward")
+        taken = 1
+        while taken < self.repeat and not (terminated or truncated):
+            observation, reward, terminated, truncated, info = self.env.step(action)
+            total += reward
+            if score is not None:
+                score += info["gymnasium_reward"]
+            taken += 1
+        if score is not None:
+            info["gymnasium_reward"] = score
+        info["repeated_steps"] = taken
+        summed = total.astype(np.asarray(reward).dtype) if total.ndim else float(total)
+        return observation, summed, terminated, truncated, info
 
 
 class DiscretisedObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):

@@ -175,6 +175,10 @@ def test_an_env_option_added_later_leaves_the_ids_of_earlier_runs_alone():
     observed = {**lander, "env_kwargs": {"observe_rest": True}}
     assert run_identity(observed)["env_settings"]["observe_rest"] is True
     assert run_id(observed) != run_id(lander)
+    # make_env's action_repeat, which the lander's constructor does not take, is hashed too.
+    held = {**lander, "env_kwargs": {"action_repeat": 4}}
+    assert run_identity(held)["env_settings"]["action_repeat"] == 4
+    assert run_id(held) != run_id(lander)
 
 
 def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_algorithms():

@@ -269,8 +269,14 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: action_repeat, continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
         """)
+    # A value the env refuses is reported at its line, with the env's own reason.
+    assert _check(tmp_path, capsys, text.replace("gravty: -5", "action_repeat: 0")).startswith(
+        textwrap.dedent("""\
+        study.yaml: 1 error in the study file
+        study.yaml:5: envs[0].kwargs: cannot make morl/MOLunarLander-v0 with these kwargs: action_repeat=0 is invalid; it must be an integer >= 1""")
+    )
     # With the env right, the scalarizer's own check names the mistyped objective.
     assert _check(tmp_path, capsys, text.replace("gravty", "gravity")) == textwrap.dedent("""\
         study.yaml: 1 error in the study file

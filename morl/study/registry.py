@@ -73,8 +73,8 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
         for parameter in parameters
         if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
     ]
-    # gymnasium.make's own keywords, which make_env passes on.
-    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker"}))
+    # gymnasium.make's own keywords, which make_env passes on, and make_env's action_repeat.
+    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker", "action_repeat"}))
 
 
 def env_settings(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
