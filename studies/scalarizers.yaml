@@ -1,23 +1,29 @@
 # Linear, Chebyshev and lexicographic preferences on the lander, each with a DQN-family agent
 # and the shipped tuned settings: does each learn to land, and what does each trade away?
-# 9 runs of 150k steps, 2 populations (18 and 29 min, one per core):
+# 9 runs of 150k decisions (600k steps of the lander), on 2 cores:
 #   morl study studies/scalarizers.yaml --workers 2
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
-# Measured (benchmarks/RESULTS.md, "Each preference with the learner its values need"): median
-# final landings per 10 of 8 / 9 / 8 (linear / Chebyshev / lexicographic) on these seeds,
-# 8 / 9 / 8 on seeds 3 to 5, and 8 / 9 / 6 on seeds 6 to 8: the lexicographic agent misses there,
-# and seven changes to its entry did no better there (RESULTS.md, "The lexicographic agent on
-# seeds 6 to 8"), nor did the rest count in the observation, a dueling head or advantage
-# learning (RESULTS.md, "The lexicographic agent: the rest count, a dueling head, and where its
-# crashes come from").
+# Measured (benchmarks/RESULTS.md, "Holding each action for 4 steps"): median final landings
+# per 10 of 10 / 10 / 9 (linear / Chebyshev / lexicographic) on these seeds, 9 / 10 / 10 on
+# seeds 3 to 5 and 10 / 10 / 10 on seeds 6 to 8; of 20 fresh episodes per run, the nine seeds
+# land 178, 180 and 168 of 180.
+# Each action is held for 4 steps of the lander (12.5 decisions a second). At Gymnasium's 50
+# one action changes the lander's future little, so the learned values of the 4 actions lie
+# close together beside their noise: the lexicographic agent's landing key then kept nearly
+# every action before a crash, and it missed the goal on seeds 6 to 8 in each of 19 variants
+# tried at 50 decisions a second (RESULTS.md, the sections from "The lexicographic agent on
+# the lander" to "An undiscounted landing objective").
 name: scalarizers
 envs:
   - id: morl/MOLunarLander-v0
+    # make_env's action_repeat: episodes still end after 1000 steps of the lander (250
+    # decisions), and the discount applies per decision.
+    kwargs: {action_repeat: 4}
 agents:
   # A linear preference is a scalar reward, w . r: scalar Q, the usual form (a vector Q
   # under the same weights landed less often: benchmarks/RESULTS.md, "studies/scalarizers.yaml").
   # pdqn with its tuned settings (the thesis's best agent: prioritized replay, double Q, the
-  # learning rate annealed to 0) lands as often on fresh seeds as on these.
+  # learning rate annealed to 0), which were tuned at 50 decisions a second.
   - preset: pdqn
     hyperparams: tuned
     label: pdqn
@@ -47,10 +53,10 @@ scalarizers:
   # Landing first (good enough at 50), then shaping, fuel and leg-first. The slack keeps the
   # actions within 10 of the best landing value, then within 1 of the best shaping value, for
   # fuel to decide among them (it is what lets the lander stop firing and come to rest). The
-  # 10 was chosen for Huber-fitted landing values (RESULTS.md, "The lexicographic agent on
-  # the lander"); with the squared loss the actions' landing values before a crash are 4 to 6
-  # apart, inside it, and slacks of 3 and 5 did no better on seeds 6 to 8 (RESULTS.md, "Each
-  # preference with the learner its values need").
+  # 10 was chosen for Huber-fitted landing values at 50 decisions a second (RESULTS.md, "The
+  # lexicographic agent on the lander"), and kept unchanged when the actions came to be held
+  # for 4 steps; the landing values then foresee a landing (a median 76 to 89 in the steps
+  # before one, against 1.8 to 9.9 at 50 decisions a second).
   - name: lexicographic
     params:
       order: [landing, shaping, fuel, leg_first]
