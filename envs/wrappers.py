@@ -1,4 +1,6 @@
-"""Gymnasium wrappers that turn a vector-reward env into one any single-objective library can use."""
+"""Gymnasium wrappers: a vector-reward env made into one any single-objective library can use
+(``ScalarizedReward``), each action held for several steps (``ActionRepeat``), binned
+observations (``DiscretisedObservation``)."""
 
 from __future__ import annotations
 
