@@ -1,5 +1,6 @@
 # The three preferences of studies/scalarizers.yaml with one agent for all: pdqn with its tuned
-# settings (the thesis's best agent; learning rate annealed to 0, double Q), on six seeds.
+# settings (the thesis's best agent; learning rate annealed to 0, double Q), on six seeds, at
+# Gymnasium's 50 decisions a second (studies/scalarizers.yaml now holds each action for 4 steps).
 # 18 runs of 150k steps, 6 populations of 3 (18 to 19 min each, two at a time on two cores):
 #   morl study studies/scalarizers_pdqn.yaml --population 3
 # Measured (benchmarks/RESULTS.md, "One agent for all three: tuned pdqn"): median final
