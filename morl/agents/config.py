@@ -107,11 +107,11 @@ class AgentConfig(Hyperparameters):
     gamma: float = _doc("Discount factor.", default=0.99)
     objective_gammas: tuple[float, ...] | None = _doc(
         "Vector mode only: one discount factor per objective, in the env's reward order, "
-        "replacing gamma for each objective's values. An objective paid once at the end of an "
-        "episode (the lander's landing bonus) can be left undiscounted (1.0), so that its "
-        "values read as the expected end reward however far away the end is, and a threshold "
-        "or slack on that objective means the same early in an episode as late. None: gamma "
-        "for every objective.",
+        "replacing gamma for each objective's values; None: gamma for every objective. "
+        "An objective left undiscounted (1.0) has values that read as its expected end "
+        "reward however far the end is, but its backups no longer contract: on the lander "
+        "the landing values drifted outside the returns' range (benchmarks/RESULTS.md, 'An "
+        "undiscounted landing objective').",
         default=None,
     )
     batch_size: int = _doc("Transitions per gradient step.", default=64)
