@@ -176,7 +176,8 @@ def plot_pareto_front(
 
 
 def _draw_front(axis: Any, points: np.ndarray, labels: list, label: str) -> None:
-    # A front of a maximisation, sorted by x descending, joined by steps; its points labelled.
+    # A front of a maximisation, sorted by x descending, joined by steps; its points labelled
+    # (none where ``labels`` is empty).
     order = np.argsort(-points[:, 0], kind="stable")
     stairs_x, stairs_y = _staircase(points[order])
     axis.plot(stairs_x, stairs_y, color="black", linewidth=1.2, label=label)
@@ -197,6 +198,10 @@ def _panel_legend(figure: Any, axes: Any, name: str) -> float:
     return _legend_width(pd.Series(list(entries)), name, per_character=0.07)
 
 
+# Marker of each scalarizer in the front of means, in the order of their sorted labels.
+SCALARIZER_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "p")
+
+
 def plot_front_of_means(
     means: pd.DataFrame,
     x: str,
@@ -205,9 +210,10 @@ def plot_front_of_means(
     reference: Sequence[float] | None = None,
 ) -> Path:
     """Each configuration's final mean returns of ``x`` and ``y`` over its seeds, with 95%
-    interval bars (``morl.pareto.front_of_means``): the front of means as a staircase, its
-    points filled and labelled, dominated ones faded, the hypervolume reference a black star
-    (hollow, on the axes' edge, where it lies far off).
+    interval bars (``morl.pareto.front_of_means``): coloured by agent and shaped by
+    scalarizer, both named in the legend, the front of means as a staircase through its
+    points, dominated ones faded, the hypervolume reference a black star (hollow, on the
+    axes' edge, where it lies far off).
     """
     plt, sns, pd = _plotting()
     sns.set_theme(style="whitegrid")
@@ -215,40 +221,42 @@ def plot_front_of_means(
     envs = sorted(means[by].unique())
     figure, axes = plt.subplots(1, len(envs), squeeze=False)
     columns = [mean_column(x), mean_column(y)]
-    palette = dict(zip(sorted(means["agent"].unique()), sns.color_palette(), strict=False))
+    agents = sorted(means["agent"].astype(str).unique())
+    palette = dict(zip(agents, sns.color_palette(n_colors=max(len(agents), 1)), strict=True))
+    scalarizers = sorted(means["scalarizer"].astype(str).unique())
+    markers = {
+        name: SCALARIZER_MARKERS[i % len(SCALARIZER_MARKERS)] for i, name in enumerate(scalarizers)
+    }
     for axis, env in zip(axes[0], envs, strict=True):
         rows = means[means[by] == env].dropna(subset=columns)
-        agents_on_front = set(rows.loc[rows["on_front"], "agent"])
         for on_front, alpha, size in ((False, 0.3, 40), (True, 1.0, 80)):
             part = rows[rows["on_front"] == on_front]
-            for agent, points in part.groupby("agent", sort=True):
-                # Each agent once in the legend: by its front points where it has any, else
-                # by its faded ones, so that an agent dominated everywhere is named too.
-                label = None
-                if on_front:
-                    label = str(agent)
-                elif agent not in agents_on_front:
-                    label = f"{agent} (all dominated)"
+            for (agent, scalarizer), points in part.groupby(["agent", "scalarizer"], sort=True):
                 axis.errorbar(
                     points[columns[0]],
                     points[columns[1]],
                     xerr=points[f"ci_{x}"].fillna(0.0),
                     yerr=points[f"ci_{y}"].fillna(0.0),
-                    fmt="o",
+                    fmt=markers[str(scalarizer)],
                     markersize=size**0.5,
-                    color=palette[agent],
+                    color=palette[str(agent)],
                     alpha=alpha,
                     elinewidth=1.0,
                     capsize=2,
-                    label=label,
                 )
+        # Legend entries drawn apart from the points: the agents' colours (an agent dominated
+        # everywhere is named too, and marked so), then the scalarizers' markers where there
+        # are several. Labels on the points would overlap where configurations end up close.
+        agents_on_front = set(rows.loc[rows["on_front"], "agent"].astype(str))
+        for agent in sorted(rows["agent"].astype(str).unique()):
+            name = agent if agent in agents_on_front else f"{agent} (all dominated)"
+            axis.plot([], [], "o", color=palette[agent], label=name)
+        if len(scalarizers) > 1:
+            for scalarizer in sorted(rows["scalarizer"].astype(str).unique()):
+                axis.plot([], [], markers[scalarizer], color="0.35", label=scalarizer)
         front = rows[rows["on_front"]]
         if len(front):
-            labels = [
-                ((float(r[columns[0]]), float(r[columns[1]])), f"{r['agent']} / {r['scalarizer']}")
-                for _, r in front.iterrows()
-            ]
-            _draw_front(axis, front[columns].to_numpy(), labels, "front of means")
+            _draw_front(axis, front[columns].to_numpy(), [], "front of means")
         _draw_reference(axis, reference)
         axis.set_title(wrap_label(env, 36), fontsize=11 if len(envs) == 1 else 9)
         axis.set_xlabel(f"{x} (final return, mean over seeds, 95% interval)")

@@ -116,6 +116,37 @@ def test_front_of_means_legend_names_every_agent(tmp_path, summary, monkeypatch)
     (labels,) = legends
     assert "dqn" in labels and "pdqn (all dominated)" in labels
     assert "pdqn" not in labels and "dqn (all dominated)" not in labels
+    # Two scalarizers per agent: each is named by its marker, and no point carries a label
+    # that a close neighbour's could cover.
+    assert {"gymnasium", "thesis"} <= set(labels)
+
+
+def test_front_of_means_tells_an_agents_scalarizers_apart_by_marker(tmp_path, summary, monkeypatch):
+    from morl.pareto import front_of_means
+
+    means = front_of_means(summary[summary["agent"] != "random"], OBJECTIVES)
+    drawn = []
+    save = plots._save
+
+    def record(figure, *args, **kwargs):
+        (axis,) = figure.axes
+        drawn.append(
+            {
+                (line.get_color(), line.get_marker())
+                for line in axis.lines
+                # the points, not the error bars' caps ("_" and "|") nor the staircase
+                if len(line.get_xdata()) and line.get_marker() not in (None, "None", "", "_", "|")
+            }
+        )
+        assert not axis.texts, "the points are named in the legend, not on the axes"
+        return save(figure, *args, **kwargs)
+
+    monkeypatch.setattr(plots, "_save", record)
+    plots.plot_front_of_means(means, *OBJECTIVES, tmp_path / "means.png")
+    (styles,) = drawn
+    # 2 agents x 2 scalarizers: four distinct colour and marker pairs.
+    assert len(styles) == 4
+    assert len({marker for _, marker in styles}) == 2
 
 
 def test_objective_pairs_and_final_returns(tmp_path, summary):
