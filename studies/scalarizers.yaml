@@ -1,6 +1,6 @@
 # Linear, Chebyshev and lexicographic preferences on the lander, each with a DQN-family agent
 # and the shipped tuned settings: does each learn to land, and what does each trade away?
-# 9 runs of 150k decisions (600k steps of the lander), on 2 cores:
+# 9 runs of 150k decisions (600k steps of the lander), 2 populations on 2 cores (9 and 17 min):
 #   morl study studies/scalarizers.yaml --workers 2
 # Goal: >= 80% landings at the final evaluation, median of the 3 seeds, for each.
 # Measured (benchmarks/RESULTS.md, "Holding each action for 4 steps"): median final landings
