@@ -85,9 +85,10 @@ class ActionRepeat(gym.Wrapper, gym.utils.RecordConstructorArgs):
     (a lexicographic slack) is left to that noise; holding an action widens the differences.
     The repeat stops early where an episode ends (terminated or truncated), so a time limit
     inside this wrapper still counts the env's own steps. ``info`` is the last step's, with
-    ``info["gymnasium_reward"]`` (the lander's scalar Gymnasium reward) summed where the env
-    gives it and ``info["repeated_steps"]`` the steps taken. A discount then applies per
-    decision, not per step of ``env``.
+    ``info["gymnasium_reward"]`` (the lander's scalar Gymnasium reward) summed where every held
+    step gives it and ``info["repeated_steps"]`` the steps taken. A discount then applies per
+    decision, not per step of ``env``, and so do episode lengths and step counts; the
+    ``render_fps`` of ``metadata`` is divided by ``repeat`` (one frame per decision).
 
     Args:
         env: any gymnasium env; its reward may be a float or a vector.
@@ -102,6 +103,10 @@ class ActionRepeat(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self, repeat=int(repeat))
         gym.Wrapper.__init__(self, env)
         self.repeat = int(repeat)
+        # One rendered frame per decision: a video of this env plays at decisions a second.
+        fps = env.metadata.get("render_fps")
+        if fps:
+            self.metadata = {**env.metadata, "render_fps": fps / self.repeat}
 
     @staticmethod
     def check_repeat(repeat: Any) -> None:
@@ -121,10 +126,13 @@ class ActionRepeat(gym.Wrapper, gym.utils.RecordConstructorArgs):
         while taken < self.repeat and not (terminated or truncated):
             observation, reward, terminated, truncated, info = self.env.step(action)
             total += reward
-            if score is not None:
-                score += info["gymnasium_reward"]
+            step_score = info.get("gymnasium_reward")
+            # A sum only where every held step reports one; else none at all.
+            score = None if score is None or step_score is None else score + step_score
             taken += 1
-        if score is not None:
+        if score is None:
+            info.pop("gymnasium_reward", None)
+        else:
             info["gymnasium_reward"] = score
         info["repeated_steps"] = taken
         summed = total.astype(np.asarray(reward).dtype) if total.ndim else float(total)

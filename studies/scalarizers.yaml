@@ -55,8 +55,8 @@ scalarizers:
   # fuel to decide among them (it is what lets the lander stop firing and come to rest). The
   # 10 was chosen for Huber-fitted landing values at 50 decisions a second (RESULTS.md, "The
   # lexicographic agent on the lander"), and kept unchanged when the actions came to be held
-  # for 4 steps; the landing values then foresee a landing (a median 76 to 89 in the steps
-  # before one, against 1.8 to 9.9 at 50 decisions a second).
+  # for 4 steps; the landing values then foresee a landing (a median 76 to 89 in the last 10
+  # decisions before one, against 1.8 to 9.9 at 50 decisions a second).
   - name: lexicographic
     params:
       order: [landing, shaping, fuel, leg_first]

@@ -110,3 +110,42 @@ def _layers(env: gym.Env) -> list[gym.Env]:
     while isinstance(layers[-1], gym.Wrapper):
         layers.append(layers[-1].env)
     return layers
+
+
+class _ScoredSometimes(gym.Env):
+    """A 1-D env whose info carries a "gymnasium_reward" only on the steps in ``scored``."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+    action_space = gym.spaces.Discrete(2)
+    metadata = {"render_fps": 50}
+
+    def __init__(self, scored: set[int]) -> None:
+        self.scored, self.t = scored, 0
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, dtype=np.float32), {}
+
+    def step(self, action):
+        self.t += 1
+        info = {"gymnasium_reward": 2.0} if self.t in self.scored else {}
+        return np.zeros(1, dtype=np.float32), 1.0, False, False, info
+
+
+@pytest.mark.parametrize("scored", [{1}, {2, 3}, {1, 2, 3}])
+def test_a_score_is_summed_only_where_every_held_step_reports_one(scored):
+    env = ActionRepeat(_ScoredSometimes(scored), 3)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(0)
+    assert reward == 3.0
+    if scored == {1, 2, 3}:
+        assert info["gymnasium_reward"] == 6.0
+    else:
+        assert "gymnasium_reward" not in info
+
+
+def test_a_numpy_integer_repeat_is_taken_and_videos_play_at_decisions_a_second():
+    env = make_env(LANDER, action_repeat=np.int64(4))
+    assert env.metadata["render_fps"] == 50 / 4
+    assert make_env(LANDER).metadata["render_fps"] == 50

@@ -171,6 +171,8 @@ def test_a_discount_per_objective_in_the_replay_and_the_targets(backend, double_
     [
         ({"objective_gammas": [1.0, 1.5, 0.9]}, "objective_gammas"),
         ({"objective_gammas": []}, "objective_gammas"),
+        ({"objective_gammas": 0.99}, "objective_gammas"),  # one number, not one per objective
+        ({"objective_gammas": [True, 0.9, 0.9]}, "objective_gammas"),
         ({"objective_gammas": [1.0, 0.9, 0.9], "vector_mode": False}, "needs vector Q-values"),
         ({"objective_gammas": [1.0, 0.9], "vector_mode": True}, "has 2 discounts"),
         ({"objective_gammas": [1.0, 0.9, 0.9], "envelope": True}, "envelope's target"),

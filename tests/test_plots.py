@@ -144,9 +144,11 @@ def test_front_of_means_tells_an_agents_scalarizers_apart_by_marker(tmp_path, su
     monkeypatch.setattr(plots, "_save", record)
     plots.plot_front_of_means(means, *OBJECTIVES, tmp_path / "means.png")
     (styles,) = drawn
-    # 2 agents x 2 scalarizers: four distinct colour and marker pairs.
+    # 2 agents x 2 scalarizers: four distinct pairs, one colour per agent, one marker per
+    # scalarizer.
     assert len(styles) == 4
     assert len({marker for _, marker in styles}) == 2
+    assert len({color for color, _ in styles}) == 2
 
 
 def test_objective_pairs_and_final_returns(tmp_path, summary):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -111,7 +112,8 @@ class AgentConfig(Hyperparameters):
         "An objective left undiscounted (1.0) has values that read as its expected end "
         "reward however far the end is, but its backups no longer contract: on the lander "
         "the landing values drifted outside the returns' range (benchmarks/RESULTS.md, 'An "
-        "undiscounted landing objective').",
+        "undiscounted landing objective'). Evaluations still record each objective's "
+        "return discounted by gamma.",
         default=None,
     )
     batch_size: int = _doc("Transitions per gradient step.", default=64)
@@ -261,9 +263,13 @@ class AgentConfig(Hyperparameters):
         need(
             self.objective_gammas is None
             or (
-                len(self.objective_gammas) > 0
+                isinstance(self.objective_gammas, list | tuple)
+                and len(self.objective_gammas) > 0
                 and all(
-                    isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g <= 1.0
+                    isinstance(g, numbers.Real)
+                    and not isinstance(g, bool)
+                    and math.isfinite(g)
+                    and 0.0 <= g <= 1.0
                     for g in self.objective_gammas
                 )
             ),
