@@ -6,7 +6,8 @@
 # rl-baselines3-zoo's DQN keys as morl's: train_freq -> train_every; gradient_steps -1 (as many
 # as the env steps collected) -> gradient_steps = train_every; target_update_interval (env
 # steps) -> target_update_every; exploration_fraction x n_timesteps -> epsilon_decay_steps,
-# linear from 1.0 to exploration_final_eps; net_arch -> hidden_sizes.
+# linear from 1.0 to exploration_final_eps; net_arch -> hidden_sizes. SB3 bootstraps truncated
+# episodes, as these settings do (bootstrap_truncated; the thesis presets treat them as terminal).
 
 morl/MOLunarLander-v0:
   source: >-
@@ -24,6 +25,7 @@ morl/MOLunarLander-v0:
     gradient_steps: 4
     target_update_every: 250
     epsilon_schedule: linear
+    bootstrap_truncated: true
     epsilon_decay_steps: 12000
     epsilon_end: 0.1
   presets:
@@ -34,11 +36,19 @@ morl/MOLunarLander-v0:
         rl-zoo's lin_ schedules); morl's measurements (benchmarks/RESULTS.md, "Tuned
         settings"): at 150k a median final 235.8 on seeds 0 1 2 and 250.3 on seeds 3 4 5
         (without annealing 268.2 and 157.6: its greedy policy drifted from its best by the end;
-        at the full step size prioritized replay diverged in 2 of 3 seeds)
+        at the full step size prioritized replay diverged in 2 of 3 seeds). Those figures were
+        measured with Schaul et al.'s priorities (|TD| ** 0.6, annealed importance weights), so
+        these settings keep them in place of the pdqn preset's ReinforcementLearning.jl ones
       settings:
         learning_rate: 1.575e-4
         double_q: true
         anneal_learning_rate: true
+        priority_source: td_error
+        priority_alpha: 0.6
+        priority_eps: 1.0e-6
+        priority_initial: null
+        priority_beta_start: 0.4
+        priority_beta_end: 1.0
 
 Acrobot-v1:
   source: >-
@@ -55,6 +65,7 @@ Acrobot-v1:
     gradient_steps: 4
     target_update_every: 250
     epsilon_schedule: linear
+    bootstrap_truncated: true
     epsilon_decay_steps: 12000
     epsilon_end: 0.1
 
@@ -78,6 +89,7 @@ CartPole-v1:
     gradient_steps: 128
     target_update_every: 10
     epsilon_schedule: linear
+    bootstrap_truncated: true
     epsilon_decay_steps: 8000
     epsilon_end: 0.04
 
@@ -97,5 +109,6 @@ MountainCar-v0:
     gradient_steps: 8
     target_update_every: 600
     epsilon_schedule: linear
+    bootstrap_truncated: true
     epsilon_decay_steps: 24000
     epsilon_end: 0.07

@@ -73,6 +73,8 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
         )
     if agent_config.envelope:
         return "the population kernels do not implement envelope's weight-conditioned network"
+    if agent_config.bootstrap_gradient:
+        return "the population kernels do not implement bootstrap_gradient's residual gradient"
     if agent_config.action_gap:
         return "the population kernels do not implement advantage learning (action_gap)"
     return None

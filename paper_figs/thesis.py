@@ -1,13 +1,20 @@
 """The thesis: BasicDQN, DQN, PDQN (and A2C, as a row) on the lander, under the standard weighting
 (``gymnasium``) and the custom one (``thesis``: +-500 landing, +-50 leg-first), with the thesis's
-settings (the DQN family's defaults: 64-64-32 leaky ReLU, Adam 1e-3, batch 64, replay from 100,
-epsilon to 0.01 over 3,000 steps, an update every 4 steps, the target every 100, Huber loss).
+settings: the ``basic_dqn``, ``dqn``, ``pdqn`` and ``a2c`` presets, which are its
+ReinforcementLearning.jl agents (64-64-32 leaky ReLU, Glorot uniform, Adam 1e-3, batch 64,
+replay from 100, epsilon 0.01 + 0.99 exp(-t / 3000), Huber loss; DQN and PDQN update every 4
+steps and copy the target every 100, BasicDQN updates every step with no target; PDQN's
+priorities are each transition's Huber loss, new ones at 100, no importance weights).
+REPORT.md's settings table traces each to its line of the thesis.
 
-Figures 4.1 to 4.6 (``out/thesis_fig4_{1..6}.png``): per-episode reward and loss of each agent
-and weighting, the raw values faint and their running average over the seeds as a line with a
-band (min to max over seeds). Figure 4.7 (``out/thesis_fig4_7.png``): PDQN on the custom
-weighting over a longer run. ``out/thesis.json``: the numbers behind the thesis's four claims.
-At the quick budget every name ends in ``-quick`` (``thesis_fig4_1-quick.png``, ...).
+Figures 4.1 to 4.6 (``out/thesis_fig4_{1..6}.png``), numbered as the thesis numbers them (001:281-305): 4.1
+BasicDQN and 4.2 BasicDQN on the original and the custom lander, 4.3 and 4.4 DQN, 4.5 and 4.6
+PDQN: per-episode reward and loss, the raw values faint and their running average over the
+seeds as a line with a band (min to max over seeds). Figure 4.7 (``out/thesis_fig4_7.png``):
+PDQN on the custom weighting over 4e5 steps. The A2C row runs in a study of its own
+(``thesis-a2c``): the thesis stops it after 150,000 steps of its 16-env ``MultiThreadEnv``
+(001:1027, 001:1081), 2.4M transitions. ``out/thesis.json``: the numbers behind the thesis's
+claims. At the quick budget every name ends in ``-quick`` (``thesis_fig4_1-quick.png``, ...).
 
     .venv/bin/python paper_figs/thesis.py [--quick]
 """
@@ -33,20 +40,22 @@ from common import (
     write_numbers,
 )
 
-from morl.runs import DEFAULT_METRICS_EVERY
+from morl.runs import DEFAULT_METRICS_EVERY, GYMNASIUM_SCORE
 
 FULL = Budget(seeds=(0, 1, 2), steps=150_000, quick=False)
 QUICK = Budget(seeds=(0, 1), steps=30_000, quick=True)
 LONG_STEPS = {False: 400_000, True: 60_000}  # figure 4.7's run
 AGENTS = ("basic_dqn", "dqn", "pdqn", "a2c")  # a2c: the thesis's A2C setting, as a row
-DQN_FAMILY = ("basic_dqn", "dqn", "pdqn")  # the agents of figures 4.1-4.6
+DQN_FAMILY = ("basic_dqn", "dqn", "pdqn")  # the agents of figures 4.1-4.6 and of the claims
+A2C_ENVS = 16  # NENV of the thesis's A2C (001:1027)
+EPISODES_CLAIMED = 2000  # "failing to converge after 2000 episodes" (001:37)
 WEIGHTINGS = ("gymnasium", "thesis")
-FIGURES = {  # the thesis's figure numbers, in its order
+FIGURES = {  # the thesis's figure numbers, in its order (captions at 001:281-318)
     ("basic_dqn", "gymnasium"): "4_1",
-    ("dqn", "gymnasium"): "4_2",
-    ("pdqn", "gymnasium"): "4_3",
-    ("basic_dqn", "thesis"): "4_4",
-    ("dqn", "thesis"): "4_5",
+    ("basic_dqn", "thesis"): "4_2",
+    ("dqn", "gymnasium"): "4_3",
+    ("dqn", "thesis"): "4_4",
+    ("pdqn", "gymnasium"): "4_5",
     ("pdqn", "thesis"): "4_6",
     ("a2c", "gymnasium"): "a2c_gymnasium",  # not in the thesis's figures: drawn the same way
     ("a2c", "thesis"): "a2c_thesis",
@@ -113,26 +122,50 @@ def landing_rate(final: dict) -> float:
     return float((returns > 0).mean())
 
 
+def runs_of(tables: dict[str, tuple], agent: str, weighting: str) -> tuple:
+    """The results folder and summary rows of ``agent``'s runs under ``weighting``."""
+    root, runs = tables[agent]
+    return root, runs[(runs["preset"] == agent) & (runs["scalarizer"] == weighting)]
+
+
+def converged_by_episode(root, run_ids, episodes: int) -> list[float]:
+    """Each run's mean Gymnasium score over the 100 training episodes up to episode
+    ``episodes`` (or its last, if it has fewer): what "converged after 2000 episodes" reads."""
+    means = []
+    for run_id in run_ids:
+        scores = run_log(root, run_id, "episodes")[GYMNASIUM_SCORE].to_numpy()[:episodes]
+        means.append(float(scores[-REWARD_WINDOW:].mean()))
+    return means
+
+
 def main() -> None:
     budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
     suffix = budget.suffix
     root, seconds = run_study_text(
-        f"thesis{suffix}", study_text(f"thesis{suffix}", AGENTS, WEIGHTINGS, budget)
+        f"thesis{suffix}", study_text(f"thesis{suffix}", DQN_FAMILY, WEIGHTINGS, budget)
+    )
+    # The thesis's A2C steps a 16-env MultiThreadEnv for Conf.duration steps (001:1027,
+    # 001:1081): 16 transitions each, so its budget in transitions is 16 times the others'.
+    a2c_budget = Budget(budget.seeds, budget.steps * A2C_ENVS, budget.quick)
+    a2c_root, a2c_seconds = run_study_text(
+        f"thesis-a2c{suffix}", study_text(f"thesis-a2c{suffix}", ("a2c",), WEIGHTINGS, a2c_budget)
     )
     long_budget = Budget(budget.seeds, LONG_STEPS[budget.quick], budget.quick)
     long_root, long_seconds = run_study_text(
         f"thesis-pdqn-long{suffix}",
         study_text(f"thesis-pdqn-long{suffix}", ("pdqn",), ("thesis",), long_budget),
     )
-    runs = finished_runs(root)
+    runs, a2c_runs = finished_runs(root), finished_runs(a2c_root)
+    tables = {agent: (root, runs) for agent in DQN_FAMILY} | {"a2c": (a2c_root, a2c_runs)}
     for (agent, weighting), number in FIGURES.items():
+        agent_root, agent_runs = tables[agent]
         draw(
-            root,
-            runs,
+            agent_root,
+            agent_runs,
             agent,
             weighting,
             OUT / f"thesis_fig{number}{suffix}.png",
-            budget,
+            a2c_budget if agent == "a2c" else budget,
             f"Figure {number.replace('_', '.')}"
             if agent in DQN_FAMILY
             else "A2C (no thesis figure)",
@@ -148,18 +181,19 @@ def main() -> None:
         "Figure 4.7",
     )
 
-    def finals(agent: str, weighting: str, root_=root, runs_=runs) -> list[dict]:
-        chosen = runs_[(runs_["preset"] == agent) & (runs_["scalarizer"] == weighting)]
-        return [final_evaluation(root_, run_id) for run_id in chosen["run_id"]]
-
-    numbers: dict = {"budget": budget.label, "wall_seconds": seconds + long_seconds, "agents": {}}
+    numbers: dict = {
+        "budget": budget.label,
+        "a2c_budget": a2c_budget.label,
+        "wall_seconds": seconds + a2c_seconds + long_seconds,
+        "agents": {},
+    }
     for agent in AGENTS:
         entry = {}
         for weighting in WEIGHTINGS:
-            results = finals(agent, weighting)
-            chosen = runs[(runs["preset"] == agent) & (runs["scalarizer"] == weighting)]
+            agent_root, chosen = runs_of(tables, agent, weighting)
+            results = [final_evaluation(agent_root, run_id) for run_id in chosen["run_id"]]
             last = [
-                run_log(root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
+                run_log(agent_root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
                 for run_id in chosen["run_id"]
             ]
             entry[weighting] = {
@@ -169,38 +203,55 @@ def main() -> None:
                 "final_utility": median_spread([r["utility_mean"] for r in results]),
                 "final_landing_rate": median_spread([landing_rate(r) for r in results]),
                 "last_episodes_reward_std": median_spread([float(np.std(x)) for x in last]),
+                "training_episodes": median_spread(
+                    [len(run_log(agent_root, run_id, "episodes")) for run_id in chosen["run_id"]]
+                ),
+                "score_at_2000_episodes": median_spread(
+                    converged_by_episode(agent_root, chosen["run_id"], EPISODES_CLAIMED)
+                ),
                 "wall_seconds": run_wall_seconds(chosen),
             }
         numbers["agents"][agent] = entry
-    scores = {
-        a: numbers["agents"][a]["gymnasium"]["final_gymnasium_score"]["median"] for a in AGENTS
-    }
-    stability = {
-        a: numbers["agents"][a]["gymnasium"]["last_episodes_reward_std"]["median"] for a in AGENTS
-    }
-    rates = {
-        a: {w: numbers["agents"][a][w]["final_landing_rate"]["median"] for w in WEIGHTINGS}
-        for a in AGENTS
-    }
-    standard = runs[runs["scalarizer"] == "gymnasium"]
-    trained = {
-        a: int(np.isfinite(standard[standard["preset"] == a]["solved_episode"]).sum())
-        for a in AGENTS
-    }
+    numbers["long_wall_seconds"] = run_wall_seconds(long_runs)
     long_last = np.concatenate(
         [
             run_log(long_root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
             for run_id in long_runs["run_id"]
         ]
     )
-    numbers["long_wall_seconds"] = run_wall_seconds(long_runs)
-    numbers["claims"] = {
+    numbers["claims"] = claims(numbers["agents"], runs, long_last, LONG_STEPS[budget.quick])
+    write_numbers(f"thesis{suffix}", numbers)
+    for claim, result in numbers["claims"].items():
+        print(f"{'holds' if result['holds'] else 'does not hold'}: {claim} ({result['values']})")
+
+
+def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: int) -> dict:
+    """The thesis's claims about its three DQN agents (001:37, 001:307-313), each with its
+    measure, the values it rests on, and whether it holds here."""
+
+    def each(name: str, weighting: str = "gymnasium") -> dict[str, float]:
+        return {a: agents[a][weighting][name]["median"] for a in DQN_FAMILY}
+
+    scores, stability = each("final_gymnasium_score"), each("last_episodes_reward_std")
+    rates = {
+        a: {w: agents[a][w]["final_landing_rate"]["median"] for w in WEIGHTINGS} for a in DQN_FAMILY
+    }
+    standard = runs[runs["scalarizer"] == "gymnasium"]
+    trained = {
+        a: int(np.isfinite(standard[standard["preset"] == a]["solved_episode"]).sum())
+        for a in DQN_FAMILY
+    }
+    at_2000 = each("score_at_2000_episodes", "thesis")
+    episodes = each("training_episodes", "thesis")
+    custom_rates = {a: rates[a]["thesis"] for a in DQN_FAMILY}
+    high, low = float((long_last >= 600).mean()), float((long_last <= -200).mean())
+    return {
         "only PDQN on the standard lander converges": {
             "measure": f"median final Gymnasium score >= {SOLVED:g} for pdqn only (beside: "
             f"seeds whose mean of {REWARD_WINDOW} training episodes reached {SOLVED:g})",
             "values": {"final score": scores, "seeds solved in training": trained},
             "holds": scores["pdqn"] >= SOLVED
-            and all(scores[a] < SOLVED for a in AGENTS if a != "pdqn"),
+            and all(scores[a] < SOLVED for a in DQN_FAMILY if a != "pdqn"),
         },
         "DQN is not much better than BasicDQN, though more stable": {
             "measure": "dqn's median final score less than 50 above basic_dqn's, and a smaller spread (std) of its last 100 training episode rewards",
@@ -209,24 +260,29 @@ def main() -> None:
             and stability["dqn"] < stability["basic_dqn"],
         },
         "the custom lander is harder": {
-            "measure": "lower median final landing rate under the thesis weighting than under gymnasium, for every agent",
+            "measure": "lower median final landing rate under the thesis weighting than under gymnasium, for every DQN agent",
             "values": rates,
-            "holds": all(rates[a]["thesis"] < rates[a]["gymnasium"] for a in AGENTS),
+            "holds": all(rates[a]["thesis"] < rates[a]["gymnasium"] for a in DQN_FAMILY),
+        },
+        "on the custom lander every DQN agent fails to converge after 2000 episodes, but finds a good solution": {
+            # 001:37. "Converge" as for the standard lander: a mean Gymnasium score of 200 over
+            # 100 training episodes; "a good solution": its final greedy policy lands.
+            "measure": f"under the thesis weighting, each agent's median (over seeds) mean Gymnasium score of the {REWARD_WINDOW} training episodes up to episode {EPISODES_CLAIMED} (or the run's last) below {SOLVED:g}, and a median final landing rate above 0",
+            "values": {
+                f"mean score at episode {EPISODES_CLAIMED}": at_2000,
+                "training episodes": episodes,
+                "final landing rate": custom_rates,
+            },
+            "holds": all(at_2000[a] < SOLVED and custom_rates[a] > 0 for a in DQN_FAMILY),
         },
         "PDQN on the custom lander at 4e5 steps reaches 600 or more, but also -200 or less": {
             # The thesis writes "600 or more, but also -200 or more"; read as episodes that
             # also fall to -200 or below, and "consistently" as at least a quarter at >= 600.
-            "measure": f"share of the last {REWARD_WINDOW} training episodes (all seeds) with reward >= 600 (at least 0.25, for 'consistently') and <= -200 (any; the thesis's '-200 or more' read as '-200 or below'), at {LONG_STEPS[budget.quick]:,} steps",
-            "values": {
-                ">= 600": float((long_last >= 600).mean()),
-                "<= -200": float((long_last <= -200).mean()),
-            },
-            "holds": bool((long_last >= 600).mean() >= 0.25 and (long_last <= -200).mean() > 0),
+            "measure": f"share of the last {REWARD_WINDOW} training episodes (all seeds) with reward >= 600 (at least 0.25, for 'consistently') and <= -200 (any; the thesis's '-200 or more' read as '-200 or below'), at {long_steps:,} steps",
+            "values": {">= 600": high, "<= -200": low},
+            "holds": bool(high >= 0.25 and low > 0),
         },
     }
-    write_numbers(f"thesis{suffix}", numbers)
-    for claim, result in numbers["claims"].items():
-        print(f"{'holds' if result['holds'] else 'does not hold'}: {claim} ({result['values']})")
 
 
 if __name__ == "__main__":

@@ -45,13 +45,26 @@ def openblas_kernel() -> str | None:
     return None
 
 
+# The runs the pins were taken with. The thesis presets have since become its
+# ReinforcementLearning.jl agents (another exploration schedule; pdqn's priorities), so the
+# pins name the earlier settings: the geometric schedule, and pdqn's earlier replay, which is
+# per_dqn's.
+PINNED_RUNS = {
+    "dqn": ("dqn", {"epsilon_schedule": "exponential"}),
+    "pdqn": ("per_dqn", {}),
+    "n_step_dqn": ("n_step_dqn", {}),
+}
+
+
 @pytest.mark.parametrize(("agent", "num_envs"), [("dqn", 1), ("pdqn", 4), ("n_step_dqn", 2)])
 def test_a_short_seeded_dqn_run_ends_on_pinned_parameters(agent, num_envs):
     kernel = openblas_kernel()
     checksum, utility = PINS_BY_KERNEL.get(kernel, AVX512)[agent]
+    preset, overrides = PINNED_RUNS[agent]
     config = TrainConfig(
         env_id="CartPole-v1",
-        agent=agent,
+        agent=preset,
+        overrides=overrides,
         steps=3000,
         seed=0,
         eval_every=0,

@@ -166,11 +166,12 @@ def test_an_env_option_added_later_leaves_the_ids_of_earlier_runs_alone():
     from morl.study.expand import LATER_ENV_OPTIONS, run_id, run_identity
 
     lander = {
-        **_train_config("dqn", "morl/MOLunarLander-v0"),
+        **_train_config("double_dqn", "morl/MOLunarLander-v0"),
         "scalarizer": {"name": "gymnasium", "params": {}},
     }
-    # The id this run had before the lander's observe_rest option existed.
-    assert run_id(lander) == "24e25d3dc3a0"
+    # The id this run had before the lander's observe_rest option existed (and before the
+    # thesis presets took the thesis's exploration, which changed dqn's ids on purpose).
+    assert run_id(lander) == "9f2bb1b9d431"
     assert not set(LATER_ENV_OPTIONS) & set(run_identity(lander)["env_settings"])
     observed = {**lander, "env_kwargs": {"observe_rest": True}}
     assert run_identity(observed)["env_settings"]["observe_rest"] is True

@@ -100,9 +100,16 @@ def test_auto_plans_the_thesis_study_as_balanced_populations():
     studies = Path(__file__).resolve().parents[1] / "studies"
     runs = expand(load_study(studies / "weights.yaml"))
     tasks = plan_tasks(runs, "auto", workers=2)
-    assert sorted(len(task) for task in tasks) == [9] * 6
     for task in tasks:
         assert len({run.agent for run in task}) == 1
+    sizes = {
+        agent: sorted(len(t) for t in tasks if t[0].agent == agent) for agent in ("dqn", "pdqn")
+    }
+    assert sum(sizes["dqn"]) == sum(sizes["pdqn"]) == 18
+    assert all(size > 1 for size in sizes["dqn"] + sizes["pdqn"])
+    # basic_dqn's residual gradient (the thesis's BasicDQNLearner) has no population kernel,
+    # so its 18 runs train one by one.
+    assert sorted(len(t) for t in tasks if t[0].agent == "basic_dqn") == [1] * 18
 
 
 @pytest.mark.parametrize("value", ["0", "-2", "two", "3.5", ""])
@@ -183,7 +190,8 @@ def test_dry_run_shows_the_planned_populations(tmp_path, capsys):
     path = tmp_path / "weights.yaml"
     path.write_text(yaml.safe_dump({**study, "output": str(tmp_path / "results")}))
     assert main(["study", str(path), "--dry-run", "--workers", "2"]) == 0
-    assert "--population auto: 6 populations of 9 runs" in capsys.readouterr().out
+    # basic_dqn's residual gradient has no population kernel: its 18 runs train alone.
+    assert "--population auto: 2 populations of 18 runs, 18 runs alone" in capsys.readouterr().out
     assert main(["study", str(path), "--dry-run", "--population", "off"]) == 0
     assert "--population" not in capsys.readouterr().out
     assert not (tmp_path / "results").exists()

@@ -52,7 +52,8 @@ def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs)
     # A 12-step time limit makes truncations common beside CartPole's terminations.
     envs = EnvBatch("CartPole-v1", {"max_episode_steps": 12}, num_envs, list(range(num_envs)))
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
-    config = make_config("dqn", {"learning_starts": 10**9})
+    # bootstrap_truncated: gymnasium's meaning (the thesis presets learn a time limit as terminal).
+    config = make_config("dqn", {"learning_starts": 10**9, "bootstrap_truncated": True})
     agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
     truncations = 0
     episode_ends: list[bool] = []

@@ -72,7 +72,8 @@ CASES = {
             {"name": "lexicographic", "params": {"order": [2, 0, 1, 3]}},
             _linear(1, 0, 1, 1),
         ],
-        {"vector_mode": True},
+        # No target network, with the semi-gradient that the population kernels implement.
+        {"vector_mode": True, "bootstrap_gradient": False},
     ),
 }
 

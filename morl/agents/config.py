@@ -9,7 +9,8 @@ import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
-EPSILON_SCHEDULES = ("exponential", "linear", "per_episode")
+EPSILON_SCHEDULES = ("exponential", "asymptotic", "linear", "per_episode")
+PRIORITY_SOURCES = ("td_error", "td_loss")
 LOSSES = ("huber", "mse")
 PRIORITY_METRICS = ("auto", "scalarized", "utility", "norm")
 BACKENDS = ("auto", "numpy", "torch")
@@ -81,7 +82,9 @@ class Hyperparameters:
 
 @dataclass(frozen=True)
 class AgentConfig(Hyperparameters):
-    """Hyperparameters of the off-policy learner; the defaults are the thesis's lander settings."""
+    """Hyperparameters of the off-policy learner. The defaults are the thesis's lander network,
+    optimiser, batch, replay and clocks; its exploration schedule, BasicDQN's update every step
+    and PDQN's priorities are the basic_dqn, dqn and pdqn presets' (morl.agents.presets)."""
 
     hidden_sizes: tuple[int, ...] = _doc(
         "Widths of the hidden layers of the Q-network MLP.", default=(64, 64, 32)
@@ -167,6 +170,19 @@ class AgentConfig(Hyperparameters):
         default=0.0,
     )
     loss: str = _doc(f"TD loss, one of {LOSSES} (Huber with delta 1).", default="huber")
+    bootstrap_gradient: bool = _doc(
+        "Without a target network: let the gradient flow through the bootstrap term "
+        "max_a Q(s', a) too (a residual gradient), as ReinforcementLearning.jl's BasicDQNLearner "
+        "does, which computes it inside its gradient; False is the usual semi-gradient. Torch "
+        "backend.",
+        default=False,
+    )
+    bootstrap_truncated: bool = _doc(
+        "Bootstrap the target of a transition whose episode was truncated (a time limit), as "
+        "gymnasium's truncation means; False treats it as terminal, as the thesis's lander "
+        "did, which reported its 1,000-step limit as done.",
+        default=True,
+    )
     max_grad_norm: float | None = _doc(
         "Clip the gradient's global L2 norm to this value; None disables clipping.", default=None
     )
@@ -177,9 +193,12 @@ class AgentConfig(Hyperparameters):
     )
     epsilon_schedule: str = _doc(
         f"Epsilon decay, one of {EPSILON_SCHEDULES}: exponential multiplies by a constant factor "
-        "each step so that it reaches the end value at epsilon_decay_steps; linear interpolates; "
-        "per_episode multiplies by epsilon_decay at every episode's end (over all envs), down "
-        "to the end value, as the classic DQN tutorials do.",
+        "each step so that it reaches the end value at epsilon_decay_steps; asymptotic is "
+        "end + (start - end) * exp(-t / epsilon_decay_steps) after t transitions, which "
+        "approaches the end value without reaching it (ReinforcementLearning.jl's "
+        "EpsilonGreedyExplorer of kind :exp, the thesis's; 0.374 at t = epsilon_decay_steps "
+        "from 1 to 0.01); linear interpolates; per_episode multiplies by epsilon_decay at every "
+        "episode's end (over all envs), down to the end value, as the classic DQN tutorials do.",
         default="exponential",
     )
     epsilon_decay: float = _doc(
@@ -193,11 +212,33 @@ class AgentConfig(Hyperparameters):
         "PER exponent: sampling probability ~ priority**alpha.", default=0.6
     )
     priority_beta_start: float = _doc(
-        "PER importance-sampling exponent at the start; annealed linearly to 1 at the run's end.",
+        "PER importance-sampling exponent at the start; annealed linearly to priority_beta_end "
+        "at the run's end.",
         default=0.4,
     )
     priority_eps: float = _doc(
-        "Added to |TD error| so that no transition has zero priority.", default=1e-6
+        "Added to each priority so that no transition has zero priority.", default=1e-6
+    )
+    priority_source: str = _doc(
+        f"What a replayed transition's priority is, one of {PRIORITY_SOURCES}: 'td_error' its "
+        "absolute TD error (Schaul et al. 2016); 'td_loss' its own TD loss, unreduced (the "
+        "Huber or squared error of loss; ReinforcementLearning.jl's PrioritizedDQNLearner with "
+        "the thesis's huber_loss_unreduced). Either plus priority_eps, to the power "
+        "priority_alpha, is the sampling weight. In vector mode both start from "
+        "priority_metric's error.",
+        default="td_error",
+    )
+    priority_initial: float | None = _doc(
+        "Sampling weight of a new transition until it is first replayed: None gives it the "
+        "largest priority seen so far, to the power priority_alpha (Schaul et al.); a number "
+        "gives every new transition that weight (ReinforcementLearning.jl's default_priority, "
+        "100).",
+        default=None,
+    )
+    priority_beta_end: float = _doc(
+        "PER importance-sampling exponent at the run's end, annealed linearly from "
+        "priority_beta_start; equal values keep it fixed (ReinforcementLearning.jl: 0.5).",
+        default=1.0,
     )
     priority_metric: str = _doc(
         f"Priority in vector mode, one of {PRIORITY_METRICS}. 'scalarized': |w . delta| "
@@ -296,6 +337,14 @@ class AgentConfig(Hyperparameters):
         need(self.priority_alpha >= 0, "priority_alpha", ">= 0")
         need(0.0 <= self.priority_beta_start <= 1.0, "priority_beta_start", "0..1")
         need(self.priority_eps > 0, "priority_eps", "> 0")
+        need(self.priority_source in PRIORITY_SOURCES, "priority_source", str(PRIORITY_SOURCES))
+        need(
+            self.priority_initial is None
+            or (math.isfinite(self.priority_initial) and self.priority_initial > 0),
+            "priority_initial",
+            "None or a finite number > 0",
+        )
+        need(0.0 <= self.priority_beta_end <= 1.0, "priority_beta_end", "0..1")
         need(self.priority_metric in PRIORITY_METRICS, "priority_metric", str(PRIORITY_METRICS))
         need(self.backend in BACKENDS, "backend", str(BACKENDS))
         need(self.torch_threads >= 1, "torch_threads", ">= 1")
@@ -334,6 +383,18 @@ class AgentConfig(Hyperparameters):
                 "(allowed: objective_gammas=none with envelope=true)"
             )
         # Options that would silently do nothing are mistakes worth reporting.
+        if self.bootstrap_gradient:
+            if self.use_target_network:
+                problems.append(
+                    "bootstrap_gradient=True lets the gradient flow through the online "
+                    "network's bootstrap, but use_target_network=True bootstraps from the "
+                    "target (allowed: use_target_network=false, or bootstrap_gradient=false)"
+                )
+            if self.backend == "numpy":
+                problems.append(
+                    "backend='numpy' does not implement bootstrap_gradient (allowed: "
+                    "backend='torch' or 'auto')"
+                )
         if not self.use_target_network:
             if self.double_q:
                 problems.append(

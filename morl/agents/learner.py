@@ -91,6 +91,8 @@ def epsilon_at(config: AgentConfig, step: int, episodes: int = 0) -> float:
     start, end, horizon = config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps
     if config.epsilon_schedule == "per_episode":
         return max(end, start * config.epsilon_decay**episodes)
+    if config.epsilon_schedule == "asymptotic":
+        return end + (start - end) * math.exp(-step / horizon)
     fraction = min(1.0, step / horizon)
     if config.epsilon_schedule == "linear" or start == 0.0 or end == 0.0:
         # A geometric decay cannot start or end at 0; fall back to linear there.
@@ -163,11 +165,13 @@ class OffPolicyLearner:
         if self.target is not None:
             self.target.requires_grad_(False)
         backend = config.backend
+        # The numpy gradient step has no residual gradient through the bootstrap.
+        numpy_backend = self.numpy_backend and not config.bootstrap_gradient
         if backend == "auto":
-            backend = "numpy" if self.device.type == "cpu" and self.numpy_backend else "torch"
+            backend = "numpy" if self.device.type == "cpu" and numpy_backend else "torch"
         if backend == "numpy" and self.device.type != "cpu":
             raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
-        if backend == "numpy" and not self.numpy_backend:
+        if backend == "numpy" and not numpy_backend:
             raise ValueError(
                 f"backend 'numpy' does not implement {type(self).__name__}'s network "
                 "(allowed: backend='torch' or 'auto')"
@@ -214,6 +218,9 @@ class OffPolicyLearner:
                 config.batch_size,
                 alpha=config.priority_alpha,
                 eps=config.priority_eps,
+                source=config.priority_source,
+                loss=config.loss,
+                initial=config.priority_initial,
                 per_objective_discounts=per_objective,
             )
         else:
@@ -276,9 +283,10 @@ class OffPolicyLearner:
 
     @property
     def beta(self) -> float:
-        """Current importance-sampling exponent of prioritized replay (annealed to 1)."""
-        start = self.config.priority_beta_start
-        return start + (1.0 - start) * min(1.0, self.steps / max(1, self.total_steps))
+        """Current importance-sampling exponent of prioritized replay (annealed from
+        priority_beta_start to priority_beta_end)."""
+        start, end = self.config.priority_beta_start, self.config.priority_beta_end
+        return start + (end - start) * min(1.0, self.steps / max(1, self.total_steps))
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
         """Online Q-values for a batch of observations: [n, A] or [n, A, d]."""
@@ -335,7 +343,8 @@ class OffPolicyLearner:
         gymnasium meaning: a truncated transition is bootstrapped, a terminated one is not.
         """
         obs, actions, rewards = step.obs, step.actions, step.rewards
-        next_obs, terminated, truncated = step.next_obs, step.terminated, step.truncated
+        next_obs, truncated = step.next_obs, step.truncated
+        terminated = self.terminal_flags(step)
         push = self.nstep.push
         for i in range(obs.shape[0]):
             push(i, obs[i], actions[i], rewards[i], next_obs[i], terminated[i], truncated[i])
@@ -359,6 +368,13 @@ class OffPolicyLearner:
             if after // period != before // period:
                 self.update_target()
         return metrics
+
+    def terminal_flags(self, step: VectorStep) -> np.ndarray:
+        """Which of the step's transitions are learned as terminal (not bootstrapped): the
+        terminated ones, and the truncated ones too without bootstrap_truncated."""
+        if self.config.bootstrap_truncated:
+            return step.terminated
+        return np.logical_or(step.terminated, step.truncated)
 
     def progress(self) -> dict[str, float]:
         """For a progress bar: the exploration rate."""
@@ -389,6 +405,11 @@ class OffPolicyLearner:
     @torch.no_grad()
     def _targets(self) -> torch.Tensor:
         """TD targets of the bound batch: [B] in scalar mode, [B, d] in vector mode."""
+        return self._target_values()
+
+    def _target_values(self) -> torch.Tensor:
+        """``_targets`` with autograd as the caller has it: with bootstrap_gradient the loss
+        differentiates through the online network's bootstrap too."""
         b = self._batch
         next_obs = b["next_obs"]
         bootstrap = self._bootstrap_network()
@@ -561,7 +582,7 @@ class OffPolicyLearner:
         """The TD loss of the bound batch, Q(s, a) of its transitions (for the metrics), and
         a function giving their new replay priorities (called only with prioritized replay)."""
         config = self.config
-        targets = self._targets()
+        targets = self._target_values() if config.bootstrap_gradient else self._targets()
         q = self.online(self._batch["obs"])
         q_taken = q.gather(1, self._action_index).squeeze(1)
         loss_fn = F.smooth_l1_loss if config.loss == "huber" else F.mse_loss
@@ -574,8 +595,8 @@ class OffPolicyLearner:
             loss = loss_fn(q_taken, targets)
 
         def priorities() -> torch.Tensor:
-            q_detached = q_taken.detach()
-            return self._priorities(targets - q_detached, q_detached, targets)
+            q_detached, target_values = q_taken.detach(), targets.detach()
+            return self._priorities(target_values - q_detached, q_detached, target_values)
 
         return loss, q_taken, priorities
 

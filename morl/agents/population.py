@@ -240,6 +240,7 @@ class PopulationLearner:
             member = self.members[k]
             step = steps[k]
             push = member.nstep.push
+            terminated = member.terminal_flags(step)
             for i in range(step.obs.shape[0]):
                 push(
                     i,
@@ -247,7 +248,7 @@ class PopulationLearner:
                     step.actions[i],
                     step.rewards[i],
                     step.next_obs[i],
-                    step.terminated[i],
+                    terminated[i],
                     step.truncated[i],
                 )
             member.steps = before + step.obs.shape[0]

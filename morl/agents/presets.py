@@ -7,14 +7,60 @@ from __future__ import annotations
 from types import MappingProxyType
 from typing import Any
 
-# The thesis's settings are AgentConfig's defaults; a preset names only what it changes.
+# AgentConfig's defaults are the thesis's network, optimiser, batch, replay and clocks (seed
+# 001:226-266, 001:581-648). Its ReinforcementLearning.jl agents differ from them in what the
+# three thesis presets below add, each traced in paper_figs/REPORT.md's settings table.
+THESIS_EXPLORATION: MappingProxyType[str, Any] = MappingProxyType(
+    {
+        # EpsilonGreedyExplorer(kind = :exp, stable = 0.01, decaysteps = 3000) (001:629-634).
+        "epsilon_schedule": "asymptotic",
+        "epsilon_end": 0.01,
+        "epsilon_decay_steps": 3000,
+        # The thesis's lander ended an episode at its 1,000-step limit with done = true, which
+        # ReinforcementLearning.jl stores as terminal (no timeout flag in that version).
+        "bootstrap_truncated": False,
+    }
+)
+THESIS_PRIORITIES: MappingProxyType[str, Any] = MappingProxyType(
+    # ReinforcementLearningZoo v0.1.7's PrioritizedDQNLearner with huber_loss_unreduced
+    # (001:896), the version the thesis's Manifest pins: a transition's priority is
+    # (its Huber loss + 1e-10) ** 0.5 (beta_priority = 0.5 serves as alpha), a new transition
+    # enters at default_priority 100, and the loss is the importance-weighted batch mean with
+    # weights p ** -0.5 over the batch's largest (beta fixed at 0.5).
+    {
+        "prioritized": True,
+        "priority_source": "td_loss",
+        "priority_alpha": 0.5,
+        "priority_eps": 1e-10,
+        "priority_initial": 100.0,
+        "priority_beta_start": 0.5,
+        "priority_beta_end": 0.5,
+    }
+)
+
+# A preset names only what it changes from AgentConfig's defaults.
 PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
     {
-        "basic_dqn": MappingProxyType({"use_target_network": False}),
-        "dqn": MappingProxyType({}),
+        # BasicDQNLearner has no update frequency: a gradient step every transition, and no
+        # target network (001:619-624 give it no updatefreq; 001:251 gives it DQN and PDQN).
+        "basic_dqn": MappingProxyType(
+            {
+                "use_target_network": False,
+                "train_every": 1,
+                # Its bootstrap max_a Q(s', a) is computed inside the gradient, so the update
+                # differentiates through it (a residual gradient).
+                "bootstrap_gradient": True,
+                **THESIS_EXPLORATION,
+            }
+        ),
+        "dqn": MappingProxyType(dict(THESIS_EXPLORATION)),
+        "pdqn": MappingProxyType({**THESIS_EXPLORATION, **THESIS_PRIORITIES}),
+        # The earlier pdqn: Schaul et al.'s proportional PER (|TD| ** 0.6, new transitions at
+        # the largest priority, importance weights annealed from 0.4 to 1), with the family's
+        # geometric exploration.
+        "per_dqn": MappingProxyType({"prioritized": True}),
         "double_dqn": MappingProxyType({"double_q": True}),
         "dueling_dqn": MappingProxyType({"dueling": True}),
-        "pdqn": MappingProxyType({"prioritized": True}),
         "n_step_dqn": MappingProxyType({"n_step": 3}),
         "envelope": MappingProxyType(
             {
@@ -39,12 +85,17 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
 
 PRESET_DESCRIPTIONS: MappingProxyType[str, str] = MappingProxyType(
     {
-        "basic_dqn": "replay, no target network (bootstraps from the online network)",
-        "dqn": "replay and a target network updated every target_update_every steps",
-        "double_dqn": "dqn with double Q-learning targets",
-        "dueling_dqn": "dqn with a dueling value/advantage head",
-        "pdqn": "dqn with proportional prioritized replay (sum tree, alpha, annealed beta)",
-        "n_step_dqn": "dqn with 3-step returns",
+        "basic_dqn": "the thesis's BasicDQN: replay, a gradient step every transition, no "
+        "target network (bootstraps from the online network, with the gradient through it)",
+        "dqn": "the thesis's DQN: replay and a target network updated every "
+        "target_update_every steps",
+        "pdqn": "the thesis's prioritized DQN (ReinforcementLearning.jl's): priorities "
+        "(Huber loss) ** 0.5, new transitions at 100, importance weights at a fixed beta 0.5",
+        "per_dqn": "DQN with Schaul et al.'s proportional prioritized replay (sum tree, "
+        "|TD| ** alpha, annealed importance weights)",
+        "double_dqn": "DQN with double Q-learning targets",
+        "dueling_dqn": "DQN with a dueling value/advantage head",
+        "n_step_dqn": "DQN with 3-step returns",
         "envelope": "Envelope Q-learning: one weight-conditioned Q(s, w) for every linear "
         "preference (multi-policy), with prioritized replay and 3-step returns",
     }

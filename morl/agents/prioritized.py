@@ -11,9 +11,13 @@ from morl.agents.sum_tree import SumTree
 class PrioritizedReplayBuffer(ReplayBuffer):
     """Samples transition i with probability p_i**alpha / sum_k p_k**alpha.
 
-    New transitions enter at the largest priority seen so far, so each is replayed at least
-    about once. Importance-sampling weights (N * P(i))**-beta are divided by their maximum in
-    the batch, which keeps the step size bounded by the unweighted one.
+    By default (Schaul et al.) p_i is the transition's absolute TD error, new transitions enter
+    at the largest priority seen so far, so each is replayed at least about once, and
+    importance-sampling weights (N * P(i))**-beta are divided by their maximum in the batch,
+    which keeps the step size bounded by the unweighted one. ReinforcementLearning.jl's
+    prioritized DQN, which the thesis ran, differs in three options: ``source="td_loss"`` (p_i
+    is the transition's unreduced TD loss), a fixed ``initial`` priority, and no importance
+    weights.
     """
 
     # The sum tree's two float64 nodes per leaf (up to twice the leaves, rounded to a power of
@@ -30,6 +34,9 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         eps: float = 1e-6,
         obs_dtype: np.dtype | type = np.float32,
         per_objective_discounts: bool = False,
+        source: str = "td_error",
+        loss: str = "huber",
+        initial: float | None = None,
     ) -> None:
         super().__init__(
             capacity,
@@ -41,8 +48,10 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         )
         self.alpha = float(alpha)
         self.eps = float(eps)
+        self.source, self.loss = source, loss
+        self.initial = None if initial is None else float(initial)
         self.tree = SumTree(self.capacity)
-        self.max_priority = 1.0  # in |TD| units, before the alpha exponent
+        self.max_priority = 1.0  # in the priority's units, before the alpha exponent
         # New slots wait here and enter the tree in one vectorised update before the next sample.
         self._pending = np.zeros(self.capacity, dtype=np.int64)
         self._num_pending = 0
@@ -68,7 +77,8 @@ class PrioritizedReplayBuffer(ReplayBuffer):
     def _flush(self) -> None:
         if self._num_pending:
             slots = self._pending[: self._num_pending]
-            self.tree.update(slots, np.full(slots.shape, self.max_priority**self.alpha))
+            entry = self.max_priority**self.alpha if self.initial is None else self.initial
+            self.tree.update(slots, np.full(slots.shape, entry))
             self._num_pending = 0
 
     def sample_indices(self, rng: np.random.Generator) -> np.ndarray:
@@ -83,8 +93,15 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         batch.weights[:] = weights / weights.max()
 
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
-        """Set the priorities of sampled transitions from their absolute TD errors."""
-        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)) + self.eps
+        """Set the priorities of sampled transitions from their TD errors: the absolute error,
+        or with ``source="td_loss"`` its unreduced loss (Huber with delta 1, or squared)."""
+        errors = np.abs(np.asarray(td_errors, dtype=np.float64))
+        if self.source == "td_loss":
+            if self.loss == "huber":
+                errors = np.where(errors <= 1.0, 0.5 * errors * errors, errors - 0.5)
+            else:
+                errors = errors * errors
+        priorities = errors + self.eps
         self.max_priority = max(self.max_priority, float(priorities.max()))
         self.tree.update(indices, priorities**self.alpha)
 

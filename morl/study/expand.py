@@ -44,6 +44,11 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
         "anneal_learning_rate": False,
         "action_gap": 0.0,
         "objective_gammas": None,
+        "priority_source": "td_error",
+        "priority_initial": None,
+        "priority_beta_end": 1.0,
+        "bootstrap_gradient": False,
+        "bootstrap_truncated": True,
     },
     "ddpg_family": {"n_step": 1, "anneal_learning_rate": False, "greedy_actor": "online"},
 }
