@@ -20,7 +20,8 @@ from typing import Any, NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from morl.hyperparams import tuned_settings  # noqa: E402  (after the thread setting)
+from morl.agents.learner import epsilon_at  # noqa: E402  (after the thread setting)
+from morl.hyperparams import tuned_settings  # noqa: E402
 
 LANDER = "morl/MOLunarLander-v0"
 
@@ -480,13 +481,27 @@ def sb3_learn_with_evaluations(
     return curve
 
 
+def sb3_exploration(config: Any, steps: int) -> Callable[[float], float]:
+    """SB3 DQN's exploration schedule for a morl DQN config: SB3 asks it for epsilon at each
+    step by the share of the run still to go, which gives the step count back."""
+    if config.epsilon_schedule == "per_episode":
+        raise SystemExit("SB3's exploration is a function of steps: no per_episode schedule")
+
+    def epsilon(progress_remaining: float) -> float:
+        return epsilon_at(config, round((1.0 - progress_remaining) * steps))
+
+    return epsilon
+
+
 def run_sb3_case(name: str, seeds: list[int]) -> dict:
     """The same case with stable-baselines3's DQN, mapped from the morl hyperparameters.
 
-    SB3 has linear exploration only (the decay length and end value are kept) and PyTorch's
-    default initialisation; gradient clipping is off as in morl's presets. The morl lander is
-    scalarized for SB3 with ``ScalarizedReward``; evaluation is the same ``evaluate_policy``
-    (same seeds) with SB3's deterministic action.
+    SB3's exploration is a function of its training progress, so the config's own schedule
+    replaces its linear one (``sb3_exploration``); a time limit is bootstrapped or learned as
+    terminal as the config says (SB3's ``handle_timeout_termination``). PyTorch's default
+    initialisation stays (SB3 has no Glorot option); gradient clipping is off as in morl's
+    presets. The morl lander is scalarized for SB3 with ``ScalarizedReward``; evaluation is the
+    same ``evaluate_policy`` (same seeds) with SB3's deterministic action.
     """
     import gymnasium as gym
     import torch
@@ -519,6 +534,7 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
             exploration_initial_eps=config.epsilon_start,
             exploration_final_eps=config.epsilon_end,
             max_grad_norm=1e10,
+            replay_buffer_kwargs={"handle_timeout_termination": config.bootstrap_truncated},
             policy_kwargs={
                 "net_arch": list(config.hidden_sizes),
                 "activation_fn": torch.nn.LeakyReLU,
@@ -527,6 +543,7 @@ def run_sb3_case(name: str, seeds: list[int]) -> dict:
             device="cpu",
             verbose=0,
         )
+        model.exploration_schedule = sb3_exploration(config, steps)
 
         def evaluate(model=model, seed=seed) -> float:
             returns = evaluate_policy(

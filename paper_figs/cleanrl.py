@@ -52,6 +52,9 @@ DQN_SETTINGS = {
     "epsilon_end": 0.05,
     "epsilon_schedule": "linear",
     "loss": "mse",
+    # dqn.py stores terminations, not truncations, as its replay's dones: a time limit is
+    # bootstrapped (the dqn preset's thesis setting learns it as terminal instead).
+    "bootstrap_truncated": True,
 }
 PPO_SETTINGS = {"adam_eps": 1e-5, "value_coef": 0.25}
 PUBLISHED = {  # CleanRL's reported episodic returns at 500k steps (mean +- std over seeds)

@@ -45,6 +45,10 @@ SETTINGS = {
     "epsilon_start": 0.1,
     "epsilon_end": 0.1,
     "buffer_size": 100_000,
+    # TF-Agents' TimeLimit wrapper ends an episode at CartPole-v0's 200 steps as a LAST step
+    # that keeps its discount, so the target bootstraps there (the dqn preset's thesis setting
+    # learns a time limit as terminal instead).
+    "bootstrap_truncated": True,
 }
 PUBLISHED = 200.0  # the top of the tutorial's average-return plot, CartPole-v0's maximum
 

@@ -241,3 +241,36 @@ def test_exp_schedule_is_what_its_formula_says_at_every_step():
     config = make_config("dqn", {})
     for t in range(0, 40_000, 997):
         assert epsilon_at(config, t) == 0.01 + 0.99 * math.exp(-t / 3000)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "bootstrapped"), [({}, False), ({"bootstrap_truncated": True}, True)]
+)
+def test_the_thesis_a2c_ends_its_returns_at_a_time_limit(overrides, bootstrapped):
+    from gymnasium import spaces
+
+    from morl.agents.on_policy import OnPolicyLearner
+
+    # A 2-step rollout, so that one stored step does not update yet.
+    config = make_config("a2c", {"n_steps": 2, **overrides})
+    agent = OnPolicyLearner(
+        config,
+        (OBS,),
+        spaces.Discrete(ACTIONS),
+        1,
+        scalarizers.get("linear", weights=[1.0]),
+        total_steps=100,
+        num_envs=2,
+        seed=0,
+    )
+    obs = np.random.default_rng(0).standard_normal((2, OBS)).astype(np.float32)
+    actions = agent.act(obs)
+    ones, no = np.ones((2, 1), np.float32), np.zeros(2, bool)
+    agent.observe(VectorStep(obs, actions, ones, obs, no, np.array([True, False])))
+    _, returns = agent._advantages()  # the critic targets of the stored step
+    with torch.inference_mode():
+        value = agent.network.value(torch.as_tensor(obs)).numpy().reshape(2)
+    # env 0 hit its time limit: its return ends there unless truncation bootstraps.
+    expected = 1.0 + (0.99 * value[0] if bootstrapped else 0.0)
+    assert returns.reshape(2)[0] == pytest.approx(expected, rel=1e-5)
+    assert returns.reshape(2)[1] == pytest.approx(1.0 + 0.99 * value[1], rel=1e-5)

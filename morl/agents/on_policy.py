@@ -282,7 +282,12 @@ class OnPolicyLearner:
         self._values[t] = values
         rewards = np.asarray(step.rewards, dtype=np.float64)
         self._rewards[t] = rewards if self.vector_mode else (rewards @ self.weights)[:, None]
-        self._terminated[t] = step.terminated
+        # Without bootstrap_truncated a time limit ends the returns as a termination does.
+        self._terminated[t] = (
+            step.terminated
+            if self.config.bootstrap_truncated
+            else np.logical_or(step.terminated, step.truncated)
+        )
         self._truncated[t] = step.truncated
         self._length += 1
         self.steps += self.num_envs

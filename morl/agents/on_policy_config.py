@@ -62,6 +62,12 @@ class OnPolicyConfig(Hyperparameters):
     return_steps: int | None = _doc(
         "Horizon of advantage='n_step'; None means the rollout's length.", default=None
     )
+    bootstrap_truncated: bool = _doc(
+        "Bootstrap a truncated episode (a time limit) from the value of its last observation, "
+        "as gymnasium's truncation means; False ends its returns there as at a termination, "
+        "as the thesis's lander did, which reported its 1,000-step limit as done.",
+        default=True,
+    )
     value_coef: float = _doc("Weight of the critic's loss.", default=0.5)
     entropy_coef: float = _doc("Weight of the entropy bonus.", default=0.001)
     max_grad_norm: float | None = _doc(
@@ -182,8 +188,10 @@ class OnPolicyConfig(Hyperparameters):
 # ``num_envs`` is the run's number of parallel envs, which the preset recommends.
 ON_POLICY_PRESETS: dict[str, dict[str, Any]] = {
     # The thesis: 16 envs, 10-step rollouts, Adam at its default rate, gamma 0.99, loss weights
-    # 1.0 / 0.5 / 0.001, separate actor and critic, actions sampled from the softmax.
-    "a2c": {"num_envs": 16},
+    # 1.0 / 0.5 / 0.001, separate actor and critic, actions sampled from the softmax
+    # (001:1025-1081), and the lander's time limit learned as terminal as the thesis's env
+    # reported it.
+    "a2c": {"num_envs": 16, "bootstrap_truncated": False},
     # The course report's variants: one env, an update after every step (TD(0) critic), after
     # n steps (n-step return), or after each episode (the Monte-Carlo return).
     "ac_one_step": {"num_envs": 1, "n_steps": 1, "advantage": "n_step", "return_steps": 1},
