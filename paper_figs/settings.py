@@ -284,7 +284,9 @@ THESIS: tuple[Setting, ...] = (
         "on-policy core has a leaky ReLU option",
     ),
     Setting(
-        "A2C time limit learned as", "terminal", "JuliaRL lunar_lander.py l.369-370",
+        "A2C time limit learned as",
+        "terminal",
+        "JuliaRL lunar_lander.py l.369-370",
         lambda: "bootstrapped" if make_config("a2c", {}).bootstrap_truncated else "terminal",
         "morl/agents/on_policy_config.py ON_POLICY_PRESETS",
     ),
