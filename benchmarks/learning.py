@@ -14,8 +14,10 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -676,6 +678,13 @@ def main() -> None:
         default="case",
         help="tuned: train the settings shipped in morl.hyperparams instead of the case's own",
     )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="also append each case's summary to this file, one JSON object a line (the "
+        "record paper_figs/report.py reads, e.g. benchmarks/thesis_control.jsonl)",
+    )
     args = parser.parse_args()
     if args.list or not args.cases:
         for name, case in CASES.items():
@@ -690,14 +699,18 @@ def main() -> None:
             if args.set or args.steps:
                 raise SystemExit("--set and --steps apply to morl runs only, not with --sb3")
             peer = run_sb3_on_policy_case if name in ON_POLICY_CASES else run_sb3_case
-            print(json.dumps(peer(name, args.seeds)), flush=True)
+            summary = peer(name, args.seeds)
         else:
             bad = [item for item in args.set if "=" not in item]
             if bad:
                 raise SystemExit(f"--set {bad[0]!r}: expected KEY=VALUE, e.g. gradient_steps=1")
             extra = dict(item.split("=", 1) for item in args.set)
             summary = run_case(name, args.seeds, args.progress, args.steps, extra, args.hyperparams)
-            print(json.dumps(summary), flush=True)
+        print(json.dumps(summary), flush=True)
+        if args.out is not None:
+            record = {**summary, "command": " ".join(sys.argv[1:]), "date": time.strftime("%F")}
+            with args.out.open("a") as out:
+                out.write(json.dumps(record) + "\n")
 
 
 if __name__ == "__main__":

@@ -18,12 +18,16 @@ CleanRL's DDPG table, on MuJoCo tasks, is ``cleanrl_ddpg.py``'s (it needs the ``
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 from common import (
     OUT,
     Budget,
     final_mean,
     finished_runs,
     finished_so_far,
+    keep_runs,
     last_episodes,
     median_spread,
     parse_budget,
@@ -56,7 +60,15 @@ DQN_SETTINGS = {
     # bootstrapped (the dqn preset's thesis setting learns it as terminal instead).
     "bootstrap_truncated": True,
 }
+AGENTS = {"cleanrl-dqn": "tab:blue", "cleanrl-ppo": "tab:orange"}  # label: colour
+WINDOW = 100  # training episodes in ours beside CleanRL's number
 PPO_SETTINGS = {"adam_eps": 1e-5, "value_coef": 0.25}
+# Where each published row comes from: the PPO table is in seed 004 (lines 120-122); the DQN
+# table is not in the seeds but on CleanRL's DQN documentation page (dqn.py's results).
+SOURCES = {
+    "cleanrl-dqn": "CleanRL's DQN documentation, dqn.py's results table (not in the seeds)",
+    "cleanrl-ppo": "seed 004:120-122",
+}
 PUBLISHED = {  # CleanRL's reported episodic returns at 500k steps (mean +- std over seeds)
     ("cleanrl-dqn", "CartPole-v1"): (488.69, 16.11),
     ("cleanrl-dqn", "Acrobot-v1"): (-91.54, 7.20),
@@ -85,52 +97,51 @@ def compare(
     agents: dict[str, str],
     published: dict[tuple[str, str], tuple[float, float]],
     window: int,
+    sources: dict[str, str],
     checkpoint_every: int | None = None,
 ) -> None:
     """Run the study file ``study`` and set each (agent, env) beside CleanRL's published
     training return (``published``: mean and std over seeds): a figure, one panel per env
-    (``agents`` maps each label to its colour), and ``out/<name>.json``, ours as the mean of the
-    last ``window`` training episodes (CleanRL's kind of number) and as the final greedy
-    evaluation, each a median over seeds. ``checkpoint_every``: the study's mid-run
-    checkpoints (``morl study --checkpoint-every``). With ``budget.finished_only`` nothing is
-    trained: the runs finished so far are reported, and the numbers say how many there are."""
-    plt = pyplot()
+    (``agents`` maps each label to its colour), and ``out/<name>.json`` (``table_numbers``;
+    ``sources`` says where each agent's published numbers come from).
+    ``checkpoint_every``: the study's mid-run checkpoints (``morl study --checkpoint-every``).
+    With ``budget.finished_only`` nothing is trained: the runs finished so far are reported,
+    and the numbers say how many there are."""
     if budget.finished_only:
         root, seconds = finished_so_far(name, study), None
     else:
         root, seconds = run_study_text(name, study, checkpoint_every)
+    draw_table(root, budget, envs, agents, published, window, OUT / f"{name}.png")
+    results = table_numbers(root, budget, envs, agents, published, window, sources)
+    results["wall_seconds"] = seconds
+    write_numbers(name, results)
+    if not budget.quick:
+        keep_runs([root])
+    for row in results["rows"]:
+        print(row["agent"], row["env"], row["published"], row["training_return"])
+
+
+def _chosen(runs, env: str, agent: str):
+    return runs[(runs["env"] == env) & (runs["agent"] == agent)]
+
+
+def draw_table(root, budget: Budget, envs, agents, published, window: int, path) -> None:
+    """One panel per env: each agent's training return beside CleanRL's."""
+    plt = pyplot()
     runs = finished_runs(root)
     figure, axes = plt.subplots(1, len(envs), figsize=(max(5 * len(envs), 6.5), 4.2), squeeze=False)
-    rows = []
     for axis, env in zip(axes[0], envs, strict=True):
         for agent, color in agents.items():
-            chosen = runs[(runs["env"] == env) & (runs["agent"] == agent)]
+            chosen = _chosen(runs, env, agent)
             if chosen.empty:  # only with --finished-only: no run of this pair has finished
                 axis.text(
                     0.5, 0.5, f"{agent}: no finished run yet", ha="center", transform=axis.transAxes
                 )
                 continue
-            last = [
-                float(last_episodes(root, run_id, "return_reward", window).mean())
-                for run_id in chosen["run_id"]
-            ]
-            finals = [final_mean(root, run_id) for run_id in chosen["run_id"]]
             # CleanRL's number is a training-episode return, so ours is drawn the same way.
             training_panel(axis, root, chosen["run_id"], budget.steps, window, color, agent)
-            mean, spread = published[(agent, env)]
+            mean, _ = published[(agent, env)]
             axis.axhline(mean, color=color, linestyle=":", label=f"CleanRL {agent[8:]} (training)")
-            rows.append(
-                {
-                    "agent": agent,
-                    "env": env,
-                    "published": mean,
-                    "published_std": spread,
-                    "last_training_episodes": window,
-                    "training_return": median_spread(last),
-                    "final_evaluation": median_spread(finals),
-                    "wall_seconds": run_wall_seconds(chosen),
-                }
-            )
         axis.set(
             title=env,
             xlabel="environment step",
@@ -141,22 +152,57 @@ def compare(
     names = " and ".join(agent[8:].upper() for agent in agents)
     figure.suptitle(f"CleanRL's {names} settings in morl\n{budget.label}", fontsize=10)
     figure.tight_layout()
-    figure.savefig(OUT / f"{name}.png", dpi=130)
+    figure.savefig(path, dpi=130)
     plt.close(figure)
+
+
+def table_numbers(root, budget: Budget, envs, agents, published, window: int, sources) -> dict:
+    """Every number of the table's REPORT.md section, from the study's run files alone: ours
+    as the mean of the last ``window`` training episodes (CleanRL's kind of number) and as the
+    final greedy evaluation, each a median over seeds."""
+    runs = finished_runs(root)
+    rows = []
+    for env in envs:
+        for agent in agents:
+            chosen = _chosen(runs, env, agent)
+            if chosen.empty:
+                continue
+            last = [
+                float(last_episodes(root, run_id, "return_reward", window).mean())
+                for run_id in chosen["run_id"]
+            ]
+            finals = [final_mean(root, run_id) for run_id in chosen["run_id"]]
+            mean, spread = published[(agent, env)]
+            rows.append(
+                {
+                    "agent": agent,
+                    "env": env,
+                    "published": mean,
+                    "published_std": spread,
+                    "source": sources[agent],
+                    "last_training_episodes": window,
+                    "training_return": median_spread(last),
+                    "final_evaluation": median_spread(finals),
+                    "wall_seconds": run_wall_seconds(chosen),
+                }
+            )
     planned = len(budget.seeds) * len(envs) * len(agents)
-    runs_count = {"finished": len(runs), "planned": planned}
-    write_numbers(
-        name, {"budget": budget.label, "wall_seconds": seconds, "rows": rows, "runs": runs_count}
-    )
-    for row in rows:
-        print(row["agent"], row["env"], row["published"], row["training_return"])
+    return {
+        "budget": budget.label,
+        "rows": rows,
+        "runs": {"finished": len(runs), "planned": planned},
+    }
+
+
+def report_numbers(rooted: Callable[[str], Path]) -> dict:
+    """The published budget's numbers, from the folder ``rooted`` gives the study."""
+    return table_numbers(rooted("cleanrl"), FULL, ENVS, AGENTS, PUBLISHED, WINDOW, SOURCES)
 
 
 def main() -> None:
     budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
-    agents = {"cleanrl-dqn": "tab:blue", "cleanrl-ppo": "tab:orange"}
     name = "cleanrl" + budget.suffix
-    compare(name, budget, study_text(name, budget), ENVS, agents, PUBLISHED, 100)
+    compare(name, budget, study_text(name, budget), ENVS, AGENTS, PUBLISHED, WINDOW, SOURCES)
 
 
 if __name__ == "__main__":

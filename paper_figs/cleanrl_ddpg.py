@@ -25,7 +25,10 @@ of those not run to the end).
 
 from __future__ import annotations
 
-from cleanrl import compare
+from collections.abc import Callable
+from pathlib import Path
+
+from cleanrl import compare, table_numbers
 from common import (
     Budget,
     parse_budget,
@@ -37,6 +40,9 @@ QUICK = Budget(seeds=(0,), steps=30_000, quick=True)
 ENVS = {False: ("HalfCheetah-v4", "Walker2d-v4", "Hopper-v4"), True: ("HalfCheetah-v4",)}
 CHECKPOINT_EVERY = 50_000  # steps between a run's checkpoints at the published budget
 LAST_EPISODES = 10  # training episodes in ours beside CleanRL's number (1,000 steps each at most)
+# Seed 004 is CleanRL's DDPG page without its results table (it shows PPO's): the numbers
+# below are from that table on CleanRL's DDPG documentation page, not from the seeds.
+SOURCE = "CleanRL's DDPG documentation, ddpg_continuous_action.py's results table (not in seed 004)"
 PUBLISHED = {  # CleanRL's DDPG docs, ddpg_continuous_action.py, 3 seeds (mean +- std)
     "HalfCheetah-v4": (10374.07, 157.37),
     "Walker2d-v4": (1240.16, 390.10),
@@ -59,15 +65,26 @@ def study_text(name: str, envs: tuple[str, ...], budget: Budget) -> str:
     )
 
 
+COLORS = {"cleanrl-ddpg": "tab:green"}
+SOURCES = {"cleanrl-ddpg": SOURCE}
+PUBLISHED_ROWS = {("cleanrl-ddpg", env): value for env, value in PUBLISHED.items()}
+
+
+def report_numbers(rooted: Callable[[str], Path]) -> dict:
+    """The published budget's numbers, from the folder ``rooted`` gives the study."""
+    envs = ENVS[False]
+    return table_numbers(
+        rooted("cleanrl_ddpg"), FULL, envs, COLORS, PUBLISHED_ROWS, LAST_EPISODES, SOURCES
+    )
+
+
 def main() -> None:
     budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK, offer_finished_only=True)
     envs = ENVS[budget.quick]
     name = "cleanrl_ddpg" + budget.suffix
-    published = {("cleanrl-ddpg", env): value for env, value in PUBLISHED.items()}
     study = study_text(name, envs, budget)
     every = None if budget.quick else CHECKPOINT_EVERY
-    colors = {"cleanrl-ddpg": "tab:green"}
-    compare(name, budget, study, envs, colors, published, LAST_EPISODES, every)
+    compare(name, budget, study, envs, COLORS, PUBLISHED_ROWS, LAST_EPISODES, SOURCES, every)
 
 
 if __name__ == "__main__":

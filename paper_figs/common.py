@@ -12,8 +12,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,18 @@ import pandas as pd
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "out"
 RESULTS = OUT / "results"  # the studies' results folders
+# The small files of every run at the published budget, kept in git so that REPORT.md's
+# numbers can be recomputed (tests/test_paper_report.py): no checkpoints, no replay.
+KEPT = OUT / "kept"
+KEPT_FILES = (
+    "config.json",
+    "run.json",
+    "episodes.csv",
+    "evaluations.csv",
+    "metrics.csv",
+    "final_evaluation.json",
+)
+SUMMARY = "summary.parquet"
 
 
 @dataclass(frozen=True)
@@ -165,9 +178,39 @@ def write_study_text(name: str, text: str) -> Path:
     return path
 
 
+def keep_runs(roots: Iterable[Path]) -> None:
+    """Copy each study's finished runs' small files (``KEPT_FILES``) and its summary into
+    ``out/kept/<study>/``, replacing what was kept of it before. Each file is checked against
+    the sha256 its run recorded first, so nothing damaged is kept."""
+    from morl.study.layout import ResultsLayout
+
+    for root in roots:
+        layout = ResultsLayout(root)
+        target = KEPT / root.name
+        staging = KEPT / f".{root.name}.new"
+        shutil.rmtree(staging, ignore_errors=True)
+        for run_id in finished_runs(root)["run_id"]:
+            problem = layout.damage(run_id, checkpoint=False)
+            if problem is not None:
+                raise SystemExit(f"{layout.run_dir(run_id)}: {problem}; not kept")
+            (staging / "runs" / run_id).mkdir(parents=True)
+            for name in KEPT_FILES:
+                source = layout.run_dir(run_id) / name
+                if source.is_file():
+                    shutil.copy2(source, staging / "runs" / run_id / name)
+        shutil.copy2(root / SUMMARY, staging / SUMMARY)
+        shutil.rmtree(target, ignore_errors=True)
+        staging.rename(target)
+
+
+def kept(study: str) -> Path:
+    """The kept copy of study ``study``'s run files (a results folder to read, not to train)."""
+    return KEPT / study
+
+
 def finished_runs(root: Path) -> pd.DataFrame:
     """The study's summary rows of finished runs."""
-    summary = pd.read_parquet(root / "summary.parquet")
+    summary = pd.read_parquet(root / SUMMARY)
     return summary[summary["status"] == "done"].reset_index(drop=True)
 
 

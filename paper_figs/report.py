@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 
+import settings
 from common import HERE, OUT
 
 
@@ -40,19 +41,43 @@ def _value(value: object) -> str:
     return str(value)
 
 
-def thesis_section(numbers: dict, name: str) -> list[str]:
+def settings_section(title: str, rows: tuple) -> list[str]:
+    """A seed document's settings beside ours (``paper_figs/settings.py``): the published
+    value with its line, ours as the code resolves it now, and how and why they differ."""
+    lines = [
+        f"### {title}: the settings, beside ours",
+        "",
+        "| setting | published | where it says so | ours | in the code | same? |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in rows:
+        same = "yes" if row.matches() and not row.differs else f"**no**: {row.differs}"
+        if row.differs and row.matches():
+            same = f"yes, but {row.differs}"
+        lines.append(
+            f"| {row.name} | {row.published} | {row.line} | {row.ours()} | `{row.where}` | {same} |"
+        )
+    lines.append("")
+    return lines
+
+
+def thesis_section(numbers: dict, name: str, context: dict) -> list[str]:
     """The thesis's claims beside ours."""
     tag = "-quick" if name.endswith("-quick") else ""  # the figures' names carry the budget
     lines = [
         f"## The thesis: BasicDQN, DQN, PDQN and A2C on the lander (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}; figure 4.7's PDQN run is longer (see its figure; wall "
-        f"time per run {_duration(numbers['long_wall_seconds'])}). {RUN_WALL} Wall time "
-        f"of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call whose "
-        "runs were already done only re-analyses them). Figures: "
-        f"`out/thesis_fig4_1{tag}.png` to `out/thesis_fig4_7{tag}.png`; "
-        "the A2C row (the thesis has no figure of it): "
-        f"`out/thesis_figa2c_gymnasium{tag}.png` and `out/thesis_figa2c_thesis{tag}.png`.",
+        f"Budget: {numbers['budget']}; the A2C row: {numbers['a2c_budget']} (150,000 steps of "
+        "its 16-env batch, 001:1027 and 001:1081); figure 4.7's PDQN run is longer (see its "
+        f"figure; wall time per run {_duration(numbers['long_wall_seconds'])}). {RUN_WALL} "
+        f"Wall time of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call "
+        "whose runs were already done only re-analyses them). Figures, numbered as the thesis "
+        "numbers them (001:281-318; its text calls the 4e5-step figure 4.5 at 001:311, its "
+        f"caption 4.7): `out/thesis_fig4_1{tag}.png` (BasicDQN, original lander), 4.2 "
+        "(BasicDQN, custom), 4.3 and 4.4 (DQN), 4.5 and 4.6 (PDQN), "
+        f"`out/thesis_fig4_7{tag}.png` (PDQN, custom, 4e5 steps); the A2C row (the thesis has "
+        f"no figure of it): `out/thesis_figa2c_gymnasium{tag}.png` and "
+        f"`out/thesis_figa2c_thesis{tag}.png`.",
         "",
         "| the thesis's claim | measured as | ours | holds here |",
         "| --- | --- | --- | --- |",
@@ -62,15 +87,16 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
         lines.append(f"| {claim} | {result['measure']} | {_value(result['values'])} | {verdict} |")
     lines += ["", "Final evaluations (median over seeds, min to max in brackets):", ""]
     lines += [
-        "| agent | weighting | Gymnasium score | own utility | landing rate | wall time per run |"
+        "| agent | weighting | Gymnasium score | own utility | landing rate | training episodes "
+        "| wall time per run |"
     ]
-    lines += ["| --- | --- | --- | --- | --- | --- |"]
+    lines += ["| --- | --- | --- | --- | --- | --- | --- |"]
     for agent, entry in numbers["agents"].items():
         for weighting, values in entry.items():
             cells = []
             for key in ("final_gymnasium_score", "final_utility", "final_landing_rate"):
-                v = values[key]
-                cells.append(_spread(v))
+                cells.append(_spread(values[key]))
+            cells.append(f"{values['training_episodes']['median']:.0f}")
             cells.append(_duration(values["wall_seconds"]))
             lines.append(f"| {agent} | {weighting} | " + " | ".join(cells) + " |")
     lines.append("")
@@ -81,17 +107,61 @@ def thesis_section(numbers: dict, name: str) -> list[str]:
             "budget.",
             "",
         ]
-    else:
-        lines += ["Where the gaps come from:", ""]
-        lines += [f"- {note}" for note in thesis_gaps(numbers)]
-        lines.append("")
+        return lines
+    lines += ["Where the gaps come from:", ""]
+    lines += [f"- {note}" for note in thesis_gaps(numbers, context)]
+    lines.append("")
+    lines += settings_section("The thesis", settings.THESIS)
     return lines
 
 
-def thesis_gaps(numbers: dict) -> list[str]:
-    """One explanation per claim, from the measured numbers (and the peer runs that tell the
-    setting from the implementation)."""
-    agents = numbers["agents"]
+def control_note(records: list[dict]) -> str:
+    """What the SB3 control runs of the thesis's DQN setting show, from their records in
+    ``benchmarks/thesis_control.jsonl`` (the latest record of each case and implementation)."""
+    latest: dict[tuple[str, str], dict] = {}
+    for record in records:
+        latest[(record["case"], record.get("peer", "morl"))] = record
+    cases = sorted({case for case, _ in latest})
+    pairs = [(c, latest.get((c, "morl")), latest.get((c, "sb3"))) for c in cases]
+    pairs = [(c, ours, peer) for c, ours, peer in pairs if ours and peer]
+    if not pairs:
+        return (
+            "No control run of the thesis's setting with stable-baselines3 is recorded "
+            "(`benchmarks/learning.py lander_dqn gym_lander_dqn [--sb3] --out "
+            "benchmarks/thesis_control.jsonl`)."
+        )
+    cells = "; ".join(
+        f"{case}: morl {ours['median_final']:.1f}, SB3 {peer['median_final']:.1f} "
+        f"({ours['date']}, {len(peer['seeds'])} seeds)"
+        for case, ours, peer in pairs
+    )
+    target = pairs[0][1]["target"]
+    peer_reaches = [c for c, _, peer in pairs if peer["median_final"] >= target]
+    ours_reaches = [c for c, ours, _ in pairs if ours["median_final"] >= target]
+    if not peer_reaches and not ours_reaches:
+        verdict = (
+            f"neither implementation's median final evaluation reaches {target:g} with this "
+            "setting, so the setting at this budget, not morl's implementation of it, is what "
+            "the numbers point to"
+        )
+    elif peer_reaches and not ours_reaches:
+        verdict = f"SB3 reaches {target:g} where morl does not ({', '.join(peer_reaches)})"
+    elif ours_reaches and not peer_reaches:
+        verdict = f"morl reaches {target:g} where SB3 does not ({', '.join(ours_reaches)})"
+    else:
+        verdict = f"both reach {target:g} on some lander"
+    return (
+        "The thesis's DQN setting beside stable-baselines3's DQN with the same settings, its "
+        "exponential explorer and time-limit handling included (`benchmarks/RESULTS.md`, "
+        f'"The thesis settings, beside SB3\'s DQN"; median final evaluation): {cells}: '
+        f"{verdict}."
+    )
+
+
+def thesis_gaps(numbers: dict, context: dict) -> list[str]:
+    """One explanation per claim, computed from the measured numbers, the control runs and the
+    earlier settings' verdicts."""
+    agents = {a: v for a, v in numbers["agents"].items() if a != "a2c"}
 
     def score(agent: str, weighting: str = "gymnasium") -> float:
         return agents[agent][weighting]["final_gymnasium_score"]["median"]
@@ -102,20 +172,16 @@ def thesis_gaps(numbers: dict) -> list[str]:
     best = max(agents, key=score)
     spread = {a: agents[a]["gymnasium"]["last_episodes_reward_std"]["median"] for a in agents}
     converged = [a for a in agents if score(a) >= 200]
-    peers = (
-        "The thesis's settings do not converge in stable-baselines3's DQN either, on this "
-        "lander or on Box2D's (`benchmarks/RESULTS.md`, \"The thesis settings, beside SB3's "
-        'DQN"), so the gap is the setting at this budget rather than this implementation. '
-        "With `--hyperparams tuned` dqn and pdqn each end above 200 (median of 3 seeds; "
-        '`benchmarks/RESULTS.md`, "Tuned settings").'
-    )
     notes = [
         (
-            "Convergence: no agent's median final score reaches 200 "
-            f"(best: {best}, {score(best):.1f}; pdqn {score('pdqn'):.1f}). " + peers
+            "Convergence: no DQN agent's median final score reaches 200 "
+            f"(best: {best}, {score(best):.1f}; pdqn {score('pdqn'):.1f}). "
         )
         if not converged
-        else f"Convergence: the median final score reaches 200 for {', '.join(converged)}.",
+        else f"Convergence: the median final score reaches 200 for {', '.join(converged)}. "
+    ]
+    notes[0] += control_note(context.get("thesis_control", []))
+    notes.append(
         "DQN against BasicDQN: "
         + ("more" if spread["dqn"] < spread["basic_dqn"] else "not more")
         + f" stable (a spread of {spread['dqn']:.0f} against {spread['basic_dqn']:.0f} over "
@@ -125,8 +191,8 @@ def thesis_gaps(numbers: dict) -> list[str]:
             'so much better, not "not much better", here.'
             if score("dqn") - score("basic_dqn") >= 50
             else "so not much better, as the thesis says."
-        ),
-    ]
+        )
+    )
     lower_score = [a for a in agents if score(a, "thesis") < score(a)]
     lower_rate = [a for a in agents if rate(a, "thesis") < rate(a, "gymnasium")]
     never = [a for a in agents if rate(a, "thesis") == rate(a, "gymnasium") == 0.0]
@@ -148,7 +214,20 @@ def thesis_gaps(numbers: dict) -> list[str]:
         )
         + "."
     )
-    long_claim = next(v for k, v in numbers["claims"].items() if k.startswith("PDQN on the custom"))
+    claims = numbers["claims"]
+    episodes_claim = next(v for k, v in claims.items() if "2000 episodes" in k)
+    at = episodes_claim["values"]
+    by_2000 = next(v for k, v in at.items() if k.startswith("mean score"))
+    unconverged = [a for a, v in by_2000.items() if v < 200]
+    landing = [a for a, v in at["final landing rate"].items() if v > 0]
+    notes.append(
+        "The custom lander after 2000 episodes (001:37): "
+        f"{', '.join(unconverged) or 'no agent'} stay below a mean score of 200 by episode "
+        f"2000 or their last (the runs have {', '.join(f'{v:.0f}' for v in at['training episodes'].values())} "
+        "training episodes at 150k steps), and "
+        f"{', '.join(landing) or 'no agent'} land in the final evaluation."
+    )
+    long_claim = next(v for k, v in claims.items() if k.startswith("PDQN on the custom"))
     high, low = long_claim["values"][">= 600"], long_claim["values"]["<= -200"]
     if high > 0 and low > 0:
         modes = "the two modes the thesis describes are there" + (
@@ -162,6 +241,33 @@ def thesis_gaps(numbers: dict) -> list[str]:
     notes.append(
         f"PDQN on the custom lander over the longer run: {high:.0%} of the last 100 training "
         f"episodes reach 600 and {low:.0%} fall to -200 or below: " + modes
+    )
+    earlier = context.get("thesis_earlier", {}).get("claims", {})
+    changed = [
+        claim
+        for claim, result in claims.items()
+        if claim in earlier and earlier[claim]["holds"] != result["holds"]
+    ]
+    kept = [claim for claim in claims if claim in earlier and claim not in changed]
+    notes.append(
+        "Against the earlier settings (geometric epsilon to 0.01 at step 3,000, BasicDQN "
+        "every 4 steps with a semi-gradient, Schaul et al.'s PER for PDQN, bootstrapped time "
+        "limits, A2C at 150,000 transitions; `out/thesis_earlier_settings.json`): "
+        + (
+            "the verdict changed for "
+            + "; ".join(
+                f'"{c}" ({"now holds" if claims[c]["holds"] else "no longer holds"})'
+                for c in changed
+            )
+            + ", with every setting of the table below changed at once, so which one did it "
+            "is not separated"
+            if changed
+            else "no verdict changed"
+        )
+        + (f"; unchanged: {len(kept)} of {len(kept) + len(changed)}" if kept else "")
+        + ". Checked: every setting in the table below against the thesis and its library's "
+        "source; not checked: the thesis's own runs (one unseeded run per setting, not "
+        "published as data)."
     )
     return notes
 
@@ -190,8 +296,9 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
         "",
         "| | published | ours: median [min, max] over seeds |",
         "| --- | --- | --- |",
-        f"| average return of 10 episodes, at the end | {numbers['published']:g} (the plot's "
-        f"plateau) | {_spread(final)} |",
+        f"| average return of 10 episodes, at the end | {numbers['published']:g} (the "
+        "plateau of the tutorial's published plot, which seed 002 does not hold; its text "
+        f"never states it: CartPole-v0's episode limit) | {_spread(final)} |",
         f"| best evaluation | | {_spread(best)} |",
         f"| random policy | computed in the tutorial, no figure | {numbers['random_average_return']:.1f} |",
         f"| first step at the plateau | | {', '.join(f'{s:,.0f}' for s in reached) or 'never'} |",
@@ -223,9 +330,9 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
         "seeds. The gap is ours (training) minus CleanRL's; within 2 std means within twice "
         "CleanRL's spread over seeds, or 10, whichever is larger.",
         "",
-        f"| agent | env | CleanRL | ours, last {window} training episodes | ours, final "
-        "evaluation | gap | wall time per run |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        f"| agent | env | CleanRL | its source | ours, last {window} training episodes | ours, "
+        "final evaluation | gap | wall time per run |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     outside = []
     for row in rows:
@@ -238,7 +345,7 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
             outside.append(f"{row['agent']} on {row['env']}")
         lines.append(
             f"| {row['agent']} | {row['env']} | {row['published']:g} +- {row['published_std']:g} "
-            f"| {_spread(last)} | {_spread(final)} | {verdict} | {_duration(row['wall_seconds'])} |"
+            f"| {row.get('source', 'not recorded')} | {_spread(last)} | {_spread(final)} | {verdict} | {_duration(row['wall_seconds'])} |"
         )
     lines.append("")
     finished, planned = _runs(numbers)
@@ -349,30 +456,69 @@ def course_gaps(rows: list[dict]) -> list[str]:
     return notes or ["Every setting with a published count reaches it, or see the table."]
 
 
-def main() -> None:
-    lines = [
-        "# paper_figs: the published results beside ours",
-        "",
-        "Written by `paper_figs/report.py` from `paper_figs/out/*.json` (`make figs` at the "
-        "published budgets, `make figs-quick` at reduced ones, labelled QUICK).",
-        "",
-    ]
-    sections = (
-        ("thesis", thesis_section),
-        ("tutorial", tutorial_section),
-        ("course_report", course_section),
-        ("cleanrl", cleanrl_section),
-        ("cleanrl_ddpg", cleanrl_section),
-    )
-    loaded: dict[str, dict] = {}
-    for base, section in sections:
+SECTIONS = ("thesis", "tutorial", "course_report", "cleanrl", "cleanrl_ddpg")
+CONTROL = HERE.parent / "benchmarks" / "thesis_control.jsonl"  # SB3 control runs, a record a line
+
+
+def load_numbers() -> dict[str, dict]:
+    """Every script's numbers in ``out/``, by name (``thesis``, ``thesis-quick``, ...)."""
+    loaded = {}
+    for base in SECTIONS:
         for name in (base, f"{base}-quick"):
             path = OUT / f"{name}.json"
             if path.is_file():
                 loaded[name] = json.loads(path.read_text())
-                lines += section(loaded[name], name)
+    return loaded
+
+
+def load_context() -> dict:
+    """What the report sets beside the scripts' numbers: the SB3 control runs, and the
+    thesis's verdicts with the earlier settings."""
+    lines = CONTROL.read_text().splitlines() if CONTROL.is_file() else []
+    earlier = OUT / "thesis_earlier_settings.json"
+    return {
+        "thesis_control": [json.loads(line) for line in lines if line.strip()],
+        "thesis_earlier": json.loads(earlier.read_text()) if earlier.is_file() else {},
+    }
+
+
+def render(loaded: dict[str, dict], context: dict, quick: bool = False) -> str:
+    """REPORT.md's text (or with ``quick``, REPORT-quick.md's) from the scripts' numbers
+    (``load_numbers``) and ``context``."""
+    if quick:
+        lines = [
+            "# paper_figs at the quick budget (`make figs-quick`)",
+            "",
+            "Written by `paper_figs/report.py` from `paper_figs/out/*-quick.json`: the same "
+            "scripts at a fraction of the published budgets, a check that they run, not a "
+            "result. The published budgets' report is `REPORT.md`.",
+            "",
+        ]
+    else:
+        lines = [
+            "# paper_figs: the published results beside ours",
+            "",
+            "Written by `paper_figs/report.py` from `paper_figs/out/*.json` (`make figs` at the "
+            "published budgets; `make figs-quick` writes `REPORT-quick.md`). The run files "
+            "behind every number here are kept in `paper_figs/out/kept/`, and "
+            "`tests/test_paper_report.py` recomputes this report from them.",
+            "",
+        ]
+    sections = {
+        "thesis": lambda numbers, name: thesis_section(numbers, name, context),
+        "tutorial": tutorial_section,
+        "course_report": course_section,
+        "cleanrl": cleanrl_section,
+        "cleanrl_ddpg": cleanrl_section,
+    }
+    for base in SECTIONS:
+        name = f"{base}-quick" if quick else base
+        if name in loaded:
+            lines += sections[base](loaded[name], name)
+    if quick:
+        return "\n".join(lines)
     missing = []
-    for base, _ in sections:
+    for base in SECTIONS:
         if base not in loaded:
             missing.append(f"- `paper_figs/{base}.py` (`make figs` runs it)")
         elif (runs := _runs(loaded[base]))[0] < runs[1]:
@@ -384,8 +530,14 @@ def main() -> None:
         lines += ["## Not run at the published budget yet", ""]
         lines += missing
         lines.append("")
-    (HERE / "REPORT.md").write_text("\n".join(lines))
-    print(f"wrote {HERE / 'REPORT.md'}")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    loaded, context = load_numbers(), load_context()
+    for name, quick in (("REPORT.md", False), ("REPORT-quick.md", True)):
+        (HERE / name).write_text(render(loaded, context, quick))
+        print(f"wrote {HERE / name}")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,9 @@ claims. At the quick budget every name ends in ``-quick`` (``thesis_fig4_1-quick
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 from common import (
@@ -29,6 +32,7 @@ from common import (
     banded,
     final_evaluation,
     finished_runs,
+    keep_runs,
     median_spread,
     parse_budget,
     pyplot,
@@ -128,35 +132,74 @@ def runs_of(tables: dict[str, tuple], agent: str, weighting: str) -> tuple:
     return root, runs[(runs["preset"] == agent) & (runs["scalarizer"] == weighting)]
 
 
-def converged_by_episode(root, run_ids, episodes: int) -> list[float]:
-    """Each run's mean Gymnasium score over the 100 training episodes up to episode
-    ``episodes`` (or its last, if it has fewer): what "converged after 2000 episodes" reads."""
-    means = []
-    for run_id in run_ids:
-        scores = run_log(root, run_id, "episodes")[GYMNASIUM_SCORE].to_numpy()[:episodes]
-        means.append(float(scores[-REWARD_WINDOW:].mean()))
-    return means
+def mean_score_by_episode(log: pd.DataFrame, episodes: int) -> float:
+    """A run's mean Gymnasium score over the 100 training episodes up to episode ``episodes``
+    (or its last, if it has fewer): what "converged after 2000 episodes" reads."""
+    scores = log[GYMNASIUM_SCORE].to_numpy()[:episodes]
+    return float(scores[-REWARD_WINDOW:].mean())
+
+
+STUDIES = ("thesis", "thesis-a2c", "thesis-pdqn-long")  # the results folders, by suffix
+
+
+def budgets(budget: Budget) -> dict[str, Budget]:
+    """Each study's budget. The thesis's A2C steps a 16-env MultiThreadEnv for Conf.duration
+    steps (001:1027, 001:1081): 16 transitions each, so its budget in transitions is 16 times
+    the others'; figure 4.7's PDQN run is 4e5 steps (001:311)."""
+    return {
+        "thesis": budget,
+        "thesis-a2c": Budget(budget.seeds, budget.steps * A2C_ENVS, budget.quick),
+        "thesis-pdqn-long": Budget(budget.seeds, LONG_STEPS[budget.quick], budget.quick),
+    }
+
+
+def study_texts(budget: Budget) -> dict[str, str]:
+    """The three study files, by study name (with the budget's suffix)."""
+    chosen = budgets(budget)
+    entries = {
+        "thesis": (DQN_FAMILY, WEIGHTINGS),
+        "thesis-a2c": (("a2c",), WEIGHTINGS),
+        "thesis-pdqn-long": (("pdqn",), ("thesis",)),
+    }
+    return {
+        study + budget.suffix: study_text(study + budget.suffix, *entries[study], chosen[study])
+        for study in STUDIES
+    }
 
 
 def main() -> None:
     budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
-    suffix = budget.suffix
-    root, seconds = run_study_text(
-        f"thesis{suffix}", study_text(f"thesis{suffix}", DQN_FAMILY, WEIGHTINGS, budget)
-    )
-    # The thesis's A2C steps a 16-env MultiThreadEnv for Conf.duration steps (001:1027,
-    # 001:1081): 16 transitions each, so its budget in transitions is 16 times the others'.
-    a2c_budget = Budget(budget.seeds, budget.steps * A2C_ENVS, budget.quick)
-    a2c_root, a2c_seconds = run_study_text(
-        f"thesis-a2c{suffix}", study_text(f"thesis-a2c{suffix}", ("a2c",), WEIGHTINGS, a2c_budget)
-    )
-    long_budget = Budget(budget.seeds, LONG_STEPS[budget.quick], budget.quick)
-    long_root, long_seconds = run_study_text(
-        f"thesis-pdqn-long{suffix}",
-        study_text(f"thesis-pdqn-long{suffix}", ("pdqn",), ("thesis",), long_budget),
-    )
-    runs, a2c_runs = finished_runs(root), finished_runs(a2c_root)
-    tables = {agent: (root, runs) for agent in DQN_FAMILY} | {"a2c": (a2c_root, a2c_runs)}
+    roots, seconds = {}, 0.0
+    for study, text in study_texts(budget).items():
+        roots[study.removesuffix(budget.suffix)], took = run_study_text(study, text)
+        seconds += took
+    draw_figures(roots, budget)
+    results = numbers(roots, budget)
+    results["wall_seconds"] = seconds
+    write_numbers(f"thesis{budget.suffix}", results)
+    if not budget.quick:
+        keep_runs(roots.values())
+    for claim, result in results["claims"].items():
+        print(f"{'holds' if result['holds'] else 'does not hold'}: {claim} ({result['values']})")
+
+
+def report_numbers(rooted: Callable[[str], Path]) -> dict:
+    """The published budget's numbers, from the folders ``rooted`` gives each study (the
+    kept copies in git, for the test that recomputes REPORT.md)."""
+    return numbers({study: rooted(study) for study in STUDIES}, FULL)
+
+
+def tables_of(roots: dict) -> dict[str, tuple]:
+    """Each agent's results folder and its finished runs' summary rows."""
+    runs, a2c_runs = finished_runs(roots["thesis"]), finished_runs(roots["thesis-a2c"])
+    return {agent: (roots["thesis"], runs) for agent in DQN_FAMILY} | {
+        "a2c": (roots["thesis-a2c"], a2c_runs)
+    }
+
+
+def draw_figures(roots: dict, budget: Budget) -> None:
+    """Figures 4.1 to 4.7 and the A2C rows' figures."""
+    chosen, tables = budgets(budget), tables_of(roots)
     for (agent, weighting), number in FIGURES.items():
         agent_root, agent_runs = tables[agent]
         draw(
@@ -164,65 +207,64 @@ def main() -> None:
             agent_runs,
             agent,
             weighting,
-            OUT / f"thesis_fig{number}{suffix}.png",
-            a2c_budget if agent == "a2c" else budget,
+            OUT / f"thesis_fig{number}{budget.suffix}.png",
+            chosen["thesis-a2c" if agent == "a2c" else "thesis"],
             f"Figure {number.replace('_', '.')}"
             if agent in DQN_FAMILY
             else "A2C (no thesis figure)",
         )
-    long_runs = finished_runs(long_root)
+    long_root = roots["thesis-pdqn-long"]
     draw(
         long_root,
-        long_runs,
+        finished_runs(long_root),
         "pdqn",
         "thesis",
-        OUT / f"thesis_fig4_7{suffix}.png",
-        long_budget,
+        OUT / f"thesis_fig4_7{budget.suffix}.png",
+        chosen["thesis-pdqn-long"],
         "Figure 4.7",
     )
 
-    numbers: dict = {
+
+def numbers(roots: dict, budget: Budget) -> dict:
+    """Every number of the thesis's REPORT.md section, from the studies' run files alone (the
+    results folders in ``roots``, or their kept copies in git)."""
+    tables = tables_of(roots)
+    results: dict = {
         "budget": budget.label,
-        "a2c_budget": a2c_budget.label,
-        "wall_seconds": seconds + a2c_seconds + long_seconds,
+        "a2c_budget": budgets(budget)["thesis-a2c"].label,
         "agents": {},
     }
     for agent in AGENTS:
         entry = {}
         for weighting in WEIGHTINGS:
             agent_root, chosen = runs_of(tables, agent, weighting)
-            results = [final_evaluation(agent_root, run_id) for run_id in chosen["run_id"]]
-            last = [
-                run_log(agent_root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
-                for run_id in chosen["run_id"]
-            ]
+            finals = [final_evaluation(agent_root, run_id) for run_id in chosen["run_id"]]
+            logs = [run_log(agent_root, run_id, "episodes") for run_id in chosen["run_id"]]
+            last = [log["utility"].to_numpy()[-REWARD_WINDOW:] for log in logs]
             entry[weighting] = {
-                "final_gymnasium_score": median_spread(
-                    [r["gymnasium_score_mean"] for r in results]
-                ),
-                "final_utility": median_spread([r["utility_mean"] for r in results]),
-                "final_landing_rate": median_spread([landing_rate(r) for r in results]),
+                "final_gymnasium_score": median_spread([r["gymnasium_score_mean"] for r in finals]),
+                "final_utility": median_spread([r["utility_mean"] for r in finals]),
+                "final_landing_rate": median_spread([landing_rate(r) for r in finals]),
                 "last_episodes_reward_std": median_spread([float(np.std(x)) for x in last]),
-                "training_episodes": median_spread(
-                    [len(run_log(agent_root, run_id, "episodes")) for run_id in chosen["run_id"]]
-                ),
+                "training_episodes": median_spread([len(log) for log in logs]),
                 "score_at_2000_episodes": median_spread(
-                    converged_by_episode(agent_root, chosen["run_id"], EPISODES_CLAIMED)
+                    [mean_score_by_episode(log, EPISODES_CLAIMED) for log in logs]
                 ),
                 "wall_seconds": run_wall_seconds(chosen),
             }
-        numbers["agents"][agent] = entry
-    numbers["long_wall_seconds"] = run_wall_seconds(long_runs)
+        results["agents"][agent] = entry
+    long_root = roots["thesis-pdqn-long"]
+    long_runs = finished_runs(long_root)
+    results["long_wall_seconds"] = run_wall_seconds(long_runs)
     long_last = np.concatenate(
         [
             run_log(long_root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
             for run_id in long_runs["run_id"]
         ]
     )
-    numbers["claims"] = claims(numbers["agents"], runs, long_last, LONG_STEPS[budget.quick])
-    write_numbers(f"thesis{suffix}", numbers)
-    for claim, result in numbers["claims"].items():
-        print(f"{'holds' if result['holds'] else 'does not hold'}: {claim} ({result['values']})")
+    dqn_runs = tables["dqn"][1]
+    results["claims"] = claims(results["agents"], dqn_runs, long_last, LONG_STEPS[budget.quick])
+    return results
 
 
 def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: int) -> dict:

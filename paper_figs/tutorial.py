@@ -12,13 +12,19 @@ plot rises to the maximum of 200 within the 10k iterations.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
+import pandas as pd
 from common import (
     OUT,
+    SUMMARY,
     Budget,
     evaluation_curves,
     final_mean,
     finished_runs,
+    keep_runs,
     median_spread,
     parse_budget,
     pyplot,
@@ -68,39 +74,61 @@ def study_text(name: str, budget: Budget) -> str:
 
 
 def main() -> None:
-    import pandas as pd
-
-    plt = pyplot()
     budget = parse_budget(__doc__.splitlines()[0], FULL, QUICK)
     name = "tutorial" + budget.suffix
     root, seconds = run_study_text(name, study_text(name, budget))
-    runs = finished_runs(root)
-    summary = pd.read_parquet(root / "summary.parquet")
-    random_return = float(summary.loc[summary["agent"] == "random", "mean_reward"].iloc[0])
-    table = evaluation_curves(root, runs["run_id"])
+    draw(root, budget, OUT / f"{name}.png")
+    results = numbers(root, budget)
+    results["wall_seconds"] = seconds
+    write_numbers(name, results)
+    if not budget.quick:
+        keep_runs([root])
+    print(results)
+
+
+def report_numbers(rooted: Callable[[str], Path]) -> dict:
+    """The published budget's numbers, from the folder ``rooted`` gives the study."""
+    return numbers(rooted("tutorial"), FULL)
+
+
+def random_return(root) -> float:
+    """The random policy's average return, from the study's summary."""
+    summary = pd.read_parquet(root / SUMMARY)
+    return float(summary.loc[summary["agent"] == "random", "mean_reward"].iloc[0])
+
+
+def draw(root, budget: Budget, path) -> None:
+    """The tutorial's figure: each seed's average return beside the random policy's."""
+    plt = pyplot()
+    table = evaluation_curves(root, finished_runs(root)["run_id"])
     figure, axis = plt.subplots(figsize=(6, 4))
     for column in table.columns:
         axis.plot(table.index, table[column], color="tab:blue", alpha=0.25, linewidth=0.8)
     axis.plot(
         table.index, table.median(axis=1), color="tab:blue", label="morl dqn, median of seeds"
     )
-    axis.axhline(random_return, color="0.4", linestyle="--", label="random policy")
+    axis.axhline(random_return(root), color="0.4", linestyle="--", label="random policy")
     axis.axhline(PUBLISHED, color="tab:green", linestyle=":", label="the tutorial's plateau (200)")
     axis.set(xlabel="iteration (environment step)", ylabel="average return (10 episodes)")
     axis.set_title(f"TF-Agents DQN tutorial, CartPole-v0\n{budget.label}", fontsize=10)
     axis.legend(fontsize=8)
     figure.tight_layout()
-    figure.savefig(OUT / f"{name}.png", dpi=130)
+    figure.savefig(path, dpi=130)
     plt.close(figure)
+
+
+def numbers(root, budget: Budget) -> dict:
+    """Every number of the tutorial's REPORT.md section, from the study's run files alone."""
+    runs = finished_runs(root)
+    table = evaluation_curves(root, runs["run_id"])
     finals = [final_mean(root, run_id) for run_id in runs["run_id"]]
-    numbers = {
+    return {
         "budget": budget.label,
-        "wall_seconds": seconds,
         "run_wall_seconds": run_wall_seconds(runs),
         "published": PUBLISHED,
         "final_average_return": median_spread(finals),
         "best_average_return": median_spread(list(table.max(axis=0))),
-        "random_average_return": random_return,
+        "random_average_return": random_return(root),
         "first_step_at_published": {
             str(column): (
                 float(table.index[np.argmax(table[column].to_numpy() >= PUBLISHED)])
@@ -110,8 +138,6 @@ def main() -> None:
             for column in table.columns
         },
     }
-    write_numbers(name, numbers)
-    print(numbers)
 
 
 if __name__ == "__main__":
