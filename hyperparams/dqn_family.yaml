@@ -49,6 +49,7 @@ morl/MOLunarLander-v0:
         priority_initial: null
         priority_beta_start: 0.4
         priority_beta_end: 1.0
+        priority_stratified: true
 
 Acrobot-v1:
   source: >-

@@ -217,6 +217,17 @@ THESIS: tuple[Setting, ...] = (
         PRESETS,
     ),
     Setting(
+        "PDQN minibatch",
+        "64 independent proportional draws",
+        f"{RLZOO} common.jl l.14-26 (a sample per index)",
+        lambda: (
+            "stratified"
+            if make_config("pdqn", {}).priority_stratified
+            else "64 independent proportional draws"
+        ),
+        PRESETS + " THESIS_PRIORITIES",
+    ),
+    Setting(
         "PDQN importance-sampling exponent (fixed)",
         0.5,
         f"{RLZOO} prioritized_dqn.jl l.67, l.132-133 (β_priority)",

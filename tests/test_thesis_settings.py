@@ -274,3 +274,24 @@ def test_the_thesis_a2c_ends_its_returns_at_a_time_limit(overrides, bootstrapped
     expected = 1.0 + (0.99 * value[0] if bootstrapped else 0.0)
     assert returns.reshape(2)[0] == pytest.approx(expected, rel=1e-5)
     assert returns.reshape(2)[1] == pytest.approx(1.0 + 0.99 * value[1], rel=1e-5)
+
+
+def test_pdqn_draws_its_minibatch_index_by_index_in_proportion_to_priority():
+    from morl.agents.sum_tree import SumTree
+
+    tree = SumTree(4)
+    tree.update(np.arange(4), np.array([1.0, 2.0, 3.0, 4.0]))
+    rng = np.random.default_rng(0)
+    draws = np.concatenate([tree.sample(64, rng, stratified=False) for _ in range(500)])
+    np.testing.assert_allclose(
+        np.bincount(draws, minlength=4) / draws.size, [0.1, 0.2, 0.3, 0.4], atol=0.01
+    )
+    # Independent draws can repeat an index more often than its share allows in one batch;
+    # stratified draws cannot (each slice of the total gives one index).
+    small = SumTree(2)
+    small.update(np.arange(2), np.array([1.0, 1.0]))
+    stratified = small.sample(2, rng)
+    assert sorted(stratified) == [0, 1]
+    assert any(len(set(small.sample(2, rng, stratified=False))) == 1 for _ in range(50))
+    assert not make_config("pdqn", {}).priority_stratified
+    assert make_config("per_dqn", {}).priority_stratified

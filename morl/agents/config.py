@@ -235,6 +235,13 @@ class AgentConfig(Hyperparameters):
         "100).",
         default=None,
     )
+    priority_stratified: bool = _doc(
+        "Draw a prioritized minibatch stratified, one transition from each of batch_size "
+        "equal slices of the total priority (Schaul et al.); False draws each independently "
+        "(with replacement), as ReinforcementLearning.jl does. Each draw has the same "
+        "probability either way; stratifying spreads a batch over the priorities.",
+        default=True,
+    )
     priority_beta_end: float = _doc(
         "PER importance-sampling exponent at the run's end, annealed linearly from "
         "priority_beta_start; equal values keep it fixed (ReinforcementLearning.jl: 0.5).",

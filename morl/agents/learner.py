@@ -221,6 +221,7 @@ class OffPolicyLearner:
                 source=config.priority_source,
                 loss=config.loss,
                 initial=config.priority_initial,
+                stratified=config.priority_stratified,
                 per_objective_discounts=per_objective,
             )
         else:

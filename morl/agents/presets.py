@@ -25,14 +25,17 @@ THESIS_PRIORITIES: MappingProxyType[str, Any] = MappingProxyType(
     # ReinforcementLearningZoo v0.1.7's PrioritizedDQNLearner with huber_loss_unreduced
     # (001:896), the version the thesis's Manifest pins: a transition's priority is
     # (its Huber loss + 1e-10) ** 0.5 (beta_priority = 0.5 serves as alpha), a new transition
-    # enters at default_priority 100, and the loss is the importance-weighted batch mean with
-    # weights p ** -0.5 over the batch's largest (beta fixed at 0.5).
+    # enters at default_priority 100, the minibatch is drawn index by index, and the loss is
+    # the importance-weighted batch mean with weights p ** -0.5 over the batch's largest (beta
+    # fixed at 0.5).
     {
         "prioritized": True,
         "priority_source": "td_loss",
         "priority_alpha": 0.5,
         "priority_eps": 1e-10,
         "priority_initial": 100.0,
+        # Each of the 64 indices drawn on its own (common.jl's sample loop), with replacement.
+        "priority_stratified": False,
         "priority_beta_start": 0.5,
         "priority_beta_end": 0.5,
     }

@@ -37,6 +37,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         source: str = "td_error",
         loss: str = "huber",
         initial: float | None = None,
+        stratified: bool = True,
     ) -> None:
         super().__init__(
             capacity,
@@ -50,6 +51,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         self.eps = float(eps)
         self.source, self.loss = source, loss
         self.initial = None if initial is None else float(initial)
+        self.stratified = bool(stratified)
         self.tree = SumTree(self.capacity)
         self.max_priority = 1.0  # in the priority's units, before the alpha exponent
         # New slots wait here and enter the tree in one vectorised update before the next sample.
@@ -84,7 +86,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
     def sample_indices(self, rng: np.random.Generator) -> np.ndarray:
         """Indices drawn with probability proportional to priority**alpha."""
         self._flush()
-        return self.tree.sample(self.batch_size, rng)
+        return self.tree.sample(self.batch_size, rng, self.stratified)
 
     def _set_importance_weights(self, batch: Batch, beta: float) -> None:
         """w_i = (N * P(i))**(-beta), normalised by the largest weight of the batch."""

@@ -67,10 +67,16 @@ class SumTree:
             node = left + go_right
         return node - self.offset
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
-        """Stratified proportional sample: one leaf from each of ``batch_size`` equal slices."""
+    def sample(
+        self, batch_size: int, rng: np.random.Generator, stratified: bool = True
+    ) -> np.ndarray:
+        """Proportional sample of ``batch_size`` leaves: stratified, one from each of
+        ``batch_size`` equal slices of the total; otherwise independent draws (with
+        replacement), each leaf with probability priority / total."""
         total = self.total
         if total <= 0.0:
             raise ValueError("cannot sample from a sum tree whose priorities are all zero")
+        if not stratified:
+            return self.find(rng.random(batch_size) * total)
         bounds = (np.arange(batch_size) + rng.random(batch_size)) * (total / batch_size)
         return self.find(bounds)

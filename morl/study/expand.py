@@ -47,6 +47,7 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
         "priority_source": "td_error",
         "priority_initial": None,
         "priority_beta_end": 1.0,
+        "priority_stratified": True,
         "bootstrap_gradient": False,
         "bootstrap_truncated": True,
     },
