@@ -22,20 +22,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from morl.runs import CHECKPOINT, RUN_FILES
+
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "out"
 RESULTS = OUT / "results"  # the studies' results folders
 # The small files of every run at the published budget, kept in git so that REPORT.md's
 # numbers can be recomputed (tests/test_paper_report.py): no checkpoints, no replay.
 KEPT = OUT / "kept"
-KEPT_FILES = (
-    "config.json",
-    "run.json",
-    "episodes.csv",
-    "evaluations.csv",
-    "metrics.csv",
-    "final_evaluation.json",
-)
+KEPT_FILES = tuple(name for name in RUN_FILES if name != CHECKPOINT)
 SUMMARY = "summary.parquet"
 
 

@@ -8,6 +8,7 @@ import pickle
 import numpy as np
 import pytest
 import torch
+from random_transitions import feed
 
 from morl import scalarizers
 from morl.agents import AgentConfig, OffPolicyLearner
@@ -19,7 +20,6 @@ from morl.agents.checkpoint import (
     save_checkpoint,
     upgrade_trusted_checkpoint,
 )
-from morl.agents.protocol import VectorStep
 
 OBS, ACTIONS, D = 4, 3, 2
 
@@ -33,19 +33,7 @@ def _learner(**overrides) -> OffPolicyLearner:
 
 
 def _feed(agent: OffPolicyLearner, steps: int, seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    for _ in range(steps):
-        obs = rng.standard_normal((1, OBS)).astype(np.float32)
-        agent.observe(
-            VectorStep(
-                obs,
-                agent.act(obs),
-                rng.standard_normal((1, D)).astype(np.float32),
-                rng.standard_normal((1, OBS)).astype(np.float32),
-                np.array([rng.random() < 0.1]),
-                np.zeros(1, bool),
-            )
-        )
+    feed(agent, steps, seed, done_rate=0.1)
 
 
 class _WritesMarker:

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from random_transitions import feed
 
 from morl import scalarizers
 from morl.agents import make_config
@@ -40,22 +41,6 @@ def thesis_learner(preset: str, total_steps: int = 2000, **overrides) -> OffPoli
         total_steps=total_steps,
         seed=0,
     )
-
-
-def feed(agent: OffPolicyLearner, steps: int, seed: int = 0) -> None:
-    rng = np.random.default_rng(seed)
-    for _ in range(steps):
-        obs = rng.standard_normal((1, OBS)).astype(np.float32)
-        agent.observe(
-            VectorStep(
-                obs,
-                agent.act(obs),
-                rng.standard_normal((1, 1)).astype(np.float32),
-                rng.standard_normal((1, OBS)).astype(np.float32),
-                np.array([rng.random() < 0.05]),
-                np.zeros(1, bool),
-            )
-        )
 
 
 @pytest.mark.parametrize("preset", ["basic_dqn", "dqn", "pdqn"])
