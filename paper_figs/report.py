@@ -378,74 +378,214 @@ def _episodes(value: float | None, solved: bool = True) -> str:
     return f"{value:.0f}" if solved else f"> {value:.0f} (not solved)"
 
 
+# The course report's seed text, as REPORT.md cites its lines ("003:N" is line N).
+COURSE_SEED = "`../shared/seeds/003_8e90f2bd4822ecd8.txt`"
+COURSE_EVIDENCE = {
+    "diverged": '[`benchmarks/RESULTS.md`, "CartPole DQN: why the README example diverged"]'
+    "(../benchmarks/RESULTS.md#cartpole-dqn-why-the-readme-example-diverged)",
+    "variants": "[`benchmarks/RESULTS.md`, \"The course report's actor-critic variants on "
+    'CartPole-v1"](../benchmarks/RESULTS.md#the-course-reports-actor-critic-variants-on-cartpole-v1)',
+}
+
+
 def course_section(numbers: dict, name: str) -> list[str]:
-    """The course report's episodes to solve and returns beside ours."""
-    lines = [
-        f"## The course report: episodes to solve (`{name}`)",
+    """The course report's episodes to solve, average rewards and claims beside ours."""
+    lines = [f"## The course report: episodes to solve (`{name}`)", ""]
+    if "claims" not in numbers:
+        # Written before the course report's settings were traced to its lines (PER as its
+        # listing 2, time limits as its done, the MountainCar table, its actor-critic setting).
+        return lines + [
+            f"`out/{name}.json` was written by an earlier `course_report.py`, whose settings "
+            "differ from the current ones, so its numbers are not set beside the report's "
+            "here; `paper_figs/course_report.py` (`make figs`) writes them anew.",
+            "",
+        ]
+    seconds = numbers["wall_seconds"]
+    wall = (
+        "none (it trained nothing: `--finished-only`)"
+        if seconds is None
+        else f"{seconds / 60:.1f} min"
+    )
+    lines += [
+        f"Budget: {numbers['budget']} for the rows of the `main` studies; the rows of the "
+        f"report's own episode counts (`table`, `ac`) train {numbers['long_seeds']} seed for as "
+        "many steps as those episodes can take at the env's time limit, and are read over "
+        "those episodes (the runs column). Wall time of the script's last call: "
+        f"{wall}. {RUN_WALL} Solved: the mean of 100 training episodes reaching Gymnasium's "
+        "reward threshold; on Acrobot that is the report's own criterion (`np.mean("
+        "scores_window) ≥-100.0`, 003:89), for CartPole it states none. Episodes to solve as "
+        "the report counts them (its `i_episode-100`, 003:91-93): on the seeds' mean curve (a "
+        "masked mean where runs have different numbers of episodes), the first episode at "
+        "which the mean of the last 100 reaches the threshold, minus 100; where that curve "
+        "never gets there, the number of episodes it has, a lower bound. Average reward (the "
+        "report's MountainCar measure): the mean of the last 100 training episodes, as its "
+        f"`scores_window` (003:75, 89). `003:N` is line N of {COURSE_SEED}.",
         "",
-        f"Budget: {numbers['budget']} per run. Wall time of the script's last call: "
-        f"{numbers['wall_seconds'] / 60:.1f} min. {RUN_WALL} Solved: Gymnasium's reward "
-        "threshold as the mean of 100 training episodes (the report does not state its own). "
-        "Episodes to solve as the report counts them: on the seeds' mean curve (a masked mean "
-        "where runs have different numbers of episodes), the first episode at which the mean "
-        "of the last 100 reaches the threshold, minus 100; where that curve never gets there, "
-        "the number of episodes it has, a lower bound. Each seed's own count is beside it.",
-        "",
-        "| setting | env | published | ours: episodes to solve (seeds' mean curve) | per seed "
-        "| best mean of 100 training episodes | final evaluation | gap | wall time per run |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    finished, planned = _runs(numbers)
+    if finished < planned:
+        lines += [
+            f"**Partial: {finished} of {planned} runs finished**; no row yet for: "
+            f"{', '.join(numbers['pending']) or 'none'}.",
+            "",
+        ]
+    lines += [
+        "| setting | env | runs | published | ours: episodes to solve (seeds' mean curve) "
+        "| per seed | best mean of 100 training episodes | mean of the last 100 | final "
+        "evaluation | gap | wall time per run |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in numbers["rows"]:
-        published, final = row["published"], row["final_evaluation"]
-        curve, curve_solved = row["episodes_to_solve_mean_curve"], row["mean_curve_solved"]
-        ours = _episodes(curve, curve_solved)
-        per_seed = ", ".join(_episodes(x) for x in row["episodes_to_solve_per_seed"])
-        shown, gap = "-", ""
-        if "episodes_to_solve" in published:
-            shown = f"{published['episodes_to_solve']} episodes"
-            gap = (
-                f"{curve - published['episodes_to_solve']:+.0f} episodes"
-                if curve_solved
-                else "**not solved within the budget**"
-            )
-        elif "final_return" in published:
-            shown = f"about {published['final_return']} (final return)"
-            gap = f"{final['median'] - published['final_return']:+.1f}"
+        lines.append(_course_row(row))
+    lines.append("")
+    lines += ["The report's claims, each measured from the rows above:", ""]
+    lines += [
+        "| the report's claim | its lines | measured as | ours | holds here |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for claim, result in numbers["claims"].items():
+        verdict = {True: "yes", False: "**no**"}.get(result["holds"], "not measured yet")
+        values = _value(result["values"]) or "its runs have not finished"
         lines.append(
-            f"| {row['setting']} ({row['preset']}) | {row['env']} | {shown} | {ours} "
-            f"| {per_seed} | {_spread(row['best_window_mean'])} | {_spread(final)} | {gap} "
-            f"| {_duration(row['wall_seconds'])} |"
+            f"| {claim} | {result['lines']} | {result['measure']} | {values} | {verdict} |"
         )
     lines.append("")
     if "QUICK" in numbers["budget"]:
-        lines += ["This is the quick budget: no setting is expected to solve at it.", ""]
+        solved = [r for r in numbers["rows"] if r["mean_curve_solved"]]
+        counted = [r for r in numbers["rows"] if "episodes_to_solve" in r["published"]]
+        lines += [
+            f"This is the quick budget: {len(solved)} of {len(numbers['rows'])} rows solve "
+            f"(of the {len(counted)} with a published count: "
+            f"{sum(r['mean_curve_solved'] for r in counted)}); it checks that the script "
+            "runs, and the verdicts above say little.",
+            "",
+        ]
     else:
         lines += ["Where the gaps come from:", ""]
         lines += [f"- {note}" for note in course_gaps(numbers["rows"])]
         lines.append("")
+    lines += ["Where our settings differ from the report's:", ""]
+    lines += [f"- {note}" for note in numbers["differences"]]
+    lines += ["", "The report's settings beside ours (as the code resolves them):", ""]
+    lines += ["| setting | the report | its line | ours |", "| --- | --- | --- | --- |"]
+    for s in numbers["settings"]:
+        lines.append(f"| {s['setting']} | {s['report']} | {s['line']} | {s['ours']} |")
+    lines.append("")
     return lines
 
 
+def _course_row(row: dict) -> str:
+    """One row of the course report's table: the published number with its line, ours."""
+    published, final = row["published"], row["final_evaluation"]
+    curve, curve_solved = row["episodes_to_solve_mean_curve"], row["mean_curve_solved"]
+    per_seed = ", ".join(_episodes(x) for x in row["episodes_to_solve_per_seed"])
+    last = row["last_window_mean"]
+    shown, gap = "-", ""
+    if "episodes_to_solve" in published:
+        count = published["episodes_to_solve"]
+        shown = f"{count} episodes"
+        if published.get("copied_from"):
+            gap = f"none: a copy of {published['copied_from']}"
+        elif not curve_solved:
+            gap = "**not solved within the budget**"
+        else:
+            gap = f"{curve - count:+.0f} episodes"
+            if "text_says" in published:
+                gap += f" ({curve - published['text_says']:+.0f} against {published['text_says']})"
+    elif "average_reward" in published:
+        shown = f"about {published['average_reward']} (average reward)"
+        gap = f"{last['median'] - published['average_reward']:+.1f}"
+    if published:
+        shown += f" ({published['line']}" + (
+            f"; {published['note']}" if "note" in published else ""
+        )
+        shown += ")"
+    kind = f"{row['preset']} + PER" if row["prioritized"] else row["preset"]
+    runs = f"{row['study']}: {len(row['episodes_covered'])} x {row['steps']:,} steps"
+    if row["report_episodes"]:
+        runs += f", first {row['report_episodes']:,} episodes"
+    return (
+        f"| {row['setting']} ({kind}) | {row['env']} | {runs} | {shown} | "
+        f"{_episodes(curve, curve_solved)} | {per_seed} | {_spread(row['best_window_mean'])} "
+        f"| {_spread(last)} | {_spread(final)} | {gap} | {_duration(row['wall_seconds'])} |"
+    )
+
+
+def _best(best: dict) -> str:
+    """A best mean of 100 episodes over seeds, in words (none where runs are shorter)."""
+    if best["median"] != best["median"]:  # NaN: fewer than 100 episodes
+        return "none (fewer than 100 episodes)"
+    return f"{best['median']:.1f} (median of seeds; {best['min']:.1f} to {best['max']:.1f})"
+
+
 def course_gaps(rows: list[dict]) -> list[str]:
-    """One note per setting that misses the report's number, from the measured numbers."""
+    """One note per row that misses the report's number, each fact computed from the runs,
+    and each cause that these runs do not measure linked to where it was measured."""
     notes = []
     for row in rows:
         published, best = row["published"], row["best_window_mean"]
-        if "episodes_to_solve" not in published or row["mean_curve_solved"]:
+        name = f"{row['setting']} on {row['env']}"
+        if row["report_episodes"] and min(row["episodes_covered"]) < row["report_episodes"]:
+            notes.append(
+                f"{name}: its runs cover {min(row['episodes_covered']):,} of the report's "
+                f"{row['report_episodes']:,} episodes within {row['steps']:,} steps, so its "
+                "numbers are of fewer episodes than the report's."
+            )
+        if "average_reward" in published:
+            gap = row["last_window_mean"]["median"] - published["average_reward"]
+            notes.append(
+                f"{name}: a mean of the last 100 training episodes of "
+                f"{row['last_window_mean']['median']:.1f} against the report's about "
+                f"{published['average_reward']} ({published['line']}): "
+                + ("better" if gap > 0 else "worse" if gap < 0 else "the same")
+                + f" by {abs(gap):.1f}; its best 100 episodes: {_best(best)}."
+            )
+            continue
+        if "episodes_to_solve" not in published:
+            continue
+        if published.get("copied_from"):
+            notes.append(
+                f"{name}: the report's {published['episodes_to_solve']} "
+                f"({published['line']}) is not an Acrobot number: the row is a copy of "
+                f"{published['copied_from']}, settings and count alike, so there is nothing "
+                "to compare; ours "
+                + (
+                    f"solves in {row['episodes_to_solve_mean_curve']:.0f} episodes."
+                    if row["mean_curve_solved"]
+                    else f"does not solve (best mean of 100: {_best(best)})."
+                )
+            )
+            continue
+        if row["mean_curve_solved"]:
+            more = row["episodes_to_solve_mean_curve"] - published["episodes_to_solve"]
+            if more > 0:
+                notes.append(
+                    f"{name}: solved, {more:.0f} episodes later than the report's "
+                    f"{published['episodes_to_solve']}."
+                )
             continue
         note = (
-            f"{row['setting']} on {row['env']}: not solved within the budget; its best mean of "
-            f"100 training episodes is {best['median']:.1f} (median of seeds; "
-            f"{best['min']:.1f} to {best['max']:.1f}) against the threshold "
-            f"{row['threshold']:g}."
+            f"{name}: not solved within the budget; its best mean of 100 training episodes is "
+            f"{_best(best)} against the threshold {row['threshold']:g}. Its training episodes last "
+            f"{row['mean_episode_length']['median']:.1f} steps on average (median of seeds)"
         )
-        if row["setting"] == "tutorial" and row["env"] == "CartPole-v1" and best["max"] < 50:
+        floor = row["epsilon_floor"]
+        reached = [s for s in (floor or {}).get("steps", []) if s is not None]
+        if reached:
+            span = f"{min(reached):,}" + (
+                f" to {max(reached):,}" if max(reached) > min(reached) else ""
+            )
             note += (
-                " It collapses from the start: with the target copied every 20 environment "
-                "steps (every 5 gradient steps) the greedy policy pushes one way and its "
-                "episodes stay near 10 steps, so the per-episode epsilon reaches its floor "
-                "within a few thousand steps. The report does not say what its period counts; "
-                "the soft-target row (tau 1e-3 after each gradient step) is the other reading."
+                f"; its per-episode epsilon reaches its floor {floor['epsilon_end']:g} at "
+                f"episode {floor['episode']}, by step {span}"
+            )
+        note += "."
+        copies = row["gradient_steps_per_target_copy"]
+        if copies is not None and copies <= 25:
+            note += (
+                f" Its target network is copied every {copies:g} gradient steps: on CartPole "
+                "25 gradient steps a copy made DQN's Q-values diverge and 100 or 250 did not "
+                f"({COURSE_EVIDENCE['diverged']}), a cause measured there, not in these runs."
             )
         if row["episodes_to_195"] is not None:
             note += (
@@ -453,7 +593,21 @@ def course_gaps(rows: list[dict]) -> list[str]:
                 f"{row['episodes_to_195']:.0f} episodes; the report does not state its own."
             )
         notes.append(note)
-    return notes or ["Every setting with a published count reaches it, or see the table."]
+    if any(row["setting"] == "tutorial-soft-target" for row in rows):
+        notes.append(
+            "The tables give the target network's update frequency (20 for the tutorial, "
+            "003:249) without saying what it counts; the tutorial row counts environment "
+            "steps, the tutorial-soft-target row is the other reading (a soft update, tau "
+            "1e-3, after each gradient step)."
+        )
+    if any(row["study"] == "ac" for row in rows):
+        notes.append(
+            "The variance claims rest on the spread of training returns, which mixes the "
+            "estimator's variance with how far each run has got (the presets' defaults on "
+            f"CartPole showed it: {COURSE_EVIDENCE['variants']}); the spread about a centred "
+            "100-episode mean takes out the curve's rise, not the level it is at."
+        )
+    return notes or ["No row misses the report's number."]
 
 
 SECTIONS = ("thesis", "tutorial", "course_report", "cleanrl", "cleanrl_ddpg")
