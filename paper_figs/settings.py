@@ -55,6 +55,16 @@ def fixed_beta(config: Any) -> float | str:
     return "annealed"
 
 
+def a2c_network(config: Any) -> str:
+    """An on-policy config's networks, in the words of the thesis row."""
+    sizes = "-".join(map(str, config.actor_hidden_sizes))
+    if config.critic_hidden_sizes != config.actor_hidden_sizes:
+        sizes += " (critic " + "-".join(map(str, config.critic_hidden_sizes)) + ")"
+    activation = {"leaky_relu": "leaky ReLU"}.get(config.activation, config.activation)
+    init = {"glorot": "Glorot uniform"}.get(config.init, config.init)
+    return f"small_net_model: {sizes} {activation}, {init}"
+
+
 RLZOO = "ReinforcementLearningZoo v0.1.7"  # the thesis's Manifest.toml pins it (RL.jl 0.6.0)
 RLCORE = "ReinforcementLearningCore v0.4.6"
 PRESETS = "morl/agents/presets.py"
@@ -280,19 +290,11 @@ THESIS: tuple[Setting, ...] = (
         "morl/agents/on_policy_config.py",
     ),
     Setting(
-        "A2C networks",
-        "small_net_model (not defined in the thesis)",
-        "001:1044, 001:1046",
-        lambda: (
-            "-".join(map(str, make_config("a2c", {}).actor_hidden_sizes))
-            + f" {make_config('a2c', {}).activation}"
-        ),
-        "morl/agents/on_policy_config.py",
-        differs="the thesis calls small_net_model, which neither its text nor its code at the "
-        "printed commit defines (so its A2C script could not run as printed, and it reports no "
-        "A2C result); the only definition, at an earlier commit of its repository, is "
-        "8-32-32-16 leaky ReLU. Ours keeps rl-zoo's 64-64 tanh for the lander until the "
-        "on-policy core has a leaky ReLU option",
+        "A2C networks (actor and critic)",
+        "small_net_model: 32-32-16 leaky ReLU, Glorot uniform",
+        "001:1044-1046 call it; defined at JuliaRL d5b95da shared.jl l.32-38 only",
+        lambda: a2c_network(make_config("a2c", {})),
+        "morl/agents/on_policy_config.py ON_POLICY_PRESETS",
     ),
     Setting(
         "A2C time limit learned as",

@@ -346,7 +346,8 @@ def test_an_image_action_space_is_refused():
     actor=st.lists(st.integers(1, 33), min_size=1, max_size=3),
     critic=st.lists(st.integers(1, 33), min_size=1, max_size=3),
     shared=st.booleans(),
-    activation=st.sampled_from(["tanh", "relu"]),
+    activation=st.sampled_from(["tanh", "relu", "leaky_relu"]),
+    init=st.sampled_from(["orthogonal", "glorot"]),
     discrete=st.booleans(),
     outputs=st.integers(1, 5),
     value_dim=st.integers(1, 4),
@@ -363,6 +364,7 @@ def test_numpy_forward_and_gradient_match_torch_autograd(
     critic,
     shared,
     activation,
+    init,
     discrete,
     outputs,
     value_dim,
@@ -384,6 +386,7 @@ def test_numpy_forward_and_gradient_match_torch_autograd(
         activation=activation,
         log_std_init=-0.5,
         generator=torch.Generator().manual_seed(seed),
+        init=init,
     )
     flat = FlatParameters(network)
     fast = NumpyActorCritic(network, flat)

@@ -280,3 +280,42 @@ def test_pdqn_draws_its_minibatch_index_by_index_in_proportion_to_priority():
     assert any(len(set(small.sample(2, rng, stratified=False))) == 1 for _ in range(50))
     assert not make_config("pdqn", {}).priority_stratified
     assert make_config("per_dqn", {}).priority_stratified
+
+
+def test_the_thesis_a2c_networks_are_its_small_net_model():
+    from gymnasium import spaces
+
+    from morl.agents.on_policy import OnPolicyLearner
+
+    agent = OnPolicyLearner(
+        make_config("a2c", {}),
+        (8,),
+        spaces.Discrete(4),
+        1,
+        scalarizers.get("linear", weights=[1.0]),
+        total_steps=100,
+        num_envs=16,
+        seed=0,
+    )
+    network = agent.network
+    for trunk, head in (
+        (network.actor_trunk, network.policy_head),
+        (network.critic_trunk, network.value_head),
+    ):
+        linears = [m for m in trunk if isinstance(m, torch.nn.Linear)] + [head]
+        assert [(m.in_features, m.out_features) for m in linears][:3] == [
+            (8, 32),
+            (32, 32),
+            (32, 16),
+        ]
+        assert all(
+            isinstance(m, torch.nn.LeakyReLU) and m.negative_slope == 0.01
+            for m in trunk
+            if not isinstance(m, torch.nn.Linear)
+        )
+        for m in linears:  # Glorot uniform: within +-sqrt(6 / (fan_in + fan_out)), zero biases
+            bound = math.sqrt(6.0 / (m.in_features + m.out_features))
+            assert float(m.weight.abs().max()) <= bound
+            assert float(m.weight.abs().max()) > 0.5 * bound
+            assert not m.bias.any()
+    assert network.policy_head.out_features == 4 and network.value_head.out_features == 1

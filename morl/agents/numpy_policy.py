@@ -19,9 +19,11 @@ import numpy as np
 from torch import nn
 
 from morl.agents.numpy_mlp import FlatParameters
-from morl.agents.policy_networks import ActorCriticNetwork
+from morl.agents.policy_networks import LEAKY_SLOPE, ActorCriticNetwork
 
 _HALF_LOG_2PI = np.float32(0.5 * math.log(2.0 * math.pi))
+_LEAKY = np.float32(LEAKY_SLOPE)
+_ACTIVATION_NAMES = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.LeakyReLU: "leaky_relu"}
 
 
 @dataclass
@@ -30,7 +32,7 @@ class _Layer:
     bias: np.ndarray
     grad_weight: np.ndarray  # views of the flat gradient
     grad_bias: np.ndarray
-    tanh: bool  # tanh, else ReLU
+    activation: str  # "tanh", "relu" or "leaky_relu" (slope LEAKY_SLOPE); heads: "identity"
 
 
 class NumpyActorCritic:
@@ -56,12 +58,15 @@ class NumpyActorCritic:
                 raise ValueError("numpy acting needs a trunk of (Linear, activation) pairs")
             out = []
             for module, activation in zip(modules[::2], modules[1::2], strict=True):
-                if not isinstance(module, nn.Linear) or type(activation) not in (nn.Tanh, nn.ReLU):
+                name = _ACTIVATION_NAMES.get(type(activation))
+                if name == "leaky_relu" and activation.negative_slope != LEAKY_SLOPE:
+                    name = None
+                if not isinstance(module, nn.Linear) or name is None:
                     raise ValueError(
-                        "numpy acting implements Linear layers with Tanh or ReLU activations, "
-                        f"not Linear + {type(activation).__name__}"
+                        "numpy acting implements Linear layers with Tanh, ReLU or LeakyReLU("
+                        f"{LEAKY_SLOPE}) activations, not Linear + {activation}"
                     )
-                out.append(_Layer(*linear(module), tanh=isinstance(activation, nn.Tanh)))
+                out.append(_Layer(*linear(module), activation=name))
             return out
 
         self.flat = flat
@@ -69,8 +74,8 @@ class NumpyActorCritic:
         self.shared_trunk = network.shared_trunk
         self.actor = layers(network.actor_trunk)
         self.critic = self.actor if self.shared_trunk else layers(network.critic_trunk)
-        self.policy_head = _Layer(*linear(network.policy_head), tanh=False)
-        self.value_head = _Layer(*linear(network.value_head), tanh=False)
+        self.policy_head = _Layer(*linear(network.policy_head), activation="identity")
+        self.value_head = _Layer(*linear(network.value_head), activation="identity")
         self.log_std = None if self.discrete else views[id(network.log_std)]
 
     # ----------------------------------------------------------------------------- forward
@@ -79,7 +84,12 @@ class NumpyActorCritic:
         for layer in layers:
             z = x @ layer.weight.T
             z += layer.bias
-            h = np.tanh(z) if layer.tanh else np.maximum(z, 0.0)
+            if layer.activation == "tanh":
+                h = np.tanh(z)
+            elif layer.activation == "relu":
+                h = np.maximum(z, 0.0)
+            else:
+                h = np.where(z > 0.0, z, _LEAKY * z)
             if cache is not None:
                 cache.append((x, h))
             x = h
@@ -121,7 +131,12 @@ class NumpyActorCritic:
         for i in range(len(layers) - 1, -1, -1):
             layer = layers[i]
             x, h = cache[i]
-            grad_z = grad_h * (1.0 - h * h) if layer.tanh else grad_h * (h > 0.0)
+            if layer.activation == "tanh":
+                grad_z = grad_h * (1.0 - h * h)
+            elif layer.activation == "relu":
+                grad_z = grad_h * (h > 0.0)
+            else:  # h > 0 exactly where z > 0, the slope being positive
+                grad_z = np.where(h > 0.0, grad_h, _LEAKY * grad_h)
             if accumulate:
                 layer.grad_weight += grad_z.T @ x
                 layer.grad_bias += grad_z.sum(axis=0)

@@ -116,6 +116,7 @@ class OnPolicyLearner:
             critic_hidden_sizes=config.critic_hidden_sizes,
             shared_trunk=config.shared_trunk,
             activation=config.activation,
+            init=config.init,
             log_std_init=config.log_std_init,
             generator=torch.Generator().manual_seed(self.seed),
             **action_kwargs,

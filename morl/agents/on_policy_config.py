@@ -11,7 +11,8 @@ from morl.agents.config import BACKENDS, Hyperparameters, _doc
 
 ADVANTAGES = ("gae", "n_step", "full_return")
 OPTIMIZERS = ("adam", "rmsprop")
-ACTIVATIONS = ("tanh", "relu")
+ACTIVATIONS = ("tanh", "relu", "leaky_relu")
+INITS = ("orthogonal", "glorot")
 
 
 @dataclass(frozen=True)
@@ -20,8 +21,8 @@ class OnPolicyConfig(Hyperparameters):
     thesis's lander settings; PPO is the same core with clip_range, epochs and minibatches."""
 
     actor_hidden_sizes: tuple[int, ...] = _doc(
-        "Widths of the actor's hidden layers (the thesis gives none for its small networks: "
-        "64-64, as rl-zoo's A2C and PPO on the lander).",
+        "Widths of the actor's hidden layers (64-64, as rl-zoo's A2C and PPO on the lander; "
+        "the a2c preset has the thesis's small network, 32-32-16).",
         default=(64, 64),
     )
     critic_hidden_sizes: tuple[int, ...] = _doc(
@@ -32,7 +33,16 @@ class OnPolicyConfig(Hyperparameters):
         "separate actor and critic networks, as the thesis does.",
         default=False,
     )
-    activation: str = _doc(f"Hidden activation, one of {ACTIVATIONS}.", default="tanh")
+    activation: str = _doc(
+        f"Hidden activation, one of {ACTIVATIONS} (leaky_relu: slope 0.01, Flux's).",
+        default="tanh",
+    )
+    init: str = _doc(
+        f"Weight initialisation, one of {INITS}: 'orthogonal' (gain sqrt(2) in hidden layers, "
+        "0.01 on the policy head, 1 on the value head: A2C's and PPO's usual) or 'glorot' "
+        "(Glorot uniform on every layer, Flux's Dense default); biases start at 0.",
+        default="orthogonal",
+    )
     optimizer: str = _doc(f"Optimiser, one of {OPTIMIZERS}.", default="adam")
     learning_rate: float = _doc(
         "Learning rate (Adam's default 1e-3 is the thesis's setting).", default=1e-3
@@ -123,6 +133,7 @@ class OnPolicyConfig(Hyperparameters):
             sizes = getattr(self, name)
             need(len(sizes) > 0 and all(int(h) > 0 for h in sizes), name, "positive ints")
         need(self.activation in ACTIVATIONS, "activation", str(ACTIVATIONS))
+        need(self.init in INITS, "init", str(INITS))
         need(self.optimizer in OPTIMIZERS, "optimizer", str(OPTIMIZERS))
         need(
             math.isfinite(self.learning_rate) and self.learning_rate > 0,
@@ -191,7 +202,17 @@ ON_POLICY_PRESETS: dict[str, dict[str, Any]] = {
     # 1.0 / 0.5 / 0.001, separate actor and critic, actions sampled from the softmax
     # (001:1025-1081), and the lander's time limit learned as terminal as the thesis's env
     # reported it.
-    "a2c": {"num_envs": 16, "bootstrap_truncated": False},
+    "a2c": {
+        "num_envs": 16,
+        "bootstrap_truncated": False,
+        # small_net_model, which the thesis calls (001:1044-1046) but does not define; its only
+        # definition, at an earlier commit of the thesis's code (JuliaRL d5b95da, shared.jl),
+        # is 8-32-32-16-out with leaky ReLU and Glorot uniform weights.
+        "actor_hidden_sizes": (32, 32, 16),
+        "critic_hidden_sizes": (32, 32, 16),
+        "activation": "leaky_relu",
+        "init": "glorot",
+    },
     # The course report's variants: one env, an update after every step (TD(0) critic), after
     # n steps (n-step return), or after each episode (the Monte-Carlo return).
     "ac_one_step": {"num_envs": 1, "n_steps": 1, "advantage": "n_step", "return_steps": 1},
@@ -217,7 +238,8 @@ ON_POLICY_PRESETS: dict[str, dict[str, Any]] = {
 }
 
 ON_POLICY_DESCRIPTIONS: dict[str, str] = {
-    "a2c": "synchronous advantage actor-critic, the thesis's settings (16 envs, 10-step rollouts)",
+    "a2c": "synchronous advantage actor-critic, the thesis's settings (16 envs, 10-step rollouts, "
+    "32-32-16 leaky ReLU)",
     "ac_one_step": "one-step actor-critic: TD(0) critic target, an update every step",
     "ac_n_step": "n-step actor-critic: an update every n = n_steps steps (default 5), each "
     "step's return bootstrapped at the rollout's end (return_steps fixes the horizon instead)",

@@ -1,7 +1,9 @@
 """Actor-critic networks: a categorical or diagonal-Gaussian policy and a scalar or vector critic.
 
 Weights are orthogonal with gain sqrt(2) in hidden layers, 0.01 on the policy head (near-uniform
-first actions) and 1 on the value head, the usual initialisation of A2C and PPO.
+first actions) and 1 on the value head, the usual initialisation of A2C and PPO; or Glorot
+uniform on every layer (``init="glorot"``, Flux's Dense default, which the thesis's networks
+used). Biases start at zero either way.
 """
 
 from __future__ import annotations
@@ -11,24 +13,33 @@ import math
 import torch
 from torch import nn
 
-_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+LEAKY_SLOPE = 0.01  # Flux's (NNlib's) leakyrelu, which the thesis's networks used
+_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "leaky_relu": lambda: nn.LeakyReLU(LEAKY_SLOPE)}
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 def _mlp(
-    width: int, hidden_sizes: tuple[int, ...], activation: str, generator: torch.Generator
+    width: int,
+    hidden_sizes: tuple[int, ...],
+    activation: str,
+    generator: torch.Generator,
+    init: str,
 ) -> tuple[nn.Sequential, int]:
     layers: list[nn.Module] = []
     for size in hidden_sizes:
         linear = nn.Linear(width, size)
-        _init(linear, math.sqrt(2.0), generator)
+        _init(linear, math.sqrt(2.0), generator, init)
         layers += [linear, _ACTIVATIONS[activation]()]
         width = size
     return nn.Sequential(*layers), width
 
 
-def _init(linear: nn.Linear, gain: float, generator: torch.Generator) -> None:
-    nn.init.orthogonal_(linear.weight, gain=gain, generator=generator)
+def _init(linear: nn.Linear, gain: float, generator: torch.Generator, init: str) -> None:
+    """Orthogonal weights with ``gain``, or Glorot uniform ones (which take no gain)."""
+    if init == "glorot":
+        nn.init.xavier_uniform_(linear.weight, generator=generator)
+    else:
+        nn.init.orthogonal_(linear.weight, gain=gain, generator=generator)
     nn.init.zeros_(linear.bias)
 
 
@@ -53,6 +64,7 @@ class ActorCriticNetwork(nn.Module):
         activation: str = "tanh",
         log_std_init: float = 0.0,
         generator: torch.Generator | None = None,
+        init: str = "orthogonal",
     ) -> None:
         super().__init__()
         if (num_actions is None) == (action_dim is None):
@@ -60,18 +72,20 @@ class ActorCriticNetwork(nn.Module):
         generator = generator if generator is not None else torch.Generator().manual_seed(0)
         self.discrete = num_actions is not None
         self.shared_trunk = bool(shared_trunk)
-        self.actor_trunk, actor_width = _mlp(obs_dim, actor_hidden_sizes, activation, generator)
+        self.actor_trunk, actor_width = _mlp(
+            obs_dim, actor_hidden_sizes, activation, generator, init
+        )
         if self.shared_trunk:
             self.critic_trunk, critic_width = self.actor_trunk, actor_width
         else:
             self.critic_trunk, critic_width = _mlp(
-                obs_dim, critic_hidden_sizes, activation, generator
+                obs_dim, critic_hidden_sizes, activation, generator, init
             )
         outputs = int(num_actions) if self.discrete else int(action_dim)
         self.policy_head = nn.Linear(actor_width, outputs)
-        _init(self.policy_head, 0.01, generator)
+        _init(self.policy_head, 0.01, generator, init)
         self.value_head = nn.Linear(critic_width, int(value_dim))
-        _init(self.value_head, 1.0, generator)
+        _init(self.value_head, 1.0, generator, init)
         self.log_std = (
             None if self.discrete else nn.Parameter(torch.full((outputs,), float(log_std_init)))
         )

@@ -51,7 +51,7 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
         "bootstrap_gradient": False,
         "bootstrap_truncated": True,
     },
-    "actor_critic": {"bootstrap_truncated": True},
+    "actor_critic": {"bootstrap_truncated": True, "init": "orthogonal"},
     "ddpg_family": {"n_step": 1, "anneal_learning_rate": False, "greedy_actor": "online"},
 }
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
