@@ -306,6 +306,11 @@ def tutorial_section(numbers: dict, name: str) -> list[str]:
         "",
         gap,
         "",
+        *(
+            []
+            if "QUICK" in numbers["budget"]
+            else settings_section("The tutorial", settings.TUTORIAL)
+        ),
     ]
 
 
@@ -358,11 +363,14 @@ def cleanrl_section(numbers: dict, name: str) -> list[str]:
         ]
     if "QUICK" in numbers["budget"]:
         lines += ["This is the quick budget: a fraction of CleanRL's, so the gaps say little.", ""]
-    elif outside:
+        return lines
+    if outside:
         lines += [f"Outside CleanRL's spread: {', '.join(outside)}.", ""]
     else:
         so_far = " so far" if finished < planned else ""
         lines += [f"Every row is within CleanRL's spread over seeds{so_far}.", ""]
+    if name == "cleanrl":  # one settings table for the CleanRL document, after its first table
+        lines += settings_section("CleanRL", settings.CLEANRL)
     return lines
 
 

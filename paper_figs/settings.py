@@ -11,7 +11,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import cleanrl
 import thesis
+import tutorial
 
 from morl.agents import make_config, recommended_num_envs
 
@@ -321,5 +323,241 @@ THESIS: tuple[Setting, ...] = (
         differs="RL.jl's agent also updates and steps its explorer on the "
         "terminal state, one extra step of epsilon's clock and of the learner per episode "
         "(about 0.1% to 1% of the calls at 100 to 1,000 steps an episode); not reproduced",
+    ),
+)
+
+
+def tutorial_option(name: str) -> Callable[[], Any]:
+    """Our value of ``name`` in the tutorial's agent: the dqn preset with its overrides."""
+    return lambda: getattr(make_config("dqn", tutorial.SETTINGS), name)
+
+
+TF_AGENTS = "TF-Agents DqnAgent's default (dqn_agent.py), which the tutorial leaves unset"
+TUTORIAL_SCRIPT = "paper_figs/tutorial.py SETTINGS"
+
+TUTORIAL: tuple[Setting, ...] = (
+    Setting("env", "CartPole-v0", "002:119", lambda: "CartPole-v0", "paper_figs/tutorial.py"),
+    Setting(
+        "iterations (one collect step each)",
+        10_000,
+        "002:104, 002:107",
+        lambda: tutorial.FULL.steps,
+        "paper_figs/tutorial.py FULL",
+    ),
+    Setting(
+        "initial collect steps (random policy)",
+        100,
+        "002:106",
+        tutorial_option("random_steps"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting("replay capacity", 100_000, "002:108", tutorial_option("buffer_size"), TUTORIAL_SCRIPT),
+    Setting("minibatch", 64, "002:110", tutorial_option("batch_size"), TUTORIAL_SCRIPT),
+    Setting(
+        "learning rate (Adam)",
+        1e-3,
+        "002:111, 002:164",
+        tutorial_option("learning_rate"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting("evaluation episodes", 10, "002:114", lambda: 10, "paper_figs/common.py study_file"),
+    Setting(
+        "evaluation every (iterations)",
+        1000,
+        "002:115",
+        lambda: 1000,
+        "paper_figs/tutorial.py study_text",
+    ),
+    Setting(
+        "hidden layers", (100, 50), "002:136", tutorial_option("hidden_sizes"), TUTORIAL_SCRIPT
+    ),
+    Setting(
+        "activation",
+        "relu",
+        "002:146",
+        lambda: "relu" if tutorial_option("leaky_relu_slope")() == 0.0 else "leaky relu",
+        TUTORIAL_SCRIPT,
+    ),
+    Setting(
+        "initialisation",
+        "He truncated normal; output uniform +-0.03, bias -0.2",
+        "002:147-159",
+        tutorial_option("init"),
+        TUTORIAL_SCRIPT,
+        differs="the DQN core initialises Glorot uniform or as PyTorch does; the tutorial's "
+        "own initialisers are not an option of it (every seed reaches the plateau with "
+        "Glorot's, REPORT.md's table above)",
+    ),
+    Setting(
+        "TD loss",
+        "mse",
+        "002:173 (element_wise_squared_loss)",
+        tutorial_option("loss"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting(
+        "gradient steps per collect step",
+        1,
+        "002:250-256",
+        tutorial_option("train_every"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting(
+        "epsilon (fixed)",
+        0.1,
+        TF_AGENTS + " (epsilon_greedy)",
+        tutorial_option("epsilon_end"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting("discount", 1.0, TF_AGENTS + " (gamma)", tutorial_option("gamma"), TUTORIAL_SCRIPT),
+    Setting(
+        "target network update period",
+        1,
+        TF_AGENTS + " (target_update_period)",
+        tutorial_option("target_update_every"),
+        TUTORIAL_SCRIPT,
+    ),
+    Setting(
+        "time limit (200 steps) learned as",
+        "bootstrapped",
+        "TF-Agents' TimeLimit wrapper (suite_gym.load, 002:120) keeps the step's discount",
+        lambda: "bootstrapped" if tutorial_option("bootstrap_truncated")() else "terminal",
+        TUTORIAL_SCRIPT,
+    ),
+    Setting(
+        "published final average return",
+        "200 (the plateau of its plot)",
+        "not in seed 002: its text never states it (002:269 'the average returns look like' "
+        "introduces a figure the text does not hold)",
+        lambda: "200 (the plateau of its plot)",
+        "paper_figs/tutorial.py PUBLISHED",
+        differs="a number read off the tutorial's published plot, not from its text",
+    ),
+)
+
+
+def cleanrl_dqn_option(name: str) -> Callable[[], Any]:
+    """Our value of ``name`` in CleanRL's DQN: the dqn preset with cleanrl.py's overrides."""
+    return lambda: getattr(make_config("dqn", cleanrl.DQN_SETTINGS), name)
+
+
+CLEANRL_DQN = "CleanRL's dqn.py defaults (not in the seeds)"
+DDPG = "morl/agents/ddpg_config.py"
+
+CLEANRL: tuple[Setting, ...] = (
+    Setting(
+        "PPO table: CartPole-v1",
+        488.75,
+        "004:120",
+        lambda: cleanrl.PUBLISHED[("cleanrl-ppo", "CartPole-v1")][0],
+        "paper_figs/cleanrl.py PUBLISHED",
+    ),
+    Setting(
+        "PPO table: Acrobot-v1",
+        -82.48,
+        "004:121",
+        lambda: cleanrl.PUBLISHED[("cleanrl-ppo", "Acrobot-v1")][0],
+        "paper_figs/cleanrl.py PUBLISHED",
+    ),
+    Setting(
+        "PPO table: MountainCar-v0",
+        -200.0,
+        "004:122",
+        lambda: cleanrl.PUBLISHED[("cleanrl-ppo", "MountainCar-v0")][0],
+        "paper_figs/cleanrl.py PUBLISHED",
+    ),
+    Setting(
+        "DDPG exploration noise",
+        "gaussian 0.1",
+        "004:39",
+        lambda: (lambda c: f"{c.exploration} {c.exploration_noise:g}")(make_config("ddpg", {})),
+        DDPG,
+    ),
+    Setting(
+        "DDPG networks",
+        (256, 256),
+        "004:48-49, 004:63-65",
+        lambda: make_config("ddpg", {}).actor_hidden_sizes,
+        DDPG,
+    ),
+    Setting(
+        "DDPG critic input",
+        "observation and action at the first layer",
+        "004:48, 004:52",
+        lambda: (
+            "observation and action at the first layer"
+            if make_config("ddpg", {}).critic_action_layer == 0
+            else "later"
+        ),
+        DDPG,
+    ),
+    Setting(
+        "DDPG learning rates (critic, actor)",
+        (3e-4, 3e-4),
+        "004:103-104",
+        lambda: (
+            make_config("ddpg", {}).critic_learning_rate,
+            make_config("ddpg", {}).actor_learning_rate,
+        ),
+        DDPG,
+    ),
+    Setting("DDPG minibatch", 256, "004:111", lambda: make_config("ddpg", {}).batch_size, DDPG),
+    Setting("DDPG target rate tau", 0.005, "004:111", lambda: make_config("ddpg", {}).tau, DDPG),
+    Setting(
+        "DDPG actor update every (critic steps)",
+        2,
+        "CleanRL's ddpg_continuous_action.py (policy_frequency; not in seed 004)",
+        lambda: make_config("ddpg", {}).policy_delay,
+        DDPG,
+    ),
+    Setting(
+        "DQN network",
+        (120, 84),
+        CLEANRL_DQN,
+        cleanrl_dqn_option("hidden_sizes"),
+        "paper_figs/cleanrl.py DQN_SETTINGS",
+    ),
+    Setting(
+        "DQN learning rate",
+        2.5e-4,
+        CLEANRL_DQN,
+        cleanrl_dqn_option("learning_rate"),
+        "paper_figs/cleanrl.py DQN_SETTINGS",
+    ),
+    Setting(
+        "DQN replay, batch",
+        (10_000, 128),
+        CLEANRL_DQN,
+        lambda: (cleanrl_dqn_option("buffer_size")(), cleanrl_dqn_option("batch_size")()),
+        "paper_figs/cleanrl.py DQN_SETTINGS",
+    ),
+    Setting(
+        "DQN learning starts, train every, target every",
+        (10_000, 10, 500),
+        CLEANRL_DQN,
+        lambda: tuple(
+            cleanrl_dqn_option(n)()
+            for n in ("learning_starts", "train_every", "target_update_every")
+        ),
+        "paper_figs/cleanrl.py DQN_SETTINGS",
+    ),
+    Setting(
+        "DQN epsilon",
+        "linear 1 to 0.05 over half the run",
+        CLEANRL_DQN,
+        lambda: (
+            "linear 1 to 0.05 over half the run"
+            if (cleanrl_dqn_option("epsilon_schedule")(), cleanrl_dqn_option("epsilon_end")())
+            == ("linear", 0.05)
+            else "other"
+        ),
+        "paper_figs/cleanrl.py study_text",
+    ),
+    Setting(
+        "DQN time limit learned as",
+        "bootstrapped",
+        CLEANRL_DQN + " (its replay's dones are terminations)",
+        lambda: "bootstrapped" if cleanrl_dqn_option("bootstrap_truncated")() else "terminal",
+        "paper_figs/cleanrl.py DQN_SETTINGS",
     ),
 )
