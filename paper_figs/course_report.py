@@ -43,7 +43,9 @@ speed relative to a row of that table measured side by side on 2026-12-24
 - the MountainCar table, 3 runs of 2.5M steps: 24 min (0.16 ms a step, the initial setting's
   batch of 314 0.26);
 - the actor-critic setting, 11 runs of 250k to 1M steps: 5.7 h, 3.7 h of it the one-step
-  updates of the 1024-512 network (5 to 7 ms a step; n-step 1.6 to 1.8, full return 0.6 to 0.7);
+  updates of the 1024-512 network (5 to 7 ms a step; n-step 1.6 to 1.8, full return 0.6 to 0.7;
+  timed directly, alone or two at a time beside other jobs, the one-step update took 3 to 4 ms,
+  so this is likely high);
 
 about 7.1 h in all, 6.1 h of it the report's own episode counts at one seed: far over an hour,
 and the smallest faithful budget (fewer episodes would not be the report's setting; each more
