@@ -193,11 +193,13 @@ MOUNTAINCAR_EPISODES = 5_000  # 003:347, for the discretised row; silent for the
 # 1,800 episodes, 2 layers of 1024 and 512, one network with a policy and a value head
 # (ActorCriticModel, 003:359-378), ReLU (003:370-373); the loss is the actor's
 # -log pi(a) x Delta plus the critic's Delta ** 2 (003:405-411, 435): no entropy term, the
-# critic at weight 1.
+# critic at weight 1. Its layers are tf.keras.layers.Dense with no initialiser named
+# (003:370-378): Keras's default, Glorot uniform weights and zero biases.
 ACTOR_CRITIC = {
     "shared_trunk": True,
     "actor_hidden_sizes": [1024, 512],
     "activation": "relu",
+    "init": "glorot",
     "learning_rate": 1e-5,
     "entropy_coef": 0.0,
     "value_coef": 1.0,
@@ -436,6 +438,12 @@ SETTINGS = (
         "CartPole-v1",
         "003:359-378",
         {"shared_trunk": True, "activation": "relu"},
+    ),
+    (
+        "Actor-critic network: init (Keras Dense's default, none named)",
+        "glorot",
+        "003:370-378",
+        Option("report-one-step", "CartPole-v1", "init"),
     ),
     *_options(
         "Actor-critic loss",
