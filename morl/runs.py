@@ -52,6 +52,9 @@ class TrainConfig:
     # the thesis's A2C, ...). A run's saved config holds the number it used.
     num_envs: int | None = None
     device: str = "cpu"
+    # Stop after this many finished training episodes (over all envs), if that comes before
+    # ``steps``, which stays the run's upper bound; None: the steps alone.
+    max_episodes: int | None = None
 
     def __post_init__(self) -> None:
         problems = []
@@ -63,6 +66,8 @@ class TrainConfig:
             problems.append(f"eval_every={self.eval_every} (expected >= 0)")
         if self.eval_episodes < 1:
             problems.append(f"eval_episodes={self.eval_episodes} (expected >= 1)")
+        if self.max_episodes is not None and self.max_episodes < 1:
+            problems.append(f"max_episodes={self.max_episodes} (expected None or >= 1)")
         if self.num_envs is not None and self.num_envs < 1:
             problems.append(f"num_envs={self.num_envs} (expected >= 1)")
         if self.device not in ("cpu", "cuda") and not str(self.device).startswith("cuda:"):
@@ -71,8 +76,12 @@ class TrainConfig:
             raise ValueError("invalid TrainConfig: " + "; ".join(problems))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able dict of every field."""
-        return dataclasses.asdict(self)
+        """JSON-able dict of every field, but ``max_episodes`` where it is None (a field added
+        later: a config without it reads as it did before it existed)."""
+        data = dataclasses.asdict(self)
+        if data["max_episodes"] is None:
+            del data["max_episodes"]
+        return data
 
     def resolved(self) -> TrainConfig:
         """This config with ``num_envs`` filled in from the agent preset where it is None."""

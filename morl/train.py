@@ -9,6 +9,7 @@ bar. Each sees the ``Run`` being trained.
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -466,12 +467,15 @@ class EpisodeTracker:
 
 
 def collect(run: Run) -> None:
-    """Step the envs with the agent until ``run.config.steps``; the callbacks do the rest."""
+    """Step the envs with the agent until ``run.config.steps``, or until
+    ``run.config.max_episodes`` training episodes have ended if that comes first; the
+    callbacks do the rest."""
     agent, envs, config = run.agent, run.envs, run.config
     tracker = EpisodeTracker(run)
     step = tracker.step
+    episodes = math.inf if config.max_episodes is None else config.max_episodes
     with InterruptAtStepBoundary() as interrupt:
-        while agent.steps < config.steps:
+        while agent.steps < config.steps and len(run.episodes) < episodes:
             if interrupt.requested:
                 # Between two steps: the agent, its memory and the logs agree with each other.
                 run.notify("on_interrupt")

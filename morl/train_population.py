@@ -61,6 +61,11 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
                 "members share the env, agent, hyperparameters and schedule"
             )
     first = configs[0]
+    if first.max_episodes is not None:
+        return (
+            "the members of a population step together, but an episode budget (max_episodes) "
+            "ends each member at its own step"
+        )
     agent_config = make_config(first.agent, first.overrides)
     if not isinstance(agent_config, AgentConfig):
         return f"agent {first.agent!r} is not of the DQN family; populations batch that family"

@@ -245,7 +245,7 @@ def test_a_changed_preset_default_reruns_its_runs_and_says_so(tmp_path, monkeypa
     by_preset = {json.loads(files["config.json"])["agent"]: rid for rid, files in before.items()}
 
     # The YAML is the same; the dqn preset's default learning rate is not.
-    changed = {**presets.PRESETS, "dqn": {"learning_rate": 5e-4}}
+    changed = {**presets.PRESETS, "dqn": {**presets.PRESETS["dqn"], "learning_rate": 5e-4}}
     monkeypatch.setattr(presets, "PRESETS", changed)
     assert main(command) == 0
     second = capsys.readouterr().out

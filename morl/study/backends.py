@@ -124,10 +124,12 @@ def train_resumable(
     if (folder / "checkpoint.pt").is_file():
         saved_steps = int(read_checkpoint(folder / "checkpoint.pt")["agent"]["steps"])
         final = folder / "final_evaluation.json"
-        if saved_steps < config.steps:
-            existing = "resume"
-        elif final.is_file() and json.loads(final.read_text()).get("step") == saved_steps:
+        # A final evaluation at the checkpoint's step: it finished (by its steps, or earlier
+        # by an episode budget).
+        if final.is_file() and json.loads(final.read_text()).get("step") == saved_steps:
             existing = "finished"
+        elif saved_steps < config.steps:
+            existing = "resume"
         # else: killed between its last checkpoint and its final evaluation; train afresh
     if existing == "finished":
         result = RunResult.load(folder)

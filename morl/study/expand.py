@@ -57,6 +57,10 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
 hyperparameter of the same name from the start, which its ids hash)."""
 
+LATER_RUN_FIELDS: dict[str, Any] = {"max_episodes": None}
+"""TrainConfig fields added after results format 2, at the default that trains as before they
+existed: left out of the identity at that value, so that earlier runs keep their ids."""
+
 LATER_ENV_OPTIONS: dict[str, Any] = {"observe_rest": False}
 """Env keyword arguments added after results format 2, at the default that gives the env as it
 was before they existed: left out of a run's env settings at that value, so that earlier runs
@@ -117,7 +121,11 @@ def run_identity(
         # A preset such as "thesis" has no params; its weights are what the run optimises.
         weights = None if built.weights is None else [float(w) for w in built.weights]
     identity = {
-        key: value for key, value in config.items() if key not in ("overrides", *EXECUTION_ONLY)
+        key: value
+        for key, value in config.items()
+        if key not in ("overrides", *EXECUTION_ONLY)
+        # A run field added later, at the default that trains exactly as before it existed.
+        and not (key in LATER_RUN_FIELDS and value == LATER_RUN_FIELDS[key])
     }
     # The env's defaults too: a changed default (a reward convention, say) changes the results.
     from morl.study.registry import env_settings
@@ -218,8 +226,9 @@ def agent_labels(study: Study) -> list[str]:
 
 
 def _budget(agent: Any) -> dict[str, Any]:
-    # An entry's own steps tell it apart from one on the study's budget.
-    return {} if agent.steps is None else {"steps": agent.steps}
+    # An entry's own steps or episodes tell it apart from one on the study's budget.
+    budget = {} if agent.steps is None else {"steps": agent.steps}
+    return budget if agent.episodes is None else {**budget, "episodes": agent.episodes}
 
 
 def _agent_name(agent: Any) -> str:
@@ -303,6 +312,8 @@ def expand(loaded: LoadedStudy) -> list[RunSpec]:
                         "num_envs": study.num_envs,
                         "device": study.device,
                     }
+                    if agent.episodes is not None:
+                        config["max_episodes"] = agent.episodes
                     spec = RunSpec(
                         run_id(config, hyperparameters),
                         config,

@@ -79,6 +79,11 @@ class AgentSpec(_Strict):
     steps: Annotated[int, Field(gt=0)] | None = Field(
         default=None, description="environment steps of this agent's runs; the study's if left out"
     )
+    episodes: Annotated[int, Field(gt=0)] | None = Field(
+        default=None,
+        description="end each run after this many training episodes (over all its envs), if "
+        "that comes before its steps, which stay its upper bound; none if left out",
+    )
     scalarizers: Annotated[list[str], Field(min_length=1)] | None = Field(
         default=None,
         description="the scalarizer entries (by label, or name where unlabelled) this agent "
