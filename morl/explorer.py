@@ -27,6 +27,7 @@ import html
 import io
 import json
 import math
+import os
 import sys
 import warnings
 import webbrowser
@@ -35,6 +36,7 @@ from itertools import permutations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import gymnasium as gym
 import numpy as np
 
 from morl.io import atomic_write_bytes, atomic_write_text
@@ -128,6 +130,22 @@ def run_animation(
     return {"gif": gif, "note": note}
 
 
+def headless_render_problem(env_id: str) -> str | None:
+    """Why ``env_id`` cannot draw frames here, or None. MuJoCo's renderer needs a display or
+    an offscreen backend (MUJOCO_GL=egl or osmesa): without either its first attempt fails and
+    a second one aborts the whole process, so it is not tried."""
+    try:
+        entry_point = str(gym.spec(env_id).entry_point)
+    except Exception:  # not a registered gymnasium id: nothing known against it
+        return None
+    if "mujoco" in entry_point and not (os.environ.get("DISPLAY") or os.environ.get("MUJOCO_GL")):
+        return (
+            "MuJoCo draws frames only with a display or an offscreen backend; set "
+            "MUJOCO_GL=egl (or osmesa) for animations"
+        )
+    return None
+
+
 def record_greedy_gif(
     checkpoint: Path, seed: int, settings: AnimationSettings
 ) -> tuple[bytes, str]:
@@ -138,6 +156,9 @@ def record_greedy_gif(
     from morl.seeding import EVALUATION, derive_seeds
 
     learner, config, objectives = load_run_checkpoint(checkpoint)
+    problem = headless_render_problem(config.env_id)
+    if problem is not None:
+        raise RuntimeError(problem)
     policy = learner.policy()
     (episode_seed,) = derive_seeds(seed, EVALUATION, 1)
     env = make_env(config.env_id, **{**config.env_kwargs, "render_mode": "rgb_array"})

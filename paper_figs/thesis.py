@@ -44,7 +44,8 @@ from common import (
     write_numbers,
 )
 
-from morl.runs import DEFAULT_METRICS_EVERY, GYMNASIUM_SCORE
+from morl import scalarizers
+from morl.runs import DEFAULT_METRICS_EVERY
 
 FULL = Budget(seeds=(0, 1, 2), steps=150_000, quick=False)
 QUICK = Budget(seeds=(0, 1), steps=30_000, quick=True)
@@ -132,10 +133,20 @@ def runs_of(tables: dict[str, tuple], agent: str, weighting: str) -> tuple:
     return root, runs[(runs["preset"] == agent) & (runs["scalarizer"] == weighting)]
 
 
+def training_scores(log: pd.DataFrame) -> np.ndarray:
+    """Each training episode's Gymnasium score: its vector return under the ``gymnasium``
+    weighting (the training log holds the returns; the evaluations hold the score itself,
+    which these weights give to float rounding)."""
+    weights = scalarizers.get("gymnasium").weights
+    returns = log[[column for column in log.columns if column.startswith("return_")]]
+    returns = returns.to_numpy()  # in the env's reward order, as the weights are
+    return returns @ np.asarray(weights, dtype=np.float64)
+
+
 def mean_score_by_episode(log: pd.DataFrame, episodes: int) -> float:
     """A run's mean Gymnasium score over the 100 training episodes up to episode ``episodes``
     (or its last, if it has fewer): what "converged after 2000 episodes" reads."""
-    scores = log[GYMNASIUM_SCORE].to_numpy()[:episodes]
+    scores = training_scores(log)[:episodes]
     return float(scores[-REWARD_WINDOW:].mean())
 
 

@@ -198,3 +198,16 @@ def test_morl_explore_without_a_page_is_one_line(
     assert len(lines) == 1, lines
     assert lines[0].startswith(f"morl explore: {tmp_path / EXPLORER_FILE}: ")
     assert "morl study FILE" in lines[0] and f"morl plot {tmp_path}" in lines[0]
+
+
+def test_a_mujoco_env_without_a_display_is_not_drawn_and_says_why(monkeypatch):
+    # Gymnasium registers its MuJoCo ids whether or not mujoco is installed.
+    from morl.explorer import headless_render_problem
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    assert "MUJOCO_GL=egl" in headless_render_problem("HalfCheetah-v4")
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert headless_render_problem("HalfCheetah-v4") is None
+    assert headless_render_problem("CartPole-v1") is None
+    assert headless_render_problem("not-an-env") is None
