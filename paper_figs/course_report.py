@@ -30,26 +30,23 @@ are counted as the report counts them (``morl.pareto.episodes_to_solve``; 003:89
 Budget and cost. The rows on the ``main`` studies train 3 seeds x 300k steps (the Acrobot tuned
 row 100k, which covers its published count: see ``ACROBOT_TUNED_STEPS``). The rows of the
 report's own episode counts (the MountainCar table, 5,000 episodes; the actor-critic setting,
-500 to 2,000 episodes) train one seed (``LONG_SEEDS``) for as many steps as those episodes take
-if every one lasts the env's time limit (a study's budget is in steps: a run trains them all,
-however soon its episodes are done), with checkpoints; ``--finished-only`` reports the runs
-finished so far. The cost in one core's time, at the per-step rates of REPORT.md's course table
-of 2026-12-18 (solo runs, two at a time on the 2 cores), scaled for the new settings by their
-speed relative to a row of that table measured side by side on 2026-12-24
-(``OPENBLAS_NUM_THREADS=1``, 2,000 to 4,000 steps each):
+500 to 2,000 episodes) train one seed (``LONG_SEEDS``) until that many episodes have ended (a
+study agent's ``episodes``), with the steps those episodes would take at the env's time limit
+as the upper bound, and checkpoints; ``--finished-only`` reports the runs finished so far. The
+cost in one core's time, estimated before the runs at the per-step rates of REPORT.md's course
+table of 2026-12-18 (solo runs, two at a time on the 2 cores), scaled for the new settings by
+their speed relative to a row of that table measured side by side on 2026-12-24
+(``OPENBLAS_NUM_THREADS=1``, 2,000 to 4,000 steps each), at most:
 
 - the main studies, 30 runs: 57 min (the 27 runs of the earlier table 48 min; the 3 Acrobot
   tuned runs 10 min, 7.4 times the tutorial's 0.26 ms a step);
-- the MountainCar table, 3 runs of 2.5M steps: 24 min (0.16 ms a step, the initial setting's
-  batch of 314 0.26);
-- the actor-critic setting, 11 runs of 250k to 1M steps: 5.7 h, 3.7 h of it the one-step
-  updates of the 1024-512 network (5 to 7 ms a step; n-step 1.6 to 1.8, full return 0.6 to 0.7;
-  timed directly, alone or two at a time beside other jobs, the one-step update took 3 to 4 ms,
-  so this is likely high);
-
-about 7.1 h in all, 6.1 h of it the report's own episode counts at one seed: far over an hour,
-and the smallest faithful budget (fewer episodes would not be the report's setting; each more
-seed adds 6.1 h).
+- the MountainCar table, 3 runs of up to 2.5M steps: 24 min (0.16 ms a step, the initial
+  setting's batch of 314 0.26);
+- the actor-critic setting, 11 runs of up to 250k to 1M steps: 5.7 h if every episode lasted
+  its time limit, 3.7 h of it the one-step updates of the 1024-512 network (5 to 7 ms a step;
+  n-step 1.6 to 1.8, full return 0.6 to 0.7; timed directly, alone or two at a time beside
+  other jobs, the one-step update took 3 to 4 ms, so this is likely high). Episodes that end
+  sooner cost less: REPORT.md gives each run's own wall time.
 
     .venv/bin/python paper_figs/course_report.py [--quick] [--finished-only]
 """
@@ -536,6 +533,10 @@ def study_text(name: str, entries: list[Entry], budget: Budget) -> str:
         steps = entry_steps(item, budget)
         if steps != budget.steps:
             agent["steps"] = steps
+        if item.episodes is not None:
+            # The report's own count ends the run; its steps (the count at the env's time
+            # limit) are only the upper bound.
+            agent["episodes"] = item.episodes
         agents.append(agent)
     limit = entries[0].limit
     env = {"id": entries[0].env, **({"kwargs": {"max_episode_steps": limit}} if limit else {})}
