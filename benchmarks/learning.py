@@ -379,6 +379,7 @@ def _summary(name: str, per_seed: list[dict], **extra: object) -> dict:
         "target": target,
         "seeds": [r["seed"] for r in per_seed],
         "median_final": statistics.median(r["final"] for r in per_seed),
+        "finals": [r["final"] for r in per_seed],
         "median_best": statistics.median(r["best"] for r in per_seed),
         "seeds_at_target": sum(r["first_step_at_target"] is not None for r in per_seed),
         "reference": case.reference,

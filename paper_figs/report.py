@@ -67,7 +67,7 @@ def thesis_section(numbers: dict, name: str, context: dict) -> list[str]:
     lines = [
         f"## The thesis: BasicDQN, DQN, PDQN and A2C on the lander (`{name}`)",
         "",
-        f"Budget: {numbers['budget']}; the A2C row: {numbers['a2c_budget']} (150,000 steps of "
+        f"Budget: {numbers['budget']}; the A2C row: {numbers.get('a2c_budget', 'as the others')} (150,000 steps of "
         "its 16-env batch, 001:1027 and 001:1081); figure 4.7's PDQN run is longer (see its "
         f"figure; wall time per run {_duration(numbers['long_wall_seconds'])}). {RUN_WALL} "
         f"Wall time of the script's last call: {numbers['wall_seconds'] / 60:.1f} min (a call "
@@ -130,9 +130,14 @@ def control_note(records: list[dict]) -> str:
             "(`benchmarks/learning.py lander_dqn gym_lander_dqn [--sb3] --out "
             "benchmarks/thesis_control.jsonl`)."
         )
+
+    def seeds(record: dict) -> str:
+        finals = record.get("finals")
+        return "" if not finals else f" [{min(finals):.1f}, {max(finals):.1f}]"
+
     cells = "; ".join(
-        f"{case}: morl {ours['median_final']:.1f}, SB3 {peer['median_final']:.1f} "
-        f"({ours['date']}, {len(peer['seeds'])} seeds)"
+        f"{case}: morl {ours['median_final']:.1f}{seeds(ours)}, SB3 "
+        f"{peer['median_final']:.1f}{seeds(peer)} ({ours['date']}, {len(peer['seeds'])} seeds)"
         for case, ours, peer in pairs
     )
     target = pairs[0][1]["target"]
@@ -141,8 +146,7 @@ def control_note(records: list[dict]) -> str:
     if not peer_reaches and not ours_reaches:
         verdict = (
             f"neither implementation's median final evaluation reaches {target:g} with this "
-            "setting, so the setting at this budget, not morl's implementation of it, is what "
-            "the numbers point to"
+            "setting at this budget"
         )
     elif peer_reaches and not ours_reaches:
         verdict = f"SB3 reaches {target:g} where morl does not ({', '.join(peer_reaches)})"
@@ -150,6 +154,24 @@ def control_note(records: list[dict]) -> str:
         verdict = f"morl reaches {target:g} where SB3 does not ({', '.join(ours_reaches)})"
     else:
         verdict = f"both reach {target:g} on some lander"
+    # Whether the seeds tell the two apart: their final evaluations' ranges overlap or not.
+    apart = [
+        (case, "higher" if peer["median_final"] > ours["median_final"] else "lower")
+        for case, ours, peer in pairs
+        if ours.get("finals")
+        and peer.get("finals")
+        and (min(peer["finals"]) > max(ours["finals"]) or max(peer["finals"]) < min(ours["finals"]))
+    ]
+    if apart:
+        verdict += "; " + ", ".join(
+            f"on {case} every SB3 seed ends {side} than every morl seed" for case, side in apart
+        )
+        verdict += ", so the implementations differ there as well as the setting"
+    elif all(ours.get("finals") and peer.get("finals") for _, ours, peer in pairs):
+        verdict += (
+            "; on each lander the seeds' final evaluations overlap, so at these seeds the "
+            "two implementations are not told apart"
+        )
     return (
         "The thesis's DQN setting beside stable-baselines3's DQN with the same settings, its "
         "exponential explorer and time-limit handling included (`benchmarks/RESULTS.md`, "
