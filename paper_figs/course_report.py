@@ -789,8 +789,10 @@ def collect(roots: dict[str, Path], budget: Budget) -> tuple[dict, dict]:
             panel = panels.setdefault(row["env"], (threshold, {}))[1]
             label = item.label if item.study == "main" else f"{item.label} ({item.study})"
             panel[label] = [running_mean(score, SOLVED_WINDOW) for score in scores[key]]
+    # Labelled by what the folders hold, so that the kept copies give the same label back.
+    held = dataclasses.replace(budget, finished_only=finished < planned)
     numbers = {
-        "budget": budget.label,
+        "budget": held.label,
         "long_seeds": len(LONG_SEEDS),
         "runs": {"finished": finished, "planned": planned},
         "pending": pending,
