@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 from morl import limits
+from morl.cli_args import int_at_least
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, OBJECTIVES
 from morl.envs.video import record_episode
 from morl.extras import MissingExtraError
@@ -87,8 +88,6 @@ def _run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add the ``rollout`` subcommand."""
-    from morl.cli import int_at_least
-
     parser = subparsers.add_parser(
         "rollout",
         help="roll out the lander; print the vector return per objective, write an animation",

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from morl import limits
+from morl.cli_args import add_env_module_argument, int_at_least
 
 
 @dataclass(frozen=True)
@@ -206,8 +207,6 @@ def load_run_checkpoint(
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``eval`` and ``render`` subcommands."""
-    from morl.cli import add_env_module_argument, int_at_least
-
     eval_parser = subparsers.add_parser(
         "eval",
         help="evaluate a checkpoint greedily",

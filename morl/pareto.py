@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from morl.cli_args import CommandError, add_results_command
 from morl.io import DamagedFileError
 from morl.policy_front import POLICY, is_multi_policy, policy_points
 
@@ -702,8 +703,6 @@ def seed_indicators(
 
 def register(subparsers: Any) -> None:
     """Add the ``pareto`` subcommand."""
-    from morl.cli import add_results_command
-
     add_results_command(
         subparsers,
         "pareto",
@@ -717,7 +716,6 @@ def register(subparsers: Any) -> None:
 def require_finished_runs(results: str | Path) -> None:
     """Raise ``CommandError`` (one line) when a study's results folder has no finished run:
     its fronts, indicators and figures would be empty tables, not an answer. Writes nothing."""
-    from morl.cli import CommandError
     from morl.study.expand import expand
     from morl.study.layout import ResultsLayout
     from morl.study.validate import load_study
@@ -738,8 +736,6 @@ def require_finished_runs(results: str | Path) -> None:
 
 def analyse_or_refuse(results: str | Path) -> Analysis:
     """``analyse`` for a command: a damaged run is a ``CommandError`` (one line, exit 2)."""
-    from morl.cli import CommandError
-
     try:
         return analyse(results)
     except DamagedFileError as error:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from morl.cli_args import add_results_command
 from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, env_column, mean_column
 from morl.policy_front import POLICY
 
@@ -842,8 +843,6 @@ def _reference_warning(analysis: Analysis) -> list[str]:
 
 def register(subparsers: Any) -> None:
     """Add the ``plot`` subcommand."""
-    from morl.cli import add_results_command
-
     add_results_command(
         subparsers,
         "plot",

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from morl import limits
+from morl.cli_args import add_env_module_argument, int_at_least
 from morl.envs.adapters import import_env_module, make_env
 from morl.io import folder_problem
 from morl.runs import DEFAULT_METRICS_EVERY, RunExistsError, TrainConfig, check_reward_scale
@@ -69,7 +70,6 @@ def new_run_folder(config: TrainConfig, parent: str | os.PathLike[str] = RUNS_FO
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` subcommand."""
     from morl.agents import preset_names
-    from morl.cli import add_env_module_argument, int_at_least
 
     parser = subparsers.add_parser(
         "train",
