@@ -20,8 +20,9 @@ from morl.pareto import episodes_to_solve
 from morl.study.errors import StudyValidationError
 from morl.study.layout import DONE_MARKER
 from morl.study.runner import run_study
-from morl.study.search import PruningOracle, overrides_of
+from morl.study.search import PruningOracle
 from morl.study.search_report import parameter_importance
+from morl.study.search_space import overrides_of
 from morl.study.validate import load_study_text
 
 SEARCH = """\

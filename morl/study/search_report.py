@@ -22,6 +22,7 @@ import yaml
 from morl.extras import MissingExtraError
 from morl.io import atomic_write_text
 from morl.study import search as searching
+from morl.study.search_space import encoded_choice
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -316,7 +317,7 @@ def _scaled(column: pd.Series, parameter: Any) -> np.ndarray:
     # Each axis from 0 (its range's low end, or first choice) to 1; the value axis spans the
     # values seen.
     if parameter is not None and parameter.type == "categorical":
-        choices = [searching.encoded_choice(choice) for choice in parameter.choices]
+        choices = [encoded_choice(choice) for choice in parameter.choices]
         positions = np.array([choices.index(value) for value in column], dtype=float)
         return positions / max(len(choices) - 1, 1)
     values = column.to_numpy(dtype=float)

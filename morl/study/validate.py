@@ -31,6 +31,11 @@ from morl.study.errors import (
     unknown_name,
 )
 from morl.study.schema import ScalarizerSpec, Study, describe, issues_from_pydantic
+from morl.study.search_space import (
+    NETWORK_PARAMETERS,
+    extreme_overrides,
+    network_parameters_problem,
+)
 
 
 @dataclass(frozen=True)
@@ -683,8 +688,6 @@ def _check_search(
 ) -> None:
     """A search tunes one agent on one env under one scalarizer; its parameters must be the
     agent's hyperparameters with values its config accepts, and its metric must exist."""
-    from morl.study import search as searching
-
     search = study.search
     assert search is not None
     for index, agent in enumerate(study.agents):
@@ -714,7 +717,7 @@ def _check_search(
     if issues:
         return
     agent = study.agents[0]
-    allowed = (*registry.agent_hyperparameters(agent.preset), *searching.NETWORK_PARAMETERS)
+    allowed = (*registry.agent_hyperparameters(agent.preset), *NETWORK_PARAMETERS)
     for name in search.parameters:
         if name not in allowed:
             issues.append(
@@ -730,12 +733,12 @@ def _check_search(
                     f"{name!r} is both searched and set in agents[0].overrides; give it once",
                 )
             )
-    problem = searching.network_parameters_problem(search.parameters, agent.overrides)
+    problem = network_parameters_problem(search.parameters, agent.overrides)
     if problem:
         issues.append(StudyIssue(("search", "parameters"), problem))
     if issues:
         return
-    for name, overrides in searching.extreme_overrides(search.parameters):
+    for name, overrides in extreme_overrides(search.parameters):
         problem = registry.agent_problem(agent.preset, {**agent.overrides, **overrides})
         if problem is not None:
             issues.append(
