@@ -25,7 +25,17 @@ from typing import TYPE_CHECKING, Any, TextIO
 import numpy as np
 
 from morl.extras import require
+from morl.pareto import episodes_to_solve, threshold_score
+from morl.study.backends import (
+    RayBackend,
+    RunPruned,
+    default_workers,
+    init_helper_process,
+    make_backend,
+)
+from morl.study.drive import drive
 from morl.study.expand import RunSpec, expand
+from morl.study.schema import Search
 from morl.study.search_space import encoded_choice, overrides_of
 from morl.train import Callback
 
@@ -34,7 +44,7 @@ if TYPE_CHECKING:
 
     from morl.study.backends import RunOutcome
     from morl.study.layout import ResultsLayout
-    from morl.study.schema import Search, SearchObjective, SearchParameter
+    from morl.study.schema import SearchObjective, SearchParameter
     from morl.study.validate import EnvInfo, LoadedStudy
 
 STORAGE_FILE = "search.sqlite3"
@@ -86,8 +96,6 @@ def read_run_facts(layout: ResultsLayout, run_id: str) -> RunFacts:
 def episode_scores(episodes: Any, objectives: tuple[str, ...]) -> np.ndarray:
     """Each episode's score on the env's solved-threshold scale (its utility where the env has
     no such scale)."""
-    from morl.pareto import threshold_score
-
     score = threshold_score(episodes, objectives)
     column = episodes["utility"] if score is None else score
     return column.to_numpy(dtype=np.float64)
@@ -108,8 +116,6 @@ def score_runs(
     ``episodes_to_solve``: the report's metric (``morl.pareto.episodes_to_solve``) on the
     seeds' episode scores together; an unsolved trial scores its number of episodes.
     """
-    from morl.pareto import episodes_to_solve
-
     if objective.metric == "episodes_to_solve":
         threshold = solve_threshold(objective, env)
         assert threshold is not None
@@ -241,8 +247,6 @@ class PruningOracle:
     def __init__(self, url: str, study_name: str, search: dict[str, Any], eval_every: int):
         optuna = optuna_module()
 
-        from morl.study.schema import Search
-
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         spec = Search.model_validate(search)
         self.storage = optuna.storages.RDBStorage(url)
@@ -293,8 +297,6 @@ class PruningCheck(Callback):
         solve on the episodes so far (their number while unsolved)."""
         import pandas as pd
 
-        from morl.pareto import episodes_to_solve
-
         if self.metric == "episodes_to_solve":
             assert self.threshold is not None
             if not run.episodes:
@@ -306,8 +308,6 @@ class PruningCheck(Callback):
 
     def on_evaluation(self, run: Any, rows: list[dict]) -> None:
         """Report this evaluation; raise RunPruned when the trial is pruned."""
-        from morl.study.backends import RunPruned
-
         step = int(run.agent.steps)
         if step >= run.config.steps:
             return  # the final evaluation: the trial is told its value by the driver
@@ -326,8 +326,6 @@ class PruningCheck(Callback):
 
 def start_oracle(loaded: LoadedStudy, layout: ResultsLayout, pool: Any) -> tuple[Any, bool, Any]:
     """A pruning oracle for ``pool``'s workers: (handle, on_ray, stop)."""
-    from morl.study.backends import RayBackend
-
     study = loaded.study
     assert study.search is not None
     args = (
@@ -346,8 +344,6 @@ def start_oracle(loaded: LoadedStudy, layout: ResultsLayout, pool: Any) -> tuple
         handle = actor.remote(*args)
         return handle, True, lambda: ray.kill(handle)
     import multiprocessing
-
-    from morl.study.backends import init_helper_process
 
     manager = OracleManager(ctx=multiprocessing.get_context("spawn"))
     manager.start(initializer=init_helper_process)
@@ -527,9 +523,6 @@ def run_search(
     """Run the study's search to ``search.trials`` trials (resuming a killed one); returns
     the outcomes of the runs that failed. ``opened``: ``open_search``'s study and storage, if
     the caller has them already."""
-    from morl.study.backends import default_workers, make_backend
-    from morl.study.runner import drive
-
     out = out or sys.stdout
     study, storage = opened or open_search(loaded, layout)
     search = loaded.study.search

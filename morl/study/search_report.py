@@ -19,9 +19,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
+from morl import plots
 from morl.extras import MissingExtraError
 from morl.io import atomic_write_text
+from morl.plots import markdown_table
 from morl.study import search as searching
+from morl.study.expand import format_weights
 from morl.study.search_space import encoded_choice
 
 if TYPE_CHECKING:
@@ -108,8 +111,6 @@ def analyse_search(loaded: LoadedStudy, layout: ResultsLayout) -> list[str]:
 
 def train_command(loaded: LoadedStudy, overrides: dict[str, Any]) -> str:
     """``morl train`` with the study's env, agent, scalarizer and budget and ``overrides``."""
-    from morl.study.expand import format_weights
-
     study = loaded.study
     agent, env, scalarizer = study.agents[0], study.envs[0], study.scalarizers[0]
     params = dict(loaded.params[0])
@@ -209,8 +210,6 @@ def _metric_label(loaded: LoadedStudy) -> str:
 
 def plot_history(trials: pd.DataFrame, loaded: LoadedStudy, path: Any) -> Any:
     """Each trial's value in order, the best so far as a step line, pruned trials marked."""
-    from morl import plots
-
     plt, sns, _ = plots._plotting()
     search = loaded.study.search
     assert search is not None
@@ -250,8 +249,6 @@ def plot_history(trials: pd.DataFrame, loaded: LoadedStudy, path: Any) -> Any:
 
 def plot_importance(importance: pd.DataFrame, path: Any) -> Any:
     """fANOVA importance of each parameter, as horizontal bars."""
-    from morl import plots
-
     plt, sns, _ = plots._plotting()
     sns.set_theme(style="whitegrid")
     figure, axis = plt.subplots()
@@ -270,8 +267,6 @@ def plot_parallel(complete: pd.DataFrame, loaded: LoadedStudy, best: int, path: 
     scaled to its range, log scales as logs), coloured by the trial's value; the best trial
     drawn thick."""
     from matplotlib import cm, colors
-
-    from morl import plots
 
     plt, sns, _ = plots._plotting()
     search = loaded.study.search
@@ -349,8 +344,6 @@ def search_report(
     figures: list[Any],
 ) -> str:
     """report.md of a search."""
-    from morl.plots import markdown_table
-
     study = loaded.study
     search = study.search
     assert search is not None
