@@ -459,7 +459,7 @@ def test_unbounded_actions_and_non_linear_scalarizers_are_refused():
 
 
 def test_a_nan_loss_is_reported_and_leaves_the_weights():
-    from morl.agents.learner import NonFiniteLossError
+    from morl.agents.protocol import NonFiniteLossError
 
     agent = _learner()
     _feed(agent, 10)

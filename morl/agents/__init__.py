@@ -2,14 +2,15 @@
 PPO and the course report's variants) and the deterministic actor-critic core (DDPG, TD3),
 behind one protocol and one registry of presets."""
 
-from morl.agents.config import AgentConfig, UnknownHyperparameterError
+from morl.agents.config import AgentConfig
 from morl.agents.ddpg import DDPGLearner
 from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
-from morl.agents.learner import NonFiniteLossError, OffPolicyLearner, epsilon_at
+from morl.agents.hyperparameters import UnknownHyperparameterError
+from morl.agents.learner import OffPolicyLearner, epsilon_at
 from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.presets import PRESETS
-from morl.agents.protocol import Agent, VectorStep
+from morl.agents.protocol import Agent, NonFiniteLossError, VectorStep
 from morl.agents.registry import (
     ALGORITHMS,
     UnknownPresetError,

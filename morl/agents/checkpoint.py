@@ -182,7 +182,14 @@ def load_agent(
             f"checkpoint {where} holds no complete learner state (missing {', '.join(missing)})"
         )
     try:
-        agent = algorithm.agent_class.from_state_dict(
+        agent_class = algorithm.agent_class
+        if algorithm.class_for is not None:
+            # A variant with a class of its own (Envelope within the DQN core), chosen by the
+            # config as when it was built.
+            agent_class = algorithm.agent_class_for(
+                algorithm.config_class.from_dict(state["config"])
+            )
+        agent = agent_class.from_state_dict(
             state, device=device, continue_episodes=continue_episodes
         )
     except CheckpointError:

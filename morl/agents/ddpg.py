@@ -35,12 +35,17 @@ from gymnasium import spaces
 from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor, NumpyActor
 from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.exploration import make_noise
-from morl.agents.learner import BatchTensors, NonFiniteLossError
 from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, linearly_decayed, set_learning_rate
-from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
-from morl.agents.replay import ReplayBuffer, replay_capacity
+from morl.agents.protocol import (
+    NonFiniteLossError,
+    Supports,
+    VectorStep,
+    linear_weights,
+    set_run_settings,
+)
+from morl.agents.replay import BatchTensors, ReplayBuffer, replay_capacity
 
 _METRIC_NAMES = ("critic_loss", "actor_loss", "q_mean")
 

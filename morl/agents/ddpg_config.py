@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from morl.agents.config import BACKENDS, Hyperparameters, _doc
+from morl.agents.hyperparameters import BACKENDS, Hyperparameters, _doc
 
 EXPLORATION_NOISES = ("gaussian", "ornstein_uhlenbeck")
 GREEDY_ACTORS = ("online", "target")

@@ -36,39 +36,14 @@ from morl.agents.numpy_mlp import (
     set_learning_rate,
 )
 from morl.agents.prioritized import PrioritizedReplayBuffer
-from morl.agents.protocol import Supports, VectorStep, set_run_settings
-from morl.agents.replay import Batch, ReplayBuffer, discounts_per_objective, replay_capacity
-
-
-class NonFiniteLossError(RuntimeError):
-    """The TD loss became NaN or infinite; the weights were left as they were before that step."""
-
-    def __init__(self, step: int, update: int, value: float) -> None:
-        self.step = step
-        self.update = update
-        self.value = value
-        super().__init__(
-            f"non-finite TD loss ({value}) at environment step {step} (gradient step {update}); "
-            "the weights were not updated with it. Lower learning_rate, set max_grad_norm, or "
-            "check the rewards for NaN/inf."
-        )
-
-
-class BatchTensors:
-    """Torch tensors of a replay's preallocated batch arrays, by name: views of them on the
-    CPU (``sample`` refills them in place), device copies elsewhere, refreshed by ``load``."""
-
-    def __init__(self, batch: Batch, names: tuple[str, ...], device: torch.device) -> None:
-        self.host = {name: torch.from_numpy(getattr(batch, name)) for name in names}
-        self.tensors = self.host
-        if device.type != "cpu":
-            self.tensors = {k: torch.empty_like(v, device=device) for k, v in self.host.items()}
-
-    def load(self) -> None:
-        """Copy the freshly sampled batch to the device (nothing to do on the CPU)."""
-        if self.tensors is not self.host:
-            for key, host in self.host.items():
-                self.tensors[key].copy_(host, non_blocking=True)
+from morl.agents.protocol import NonFiniteLossError, Supports, VectorStep, set_run_settings
+from morl.agents.replay import (
+    Batch,
+    BatchTensors,
+    ReplayBuffer,
+    discounts_per_objective,
+    replay_capacity,
+)
 
 
 def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
@@ -696,14 +671,11 @@ class OffPolicyLearner:
     def from_state_dict(
         cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
     ) -> OffPolicyLearner:
-        """Rebuild a learner from ``state_dict``'s output (see ``load_state_dict``)."""
+        """Rebuild a learner of this class from ``state_dict``'s output (see ``load_state_dict``);
+        :func:`morl.agents.checkpoint.load_agent` picks the class (Envelope's for its config)."""
         from morl import scalarizers
 
         config = AgentConfig.from_dict(state["config"])
-        if config.envelope and cls is OffPolicyLearner:
-            from morl.agents.envelope import EnvelopeLearner
-
-            cls = EnvelopeLearner
         learner = cls(
             config,
             tuple(state["obs_shape"]),

@@ -28,7 +28,6 @@ import torch.nn.functional as F
 from gymnasium import spaces
 
 from morl.agents.advantages import gae, n_step_returns
-from morl.agents.learner import NonFiniteLossError
 from morl.agents.numpy_mlp import (
     FlatParameters,
     NumpyAdam,
@@ -39,7 +38,13 @@ from morl.agents.numpy_mlp import (
 from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.on_policy_config import OnPolicyConfig
 from morl.agents.policy_networks import ActorCriticNetwork
-from morl.agents.protocol import Supports, VectorStep, linear_weights, set_run_settings
+from morl.agents.protocol import (
+    NonFiniteLossError,
+    Supports,
+    VectorStep,
+    linear_weights,
+    set_run_settings,
+)
 
 _METRIC_NAMES = (
     "loss",

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from morl.agents.config import BACKENDS, Hyperparameters, _doc
+from morl.agents.hyperparameters import BACKENDS, Hyperparameters, _doc
 
 ADVANTAGES = ("gae", "n_step", "full_return")
 OPTIMIZERS = ("adam", "rmsprop")

@@ -24,18 +24,12 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from morl.agents.learner import (
-    BatchTensors,
-    NonFiniteLossError,
-    OffPolicyLearner,
-    epsilon_at,
-    td_loss_terms,
-)
+from morl.agents.learner import OffPolicyLearner, epsilon_at, td_loss_terms
 from morl.agents.networks import NumpyQ
 from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
-from morl.agents.protocol import VectorStep
-from morl.agents.replay import Batch, discounts_per_objective
+from morl.agents.protocol import NonFiniteLossError, VectorStep
+from morl.agents.replay import Batch, BatchTensors, discounts_per_objective
 
 
 class _StepDetails(NamedTuple):

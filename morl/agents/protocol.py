@@ -120,3 +120,17 @@ class Agent(Protocol):
         """Restore ``state_dict``'s output; ``continue_episodes`` keeps partial rollouts or
         n-step windows for the same, still running episodes."""
         ...
+
+
+class NonFiniteLossError(RuntimeError):
+    """The TD loss became NaN or infinite; the weights were left as they were before that step."""
+
+    def __init__(self, step: int, update: int, value: float) -> None:
+        self.step = step
+        self.update = update
+        self.value = value
+        super().__init__(
+            f"non-finite TD loss ({value}) at environment step {step} (gradient step {update}); "
+            "the weights were not updated with it. Lower learning_rate, set max_grad_norm, or "
+            "check the rewards for NaN/inf."
+        )

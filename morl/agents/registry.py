@@ -15,10 +15,11 @@ from typing import Any
 from gymnasium import spaces
 
 from morl.agents import ddpg_config, on_policy_config, presets
-from morl.agents.config import AgentConfig, Hyperparameters
+from morl.agents.config import AgentConfig
 from morl.agents.ddpg import DDPGLearner
 from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.envelope import EnvelopeLearner
+from morl.agents.hyperparameters import Hyperparameters
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.on_policy import OnPolicyLearner
 from morl.agents.on_policy_config import OnPolicyConfig

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import torch
 
 from morl.limits import LimitError, replay_problem
 
@@ -194,3 +195,20 @@ class ReplayBuffer:
         self.discounts[:n] = state["discounts"]
         self.size = n
         self.position = int(state["position"])
+
+
+class BatchTensors:
+    """Torch tensors of a replay's preallocated batch arrays, by name: views of them on the
+    CPU (``sample`` refills them in place), device copies elsewhere, refreshed by ``load``."""
+
+    def __init__(self, batch: Batch, names: tuple[str, ...], device: torch.device) -> None:
+        self.host = {name: torch.from_numpy(getattr(batch, name)) for name in names}
+        self.tensors = self.host
+        if device.type != "cpu":
+            self.tensors = {k: torch.empty_like(v, device=device) for k, v in self.host.items()}
+
+    def load(self) -> None:
+        """Copy the freshly sampled batch to the device (nothing to do on the CPU)."""
+        if self.tensors is not self.host:
+            for key, host in self.host.items():
+                self.tensors[key].copy_(host, non_blocking=True)
