@@ -18,11 +18,13 @@ one (through ``lander_vector_env``, the ids' ``vector_entry_point``).
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 
@@ -126,6 +128,31 @@ def ensure_registered(env_id: str) -> None:
     if env_id in gym.registry or not _mo_gymnasium_installed():
         return
     import mo_gymnasium  # noqa: F401  (registers MO-Gymnasium's environments)
+
+
+def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
+    """The keyword arguments ``make_env(env_id, ...)`` accepts, or None where they are not known
+    (an entry point that takes ``**kwargs`` or cannot be inspected)."""
+    ensure_registered(env_id)
+    spec = gym.spec(env_id)
+    creator = spec.entry_point
+    try:
+        if isinstance(creator, str):
+            creator = load_env_creator(creator)
+        parameters = inspect.signature(creator).parameters.values()
+    except (TypeError, ValueError, ImportError, AttributeError, gym.error.Error):
+        # gymnasium.error.DependencyNotInstalled (e.g. MuJoCo absent) is not an ImportError;
+        # making the env says so to the user, where the study is validated.
+        return None
+    if any(parameter.kind is parameter.VAR_KEYWORD for parameter in parameters):
+        return None
+    own = [
+        parameter.name
+        for parameter in parameters
+        if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
+    ]
+    # gymnasium.make's own keywords, which make_env passes on, and make_env's action_repeat.
+    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker", "action_repeat"}))
 
 
 def env_ids() -> tuple[str, ...]:

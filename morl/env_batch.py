@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from morl.study.errors import allowed_list, suggest
+
 
 class EnvBatch:
     """``num_envs`` envs seen as one: ``step`` then ``advance``.
@@ -102,8 +104,9 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any], where: str = "env_
     A rendering keyword (``render_mode``) is refused too: training draws nothing."""
     import gymnasium
 
-    from morl.study.errors import allowed_list, suggest
-    from morl.study.registry import env_kwarg_names
+    # Lazy: importing morl.envs registers its envs, and the study's validation imports this
+    # module without them.
+    from morl.envs.adapters import env_kwarg_names
 
     for key in env_kwargs:
         problem = rendering_kwarg_problem(key)

@@ -48,38 +48,6 @@ def env_facts(
     return objectives, None if threshold is None else float(threshold), space, observations
 
 
-def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
-    """The keyword arguments ``make_env(env_id, ...)`` accepts, or None where they are not known
-    (an entry point that takes ``**kwargs`` or cannot be inspected)."""
-    import inspect
-
-    import gymnasium
-    from gymnasium.envs.registration import load_env_creator
-
-    from morl.envs.adapters import ensure_registered
-
-    ensure_registered(env_id)
-    spec = gymnasium.spec(env_id)
-    creator = spec.entry_point
-    try:
-        if isinstance(creator, str):
-            creator = load_env_creator(creator)
-        parameters = inspect.signature(creator).parameters.values()
-    except (TypeError, ValueError, ImportError, AttributeError, gymnasium.error.Error):
-        # gymnasium.error.DependencyNotInstalled (e.g. MuJoCo absent) is not an ImportError;
-        # making the env says so to the user, where the study is validated.
-        return None
-    if any(parameter.kind is parameter.VAR_KEYWORD for parameter in parameters):
-        return None
-    own = [
-        parameter.name
-        for parameter in parameters
-        if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
-    ]
-    # gymnasium.make's own keywords, which make_env passes on, and make_env's action_repeat.
-    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker", "action_repeat"}))
-
-
 def env_settings(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
     """Every keyword argument the env is made with: its constructor's defaults, then its
     registration's kwargs, then ``kwargs``, keeping only JSON values. A run's results depend

@@ -473,7 +473,9 @@ def _check_env(
             issues.append(StudyIssue(("envs", index, "kwargs", key), problem))
     if any(problem is not None for _, problem in rendering):
         return None
-    allowed = registry.env_kwarg_names(env_id)
+    from morl.envs.adapters import EnvCreationError, env_kwarg_names  # with the envs, as registry
+
+    allowed = env_kwarg_names(env_id)
     unknown = [key for key in kwargs if allowed is not None and key not in allowed]
     for key in unknown:
         issues.append(
@@ -484,8 +486,6 @@ def _check_env(
         )
     if unknown:
         return None
-    from morl.envs.adapters import EnvCreationError  # with the envs, as registry imports it
-
     try:
         objectives, threshold, action_space, observations = registry.env_facts(env_id, kwargs)
         bounds = registry.env_return_bounds(env_id, kwargs)
