@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+# pandas, the study definition (pydantic, gymnasium), the agents and the evaluation are imported
+# in the functions that use them, on purpose: the indicators import without any of them.
 from morl.cli_args import CommandError, add_results_command
 from morl.io import DamagedFileError
 from morl.policy_front import POLICY, is_multi_policy, policy_points

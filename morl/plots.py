@@ -17,8 +17,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from morl.cli_args import add_results_command
-from morl.pareto import OVERALL, RANDOM_AGENT, Analysis, env_column, mean_column
+from morl.io import atomic_write_text
+from morl.pareto import (
+    OVERALL,
+    RANDOM_AGENT,
+    Analysis,
+    analyse,
+    analyse_or_refuse,
+    env_column,
+    mean_column,
+    require_finished_runs,
+)
 from morl.policy_front import POLICY
+from morl.seed_analysis import attainment_surface
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -285,8 +296,6 @@ def plot_attainment(
     bound what the best seed, the median seed and every seed reached
     (``morl.seed_analysis.attainment_surface``), each drawn down and left to the reference
     point. The hypervolume reference is a black star."""
-    from morl.seed_analysis import attainment_surface
-
     plt, sns, _ = _plotting()
     sns.set_theme(style="whitegrid")
     columns = [mean_column(x), mean_column(y)]
@@ -574,7 +583,7 @@ def learning_curve_frame(
     objective names.
     """
     _, _, pd = _plotting()
-    from morl.study.layout import ResultsLayout
+    from morl.study.layout import ResultsLayout  # lazy: it reads checkpoints (torch)
 
     layout = ResultsLayout(root)
     parts = []
@@ -620,9 +629,6 @@ def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
 
 def plot_results(root: str | Path, analysis: Analysis | None = None) -> list[Path]:
     """Draw every figure of a study's results into ``figures/`` and write ``report.md``."""
-    from morl.io import atomic_write_text
-    from morl.pareto import analyse
-
     analysis = analysis or analyse(root)
     root = Path(root)
     figures = root / "figures"
@@ -855,8 +861,7 @@ def register(subparsers: Any) -> None:
 
 
 def _print_plots(results: str) -> int:
-    from morl.explorer import write_explorer
-    from morl.pareto import analyse_or_refuse, require_finished_runs
+    from morl.explorer import write_explorer  # lazy: it imports gymnasium, which plots need not
 
     require_finished_runs(results)
     analysis = analyse_or_refuse(results)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from morl.study.schema import Study
-from morl.study.validate import LoadedStudy
+from morl.study.validate import LoadedStudy, scalarizer_entry_name
 
 RESULTS_FORMAT = 2
 """Version of what a run folder holds and how its id is made; bump it when either changes.
@@ -253,8 +253,6 @@ _IN_LABEL = ("objectives", "weights")
 
 def expand(loaded: LoadedStudy) -> list[RunSpec]:
     """Every run of the study, in grid order (env, agent, scalarizer, weights, seed)."""
-    from morl.study.validate import scalarizer_entry_name
-
     study = loaded.study
     scalarizers: list[tuple[str, dict[str, Any]]] = []
     entries: list[str] = []  # the entry each expanded scalarizer came from

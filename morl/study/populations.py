@@ -16,6 +16,7 @@ import math
 import os
 from collections.abc import Sequence
 
+from morl.study.backends import training_config
 from morl.study.expand import RunSpec
 
 POPULATION_MODES = ("auto", "off")
@@ -50,8 +51,7 @@ def plan_tasks(runs: Sequence[RunSpec], population: str | int, workers: int) -> 
     population in groups of up to K (``population``: auto, off, or K), every other run alone."""
     if population == "off" or population == 1:
         return [[run] for run in runs]
-    from morl.study.backends import training_config
-    from morl.train_population import population_key, population_problem
+    from morl.train_population import population_key, population_problem  # lazy: torch
 
     groups: dict[str, list[RunSpec]] = {}
     alone: list[list[RunSpec]] = []
