@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 CONSTRAINTS ?= constraints/dev.txt
 PIP_INSTALL = -m pip install -q -c $(CONSTRAINTS)
 
-.PHONY: demo test docs browser lint format bench peers figs figs-quick clean
+.PHONY: demo test docs browser lint lint-imports format bench peers figs figs-quick clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +62,7 @@ demo: $(VENV)/.installed-base
 test: $(VENV)/.installed-dev browser
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(PY) .ci/lint_imports.py
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
 	$(PY) -m pytest
 
@@ -76,6 +77,10 @@ browser:
 	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 \
 		&& { apt-get update -q >/dev/null; DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; } \
 		|| echo "make browser: no chromium, and it cannot be installed here (the explorer's browser test will skip)"; }
+
+# The import layers (ARCHITECTURE.md), checked by import-linter; make test runs it too.
+lint-imports: $(VENV)/.installed-dev
+	$(PY) .ci/lint_imports.py
 
 format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .

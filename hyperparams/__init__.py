@@ -33,7 +33,7 @@ def _table(algorithm: str) -> dict[str, Any]:
 
 
 def _algorithm(preset: str) -> str:
-    from morl.agents import algorithm_of
+    from morl.agents import algorithm_of  # lazy: torch; the tables themselves are plain YAML
 
     return algorithm_of(preset).name
 
