@@ -4,9 +4,9 @@ Each subcommand lives beside the code it drives: a module listed in ``COMMAND_MO
 ``register(subparsers)``, which adds its subparsers and sets ``func`` (a callable taking the parsed
 arguments and returning an exit status).
 
-Every parser is a :class:`morl.cli_args.Parser`: its ``--help`` shows each option's default, and a wrong
-argument is one line on stderr (what was wrong, with which argument, what is allowed) and exit
-status 2, never a traceback.
+Every parser is a :class:`morl.cli_args.Parser`: its ``--help`` shows each option's default, and
+a wrong argument is one line on stderr (what was wrong, with which argument, what is allowed)
+and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
