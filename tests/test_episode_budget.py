@@ -72,3 +72,21 @@ def test_an_episode_budget_cannot_train_as_a_population():
 def test_a_bad_episode_budget_is_refused(bad):
     with pytest.raises(ValueError, match="max_episodes"):
         TrainConfig(env_id="CartPole-v1", max_episodes=bad)
+
+
+def test_a_checkpointed_run_that_ended_by_its_episodes_reads_back_as_finished(tmp_path):
+    from morl.study.backends import train_resumable
+
+    config = TrainConfig(
+        env_id="CartPole-v1", agent="ac_one_step", steps=20_000, max_episodes=6,
+        eval_every=0, eval_episodes=1,
+    )  # fmt: skip
+    folder = tmp_path / "partial"
+    first = train_resumable(config, folder, every=100)
+    assert len(first.episodes) == 6
+    stamp = (folder / "episodes.csv").stat().st_mtime_ns
+    # A driver killed before recording it calls again: the run is read back, not resumed.
+    again = train_resumable(config, folder, every=100)
+    assert len(again.episodes) == 6
+    assert again.final_evaluation == first.final_evaluation
+    assert (folder / "episodes.csv").stat().st_mtime_ns == stamp
