@@ -26,6 +26,7 @@ morl/MOLunarLander-v0:
     target_update_every: 250
     epsilon_schedule: linear
     bootstrap_truncated: true
+    bootstrap_gradient: false
     epsilon_decay_steps: 12000
     epsilon_end: 0.1
   presets:
@@ -50,6 +51,14 @@ morl/MOLunarLander-v0:
         priority_beta_start: 0.4
         priority_beta_end: 1.0
         priority_stratified: true
+    per_dqn:
+      source: >-
+        pdqn's refinement above (per_dqn is the PER paper's prioritized replay, which those
+        figures were measured with)
+      settings:
+        learning_rate: 1.575e-4
+        double_q: true
+        anneal_learning_rate: true
 
 Acrobot-v1:
   source: >-
@@ -67,9 +76,22 @@ Acrobot-v1:
     target_update_every: 250
     epsilon_schedule: linear
     bootstrap_truncated: true
+    bootstrap_gradient: false
     epsilon_decay_steps: 12000
     epsilon_end: 0.1
-
+  presets:
+    pdqn:
+      source: >-
+        the PER paper's priorities, which tuned pdqn trained with before the pdqn preset
+        became the thesis's ReinforcementLearning.jl one
+      settings:
+        priority_source: td_error
+        priority_alpha: 0.6
+        priority_eps: 1.0e-6
+        priority_initial: null
+        priority_beta_start: 0.4
+        priority_beta_end: 1.0
+        priority_stratified: true
 CartPole-v1:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1 ("almost tuned"; published 500.0 +- 0.0
@@ -91,9 +113,22 @@ CartPole-v1:
     target_update_every: 10
     epsilon_schedule: linear
     bootstrap_truncated: true
+    bootstrap_gradient: false
     epsilon_decay_steps: 8000
     epsilon_end: 0.04
-
+  presets:
+    pdqn:
+      source: >-
+        the PER paper's priorities, which tuned pdqn trained with before the pdqn preset
+        became the thesis's ReinforcementLearning.jl one
+      settings:
+        priority_source: td_error
+        priority_alpha: 0.6
+        priority_eps: 1.0e-6
+        priority_initial: null
+        priority_beta_start: 0.4
+        priority_beta_end: 1.0
+        priority_stratified: true
 MountainCar-v0:
   source: >-
     rl-baselines3-zoo hyperparams/dqn.yml, MountainCar-v0 ("tuned"; published -100.8 +- 9.9 at
@@ -111,5 +146,19 @@ MountainCar-v0:
     target_update_every: 600
     epsilon_schedule: linear
     bootstrap_truncated: true
+    bootstrap_gradient: false
     epsilon_decay_steps: 24000
     epsilon_end: 0.07
+  presets:
+    pdqn:
+      source: >-
+        the PER paper's priorities, which tuned pdqn trained with before the pdqn preset
+        became the thesis's ReinforcementLearning.jl one
+      settings:
+        priority_source: td_error
+        priority_alpha: 0.6
+        priority_eps: 1.0e-6
+        priority_initial: null
+        priority_beta_start: 0.4
+        priority_beta_end: 1.0
+        priority_stratified: true

@@ -258,8 +258,10 @@ def thesis_gaps(numbers: dict, context: dict) -> list[str]:
             else "."
         )
     else:
-        missing = "high (600)" if high == 0 else "low (-200)"
-        modes = f"the {missing} mode the thesis describes is missing."
+        missing = [
+            name for name, share in (("high (600)", high), ("low (-200)", low)) if share == 0
+        ]
+        modes = f"the {' and the '.join(missing)} mode{'s' if len(missing) > 1 else ''} the thesis describes {'are' if len(missing) > 1 else 'is'} missing."
     notes.append(
         f"PDQN on the custom lander over the longer run: {high:.0%} of the last 100 training "
         f"episodes reach 600 and {low:.0%} fall to -200 or below: " + modes

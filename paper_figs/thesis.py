@@ -3,8 +3,9 @@
 settings: the ``basic_dqn``, ``dqn``, ``pdqn`` and ``a2c`` presets, which are its
 ReinforcementLearning.jl agents (64-64-32 leaky ReLU, Glorot uniform, Adam 1e-3, batch 64,
 replay from 100, epsilon 0.01 + 0.99 exp(-t / 3000), Huber loss; DQN and PDQN update every 4
-steps and copy the target every 100, BasicDQN updates every step with no target; PDQN's
-priorities are each transition's Huber loss, new ones at 100, no importance weights).
+steps and copy the target every 100, BasicDQN updates every step with no target and the
+gradient through its bootstrap; PDQN's priorities are (Huber loss + 1e-10) ** 0.5, new ones at
+100, drawn index by index, importance weights at a fixed beta of 0.5).
 REPORT.md's settings table traces each to its line of the thesis.
 
 Figures 4.1 to 4.6 (``out/thesis_fig4_{1..6}.png``), numbered as the thesis numbers them (001:281-305): 4.1

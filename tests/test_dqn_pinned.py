@@ -50,7 +50,7 @@ def openblas_kernel() -> str | None:
 # pins name the earlier settings: the geometric schedule, and pdqn's earlier replay, which is
 # per_dqn's.
 PINNED_RUNS = {
-    "dqn": ("dqn", {"epsilon_schedule": "exponential"}),
+    "dqn": ("dqn", {"epsilon_schedule": "exponential", "bootstrap_truncated": True}),
     "pdqn": ("per_dqn", {}),
     "n_step_dqn": ("n_step_dqn", {}),
 }

@@ -194,3 +194,14 @@ def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_al
     # The DQN family has had n_step from the start: its ids hash it at every value.
     dqn = _train_config("dqn", "CartPole-v1")
     assert run_identity(dqn)["hyperparameters"]["n_step"] == 1
+
+
+def test_an_override_of_a_later_option_at_its_old_default_keeps_the_id():
+    from morl.study.expand import run_id
+
+    # Tuned settings and CleanRL's spell out bootstrap_truncated=true, the behaviour from
+    # before the option existed: their runs keep the ids they had.
+    base = _train_config("double_dqn", "CartPole-v1")
+    spelled = {**base, "overrides": {"bootstrap_truncated": True, "priority_stratified": True}}
+    assert run_id(spelled) == run_id(base)
+    assert run_id({**base, "overrides": {"bootstrap_truncated": False}}) != run_id(base)

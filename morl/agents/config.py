@@ -327,6 +327,12 @@ class AgentConfig(Hyperparameters):
             )
         # Options that would silently do nothing are mistakes worth reporting.
         if self.bootstrap_gradient:
+            if self.envelope or self.action_gap:
+                problems.append(
+                    "bootstrap_gradient=True is BasicDQN's residual gradient through the plain "
+                    "Q-learning target; envelope's target and action_gap's gap term have none "
+                    "(allowed: bootstrap_gradient=false with envelope or action_gap)"
+                )
             if self.use_target_network:
                 problems.append(
                     "bootstrap_gradient=True lets the gradient flow through the online "

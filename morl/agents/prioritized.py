@@ -16,8 +16,10 @@ class PrioritizedReplayBuffer(ReplayBuffer):
     importance-sampling weights (N * P(i))**-beta are divided by their maximum in the batch,
     which keeps the step size bounded by the unweighted one. ReinforcementLearning.jl's
     prioritized DQN, which the thesis ran, differs in three options: ``source="td_loss"`` (p_i
-    is the transition's unreduced TD loss), a fixed ``initial`` priority, and no importance
-    weights.
+    is the transition's unreduced TD loss), a fixed ``initial`` sampling weight for new
+    transitions, and independent draws (``stratified=False``) where Schaul et al. draw one from
+    each slice of the total; its importance weights have this form, at a fixed beta (the
+    learner's priority_beta_start and priority_beta_end).
     """
 
     # The sum tree's two float64 nodes per leaf (up to twice the leaves, rounded to a power of

@@ -144,8 +144,13 @@ def run_identity(
             "results_format": RESULTS_FORMAT,
             # The names overridden keep two entries apart that resolve alike (``dqn`` and
             # ``dqn`` with a default repeated as an override): each has its own label and runs.
+            # An option added later, overridden at the default it was added with, trains as
+            # the run did before it existed: it is left out here too, so that settings which
+            # spell such an option out (the tuned ones, CleanRL's) keep their runs' ids.
             "overridden": sorted(
-                key for key in (config.get("overrides") or {}) if key not in EXECUTION_ONLY
+                key
+                for key, value in (config.get("overrides") or {}).items()
+                if key not in EXECUTION_ONLY and not (key in later and value == later[key])
             ),
             "hyperparameters": _without_later_defaults(
                 {key: value for key, value in resolved.items() if key not in EXECUTION_ONLY},

@@ -309,7 +309,8 @@ class PruningCheck(Callback):
     def on_evaluation(self, run: Any, rows: list[dict]) -> None:
         """Report this evaluation; raise RunPruned when the trial is pruned."""
         step = int(run.agent.steps)
-        if step >= run.config.steps:
+        budget = run.config.max_episodes
+        if step >= run.config.steps or (budget is not None and len(run.episodes) >= budget):
             return  # the final evaluation: the trial is told its value by the driver
         value = self.value(run, rows)
         if self.on_ray:
