@@ -324,9 +324,11 @@ CASES = {
     "lander_dqn_eval10k": _lander_case("dqn", {}, 10_000, 10),
     "lander_pdqn_eval10k": _lander_case("pdqn", {}, 10_000, 10),
     "lander_dqn_zoo": _lander_case("dqn", ZOO_LANDER, 10_000, 10),
-    "lander_pdqn_zoo": _lander_case("pdqn", ZOO_LANDER, 10_000, 10),
+    # The zoo and tuned cases were measured with the PER paper's replay, which is per_dqn's
+    # since pdqn became the thesis's ReinforcementLearning.jl PDQN.
+    "lander_pdqn_zoo": _lander_case("per_dqn", ZOO_LANDER, 10_000, 10),
     "lander_dqn_tuned": _lander_case("dqn", TUNED_LANDER, 10_000, 10),
-    "lander_pdqn_tuned": _lander_case("pdqn", TUNED_LANDER, 10_000, 10),
+    "lander_pdqn_tuned": _lander_case("per_dqn", TUNED_LANDER, 10_000, 10),
     "acrobot": ("Acrobot-v1", "dqn", None, 100_000, ZOO_ACROBOT, 10_000, 10, None),
     "acrobot_thesis": ("Acrobot-v1", "dqn", None, 100_000, {}, 10_000, 10, None),
     "mountaincar": ("MountainCar-v0", "dqn", None, 120_000, ZOO_MOUNTAINCAR, 10_000, 10, None),
