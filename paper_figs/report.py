@@ -83,7 +83,7 @@ def thesis_section(numbers: dict, name: str, context: dict) -> list[str]:
         "| --- | --- | --- | --- |",
     ]
     for claim, result in numbers["claims"].items():
-        verdict = "yes" if result["holds"] else "**no**"
+        verdict = {True: "yes", False: "**no**", None: "not measurable here"}[result["holds"]]
         lines.append(f"| {claim} | {result['measure']} | {_value(result['values'])} | {verdict} |")
     lines += ["", "Final evaluations (median over seeds, min to max in brackets):", ""]
     lines += [
@@ -242,11 +242,18 @@ def thesis_gaps(numbers: dict, context: dict) -> list[str]:
     by_2000 = next(v for k, v in at.items() if k.startswith("mean score"))
     unconverged = [a for a, v in by_2000.items() if v < 200]
     landing = [a for a, v in at["final landing rate"].items() if v > 0]
+    counts = ", ".join(f"{v:.0f}" for v in at["training episodes"].values())
+    short = [a for a, v in at["training episodes"].items() if v < 2000]
     notes.append(
         "The custom lander after 2000 episodes (001:37): "
-        f"{', '.join(unconverged) or 'no agent'} stay below a mean score of 200 by episode "
-        f"2000 or their last (the runs have {', '.join(f'{v:.0f}' for v in at['training episodes'].values())} "
-        "training episodes at 150k steps), and "
+        + (
+            f"{', '.join(short)} end before episode 2000 (median training episodes {counts} at "
+            "150k steps: their episodes last longer than the thesis's did), so the claim "
+            "cannot be judged at its episode; over the runs' last 100 episodes "
+            if short
+            else ""
+        )
+        + f"{', '.join(unconverged) or 'no agent'} stay below a mean score of 200, and "
         f"{', '.join(landing) or 'no agent'} land in the final evaluation."
     )
     long_claim = next(v for k, v in claims.items() if k.startswith("PDQN on the custom"))

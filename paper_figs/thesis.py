@@ -327,7 +327,11 @@ def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: 
                 "training episodes": episodes,
                 "final landing rate": custom_rates,
             },
-            "holds": all(at_2000[a] < SOLVED and custom_rates[a] > 0 for a in DQN_FAMILY),
+            # Runs whose episodes last longer than the thesis's end before episode 2000: then
+            # the claim cannot be judged at its episode, and says so (None).
+            "holds": all(at_2000[a] < SOLVED and custom_rates[a] > 0 for a in DQN_FAMILY)
+            if all(episodes[a] >= EPISODES_CLAIMED for a in DQN_FAMILY)
+            else None,
         },
         "PDQN on the custom lander at 4e5 steps reaches 600 or more, but also -200 or less": {
             # The thesis writes "600 or more, but also -200 or more"; read as episodes that
