@@ -202,6 +202,6 @@ def test_an_override_of_a_later_option_at_its_old_default_keeps_the_id():
     # Tuned settings and CleanRL's spell out bootstrap_truncated=true, the behaviour from
     # before the option existed: their runs keep the ids they had.
     base = _train_config("double_dqn", "CartPole-v1")
-    spelled = {**base, "overrides": {"bootstrap_truncated": True, "priority_stratified": True}}
+    spelled = {**base, "overrides": {"bootstrap_truncated": True, "bootstrap_gradient": False}}
     assert run_id(spelled) == run_id(base)
     assert run_id({**base, "overrides": {"bootstrap_truncated": False}}) != run_id(base)

@@ -57,6 +57,12 @@ LATER_OPTIONS_OF: dict[str, dict[str, Any]] = {
 """As ``LATER_OPTIONS``, for one algorithm's options only (another algorithm may have had a
 hyperparameter of the same name from the start, which its ids hash)."""
 
+EARLIER_TRAINING: dict[str, Any] = {"bootstrap_truncated": True, "bootstrap_gradient": False}
+"""The two options by which the thesis presets left the DQN family's earlier training (time
+limits bootstrapped, the semi-gradient). Settings that spell one out at its earlier value (the
+tuned ones, CleanRL's) train as they did before it existed, so the override is not counted
+among the names overridden, and their runs keep their ids."""
+
 LATER_RUN_FIELDS: dict[str, Any] = {"max_episodes": None}
 """TrainConfig fields added after results format 2, at the default that trains as before they
 existed: left out of the identity at that value, so that earlier runs keep their ids."""
@@ -144,13 +150,11 @@ def run_identity(
             "results_format": RESULTS_FORMAT,
             # The names overridden keep two entries apart that resolve alike (``dqn`` and
             # ``dqn`` with a default repeated as an override): each has its own label and runs.
-            # An option added later, overridden at the default it was added with, trains as
-            # the run did before it existed: it is left out here too, so that settings which
-            # spell such an option out (the tuned ones, CleanRL's) keep their runs' ids.
             "overridden": sorted(
                 key
                 for key, value in (config.get("overrides") or {}).items()
-                if key not in EXECUTION_ONLY and not (key in later and value == later[key])
+                if key not in EXECUTION_ONLY
+                and not (key in EARLIER_TRAINING and value == EARLIER_TRAINING[key])
             ),
             "hyperparameters": _without_later_defaults(
                 {key: value for key, value in resolved.items() if key not in EXECUTION_ONLY},
