@@ -53,7 +53,10 @@ class TrainConfig:
     num_envs: int | None = None
     device: str = "cpu"
     # Stop after this many finished training episodes (over all envs), if that comes before
-    # ``steps``, which stays the run's upper bound; None: the steps alone.
+    # ``steps``, which stays the run's upper bound; None: the steps alone. The run ends with
+    # the vector step that reaches it: with several envs, up to num_envs - 1 more episodes may
+    # end in that same step. Schedules tied to the run's length (epsilon, beta, a learning
+    # rate annealed to 0) still count to ``steps``.
     max_episodes: int | None = None
 
     def __post_init__(self) -> None:
