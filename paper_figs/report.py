@@ -96,7 +96,8 @@ def thesis_section(numbers: dict, name: str, context: dict) -> list[str]:
             cells = []
             for key in ("final_gymnasium_score", "final_utility", "final_landing_rate"):
                 cells.append(_spread(values[key]))
-            cells.append(f"{values['training_episodes']['median']:.0f}")
+            episodes = values.get("training_episodes")  # numbers written before it was kept
+            cells.append("-" if episodes is None else f"{episodes['median']:.0f}")
             cells.append(_duration(values["wall_seconds"]))
             lines.append(f"| {agent} | {weighting} | " + " | ".join(cells) + " |")
     lines.append("")
@@ -447,9 +448,10 @@ def course_section(numbers: dict, name: str) -> list[str]:
     )
     lines += [
         f"Budget: {numbers['budget']} for the rows of the `main` studies; the rows of the "
-        f"report's own episode counts (`table`, `ac`) train {numbers['long_seeds']} seed for as "
-        "many steps as those episodes can take at the env's time limit, and are read over "
-        "those episodes (the runs column). Wall time of the script's last call: "
+        f"report's own episode counts (`table`, `ac`) train {numbers['long_seeds']} seed until "
+        "that many episodes have ended (an episode budget; the steps they would take at the "
+        "env's time limit are the upper bound), and are read over those episodes (the runs "
+        "column). Wall time of the script's last call: "
         f"{wall}. {RUN_WALL} Solved: the mean of 100 training episodes reaching Gymnasium's "
         "reward threshold; on Acrobot that is the report's own criterion (`np.mean("
         "scores_window) ≥-100.0`, 003:89), for CartPole it states none. Episodes to solve as "
