@@ -66,6 +66,12 @@ FIGURES = {  # the thesis's figure numbers, in its order (captions at 001:281-31
     ("a2c", "gymnasium"): "a2c_gymnasium",  # not in the thesis's figures: drawn the same way
     ("a2c", "thesis"): "a2c_thesis",
 }
+# The thesis's claims (001:37, 001:307-313), by the names the report gives them.
+ONLY_PDQN = "only PDQN on the standard lander converges"
+DQN_NOT_MUCH_BETTER = "DQN is not much better than BasicDQN, though more stable"
+CUSTOM_HARDER = "the custom lander is harder"
+NO_CONVERGENCE_AT_2000 = "on the custom lander every DQN agent fails to converge after 2000 episodes, but finds a good solution"
+PDQN_LONG = "PDQN on the custom lander at 4e5 steps reaches 600 or more, but also -200 or less"
 SOLVED = 200.0  # Gymnasium's reward threshold of LunarLander: what "converges" is taken as
 REWARD_WINDOW = 100  # episodes in the running average of the reward
 LOSS_WINDOW = 20  # rows of metrics.csv in the running average of the loss
@@ -247,36 +253,46 @@ def numbers(roots: dict, budget: Budget) -> dict:
         "agents": {},
     }
     for agent in AGENTS:
-        entry = {}
-        for weighting in WEIGHTINGS:
-            agent_root, chosen = runs_of(tables, agent, weighting)
-            finals = [final_evaluation(agent_root, run_id) for run_id in chosen["run_id"]]
-            logs = [run_log(agent_root, run_id, "episodes") for run_id in chosen["run_id"]]
-            last = [log["utility"].to_numpy()[-REWARD_WINDOW:] for log in logs]
-            entry[weighting] = {
-                "final_gymnasium_score": median_spread([r["gymnasium_score_mean"] for r in finals]),
-                "final_utility": median_spread([r["utility_mean"] for r in finals]),
-                "final_landing_rate": median_spread([landing_rate(r) for r in finals]),
-                "last_episodes_reward_std": median_spread([float(np.std(x)) for x in last]),
-                "training_episodes": median_spread([len(log) for log in logs]),
-                "score_at_2000_episodes": median_spread(
-                    [mean_score_by_episode(log, EPISODES_CLAIMED) for log in logs]
-                ),
-                "wall_seconds": run_wall_seconds(chosen),
-            }
-        results["agents"][agent] = entry
+        results["agents"][agent] = {
+            weighting: group_numbers(*runs_of(tables, agent, weighting)) for weighting in WEIGHTINGS
+        }
     long_root = roots["thesis-pdqn-long"]
     long_runs = finished_runs(long_root)
     results["long_wall_seconds"] = run_wall_seconds(long_runs)
-    long_last = np.concatenate(
-        [
-            run_log(long_root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
-            for run_id in long_runs["run_id"]
-        ]
-    )
+    long_last = last_rewards(long_root, long_runs)
     dqn_runs = tables["dqn"][1]
     results["claims"] = claims(results["agents"], dqn_runs, long_last, LONG_STEPS[budget.quick])
     return results
+
+
+def group_numbers(root: Path, chosen: pd.DataFrame) -> dict:
+    """The numbers of one group of runs (an agent under one weighting, over its seeds) that
+    the claims and the report read."""
+    finals = [final_evaluation(root, run_id) for run_id in chosen["run_id"]]
+    logs = [run_log(root, run_id, "episodes") for run_id in chosen["run_id"]]
+    last = [log["utility"].to_numpy()[-REWARD_WINDOW:] for log in logs]
+    return {
+        "final_gymnasium_score": median_spread([r["gymnasium_score_mean"] for r in finals]),
+        "final_utility": median_spread([r["utility_mean"] for r in finals]),
+        "final_landing_rate": median_spread([landing_rate(r) for r in finals]),
+        "last_episodes_reward_std": median_spread([float(np.std(x)) for x in last]),
+        "training_episodes": median_spread([len(log) for log in logs]),
+        "score_at_2000_episodes": median_spread(
+            [mean_score_by_episode(log, EPISODES_CLAIMED) for log in logs]
+        ),
+        "wall_seconds": run_wall_seconds(chosen),
+    }
+
+
+def last_rewards(root: Path, runs: pd.DataFrame) -> np.ndarray:
+    """The last 100 training episodes' rewards of every run in ``runs``, one array: what the
+    claim about figure 4.7 counts."""
+    return np.concatenate(
+        [
+            run_log(root, run_id, "episodes")["utility"].to_numpy()[-REWARD_WINDOW:]
+            for run_id in runs["run_id"]
+        ]
+    )
 
 
 def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: int) -> dict:
@@ -300,25 +316,25 @@ def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: 
     custom_rates = {a: rates[a]["thesis"] for a in DQN_FAMILY}
     high, low = float((long_last >= 600).mean()), float((long_last <= -200).mean())
     return {
-        "only PDQN on the standard lander converges": {
+        ONLY_PDQN: {
             "measure": f"median final Gymnasium score >= {SOLVED:g} for pdqn only (beside: "
             f"seeds whose mean of {REWARD_WINDOW} training episodes reached {SOLVED:g})",
             "values": {"final score": scores, "seeds solved in training": trained},
             "holds": scores["pdqn"] >= SOLVED
             and all(scores[a] < SOLVED for a in DQN_FAMILY if a != "pdqn"),
         },
-        "DQN is not much better than BasicDQN, though more stable": {
+        DQN_NOT_MUCH_BETTER: {
             "measure": "dqn's median final score less than 50 above basic_dqn's, and a smaller spread (std) of its last 100 training episode rewards",
             "values": {"final score": scores, "last-100 std": stability},
             "holds": scores["dqn"] - scores["basic_dqn"] < 50
             and stability["dqn"] < stability["basic_dqn"],
         },
-        "the custom lander is harder": {
+        CUSTOM_HARDER: {
             "measure": "lower median final landing rate under the thesis weighting than under gymnasium, for every DQN agent",
             "values": rates,
             "holds": all(rates[a]["thesis"] < rates[a]["gymnasium"] for a in DQN_FAMILY),
         },
-        "on the custom lander every DQN agent fails to converge after 2000 episodes, but finds a good solution": {
+        NO_CONVERGENCE_AT_2000: {
             # 001:37. "Converge" as for the standard lander: a mean Gymnasium score of 200 over
             # 100 training episodes; "a good solution": its final greedy policy lands.
             "measure": f"under the thesis weighting, each agent's median (over seeds) mean Gymnasium score of the {REWARD_WINDOW} training episodes up to episode {EPISODES_CLAIMED} (or the run's last) below {SOLVED:g}, and a median final landing rate above 0",
@@ -333,7 +349,7 @@ def claims(agents: dict, runs: pd.DataFrame, long_last: np.ndarray, long_steps: 
             if all(episodes[a] >= EPISODES_CLAIMED for a in DQN_FAMILY)
             else None,
         },
-        "PDQN on the custom lander at 4e5 steps reaches 600 or more, but also -200 or less": {
+        PDQN_LONG: {
             # The thesis writes "600 or more, but also -200 or more"; read as episodes that
             # also fall to -200 or below, and "consistently" as at least a quarter at >= 600.
             "measure": f"share of the last {REWARD_WINDOW} training episodes (all seeds) with reward >= 600 (at least 0.25, for 'consistently') and <= -200 (any; the thesis's '-200 or more' read as '-200 or below'), at {long_steps:,} steps",
