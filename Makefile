@@ -50,7 +50,7 @@ $(PEERS_VENV)/.installed: pyproject.toml $(CONSTRAINTS)
 	touch $@
 
 # The published figures and tables beside ours (paper_figs/REPORT.md, paper_figs/out/).
-FIGS := thesis tutorial cleanrl course_report cleanrl_ddpg
+FIGS := thesis thesis_ablation tutorial cleanrl course_report cleanrl_ddpg
 figs: $(VENV)/.installed-figs
 	set -e; for script in $(FIGS); do $(PY) paper_figs/$$script.py; done; $(PY) paper_figs/report.py
 figs-quick: $(VENV)/.installed-figs
@@ -63,6 +63,7 @@ test: $(VENV)/.installed-dev browser
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(PY) .ci/lint_imports.py
+	cd build/import-layers && $(abspath $(VENV))/bin/mypy --config-file $(CURDIR)/pyproject.toml
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
 	$(PY) -m pytest
 

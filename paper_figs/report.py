@@ -108,11 +108,72 @@ def thesis_section(numbers: dict, name: str, context: dict) -> list[str]:
             "budget.",
             "",
         ]
-        return lines
+        return lines + ablation_section(context.get("ablation"))
     lines += ["Where the gaps come from:", ""]
     lines += [f"- {note}" for note in thesis_gaps(numbers, context)]
     lines.append("")
+    lines += ablation_section(context.get("ablation"))
     lines += settings_section("The thesis", settings.THESIS)
+    return lines
+
+
+def which_setting(changed: list[str], ablation: dict | None) -> str:
+    """Which reverted setting undid each changed verdict, from ``thesis_ablation.py``'s
+    numbers, or that it was not separated."""
+    judged = (ablation or {}).get("claims", {})
+    if not all(claim in judged for claim in changed):
+        return "which one did it is not separated (`paper_figs/thesis_ablation.py` not run)"
+    parts = []
+    for claim in changed:
+        undone = judged[claim]["undone_by"]
+        parts.append(
+            f'for "{claim}", '
+            + (
+                "putting back alone "
+                + " or ".join(f"the earlier {name}" for name in undone)
+                + " undoes it"
+                if undone
+                else "no setting put back alone undoes it: only all of them together, the "
+                "earlier settings, gave the earlier verdict"
+            )
+        )
+        if judged[claim]["earlier_holds"] == judged[claim]["holds"]:
+            parts[-1] += " (this budget's runs agree with the earlier verdict)"
+    return "; ".join(parts) + " (the table after this list)"
+
+
+def ablation_section(ablation: dict | None) -> list[str]:
+    """Each changed claim judged again with one setting of the thesis presets put back to its
+    earlier value (``thesis_ablation.py``)."""
+    if not ablation:
+        return []
+    lines = [
+        "### Which setting changed a verdict (`paper_figs/thesis_ablation.py`)",
+        "",
+        f"Budget: {ablation['budget']}; figure 4.7's claim: {ablation['long_budget']}. For each claim whose verdict differs between the "
+        "thesis's own settings and the earlier ones, each setting in which they differ is put "
+        "back alone on the claim's agents; the others keep the thesis study's runs. A "
+        "reversal that gives the earlier verdict is one the new verdict rests on. Wall time "
+        f"of the script's last call: {ablation['wall_seconds'] / 60:.1f} min.",
+        "",
+        "| claim | setting put back (thesis's -> earlier) | agents | runs | values | holds |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    verdicts = {True: "yes", False: "no", None: "not measurable"}
+    for claim, entry in ablation["claims"].items():
+        lines.append(
+            f"| {claim} | none: the thesis's settings (earlier settings: "
+            f"{verdicts[entry['earlier_holds']]}) | | | {_value(entry['values'])} | "
+            f"{verdicts[entry['holds']]} |"
+        )
+        for name, result in entry["reverts"].items():
+            undone = " (**undone**)" if name in entry["undone_by"] else ""
+            lines.append(
+                f"| | {name}: {result['thesis_value']} -> {result['earlier_value']} | "
+                f"{', '.join(result['agents'])} | {result['runs']} | {_value(result['values'])} "
+                f"| {verdicts[result['holds']]}{undone} |"
+            )
+    lines.append("")
     return lines
 
 
@@ -291,8 +352,8 @@ def thesis_gaps(numbers: dict, context: dict) -> list[str]:
                 f'"{c}" ({"now holds" if claims[c]["holds"] else "no longer holds"})'
                 for c in changed
             )
-            + ", with every setting of the table below changed at once, so which one did it "
-            "is not separated"
+            + ", with every setting of the table below changed at once; "
+            + which_setting(changed, context.get("ablation"))
             if changed
             else "no verdict changed"
         )
@@ -652,13 +713,15 @@ def course_gaps(rows: list[dict]) -> list[str]:
 
 
 SECTIONS = ("thesis", "tutorial", "course_report", "cleanrl", "cleanrl_ddpg")
+ABLATION = "thesis_ablation"  # rendered inside the thesis's section
+SCRIPTS = (*SECTIONS, ABLATION)  # every script whose numbers the report reads
 CONTROL = HERE.parent / "benchmarks" / "thesis_control.jsonl"  # SB3 control runs, a record a line
 
 
 def load_numbers() -> dict[str, dict]:
     """Every script's numbers in ``out/``, by name (``thesis``, ``thesis-quick``, ...)."""
     loaded = {}
-    for base in SECTIONS:
+    for base in SCRIPTS:
         for name in (base, f"{base}-quick"):
             path = OUT / f"{name}.json"
             if path.is_file():
@@ -700,7 +763,9 @@ def render(loaded: dict[str, dict], context: dict, quick: bool = False) -> str:
             "",
         ]
     sections = {
-        "thesis": lambda numbers, name: thesis_section(numbers, name, context),
+        "thesis": lambda numbers, name: thesis_section(
+            numbers, name, context | {"ablation": loaded.get(name.replace("thesis", ABLATION))}
+        ),
         "tutorial": tutorial_section,
         "course_report": course_section,
         "cleanrl": cleanrl_section,
@@ -713,7 +778,7 @@ def render(loaded: dict[str, dict], context: dict, quick: bool = False) -> str:
     if quick:
         return "\n".join(lines)
     missing = []
-    for base in SECTIONS:
+    for base in SCRIPTS:
         if base not in loaded:
             missing.append(f"- `paper_figs/{base}.py` (`make figs` runs it)")
         elif (runs := _runs(loaded[base]))[0] < runs[1]:

@@ -211,7 +211,11 @@ def numbers(roots: dict, budget: Budget, claims: list[str]) -> dict:
     long_last = thesis.last_rewards(long_root, finished_runs(long_root))
     long_steps = thesis.LONG_STEPS[budget.quick]
     earlier = json.loads((OUT / "thesis_earlier_settings.json").read_text())["claims"]
-    results: dict = {"budget": base["budget"], "claims": {}}
+    results: dict = {
+        "budget": base["budget"],
+        "long_budget": thesis.budgets(budget)["thesis-pdqn-long"].label,
+        "claims": {},
+    }
     for claim in claims:
         inputs = CLAIM_INPUTS[claim]
         root = roots[STUDIES[inputs.long]]

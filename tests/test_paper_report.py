@@ -21,10 +21,12 @@ import course_report  # noqa: E402
 import report  # noqa: E402
 import settings  # noqa: E402
 import thesis  # noqa: E402
+import thesis_ablation  # noqa: E402
 import tutorial  # noqa: E402
 
 SCRIPTS = {
     "thesis": thesis,
+    "thesis_ablation": thesis_ablation,
     "tutorial": tutorial,
     "course_report": course_report,
     "cleanrl": cleanrl,
@@ -79,3 +81,24 @@ def test_a_setting_without_a_noted_difference_is_the_seed_documents(row):
         assert row.matches(), f"{row.name}: ours {row.ours()!r}, published {row.published!r}"
     else:
         assert row.differs.strip()  # a difference says how and why
+
+
+def test_the_ablation_reverts_every_setting_in_which_the_thesis_presets_differ():
+    # All reversals that apply to a thesis preset, put back together, give the earlier preset:
+    # BasicDQN was DQN without a target network, DQN the family's defaults, PDQN Schaul et
+    # al.'s PER (now per_dqn). So each reversal alone covers one difference, and none is left.
+    from morl.agents.config import AgentConfig
+    from morl.agents.registry import make_config
+
+    earlier = {
+        "basic_dqn": AgentConfig().with_overrides({"use_target_network": False}),
+        "dqn": AgentConfig(),
+        "pdqn": make_config("per_dqn"),
+    }
+    for agent, config in earlier.items():
+        reverts = [r for r in thesis_ablation.REVERTS.values() if r.applies_to(agent)]
+        assert reverts, agent
+        overrides = {key: value for r in reverts for key, value in r.overrides.items()}
+        assert make_config(agent, overrides).to_dict() == config.to_dict(), agent
+        for revert in reverts:  # and each one changes something on its own
+            assert make_config(agent, revert.overrides).to_dict() != make_config(agent).to_dict()
