@@ -1,10 +1,11 @@
 """The ``morl`` command line.
 
-Each subcommand lives beside the code it drives: a module listed in ``COMMAND_MODULES`` exposes
-``register(subparsers)``, which adds its subparsers and sets ``func`` (a callable taking the parsed
-arguments and returning an exit status).
+Each subcommand is a module of :mod:`morl.commands`, listed in ``COMMAND_MODULES``: its
+``register(subparsers)`` adds its subparsers and sets ``func`` (a callable taking the parsed
+arguments and returning an exit status). They are imported by name, on every call, so that a
+module's heavy imports stay inside its handlers.
 
-Every parser is a :class:`morl.cli_args.Parser`: its ``--help`` shows each option's default, and
+Every parser is a :class:`morl.commands.arguments.Parser`: its ``--help`` shows each option's default, and
 a wrong argument is one line on stderr (what was wrong, with which argument, what is allowed)
 and exit status 2, never a traceback.
 """
@@ -18,16 +19,16 @@ import shlex
 import sys
 from collections.abc import Sequence
 
-from morl.cli_args import RST_LITERAL, Parser, describe_os_error
+from morl.commands.arguments import RST_LITERAL, Parser, describe_os_error
 
 COMMAND_MODULES: tuple[str, ...] = (
-    "morl.train_cli",  # train
-    "morl.evaluate",  # eval, render
-    "morl.envs.rollout",  # rollout
-    "morl.study",  # study
-    "morl.pareto",  # pareto
-    "morl.plots",  # plot
-    "morl.explorer",  # explore
+    "morl.commands.train",  # train
+    "morl.commands.evaluate",  # eval, render
+    "morl.commands.rollout",  # rollout
+    "morl.commands.study",  # study
+    "morl.commands.pareto",  # pareto
+    "morl.commands.plot",  # plot
+    "morl.commands.explore",  # explore
 )
 
 DESCRIPTION = (

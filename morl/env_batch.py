@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from morl.study.errors import allowed_list, suggest
+from morl.messages import allowed_list, suggest
 
 
 class EnvBatch:

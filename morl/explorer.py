@@ -1,6 +1,6 @@
 """A study's explorer page: ``explorer.html``, one self-contained file to open in a browser.
 
-The page shows what the analysis found (:func:`morl.pareto.analyse`), drawn with Plotly:
+The page shows what the analysis found (:func:`morl.study.analysis.analyse`), drawn with Plotly:
 
 - the front of configuration means (with their seed intervals) and each seed's run, for any
   pair of objectives picked from two menus, and parallel coordinates of the means for three
@@ -21,16 +21,13 @@ The explorer reads the analysis's tables and the runs' files, and replays checkp
 
 from __future__ import annotations
 
-import argparse
 import base64
 import html
 import io
 import json
 import math
 import os
-import sys
 import warnings
-import webbrowser
 from dataclasses import asdict, dataclass
 from itertools import permutations
 from pathlib import Path
@@ -39,14 +36,15 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from morl.fronts import RANDOM_AGENT, env_column, mean_column, weight_column
 from morl.io import atomic_write_bytes, atomic_write_text
-from morl.pareto import RANDOM_AGENT, env_column, mean_column, non_dominated, weight_column
+from morl.pareto import non_dominated
 from morl.policy_front import POLICY
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from morl.pareto import Analysis
+    from morl.study.analysis import Analysis
 
 EXPLORER_FILE = "explorer.html"
 ANIMATIONS_FOLDER = "animations"  # <results>/animations/<id>.gif and <id>.json
@@ -334,7 +332,7 @@ def _number(value: Any) -> float | None:
 def _configurations(
     finished: pd.DataFrame, objectives: list[str], several_envs: bool
 ) -> tuple[list[dict[str, Any]], list[str]]:
-    """Configurations as ``morl.pareto.front_of_means`` groups them (env, agent, scalarizer,
+    """Configurations as ``morl.fronts.front_of_means`` groups them (env, agent, scalarizer,
     policy), with their means and t intervals over every objective; and the families (a
     configuration bar its policy), which share a colour."""
     from morl.seed_analysis import mean_interval
@@ -802,35 +800,6 @@ def _menus(data: dict[str, Any]) -> str:
 
 
 # ---- morl explore -----------------------------------------------------------------------------
-
-
-def register(subparsers: Any) -> None:
-    """Add the ``explore`` subcommand."""
-    parser = subparsers.add_parser(
-        "explore",
-        help="open a study's explorer.html in the web browser",
-        description="Open RESULTS/explorer.html (written by morl study or morl plot) in the "
-        "default web browser; where there is none, print its path.",
-    )
-    parser.add_argument("results", help="the study's results folder, e.g. results/quickstart")
-    parser.set_defaults(func=_explore_command)
-
-
-def _explore_command(args: argparse.Namespace) -> int:
-    path = Path(args.results) / EXPLORER_FILE
-    if not path.is_file():
-        print(
-            f"morl explore: {path}: no explorer page there (allowed: a study's results folder; "
-            f"write its page with morl study FILE, or morl plot {args.results} for a study "
-            "that has run)",
-            file=sys.stderr,
-        )
-        return 2
-    if webbrowser.open(path.resolve().as_uri()):
-        print(f"opened {path} in the web browser")
-    else:
-        print(path)
-    return 0
 
 
 # ---- the page --------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ hypervolume grows with the number of seeds. This module gives the two views that
 - **empirical attainment surfaces** (``attainment_surface``): which trade-offs the best, the
   median and the worst seed each reached, for two objectives.
 
-Every function takes plain arrays; ``morl.pareto`` (``front_of_means``, ``seed_indicators``)
+Every function takes plain arrays; ``morl.fronts`` (``front_of_means``, ``seed_indicators``)
 applies them to a study's summary.
 """
 
@@ -123,7 +123,7 @@ def attainment_surface(point_sets: list[ArrayLike], level: int) -> np.ndarray:
     if not 1 <= level <= len(sets):
         raise ValueError(f"level must be in 1..{len(sets)} (the number of sets), got {level}")
     xs = np.unique(np.concatenate([points[:, 0] for points in sets]))[::-1]
-    corners = []
+    corners: list[tuple[float, float]] = []
     for x in xs:
         # Each set's best second objective among its points at least as good in the first.
         best = np.array(

@@ -149,7 +149,7 @@ def finished_so_far(name: str, text: str) -> Path:
     finished so far (``morl pareto``'s analysis), for ``--finished-only``; nothing is trained.
     In a fresh clone, which holds only the finished runs, the study's resolved copy is written
     first."""
-    from morl.pareto import analyse
+    from morl.study.analysis import analyse
     from morl.study.layout import ResultsLayout
     from morl.study.validate import load_study
 

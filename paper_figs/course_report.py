@@ -23,7 +23,7 @@ gradient step every 4 transitions, replay of 100k from the first batch); each se
 line, and each of our departures with its reason, is in ``SETTINGS`` and ``DIFFERENCES``.
 "Solved" is the mean of 100 training episodes reaching Gymnasium's reward threshold (the
 report's own criterion on Acrobot, 003:89: -100; it states none for CartPole). Episodes to solve
-are counted as the report counts them (``morl.pareto.episodes_to_solve``; 003:89-93, its
+are counted as the report counts them (``morl.curves.episodes_to_solve``; 003:89-93, its
 ``i_episode-100``): on the seeds' mean curve, the first episode at which the mean of the last
 100 reaches the threshold, minus 100; each seed's own count is given beside it.
 
@@ -85,7 +85,7 @@ from common import (
 )
 
 from morl.agents import make_config
-from morl.pareto import SOLVED_WINDOW, episodes_to_solve
+from morl.curves import SOLVED_WINDOW, episodes_to_solve
 
 FULL = Budget(seeds=(0, 1, 2), steps=300_000, quick=False)
 QUICK = Budget(seeds=(0, 1), steps=30_000, quick=True)

@@ -40,14 +40,16 @@ class Scalarizer:
     Scalarizers are immutable; two are equal when their ``to_config()`` are equal.
 
     Attributes:
-        name: the registry name, as used by ``morl.scalarizers.get``.
+        name: the registry name, as used by ``morl.scalarizers.get`` (the class's, or the
+            preset's or plugin entry's that made the instance).
         num_objectives: ``d``, the length of the value vectors it takes.
         objectives: the objective names in order, or None where not given.
         is_linear: True where ``utility(v) = v @ weights``, so that a learner may scalarize rewards
             before learning instead of learning vector values.
     """
 
-    name: ClassVar[str] = ""
+    # A class sets it; a named preset (Linear.preset) or a plugin entry sets it on the instance.
+    name: str = ""
     is_linear: ClassVar[bool] = False
 
     def __init__(self, num_objectives: int, objectives: Sequence[str] | None = None) -> None:

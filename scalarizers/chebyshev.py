@@ -4,7 +4,7 @@ optional augmentation by the sum of the distances."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
@@ -45,7 +45,7 @@ class Chebyshev(Scalarizer):
         array([-9.5, -6.5])
     """
 
-    name: ClassVar[str] = "chebyshev"
+    name = "chebyshev"
 
     def __init__(
         self,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
@@ -68,7 +68,7 @@ class Lexicographic(Scalarizer):
         objectives: optional objective names, one per objective, in the reward vector's order.
     """
 
-    name: ClassVar[str] = "lexicographic"
+    name = "lexicographic"
 
     def __init__(
         self,

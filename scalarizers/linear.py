@@ -28,7 +28,7 @@ class Linear(Scalarizer):
         array([-98.3])
     """
 
-    name: ClassVar[str] = "linear"
+    name = "linear"
     is_linear: ClassVar[bool] = True
 
     def __init__(self, weights: Sequence[float], objectives: Sequence[str] | None = None) -> None:
@@ -42,7 +42,7 @@ class Linear(Scalarizer):
         """A linear scalarizer known by the registry name ``name`` (its config is that name)."""
         scalarizer = cls(weights, objectives)
         scalarizer._preset = name
-        scalarizer.name = name  # instance attribute: the registry name this preset answers to
+        scalarizer.name = name  # the registry name this preset answers to
         return scalarizer
 
     @property

@@ -9,17 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from morl.pareto import (
-    analyse,
-    expected_utility,
-    hypervolume,
-    indicators,
-    mean_column,
-    non_dominated,
-    pareto_front,
-    steps_to_threshold,
-    weight_column,
-)
+from morl.curves import steps_to_threshold
+from morl.fronts import indicators, mean_column, pareto_front, weight_column
+from morl.pareto import expected_utility, hypervolume, non_dominated
+from morl.study.analysis import analyse
 
 
 def test_non_dominated_two_objectives():

@@ -8,7 +8,8 @@ import pytest
 from PIL import Image
 
 from morl import plots
-from morl.pareto import OVERALL, mean_column, pareto_front
+from morl.fronts import OVERALL, mean_column, pareto_front
+from morl.study import report
 
 OBJECTIVES = ("landing", "leg_first")
 
@@ -85,7 +86,7 @@ def test_pareto_front_scatter(tmp_path, summary):
 
 @pytest.mark.parametrize("seeds", [1, 3])
 def test_front_of_means_with_interval_bars(tmp_path, summary, seeds):
-    from morl.pareto import front_of_means
+    from morl.fronts import front_of_means
 
     runs = summary[(summary["agent"] == "random") | (summary["seed"] < seeds)]
     means = front_of_means(runs, OBJECTIVES)
@@ -98,7 +99,7 @@ def test_front_of_means_with_interval_bars(tmp_path, summary, seeds):
 
 
 def test_front_of_means_legend_names_every_agent(tmp_path, summary, monkeypatch):
-    from morl.pareto import front_of_means
+    from morl.fronts import front_of_means
 
     means = front_of_means(summary, OBJECTIVES)
     # One agent wholly dominated: it must still be named, and marked as such.
@@ -122,7 +123,7 @@ def test_front_of_means_legend_names_every_agent(tmp_path, summary, monkeypatch)
 
 
 def test_front_of_means_tells_an_agents_scalarizers_apart_by_marker(tmp_path, summary, monkeypatch):
-    from morl.pareto import front_of_means
+    from morl.fronts import front_of_means
 
     means = front_of_means(summary[summary["agent"] != "random"], OBJECTIVES)
     drawn = []
@@ -162,7 +163,7 @@ def test_objective_pairs_and_final_returns(tmp_path, summary):
 
 def test_markdown_table():
     frame = pd.DataFrame({"scope": ["overall", "a|b"], "hypervolume": [12.34567, float("nan")]})
-    assert plots.markdown_table(frame) == (
+    assert report.markdown_table(frame) == (
         "| scope | hypervolume |\n| --- | --- |\n| overall | 12.35 |\n| a\\|b |  |"
     )
 
@@ -203,19 +204,20 @@ def test_one_objective_still_gets_a_figure_of_every_kind(tmp_path, summary):
 
 
 def test_report_warns_when_no_run_beats_the_reference_point(tmp_path, summary):
-    from morl.pareto import Analysis, indicators
+    from morl.fronts import indicators
+    from morl.study.analysis import Analysis
 
     full = summary.assign(utility_mean=np.nan, solved_step=np.nan, wall_seconds=np.nan)
 
-    def report(reference):
+    def report_text(reference):
         table = indicators(full, OBJECTIVES, reference, np.eye(2))
         front = pareto_front(full, OBJECTIVES)
         analysis = Analysis(tmp_path, full, front, table, OBJECTIVES, reference, OBJECTIVES)
-        return plots._report(analysis, [])
+        return report._report(analysis, [])
 
     warning = "Every hypervolume is 0: no run is better than the reference point [500.0, 5.0]"
-    assert warning in report((500.0, 5.0))
-    assert "Every hypervolume is 0" not in report((-500.0, -5.0))
+    assert warning in report_text((500.0, 5.0))
+    assert "Every hypervolume is 0" not in report_text((-500.0, -5.0))
 
 
 def test_plotting_keeps_the_callers_matplotlib_backend(tmp_path, summary):
@@ -272,7 +274,7 @@ def _synthetic(objectives: tuple[str, ...], seeds: int) -> pd.DataFrame:
 def test_every_figure_renders_for_one_to_four_objectives_one_seed_and_a_failed_run(
     tmp_path, count, seeds
 ):
-    from morl.pareto import front_of_means
+    from morl.fronts import front_of_means
 
     objectives = ("landing", "leg_first", "shaping", "fuel")[:count]
     frame = _synthetic(objectives, seeds)

@@ -76,7 +76,7 @@ def _summary():
 
 
 def test_the_front_of_configuration_means():
-    from morl.pareto import front_of_means
+    from morl.fronts import front_of_means
 
     table = front_of_means(_summary(), ("a", "b")).set_index("scalarizer")
     assert table.loc["s1", ["mean_a", "mean_b"]].tolist() == [2.0, 0.0]
@@ -91,7 +91,7 @@ def test_the_front_of_configuration_means():
 
 
 def test_indicators_of_each_seeds_front():
-    from morl.pareto import seed_indicators
+    from morl.fronts import seed_indicators
 
     weights = np.array([[1.0, 0.0], [0.0, 1.0]])
     table = seed_indicators(_summary(), ("a", "b"), (-1.0, -1.0), weights)

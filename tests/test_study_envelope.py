@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from morl.pareto import analyse
-from morl.plots import plot_results
 from morl.policy_front import equally_spaced_weights, policy_label
+from morl.study.analysis import analyse
+from morl.study.report import plot_results
 from morl.study.runner import run_study
 from morl.study.validate import StudyValidationError, load_study_text
 

@@ -16,7 +16,7 @@ import numpy as np
 import optuna
 import pytest
 
-from morl.pareto import episodes_to_solve
+from morl.curves import episodes_to_solve
 from morl.study.errors import StudyValidationError
 from morl.study.layout import DONE_MARKER
 from morl.study.runner import run_study

@@ -12,7 +12,8 @@ import pytest
 from morl.agents import DDPGConfig, OnPolicyConfig, preset_names
 from morl.agents.config import AgentConfig
 from morl.cli import main
-from morl.study.errors import line_of, suggest
+from morl.messages import suggest
+from morl.study.errors import line_of
 from morl.study.validate import load_study_text
 
 VALID = """\

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from morl.io import folder_problem
-from morl.limits import Limit, LimitError, parse_count
+from morl.limits import MAX_SEED, Limit, LimitError, parse_count
 from morl.study.errors import StudyValidationError
 
 _NUMBER = r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
@@ -115,6 +115,20 @@ def int_at_least(
 
     parse.__name__ = f"integer >= {minimum}"
     return parse
+
+
+def add_seed_argument(
+    parser: argparse.ArgumentParser, help_text: str, default: int | None = 0
+) -> None:
+    """Add ``--seed``: a whole number from 0 to the largest seed a run records."""
+    parser.add_argument(
+        "--seed", type=int_at_least(0, maximum=MAX_SEED), default=default, help=help_text
+    )
+
+
+def add_device_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--device``: where torch puts the networks."""
+    parser.add_argument("--device", default="cpu", help="torch device: cpu, cuda or cuda:N")
 
 
 def add_env_module_argument(parser: argparse.ArgumentParser) -> None:

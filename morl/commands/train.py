@@ -14,7 +14,12 @@ from typing import Any
 import numpy as np
 
 from morl import limits
-from morl.commands.arguments import add_env_module_argument, int_at_least
+from morl.commands.arguments import (
+    add_device_argument,
+    add_env_module_argument,
+    add_seed_argument,
+    int_at_least,
+)
 from morl.envs.adapters import import_env_module, make_env
 from morl.io import folder_problem
 from morl.runs import DEFAULT_METRICS_EVERY, RunExistsError, TrainConfig, check_reward_scale
@@ -98,9 +103,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=100_000,
         help="environment steps to train for",
     )
-    parser.add_argument(
-        "--seed", type=int_at_least(0, maximum=limits.MAX_SEED), default=0, help="the run's seed"
-    )
+    add_seed_argument(parser, "the run's seed")
     parser.add_argument(
         "--out",
         default=None,
@@ -148,7 +151,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="environments stepped together (default: the preset's, e.g. 1 for dqn, 16 for a2c)",
     )
-    parser.add_argument("--device", default="cpu", help="torch device: cpu, cuda or cuda:N")
+    add_device_argument(parser)
     parser.add_argument(
         "--checkpoint-every",
         type=int_at_least(1),

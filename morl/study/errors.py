@@ -7,8 +7,7 @@ mistake at once, each as ``FILE:LINE: PATH: MESSAGE``.
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -61,25 +60,6 @@ def format_location(location: Location) -> str:
         else:
             text += f".{part}" if text else str(part)
     return text
-
-
-def suggest(name: object, allowed: Iterable[str]) -> str:
-    """``"; did you mean 'x'?"`` for the closest allowed name, or an empty string."""
-    if not isinstance(name, str):
-        return ""
-    matches = difflib.get_close_matches(name, list(allowed), n=1, cutoff=0.6)
-    return f"; did you mean '{matches[0]}'?" if matches else ""
-
-
-def allowed_list(allowed: Iterable[str]) -> str:
-    """A sorted, comma-separated list of allowed names."""
-    return ", ".join(sorted(allowed))
-
-
-def unknown_name(kind: str, name: object, allowed: Iterable[str]) -> str:
-    """The message for an unknown key, agent, env or scalarizer, with the closest valid name."""
-    allowed = list(allowed)
-    return f"unknown {kind} {name!r}{suggest(name, allowed)} (allowed: {allowed_list(allowed)})"
 
 
 def line_of(root: yaml.Node | None, location: Location) -> int | None:

@@ -13,9 +13,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from morl import explorer, pareto, plots
+from morl import explorer
 from morl.extras import MissingExtraError, require
 from morl.io import DamagedFileError, folder_problem
+from morl.study import analysis as study_analysis
 from morl.study import search as searching
 from morl.study.backends import Backend, RunOutcome, default_workers, make_backend
 from morl.study.drive import TaskQueue, drive
@@ -23,6 +24,7 @@ from morl.study.errors import StudyValidationError
 from morl.study.expand import EXECUTION_ONLY, RunSpec, expand
 from morl.study.layout import ResultsLayout, fresh_root
 from morl.study.populations import plan_tasks
+from morl.study.report import plot_results
 from morl.study.search_report import analyse_search, describe_search
 from morl.study.validate import LoadedStudy, load_study
 
@@ -446,8 +448,8 @@ def format_run_table(runs: Sequence[RunSpec], layout: ResultsLayout) -> str:
 def analyse_results(root: Path, out: TextIO, videos: bool = True) -> None:
     """Write summary.parquet, pareto.csv, indicators.csv, the figures, report.md and the
     explorer page (explorer.html; with ``videos``, each run's greedy episode in it)."""
-    analysis = pareto.analyse(root)
-    plots.plot_results(root, analysis)
+    analysis = study_analysis.analyse(root)
+    plot_results(root, analysis)
     page = explorer.write_explorer(root, analysis, videos=videos)
     print(
         f"analysis: {root / 'summary.parquet'}, {root / 'pareto.csv'}, "

@@ -38,7 +38,8 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from morl.limits import MAX_SEED
-from morl.study.errors import Location, StudyIssue, allowed_list, suggest, unknown_name
+from morl.messages import allowed_list, suggest, unknown_name
+from morl.study.errors import Location, StudyIssue
 
 
 class _Strict(BaseModel):

@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
+from morl.curves import episodes_to_solve, threshold_score
 from morl.extras import require
-from morl.pareto import episodes_to_solve, threshold_score
 from morl.study.backends import (
     RayBackend,
     RunPruned,
@@ -113,7 +113,7 @@ def score_runs(
     """A trial's value from its runs (one per seed), and what it is made of.
 
     ``utility`` and an objective's name: the mean over seeds of the final evaluation's mean.
-    ``episodes_to_solve``: the report's metric (``morl.pareto.episodes_to_solve``) on the
+    ``episodes_to_solve``: the report's metric (``morl.curves.episodes_to_solve``) on the
     seeds' episode scores together; an unsolved trial scores its number of episodes.
     """
     if objective.metric == "episodes_to_solve":

@@ -22,9 +22,9 @@ import yaml
 from morl import plots
 from morl.extras import MissingExtraError
 from morl.io import atomic_write_text
-from morl.plots import markdown_table
 from morl.study import search as searching
 from morl.study.expand import format_weights
+from morl.study.report import markdown_table
 from morl.study.search_space import encoded_choice
 
 if TYPE_CHECKING:

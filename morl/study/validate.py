@@ -17,6 +17,7 @@ from pydantic import ValidationError
 
 from morl import limits
 from morl.env_batch import rendering_kwarg_problem
+from morl.messages import suggest, unknown_name
 from morl.study import registry, schema
 from morl.study.errors import (
     Location,
@@ -27,8 +28,6 @@ from morl.study.errors import (
     duplicate_keys,
     raise_issues,
     size_issues,
-    suggest,
-    unknown_name,
 )
 from morl.study.schema import ScalarizerSpec, Study, describe, issues_from_pydantic
 from morl.study.search_space import (

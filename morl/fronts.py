@@ -1,0 +1,191 @@
+"""Fronts and indicators of a results table: one row per run (or per policy of a multi-policy
+run), its final mean return per objective in ``mean_<objective>`` columns, as a study's
+``summary.parquet`` holds them. Each function takes data frames and returns one, by env and by
+agent; they know nothing of study files or results folders (:mod:`morl.study.analysis` reads
+those and calls them)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from morl.pareto import expected_utility, hypervolume, non_dominated
+from morl.policy_front import POLICY
+from morl.seed_analysis import mean_interval, over_seeds
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+RANDOM_AGENT = "random"  # the agent label of each env's random-policy row
+ENV = "env"  # the summary column of env labels
+OVERALL = "overall"  # the scope of every agent's runs pooled
+
+
+def mean_column(objective: str) -> str:
+    """The summary column of an objective's final mean return."""
+    return f"mean_{objective}"
+
+
+def weight_column(objective: str) -> str:
+    """The summary column of a linear scalarizer's weight on an objective (NaN if not linear)."""
+    return f"weight_{objective}"
+
+
+def env_column(frame: pd.DataFrame) -> str:
+    """The column that tells a frame's envs apart: ``env`` (the study's env labels, which
+    differ where two entries share an id with different kwargs), else ``env_id``."""
+    return ENV if ENV in frame.columns else "env_id"
+
+
+def finished_runs(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """The finished runs of ``summary`` that have every objective's mean."""
+    done = summary[summary["status"] == "done"]
+    columns = [mean_column(o) for o in objectives]
+    return done.dropna(subset=columns)
+
+
+def _scopes(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
+    scopes = []
+    for env, env_rows in frame.groupby(env_column(frame), sort=True):
+        scopes.append((str(env), OVERALL, env_rows))
+        for agent, agent_rows in env_rows.groupby("agent", sort=True):
+            scopes.append((str(env), str(agent), agent_rows))
+    return scopes
+
+
+def pareto_front(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """The non-dominated finished runs of each env: over all agents (``overall``) and per agent."""
+    import pandas as pd
+
+    columns = [mean_column(o) for o in objectives]
+    keep = ["run_id", "agent", "scalarizer", "seed", *columns]
+    if POLICY in summary.columns:
+        keep.insert(3, POLICY)  # which weight of a multi-policy run a point is
+    parts = []
+    for env, scope, rows in _scopes(finished_runs(summary, objectives)):
+        front = rows.iloc[non_dominated(rows[columns].to_numpy())]
+        part = front[keep].copy()
+        part.insert(0, "scope", scope)
+        part.insert(0, ENV, env)
+        parts.append(part)
+    if not parts:
+        return pd.DataFrame(columns=[ENV, "scope", *keep])
+    return pd.concat(parts, ignore_index=True)
+
+
+def indicators(
+    summary: pd.DataFrame,
+    objectives: tuple[str, ...],
+    reference: tuple[float, ...],
+    weights: np.ndarray,
+) -> pd.DataFrame:
+    """Hypervolume, expected utility and cardinality of each env's runs, overall and per agent."""
+    import pandas as pd
+
+    columns = [mean_column(o) for o in objectives]
+    rows = []
+    for env, scope, frame in _scopes(finished_runs(summary, objectives)):
+        points = frame[columns].to_numpy()
+        row = {ENV: env, "scope": scope, "runs": len(points)}
+        rows.append({**row, **_set_indicators(points, reference, weights)})
+    return pd.DataFrame(
+        rows, columns=[ENV, "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
+    )
+
+
+def _set_indicators(
+    points: np.ndarray, reference: tuple[float, ...], weights: np.ndarray
+) -> dict[str, float]:
+    # The indicators of one set of points: its front's size, hypervolume, expected utility.
+    return {
+        "cardinality": len(non_dominated(points)),
+        "hypervolume": hypervolume(points, reference),
+        "expected_utility": expected_utility(points, weights),
+    }
+
+
+def _configurations(frame: pd.DataFrame) -> list[tuple[tuple[str, str, str, str], pd.DataFrame]]:
+    # A configuration is a study entry bar its seed: its env, agent and scalarizer labels,
+    # and the weights of a multi-policy run's point.
+    policy = frame[POLICY].fillna("") if POLICY in frame.columns else ""
+    frame = frame.assign(**{POLICY: policy})
+    return list(frame.groupby([env_column(frame), "agent", "scalarizer", POLICY], sort=True))
+
+
+def front_of_means(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """Each configuration (env, agent, scalarizer) with its final evaluation averaged over its
+    seeds, a Student-t 95% interval per objective (``ci_{objective}``, the half-width), and
+    whether the mean is on the front of its env's configuration means (``on_front``)."""
+    import pandas as pd
+
+    columns = [mean_column(o) for o in objectives]
+    finished = finished_runs(summary, objectives)
+    rows = []
+    for (env, agent, scalarizer, policy), runs in _configurations(finished):
+        points = runs[columns].to_numpy(dtype=np.float64)
+        row = {
+            ENV: env,
+            "agent": agent,
+            "scalarizer": scalarizer,
+            POLICY: policy,
+            "seeds": len(points),
+        }
+        for objective, mean, half in zip(
+            objectives, points.mean(axis=0), mean_interval(points), strict=True
+        ):
+            row[mean_column(objective)] = float(mean)
+            row[f"ci_{objective}"] = float(half)
+        rows.append(row)
+    names = [ENV, "agent", "scalarizer", POLICY, "seeds"]
+    for objective in objectives:
+        names += [mean_column(objective), f"ci_{objective}"]
+    table = pd.DataFrame(rows, columns=names)
+    table["on_front"] = False
+    for _, rows_of_env in table.groupby(ENV, sort=True):
+        front = rows_of_env.index[non_dominated(rows_of_env[columns].to_numpy())]
+        table.loc[front, "on_front"] = True
+    return table
+
+
+SEED_INDICATORS = ("hypervolume", "expected_utility", "cardinality")
+
+
+def seed_indicators(
+    summary: pd.DataFrame,
+    objectives: tuple[str, ...],
+    reference: tuple[float, ...],
+    weights: np.ndarray,
+) -> pd.DataFrame:
+    """Hypervolume, expected utility and cardinality of each seed's own front (the runs of one
+    seed, one per configuration), overall and per agent, summarised over the seeds: mean,
+    bootstrap 95% interval of the mean and interquartile mean (``morl.seed_analysis``)."""
+    import pandas as pd
+
+    columns = [mean_column(o) for o in objectives]
+    rows = []
+    for env, scope, frame in _scopes(finished_runs(summary, objectives)):
+        per_seed: dict[str, list[float]] = {name: [] for name in SEED_INDICATORS}
+        for _, runs in frame.groupby("seed", sort=True):
+            values = _set_indicators(runs[columns].to_numpy(), reference, weights)
+            for name in SEED_INDICATORS:
+                per_seed[name].append(float(values[name]))
+        row: dict[str, Any] = {ENV: env, "scope": scope, "seeds": len(per_seed["cardinality"])}
+        for name, seed_values in per_seed.items():
+            row.update(over_seeds(seed_values).as_row(name))
+        rows.append(row)
+    names = [ENV, "scope", "seeds"]
+    for name in SEED_INDICATORS:
+        names += [f"{name}_{part}" for part in ("mean", "ci_low", "ci_high", "iqm")]
+    return pd.DataFrame(rows, columns=names)
+
+
+def normalised(
+    summary: pd.DataFrame, objectives: tuple[str, ...], scale: dict[str, Any]
+) -> pd.DataFrame:
+    """``summary`` with each objective's mean return scaled by ``scale``'s bounds:
+    (value - low) / (high - low), so that the bounds map to 0 and 1."""
+    scaled = summary.copy()
+    for name, low, high in zip(objectives, scale["low"], scale["high"], strict=True):
+        scaled[mean_column(name)] = (scaled[mean_column(name)] - low) / (high - low)
+    return scaled
