@@ -11,7 +11,7 @@ import numpy as np
 
 
 @dataclass(frozen=True)
-class Evaluation:
+class EvaluationResult:
     """What greedy (or random) evaluation episodes gave.
 
     ``returns``: the vector return of each episode, [episodes, d]. ``gymnasium_scores``: each
@@ -35,8 +35,8 @@ def evaluate_episodes(
     episodes: int,
     seed: int,
     discount: float | None = None,
-) -> Evaluation:
-    """Play ``episodes`` evaluation episodes of ``policy`` on a fresh env (see ``Evaluation``);
+) -> EvaluationResult:
+    """Play ``episodes`` evaluation episodes of ``policy`` on a fresh env (see ``EvaluationResult``);
     with ``discount``, their discounted returns too.
 
     Episode k is reset with the k-th evaluation seed derived from ``seed``
@@ -90,7 +90,7 @@ def evaluate_episodes_together(
     episodes: int,
     seeds: list[int],
     discount: float | None = None,
-) -> list[Evaluation]:
+) -> list[EvaluationResult]:
     """``evaluate_episodes`` for K policies at once, one per seed in ``seeds``, with the
     episodes (and results) each would get alone.
 
@@ -159,10 +159,10 @@ def _evaluation(
     scores: np.ndarray | None,
     discounted: np.ndarray,
     discount: float | None,
-) -> Evaluation:
+) -> EvaluationResult:
     if discount is None:
-        return Evaluation(returns, scores)
-    return Evaluation(returns, scores, discounted, float(discount))
+        return EvaluationResult(returns, scores)
+    return EvaluationResult(returns, scores, discounted, float(discount))
 
 
 def evaluate_policy(

@@ -80,7 +80,7 @@ class Run:
     episodes: list[dict] = field(default_factory=list)
     evaluations: list[dict] = field(default_factory=list)
     metrics: list[dict] = field(default_factory=list)
-    # (step, Evaluation) of the last greedy evaluation, reused as the final one when current.
+    # (step, EvaluationResult) of the last greedy evaluation, reused as the final one when current.
     last_evaluation: tuple[int, Any] | None = None
     # The sha256 digests the checkpoint in out_path may have (run.json names them).
     checkpoint_sha256: list[str] = field(default_factory=list)
@@ -148,7 +148,7 @@ def evaluation_discount(run: Run) -> float | None:
     return None if gamma is None else float(gamma)
 
 
-class Evaluation(Callback):
+class PeriodicEvaluation(Callback):
     """Greedy evaluation episodes every ``every`` steps (0: only the final one, which
     ``final`` runs unless the last scheduled one is at the final step).
 
@@ -162,7 +162,7 @@ class Evaluation(Callback):
         self.deferred: list[Run] | None = None
 
     def evaluate(self, run: Run) -> Any:
-        """Play the run's evaluation episodes now; log and return their ``Evaluation``."""
+        """Play the run's evaluation episodes now; log and return their ``EvaluationResult``."""
         from morl.evaluate import evaluate_episodes
 
         config = run.config
@@ -495,7 +495,7 @@ class RunSession:
     error); ``result`` is then the run's ``RunResult`` (written to the run folder if any).
     """
 
-    def __init__(self, run: Run, metrics: MetricsLog, evaluation: Evaluation) -> None:
+    def __init__(self, run: Run, metrics: MetricsLog, evaluation: PeriodicEvaluation) -> None:
         self.run = run
         self.metrics = metrics
         self.evaluation = evaluation
@@ -562,10 +562,9 @@ def open_run(
     callbacks: Sequence[Callback] = (),
 ) -> RunSession:
     """Set a run up as ``train`` describes (envs, agent, run folder, callbacks), ready to step."""
-    from morl.agents import make_agent, make_config
-    from morl.agents.checkpoint import load_agent
+    from morl.agents import make_config
     from morl.env_batch import EnvBatch, check_env_kwargs
-    from morl.seeding import TRAINING, derive_seeds
+    from morl.seeding import derive_seeds
 
     start_time = time.perf_counter()
     if existing not in EXISTING:
@@ -580,49 +579,17 @@ def open_run(
         raise ValueError("tensorboard=True needs an out_dir to write the events into")
     if tensorboard:
         _summary_writer_class()  # a missing extra is reported before anything runs
-    previous: PreviousRun | None = None
-    if out_path is not None:
-        found = existing_run_files(out_path)
-        if existing == "resume":
-            previous = read_previous(out_path, config)
-            config = previous.config
-        elif found and existing == "refuse":
-            raise RunExistsError(out_path, found)
+    config, previous = _previous_run(config, out_path, existing)
     check_env_kwargs(config.env_id, config.env_kwargs)
     agent_config = make_config(config.agent, config.overrides)
-    records = run_records(command)
-    purpose = TRAINING
-    if previous is not None:
-        resumed_at = int(previous.checkpoint["agent"]["steps"])
-        # Fresh episodes of their own: the first start's seeds would replay its first episodes.
-        if resumed_at:
-            purpose = f"{TRAINING}-resumed-at-{resumed_at}"
-        records["resumed_at_step"] = resumed_at
-        earlier = previous.records.pop("earlier_sessions", [])
-        records["earlier_sessions"] = [*earlier, previous.records] if previous.records else earlier
+    records, purpose = _session_records(command, previous)
     # One seed per env, unrelated to other runs' and to the evaluation episodes' seeds.
     seeds = derive_seeds(config.seed, purpose, config.num_envs)
     envs = EnvBatch(config.env_id, config.env_kwargs, config.num_envs, seeds)
     try:
         objectives = envs.objectives
         scalarizer = resolve_scalarizer(config.scalarizer, envs.reward_dim, objectives)
-        if previous is None:
-            agent = make_agent(
-                config.agent,
-                config.overrides,
-                envs.observation_space,
-                envs.action_space,
-                envs.reward_dim,
-                scalarizer,
-                total_steps=config.steps,
-                num_envs=config.num_envs,
-                seed=config.seed,
-                device=config.device,
-            )
-        else:
-            # Partial n-step windows end as truncations, partial rollouts are dropped: the
-            # envs start afresh.
-            agent, _ = load_agent(previous.checkpoint, device=config.device)
+        agent = _run_agent(config, envs, scalarizer, previous)
     except BaseException:
         envs.close()
         raise
@@ -649,21 +616,10 @@ def open_run(
     if checkpoint_every is None:
         checkpoint_every = config.eval_every or max(1, config.steps // 10)
     metrics = MetricsLog(metrics_every)
-    evaluation = Evaluation(config.eval_every)
+    evaluation = PeriodicEvaluation(config.eval_every)
     try:
         if out_path is not None:
-            if existing == "overwrite":
-                remove_run_files(out_path)
-            # The folder tells what it is from the start, should the run be killed.
-            atomic_write_json(out_path / "config.json", config.to_dict())
-            write_run_json(
-                out_path,
-                objectives,
-                run.earlier_seconds,
-                run.hyperparameters,
-                records,
-                run.checkpoint_sha256,
-            )
+            _start_run_folder(run, out_path, existing)
         built_in: list[Callback] = [metrics, evaluation]
         if out_path is not None:
             built_in.append(Checkpoints(checkpoint_every, metrics))
@@ -675,6 +631,81 @@ def open_run(
         envs.close()
         raise
     return RunSession(run, metrics, evaluation)
+
+
+def _previous_run(
+    config: TrainConfig, out_path: Path | None, existing: str
+) -> tuple[TrainConfig, PreviousRun | None]:
+    """The run to resume in ``out_path`` and its config (``existing="resume"``), or none; a
+    folder that already holds a run is refused where ``existing`` says so."""
+    if out_path is None:
+        return config, None
+    found = existing_run_files(out_path)
+    if existing == "resume":
+        previous = read_previous(out_path, config)
+        return previous.config, previous
+    if found and existing == "refuse":
+        raise RunExistsError(out_path, found)
+    return config, None
+
+
+def _session_records(command: str | None, previous: PreviousRun | None) -> tuple[dict, str]:
+    """What run.json records of this session (with the earlier sessions of a resumed run),
+    and the purpose its env seeds are derived for."""
+    from morl.seeding import TRAINING
+
+    records = run_records(command)
+    if previous is None:
+        return records, TRAINING
+    resumed_at = int(previous.checkpoint["agent"]["steps"])
+    # Fresh episodes of their own: the first start's seeds would replay its first episodes.
+    purpose = f"{TRAINING}-resumed-at-{resumed_at}" if resumed_at else TRAINING
+    records["resumed_at_step"] = resumed_at
+    earlier = previous.records.pop("earlier_sessions", [])
+    records["earlier_sessions"] = [*earlier, previous.records] if previous.records else earlier
+    return records, purpose
+
+
+def _run_agent(
+    config: TrainConfig, envs: Any, scalarizer: Any, previous: PreviousRun | None
+) -> Any:
+    """A new agent of the run's preset for ``envs``, or the resumed run's, from its checkpoint."""
+    from morl.agents import make_agent
+    from morl.agents.checkpoint import load_agent
+
+    if previous is not None:
+        # Partial n-step windows end as truncations, partial rollouts are dropped: the envs
+        # start afresh.
+        agent, _ = load_agent(previous.checkpoint, device=config.device)
+        return agent
+    return make_agent(
+        config.agent,
+        config.overrides,
+        envs.observation_space,
+        envs.action_space,
+        envs.reward_dim,
+        scalarizer,
+        total_steps=config.steps,
+        num_envs=config.num_envs,
+        seed=config.seed,
+        device=config.device,
+    )
+
+
+def _start_run_folder(run: Run, out_path: Path, existing: str) -> None:
+    """Write config.json and run.json first, so that the folder tells what it is from the
+    start, should the run be killed (a run folder replaced with ``existing="overwrite"``)."""
+    if existing == "overwrite":
+        remove_run_files(out_path)
+    atomic_write_json(out_path / "config.json", run.config.to_dict())
+    write_run_json(
+        out_path,
+        run.objectives,
+        run.earlier_seconds,
+        run.hyperparameters,
+        run.records,
+        run.checkpoint_sha256,
+    )
 
 
 def train(

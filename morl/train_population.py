@@ -160,7 +160,7 @@ def _collect_population(sessions: list[RunSession], population: Any, progress: b
         tracker.returns, tracker.lengths = returns[k], lengths[k]
     steps = [tracker.step for tracker in trackers]
     obs = stacked.obs
-    # Due evaluations are collected here by the members' Evaluation callbacks and played
+    # Due evaluations are collected here by the members' PeriodicEvaluation callbacks and played
     # together after each step (see _evaluate_together).
     due: list[Any] = []
     for session in sessions:

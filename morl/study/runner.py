@@ -69,42 +69,17 @@ def run_study(
         print(error.report(), file=sys.stderr)
         return 2
     layout = ResultsLayout(Path(loaded.study.output) / loaded.study.name)
-    problem = folder_problem(layout.root)
+    problem = _start_problem(path, loaded, layout, backend, address, checkpoint_every, dry_run)
     if problem is not None:
-        print(
-            f"morl study: {path}: output: {layout.root}: {problem} (allowed: a folder this "
-            "user can write; set output: in the study file)",
-            file=sys.stderr,
-        )
+        print(f"morl study: {problem}", file=sys.stderr)
         return 2
-    if backend == "ray" and not dry_run:
-        # Before anything is written: a study that cannot start leaves no study.yaml behind.
-        try:
-            require("ray", extra="ray", purpose="--backend ray")
-        except MissingExtraError as error:
-            print(f"morl study: {error}", file=sys.stderr)
-            return 2
-    if checkpoint_every is not None:
-        problem = _checkpointing_problem(checkpoint_every, backend, address, loaded)
-        if problem:
-            print(f"morl study: {problem}", file=sys.stderr)
-            return 2
     if loaded.study.search is not None:
         return _run_search_study(
             loaded, layout, backend, address, workers, fresh, dry_run, analyse, progress, out
         )
     runs = expand(loaded)
     if dry_run:
-        print(format_run_table(runs, layout), file=out)
-        for line in describe_earlier_runs(runs, layout):
-            print(line, file=out)
-        pending = [run for run in runs if not layout.is_done(run.run_id)]
-        if pending and backend == "local":
-            tasks = plan_tasks(pending, population, workers or default_workers())
-            plan = _describe_tasks(tasks).removeprefix("; ")
-            if plan:
-                print(f"--population {population}: {plan}", file=out)
-        print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
+        _print_dry_run(runs, layout, backend, population, workers, out)
         return 0
     with layout.lock():
         _start_afresh(layout, fresh, out)
@@ -132,10 +107,65 @@ def run_study(
             except DamagedFileError as error:  # damaged since this driver checked it
                 print(f"morl study: {error}", file=sys.stderr)
                 analysis_damaged = True
+    _print_outcome(loaded.study.name, runs, layout, failed, out)
+    return 1 if failed or analysis_damaged else 0
+
+
+def _start_problem(
+    path: str | Path,
+    loaded: LoadedStudy,
+    layout: ResultsLayout,
+    backend: str,
+    address: str | None,
+    checkpoint_every: int | None,
+    dry_run: bool,
+) -> str | None:
+    """Why the study cannot start, in one line, or None: checked before anything is written,
+    so that a study that cannot start leaves no study.yaml behind."""
+    problem = folder_problem(layout.root)
+    if problem is not None:
+        return (
+            f"{path}: output: {layout.root}: {problem} (allowed: a folder this user can write; "
+            "set output: in the study file)"
+        )
+    if backend == "ray" and not dry_run:
+        try:
+            require("ray", extra="ray", purpose="--backend ray")
+        except MissingExtraError as error:
+            return str(error)
+    if checkpoint_every is not None:
+        return _checkpointing_problem(checkpoint_every, backend, address, loaded) or None
+    return None
+
+
+def _print_dry_run(
+    runs: list[RunSpec],
+    layout: ResultsLayout,
+    backend: str,
+    population: str | int,
+    workers: int | None,
+    out: TextIO,
+) -> None:
+    """``--dry-run``: the runs, what earlier runs there are, and how they would be grouped."""
+    print(format_run_table(runs, layout), file=out)
+    for line in describe_earlier_runs(runs, layout):
+        print(line, file=out)
+    pending = [run for run in runs if not layout.is_done(run.run_id)]
+    if pending and backend == "local":
+        tasks = plan_tasks(pending, population, workers or default_workers())
+        plan = _describe_tasks(tasks).removeprefix("; ")
+        if plan:
+            print(f"--population {population}: {plan}", file=out)
+    print(f"{len(runs)} runs; nothing was run (--dry-run)", file=out)
+
+
+def _print_outcome(
+    name: str, runs: list[RunSpec], layout: ResultsLayout, failed: list, out: TextIO
+) -> None:
+    """The study's last lines: runs done and failed, and where each failure is recorded."""
     done = sum(layout.is_done(run.run_id) for run in runs)
     print(
-        f"{loaded.study.name}: {done}/{len(runs)} runs done, {len(failed)} failed; "
-        f"results in {layout.root}",
+        f"{name}: {done}/{len(runs)} runs done, {len(failed)} failed; results in {layout.root}",
         file=out,
     )
     for outcome in failed:
@@ -143,7 +173,6 @@ def run_study(
             f"  failed {outcome.run_id}: {outcome.error} (see {layout.error_of(outcome.run_id)})",
             file=out,
         )
-    return 1 if failed or analysis_damaged else 0
 
 
 def _run_search_study(

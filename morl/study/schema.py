@@ -195,7 +195,7 @@ class ScalarizerSpec(_Strict):
         return self
 
 
-class Evaluation(_Strict):
+class EvaluationSpec(_Strict):
     """The greedy-evaluation schedule of every run."""
 
     every: Annotated[int, Field(ge=0)] = Field(
@@ -395,7 +395,7 @@ class Study(_Strict):
         description="one run per seed"
     )
     steps: Annotated[int, Field(gt=0)] = Field(description="env steps per run")
-    evaluation: Evaluation = Field(default_factory=Evaluation)
+    evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec)
     # None: each agent preset's own number of parallel envs (1 for the DQN family).
     num_envs: Annotated[int, Field(gt=0)] | None = None
     device: Annotated[str, Field(pattern=r"^(cpu|cuda(:[0-9]+)?)$")] = Field(
