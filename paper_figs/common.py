@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 OUT = HERE / "out"
 RESULTS = OUT / "results"  # the studies' results folders
 # The small files of every run at the published budget, kept in git so that REPORT.md's
-# numbers can be recomputed (tests/test_paper_report.py): no checkpoints, no replay.
+# numbers can be recomputed (tests/reproductions/test_paper_report.py): no checkpoints, no replay.
 KEPT = OUT / "kept"
 KEPT_FILES = tuple(name for name in RUN_FILES if name != CHECKPOINT)
 SUMMARY = "summary.parquet"

@@ -369,7 +369,7 @@ def _options(title: str, label: str, env: str, line: str, values: dict) -> tuple
 
 
 # The report's settings beside ours: (setting, the report's value, its line, ours: an Option,
-# or the value where no one option holds it). tests/test_course_report_settings.py checks each
+# or the value where no one option holds it). tests/reproductions/test_course_report_settings.py checks each
 # line against the seed text and each Option against the resolved configs.
 DQN_TABLE = ("batch_size", "epsilon_decay", "gamma", "learning_rate", "hidden_sizes")
 DQN_TABLE += ("target_update_every", "prioritized")

@@ -759,7 +759,7 @@ def render(loaded: dict[str, dict], context: dict, quick: bool = False) -> str:
             "Written by `paper_figs/report.py` from `paper_figs/out/*.json` (`make figs` at the "
             "published budgets; `make figs-quick` writes `REPORT-quick.md`). The run files "
             "behind every number here are kept in `paper_figs/out/kept/`, and "
-            "`tests/test_paper_report.py` recomputes this report from them.",
+            "`tests/reproductions/test_paper_report.py` recomputes this report from them.",
             "",
         ]
     sections = {

@@ -5,8 +5,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from repo_paths import BENCHMARKS
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(BENCHMARKS))
 
 from envelope_peer import REFERENCE, largest_point_share, print_table  # noqa: E402
 

@@ -8,13 +8,13 @@ from __future__ import annotations
 import math
 import re
 import sys
-from pathlib import Path
 
 import pytest
+from repo_paths import REPO
 
 from morl.study.validate import load_study_text
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 sys.path.insert(0, str(ROOT / "paper_figs"))
 import course_report  # noqa: E402  (paper_figs is a folder of scripts, not a package)
 import report  # noqa: E402

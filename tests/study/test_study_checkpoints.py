@@ -14,32 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from study_files import cartpole_study
 
 from morl.agents.checkpoint import read_checkpoint
 from morl.cli import main
 from morl.study.layout import DONE_MARKER
 
-STUDY = """\
-name: {name}
-output: {output}
-envs:
-  - id: CartPole-v1
-agents:
-  - preset: dqn
-scalarizers:
-  - name: linear
-    params: {{weights: [1]}}
-seeds: [0]
-steps: {steps}
-evaluation: {{every: 500, episodes: 2}}
-pareto:
-  reference: [0]
-"""
-
 
 def _study(tmp_path: Path, name: str, steps: int) -> tuple[Path, Path]:
     path = tmp_path / f"{name}.yaml"
-    path.write_text(STUDY.format(name=name, output=tmp_path / "results", steps=steps))
+    path.write_text(cartpole_study(name, steps, output=tmp_path / "results"))
     return path, tmp_path / "results" / name
 
 

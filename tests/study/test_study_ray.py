@@ -5,24 +5,9 @@ from __future__ import annotations
 
 import json
 
-from morl.study.runner import run_study
+from study_files import cartpole_study
 
-STUDY = """\
-name: backends
-output: {output}
-envs:
-  - id: CartPole-v1
-agents:
-  - preset: dqn
-scalarizers:
-  - name: linear
-    params: {{weights: [1]}}
-seeds: [0, 1, 2]
-steps: 1000
-evaluation: {{every: 500, episodes: 3}}
-pareto:
-  reference: [0]
-"""
+from morl.study.runner import run_study
 
 
 def test_ray_backend_matches_local_backend_with_and_without_populations(tmp_path, capsys):
@@ -32,7 +17,11 @@ def test_ray_backend_matches_local_backend_with_and_without_populations(tmp_path
     for backend, population in (("local", "off"), ("ray", "off"), ("ray", 2), ("local", 2)):
         name = f"{backend}-{population}"
         study = tmp_path / f"{name}.yaml"
-        study.write_text(STUDY.format(output=tmp_path / name))
+        study.write_text(
+            cartpole_study(
+                "backends", 1000, output=tmp_path / name, seeds=(0, 1, 2), evaluation_episodes=3
+            )
+        )
         status = run_study(
             study,
             backend=backend,

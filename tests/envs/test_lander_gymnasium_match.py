@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import importlib.util
 import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pymunk
 import pytest
 from gymnasium.envs.box2d.lunar_lander import LunarLander, heuristic
+from repo_paths import BENCHMARKS
 
 import morl.envs  # noqa: F401  (registers the ids)
 from morl.envs import CONTINUOUS_ID, DISCRETE_ID, MOLunarLander
@@ -22,7 +22,7 @@ LANDING, LEG_FIRST, SHAPING, FUEL = range(4)
 
 def _fidelity_benchmark():
     """benchmarks/lander_fidelity.py, whose tolerances the tests share."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "lander_fidelity.py"
+    path = BENCHMARKS / "lander_fidelity.py"
     spec = importlib.util.spec_from_file_location("lander_fidelity", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules.setdefault(spec.name, module)  # its dataclasses look their module up there

@@ -28,8 +28,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from repo_paths import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 TUTORIALS = ROOT / "docs" / "tutorials"
 VENV_BIN = Path(sys.executable).parent
 
@@ -93,7 +94,7 @@ def reduced(page: str) -> str:
     text = (TUTORIALS / page).read_text()
     for old, new in REDUCED[page]:
         assert old in text, (
-            f"{page} no longer holds {old!r}; update REDUCED in tests/test_tutorials.py to its "
+            f"{page} no longer holds {old!r}; update REDUCED in tests/project/test_tutorials.py to its "
             "new budget"
         )
         text = text.replace(old, new)

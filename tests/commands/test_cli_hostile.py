@@ -20,29 +20,13 @@ from pathlib import Path
 
 import pytest
 from cli_harness import run_in_one_child
+from study_files import cartpole_study
 
 from morl.cli import build_parser
 
-TINY_STUDY = """\
-name: tiny
-envs:
-  - id: CartPole-v1
-agents:
-  - preset: dqn
-scalarizers:
-  - name: linear
-    params: {weights: [1.0]}
-seeds: [0]
-steps: 50
-evaluation:
-  every: 0
-  episodes: 1
-pareto:
-  objectives: [reward]
-  reference: [0]
-"""
-
 MORL = [sys.executable, "-m", "morl.cli"]
+QUIET_EVALUATION = {"evaluation_every": 0, "evaluation_episodes": 1}  # only the final one
+TINY_STUDY = cartpole_study("tiny", 50, **QUIET_EVALUATION)
 
 
 def _morl(args: list[str], cwd: Path, **kwargs) -> subprocess.CompletedProcess:
@@ -85,8 +69,9 @@ def test_a_held_study_lock_is_one_line(tmp_path):
 def test_a_closed_pipe_ends_quietly(tmp_path):
     # 2,000 runs make a table larger than a pipe's buffer (64 kB), so the dry run is still
     # writing when `head` has gone, whatever the timing.
-    seeds = ", ".join(map(str, range(2000)))
-    (tmp_path / "tiny.yaml").write_text(TINY_STUDY.replace("seeds: [0]", f"seeds: [{seeds}]"))
+    (tmp_path / "tiny.yaml").write_text(
+        cartpole_study("tiny", 50, seeds=range(2000), **QUIET_EVALUATION)
+    )
     command = " ".join([*MORL, "study", "tiny.yaml", "--dry-run"]) + " | head -c 10"
     done = subprocess.run(
         ["bash", "-c", f"set -o pipefail; {command}"],

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from repo_paths import STUDIES
 
 from morl.cli import main
 from morl.study.expand import expand
@@ -97,7 +96,7 @@ def test_auto_balances_the_populations_over_the_workers():
 
 
 def test_auto_plans_the_thesis_study_as_balanced_populations():
-    studies = Path(__file__).resolve().parents[1] / "studies"
+    studies = STUDIES
     runs = expand(load_study(studies / "weights.yaml"))
     tasks = plan_tasks(runs, "auto", workers=2)
     for task in tasks:
@@ -185,7 +184,7 @@ def test_a_members_nan_loss_fails_its_run_alone_in_a_study(tmp_path, capsys):
 def test_dry_run_shows_the_planned_populations(tmp_path, capsys):
     import yaml
 
-    studies = Path(__file__).resolve().parents[1] / "studies"
+    studies = STUDIES
     study = yaml.safe_load((studies / "weights.yaml").read_text())
     path = tmp_path / "weights.yaml"
     path.write_text(yaml.safe_dump({**study, "output": str(tmp_path / "results")}))

@@ -6,9 +6,10 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from repo_paths import REPO
+
 from morl import cli
 
-REPO = Path(__file__).resolve().parent.parent
 LIBRARY = [REPO / "morl", REPO / "envs", REPO / "scalarizers", REPO / "hyperparams"]
 COMMAND_LINE = {REPO / "morl" / "cli.py", *(REPO / "morl" / "commands").glob("*.py")}
 

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
 from random_transitions import feed
+from repo_paths import REPO
 
 from morl import scalarizers
 from morl.agents import make_config
@@ -23,7 +23,7 @@ from morl.agents.registry import recommended_num_envs
 from morl.study.expand import expand
 from morl.study.validate import load_study_text
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 sys.path.insert(0, str(ROOT / "paper_figs"))
 import thesis  # noqa: E402  (paper_figs is a folder of scripts, not a package)
 

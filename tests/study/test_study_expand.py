@@ -4,18 +4,16 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
 import yaml
+from repo_paths import STUDIES
 
 from morl import scalarizers
 from morl.cli import main
 from morl.study.expand import expand, run_id
 from morl.study.validate import load_study, load_study_text
 from morl.train import TrainConfig
-
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 STUDY = """\
 name: grid

@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import pytest
+from repo_paths import PAPER_FIGS
 
-PAPER_FIGS = Path(__file__).resolve().parents[1] / "paper_figs"
 sys.path.insert(0, str(PAPER_FIGS))
 
 import cleanrl  # noqa: E402  (paper_figs is a folder of scripts, not a package)
@@ -71,7 +70,7 @@ def test_kept_runs_are_the_published_budgets_and_hold_no_checkpoints():
 
 
 # The course report's rows are course_report.SETTINGS, held to the seed by
-# tests/test_course_report_settings.py.
+# tests/reproductions/test_course_report_settings.py.
 ROWS = [*settings.THESIS, *settings.TUTORIAL, *settings.CLEANRL]
 
 

@@ -14,26 +14,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from study_files import cartpole_study
 
 from morl.cli import main
 from morl.study.layout import DONE_MARKER
-
-STUDY = """\
-name: resume
-output: {output}
-envs:
-  - id: CartPole-v1
-agents:
-  - preset: dqn
-scalarizers:
-  - name: linear
-    params: {{weights: [1]}}
-seeds: [0, 1, 2, 3]
-steps: {steps}
-evaluation: {{every: 500, episodes: 2}}
-pareto:
-  reference: [0]
-"""
 
 
 def _command(study: Path, *options: str) -> list[str]:
@@ -86,6 +70,7 @@ def _files(run: Path) -> dict[str, bytes]:
 
 # Alone, and in populations of 2 trained one after the other: killed after the first
 # population is written, the rerun trains only the members not done, in new populations.
+SEEDS = (0, 1, 2, 3)
 MODES = {"alone": ("--population", "off"), "populations": ("--population", "2", "--workers", "1")}
 
 
@@ -93,7 +78,7 @@ MODES = {"alone": ("--population", "off"), "populations": ("--population", "2", 
 def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_path, options):
     output = tmp_path / "results"
     study = tmp_path / "resume.yaml"
-    study.write_text(STUDY.format(output=output, steps=1500))
+    study.write_text(cartpole_study("resume", 1500, output=output, seeds=SEEDS))
     runs = output / "resume" / "runs"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
@@ -175,7 +160,7 @@ def test_killed_study_resumes_without_repeating_or_touching_finished_runs(tmp_pa
 
     # A changed config gets new ids: nothing old would be overwritten.
     changed = tmp_path / "changed.yaml"
-    changed.write_text(STUDY.format(output=output, steps=1600))
+    changed.write_text(cartpole_study("resume", 1600, output=output, seeds=SEEDS))
     result = subprocess.run(
         [*_command(changed), "--dry-run"],
         cwd=tmp_path,

@@ -2,13 +2,13 @@
 intact, and is scored at every evaluation step."""
 
 import sys
-from pathlib import Path
 
 import pytest
+from repo_paths import BENCHMARKS
 
 pytest.importorskip("stable_baselines3")  # the bench extra
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(BENCHMARKS))
 
 from learning import sb3_exploration, sb3_learn_with_evaluations  # noqa: E402
 

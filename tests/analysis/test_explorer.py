@@ -17,11 +17,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from repo_paths import REPO
 
 from morl.cli import main
 from morl.explorer import ANIMATIONS_FOLDER, EXPLORER_FILE
 
-REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--headless",

@@ -15,8 +15,7 @@ from email.parser import Parser
 from pathlib import Path
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[1]
+from repo_paths import REPO
 
 
 @pytest.fixture(scope="module")

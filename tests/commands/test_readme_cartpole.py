@@ -12,12 +12,12 @@ import json
 import re
 import shlex
 import statistics
-from pathlib import Path
+
+from repo_paths import README
 
 from morl.cli import main
 from morl.evaluate import evaluate_policy
 
-README = Path(__file__).resolve().parents[1] / "README.md"
 SEEDS = (0, 1, 2)
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from repo_paths import REPO
 
 import morl
 from morl.agents import OffPolicyLearner, make_config
@@ -21,7 +22,6 @@ from morl.cli import main
 from morl.runs import METRICS_COLUMNS, resolve_scalarizer
 from morl.train import RunResult, TrainConfig, train
 
-REPO = Path(__file__).resolve().parent.parent
 ARGV = ["train", "--env", "CartPole-v1", "--steps", "800", "--seed", "2", "--eval-every", "400"]
 ARGV += ["--eval-episodes", "1", "--set", "learning_starts=64", "--metrics-every", "50"]
 

@@ -10,11 +10,10 @@ import importlib.util
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from repo_paths import REPO
 
-REPO = Path(__file__).resolve().parent.parent
 SCRIPT = REPO / ".ci" / "lint_imports.py"
 
 pytestmark = pytest.mark.skipif(
