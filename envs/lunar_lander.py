@@ -685,20 +685,10 @@ class MOLunarLander(gym.Env):
         self._dispersion_index = 0
         return self._dispersion
 
-    def _advance(
-        self,
-        world: _World,
-        main: float,
-        side: float,
-        direction: int,
-        push_x: float = 0.0,
-        push_y: float = 0.0,
-    ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
-        # The per-step hot path: chipmunk's functions are called directly, module constants
-        # and math functions are bound to globals, and no pymunk object is created.
-        cp = _cp
-        lander_ptr = world.lander_ptr
-
+    def _applied_force(
+        self, main: float, side: float, direction: int, push_x: float, push_y: float
+    ) -> tuple[float, float, float]:
+        """The force and torque on the lander for this step (a helper of ``_advance``)."""
         # The initial push (reset's step only), engines, wind and turbulence add up to one force
         # and torque on the lander for this step, as Box2D accumulates ApplyForce calls (an
         # impulse J is a force J / dt); see the module notes on the integration order.
@@ -753,6 +743,25 @@ class MOLunarLander(gym.Env):
                     self._renderer.emit(
                         self._x + arm_x, self._y + arm_y, -fx * _DT, -fy * _DT, side, main=False
                     )
+        return force_x, force_y, torque
+
+    def _advance(
+        self,
+        world: _World,
+        main: float,
+        side: float,
+        direction: int,
+        push_x: float = 0.0,
+        push_y: float = 0.0,
+    ) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:
+        # The per-step hot path: chipmunk's functions are called directly, module constants
+        # and math functions are bound to globals, and no pymunk object is created. The force
+        # and the legs' rest test are functions of their own; the pose, observation and rewards
+        # stay here, sharing their locals (benchmarks/RESULTS.md, "_advance split").
+        cp = _cp
+        lander_ptr = world.lander_ptr
+
+        force_x, force_y, torque = self._applied_force(main, side, direction, push_x, push_y)
         if force_x or force_y:
             cp.cpBodySetForce(lander_ptr, (force_x, force_y))
         if torque:
@@ -794,16 +803,7 @@ class MOLunarLander(gym.Env):
         # Box2D's sleep test over every body of the lander; it ends the episode "at rest".
         resting = vx * vx + vy * vy <= _LINEAR_SLEEP_SQ and spin * spin <= _ANGULAR_SLEEP_SQ
         if resting:
-            for leg_ptr in world.leg_ptrs:
-                leg_velocity = cp.cpBodyGetVelocity(leg_ptr)
-                leg_spin = cp.cpBodyGetAngularVelocity(leg_ptr)
-                if (
-                    leg_velocity.x * leg_velocity.x + leg_velocity.y * leg_velocity.y
-                    > _LINEAR_SLEEP_SQ
-                    or leg_spin * leg_spin > _ANGULAR_SLEEP_SQ
-                ):
-                    resting = False
-                    break
+            resting = _legs_at_rest(world)
         self._rest_steps = self._rest_steps + 1 if resting else 0
 
         px = (x - _OBS_X_SCALE) / _OBS_X_SCALE
@@ -1031,3 +1031,16 @@ class MOLunarLander(gym.Env):
         if self._world is None:
             raise gym.error.ResetNeeded("the space exists once env.reset() has been called")
         return self._world.space
+
+
+def _legs_at_rest(world: _World) -> bool:
+    """Whether both legs pass Box2D's sleep test (the body's own test passed already)."""
+    for leg_ptr in world.leg_ptrs:
+        leg_velocity = _cp.cpBodyGetVelocity(leg_ptr)
+        leg_spin = _cp.cpBodyGetAngularVelocity(leg_ptr)
+        if (
+            leg_velocity.x * leg_velocity.x + leg_velocity.y * leg_velocity.y > _LINEAR_SLEEP_SQ
+            or leg_spin * leg_spin > _ANGULAR_SLEEP_SQ
+        ):
+            return False
+    return True
