@@ -232,7 +232,7 @@ class DDPGLearner:
             action_dtype=np.float32,
         )
         self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
-        self._bind_batch_tensors()
+        self.bind_batch_tensors()
         self.steps = 0
         self.updates = 0  # critic gradient steps
         self.actor_updates = 0
@@ -241,7 +241,7 @@ class DDPGLearner:
         self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
         self._last_critic_loss = float("nan")
 
-    def _bind_batch_tensors(self) -> None:
+    def bind_batch_tensors(self) -> None:
         """Tensors of the replay's preallocated batch arrays (``BatchTensors``) and the
         scalarizer's weights, on the learner's device."""
         names = ("obs", "actions", "rewards", "next_obs", "discounts")

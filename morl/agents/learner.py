@@ -18,7 +18,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -44,6 +44,10 @@ from morl.agents.replay import (
     discounts_per_objective,
     replay_capacity,
 )
+from morl.agents.update_metrics import UpdateMetrics
+
+if TYPE_CHECKING:
+    from morl.agents.population_math import StackedParameters
 
 
 def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
@@ -155,13 +159,13 @@ class OffPolicyLearner:
         self.optimizer: torch.optim.Optimizer | NumpyAdam
         if backend == "numpy":
             online_flat = FlatParameters(self.online)
-            self._online_math = QNetworkMath(self.online, online_flat)
-            self._target_flat = None
-            self._target_math = None
+            self.online_math = QNetworkMath(self.online, online_flat)
+            self.target_flat = None
+            self.target_math = None
             if self.target is not None:
-                self._target_flat = FlatParameters(self.target)
-                self._target_math = QNetworkMath(self.target, self._target_flat)
-            self._online_flat = online_flat
+                self.target_flat = FlatParameters(self.target)
+                self.target_math = QNetworkMath(self.target, self.target_flat)
+            self.online_flat = online_flat
             self.optimizer = NumpyAdam(online_flat, config.learning_rate, eps=config.adam_eps)
         else:
             # The fused kernel updates all parameters in one call: a third of the per-update
@@ -213,28 +217,47 @@ class OffPolicyLearner:
         self.episodes = 0  # episodes finished (terminated or truncated), over all envs
         self.updates = 0  # gradient steps taken
         self.last_loss = float("nan")
-        # Per-update metrics, read by ``take_metrics``. The loss is summed at every update
-        # (it is computed anyway); the batch's mean Q and the gradient norm only at the first
-        # update after each reading, so the hot loop pays for one norm per row of the metrics
-        # log, not per update. Reading them changes nothing the learner computes.
-        self._sample_next = True
-        self._loss_sum = 0.0
-        self._loss_count = 0
-        self._sampled_q_mean = float("nan")
-        self._sampled_grad_norm = float("nan")
+        self.update_metrics = UpdateMetrics()  # read by take_metrics
         self.weights = None
         if is_linear:
             self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
-        self._bind_batch_tensors()
+        self.bind_batch_tensors()
         self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
-        self._rows = np.arange(config.batch_size)
+        self.batch_rows = np.arange(config.batch_size)
+
+    def share_parameters(
+        self,
+        online: StackedParameters,
+        target: StackedParameters | None,
+        row: int,
+        exp_avg: np.ndarray,
+        exp_avg_sq: np.ndarray,
+    ) -> None:
+        """Keep this learner's numpy parameters, their gradients and Adam's moments in row
+        ``row`` of a population's stacked arrays (``online``, ``target``, and the two moment
+        rows), so that its own kernels and the population's read and write one copy."""
+        shapes = range(len(online.shapes))
+        flat = self.online_flat
+        flat.values, flat.grads = online.values[row], online.grads[row]
+        flat.value_views = [online.row_view(online.values, row, i) for i in shapes]
+        flat.grad_views = [online.row_view(online.grads, row, i) for i in shapes]
+        self.online_math = QNetworkMath(self.online, flat)
+        self.numpy_q = NumpyQ(self.online)  # acting reads the parameters' new home
+        self.optimizer.flat = flat
+        self.optimizer.exp_avg, self.optimizer.exp_avg_sq = exp_avg, exp_avg_sq
+        if target is not None:
+            target_flat = self.target_flat
+            target_flat.values, target_flat.grads = target.values[row], target.grads[row]
+            target_flat.value_views = [target.row_view(target.values, row, i) for i in shapes]
+            target_flat.grad_views = [target.row_view(target.grads, row, i) for i in shapes]
+            self.target_math = QNetworkMath(self.target, target_flat)
 
     def network_input_dim(self) -> int:
         """Width of the Q-network's input: the flat observation."""
         return self.obs_shape[0]
 
     # ---------------------------------------------------------------- tensors bound to the batch
-    def _bind_batch_tensors(self) -> None:
+    def bind_batch_tensors(self) -> None:
         """Tensors that alias the replay's preallocated batch arrays (copied once on CUDA)."""
         names = ("obs", "actions", "rewards", "next_obs", "discounts", "weights")
         self._batch_tensors = BatchTensors(self.replay.batch, names, self.device)
@@ -362,7 +385,7 @@ class OffPolicyLearner:
         if self.target is None:
             return
         if self.backend == "numpy":
-            target, online = self._target_flat.values, self._online_flat.values
+            target, online = self.target_flat.values, self.online_flat.values
             if self.config.tau >= 1.0:
                 np.copyto(target, online)
             else:
@@ -417,13 +440,13 @@ class OffPolicyLearner:
 
     def _numpy_targets(self, batch: Batch) -> np.ndarray:
         """The same TD targets as ``_targets``, computed by the numpy backend."""
-        bootstrap = self._target_math if self._target_math is not None else self._online_math
+        bootstrap = self.target_math if self.target_math is not None else self.online_math
         next_q = bootstrap.forward(batch.next_obs)
-        if self.config.double_q and self._target_math is not None:
-            selector = self._online_math.forward(batch.next_obs)
+        if self.config.double_q and self.target_math is not None:
+            selector = self.online_math.forward(batch.next_obs)
         else:
             selector = next_q
-        next_value = next_q[self._rows, self.greedy_choice(selector)]
+        next_value = next_q[self.batch_rows, self.greedy_choice(selector)]
         if self.vector_mode:
             discounts = discounts_per_objective(batch.discounts, batch.rewards)
             targets = batch.rewards + discounts * next_value
@@ -431,7 +454,7 @@ class OffPolicyLearner:
             targets = batch.rewards @ self.weights + batch.discounts * next_value
         if self.config.action_gap:
             q_here = bootstrap.forward(batch.obs)
-            rows = self._rows
+            rows = self.batch_rows
             gap = q_here[rows, self.greedy_choice(q_here)] - q_here[rows, batch.actions]
             targets = targets - self.config.action_gap * gap
         return targets
@@ -446,7 +469,7 @@ class OffPolicyLearner:
         self._load_batch(own)
         return self._targets().cpu().numpy()
 
-    def _priorities(
+    def torch_priorities(
         self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor
     ) -> torch.Tensor:
         if not self.vector_mode:
@@ -465,7 +488,7 @@ class OffPolicyLearner:
             ).abs()
         return td_error.norm(dim=1)
 
-    def _numpy_priorities(
+    def numpy_priorities(
         self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray
     ) -> np.ndarray:
         if not self.vector_mode:
@@ -484,8 +507,8 @@ class OffPolicyLearner:
         config = self.config
         targets = self._numpy_targets(batch).astype(np.float32, copy=False)
         cache: list = []
-        q = self._online_math.forward(batch.obs, cache)
-        rows, actions = self._rows, batch.actions
+        q = self.online_math.forward(batch.obs, cache)
+        rows, actions = self.batch_rows, batch.actions
         q_taken = q[rows, actions]
         diff = q_taken - targets
         elementwise, slope = td_loss_terms(diff, config.loss)
@@ -500,24 +523,22 @@ class OffPolicyLearner:
             raise NonFiniteLossError(self.steps, self.updates, value)
         grad_q = np.zeros_like(q)
         grad_q[rows, actions] = slope * scale
-        self._online_math.backward(cache, grad_q)
-        sample, self._sample_next = self._sample_next, False
+        self.online_math.backward(cache, grad_q)
+        metrics = self.update_metrics
+        sample = metrics.sample_due()
         if config.max_grad_norm is not None:
             norm = self.optimizer.clip_grad_norm(config.max_grad_norm)  # the norm before clipping
-            if sample:
-                self._sampled_grad_norm = norm
         elif sample:
-            grads = self._online_flat.grads
-            self._sampled_grad_norm = float(np.sqrt(np.dot(grads, grads)))
+            grads = self.online_flat.grads
+            norm = float(np.sqrt(np.dot(grads, grads)))
         if sample:
-            self._sampled_q_mean = float(q_taken.mean())
+            metrics.sample(norm, float(q_taken.mean()))
         self.optimizer.step()
         self.updates += 1
         self.last_loss = value
-        self._loss_sum += value
-        self._loss_count += 1
+        metrics.add_loss(value)
         if config.prioritized:
-            priorities = self._numpy_priorities(-diff, q_taken, targets)
+            priorities = self.numpy_priorities(-diff, q_taken, targets)
             self.replay.update_priorities(batch.indices, priorities)
         return value
 
@@ -531,18 +552,8 @@ class OffPolicyLearner:
         not); NaN if there was none. ``epsilon``: the current exploration rate. ``step`` and
         ``update``: the counters now.
         """
-        count = self._loss_count
-        metrics = {
-            "step": self.steps,
-            "update": self.updates,
-            "loss": self._loss_sum / count if count else float("nan"),
-            "q_mean": self._sampled_q_mean,
-            "grad_norm": self._sampled_grad_norm,
-            "epsilon": self.epsilon,
-        }
-        self._loss_sum, self._loss_count = 0.0, 0
-        self._sampled_q_mean = self._sampled_grad_norm = float("nan")
-        self._sample_next = True
+        metrics = {"step": self.steps, "update": self.updates, **self.update_metrics.take()}
+        metrics["epsilon"] = self.epsilon
         return metrics
 
     def train_step(self) -> float:
@@ -572,7 +583,7 @@ class OffPolicyLearner:
 
         def priorities() -> torch.Tensor:
             q_detached, target_values = q_taken.detach(), targets.detach()
-            return self._priorities(target_values - q_detached, q_detached, target_values)
+            return self.torch_priorities(target_values - q_detached, q_detached, target_values)
 
         return loss, q_taken, priorities
 
@@ -590,21 +601,20 @@ class OffPolicyLearner:
             raise NonFiniteLossError(self.steps, self.updates, value)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        sample, self._sample_next = self._sample_next, False
+        metrics = self.update_metrics
+        sample = metrics.sample_due()
         if config.max_grad_norm is not None:
+            # The norm before clipping.
             norm = torch.nn.utils.clip_grad_norm_(self.online.parameters(), config.max_grad_norm)
-            if sample:
-                self._sampled_grad_norm = float(norm)  # the norm before clipping
         elif sample:
             grads = [p.grad for p in self.online.parameters() if p.grad is not None]
-            self._sampled_grad_norm = float(torch.nn.utils.get_total_norm(grads))
+            norm = torch.nn.utils.get_total_norm(grads)
         if sample:
-            self._sampled_q_mean = float(q_taken.detach().mean())
+            metrics.sample(float(norm), float(q_taken.detach().mean()))
         self.optimizer.step()
         self.updates += 1
         self.last_loss = value
-        self._loss_sum += value
-        self._loss_count += 1
+        metrics.add_loss(value)
         if config.prioritized:
             with torch.no_grad():
                 new_priorities = priorities()

@@ -25,8 +25,7 @@ import torch
 import torch.nn.functional as F
 
 from morl.agents.learner import OffPolicyLearner, epsilon_at, td_loss_terms
-from morl.agents.networks import NumpyQ
-from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
+from morl.agents.numpy_mlp import linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors, discounts_per_objective
@@ -95,7 +94,13 @@ class PopulationLearner:
                 self.target = StackedParameters([m.target for m in members])
                 self.target_math = StackedQNetworkMath(first.target, self.target)
             for k, member in enumerate(members):
-                self._adopt(k, member)
+                member.share_parameters(
+                    self.online,
+                    self.target,
+                    k,
+                    self.optimizer.exp_avg[k],
+                    self.optimizer.exp_avg_sq[k],
+                )
         else:
             self._setup_torch(members)
         # The sampled minibatches of all members, as [K, B, ...]; each member's replay gathers
@@ -109,7 +114,7 @@ class PopulationLearner:
         for k, member in enumerate(members):
             member.replay.batch = Batch(**{name: array[k] for name, array in self.batch.items()})
             if self.backend == "torch":
-                member._bind_batch_tensors()  # its own tensors follow its replay's batch
+                member.bind_batch_tensors()  # its own tensors follow its replay's batch
         self._members_index = np.arange(count)[:, None]
         self._rows = np.arange(batch_size)[None, :]
         if self.backend == "torch":
@@ -136,29 +141,6 @@ class PopulationLearner:
             fused=members[0].device.type in ("cpu", "cuda"),
         )
         self._members_bound = False
-
-    def _adopt(self, k: int, member: OffPolicyLearner) -> None:
-        """Point member ``k``'s solo kernels at its rows of the stacked arrays."""
-        stacked = self.online
-        flat = member._online_flat
-        flat.values, flat.grads = stacked.values[k], stacked.grads[k]
-        shapes = range(len(stacked.shapes))
-        flat.value_views = [stacked.row_view(stacked.values, k, i) for i in shapes]
-        flat.grad_views = [stacked.row_view(stacked.grads, k, i) for i in shapes]
-        member._online_math = QNetworkMath(member.online, flat)
-        member.numpy_q = NumpyQ(member.online)  # acting reads the parameters' new home
-        optimizer = member.optimizer
-        optimizer.flat = flat
-        optimizer.exp_avg = self.optimizer.exp_avg[k]
-        optimizer.exp_avg_sq = self.optimizer.exp_avg_sq[k]
-        if self.target is not None:
-            target_flat = member._target_flat
-            target_flat.values, target_flat.grads = self.target.values[k], self.target.grads[k]
-            target_flat.value_views = [
-                self.target.row_view(self.target.values, k, i) for i in shapes
-            ]
-            target_flat.grad_views = [self.target.row_view(self.target.grads, k, i) for i in shapes]
-            member._target_math = QNetworkMath(member.target, target_flat)
 
     @property
     def active(self) -> list[int]:
@@ -289,12 +271,9 @@ class PopulationLearner:
             member = members[k]
             member.updates += 1
             member.last_loss = float(values[k])
-            member._loss_sum += float(values[k])
-            member._loss_count += 1
-            if member._sample_next:
-                member._sample_next = False
-                member._sampled_grad_norm = step.grad_norm(k)
-                member._sampled_q_mean = step.q_mean(k)
+            member.update_metrics.add_loss(float(values[k]))
+            if member.update_metrics.sample_due():
+                member.update_metrics.sample(step.grad_norm(k), step.q_mean(k))
             if config.prioritized:
                 member.replay.update_priorities(self.batch["indices"][k], step.priorities(k))
         values[list(self.failed)] = 0.0
@@ -346,13 +325,13 @@ class PopulationLearner:
         def grad_norm(k: int) -> float:
             if k in norms:
                 return norms[k]
-            grads = members[k]._online_flat.grads
+            grads = members[k].online_flat.grads
             return float(np.sqrt(np.dot(grads, grads)))
 
         return values, _StepDetails(
             grad_norm=grad_norm,
             q_mean=lambda k: float(q_taken[k].mean()),
-            priorities=lambda k: members[k]._numpy_priorities(-diff[k], q_taken[k], targets[k]),
+            priorities=lambda k: members[k].numpy_priorities(-diff[k], q_taken[k], targets[k]),
         )
 
     def _torch_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
@@ -410,7 +389,7 @@ class PopulationLearner:
             member = members[k]
             with torch.no_grad():
                 error = targets[k] - q_host[k]
-                return member._priorities(error, q_host[k], targets[k]).cpu().numpy()
+                return member.torch_priorities(error, q_host[k], targets[k]).cpu().numpy()
 
         return values, _StepDetails(
             grad_norm=lambda k: float(norms_host[k]),
@@ -482,7 +461,7 @@ class PopulationLearner:
         else:
             selector = next_q
         first = members[0]
-        rows = first._rows
+        rows = first.batch_rows
         out = []
         for k, member in enumerate(members):
             # The scalarizer's part, per member and in the solo code's exact arithmetic.
