@@ -10,13 +10,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from morl.pareto import expected_utility, hypervolume, non_dominated
+from morl.pareto import distinct_front, expected_utility, hypervolume, non_dominated, sparsity
 from morl.policy_front import POLICY
 from morl.seed_analysis import mean_interval, over_seeds
 
 if TYPE_CHECKING:
     import pandas as pd
 
+SET_INDICATORS = ("cardinality", "hypervolume", "expected_utility", "sparsity")  # indicators()
 RANDOM_AGENT = "random"  # the agent label of each env's random-policy row
 ENV = "env"  # the summary column of env labels
 OVERALL = "overall"  # the scope of every agent's runs pooled
@@ -80,7 +81,8 @@ def indicators(
     reference: tuple[float, ...],
     weights: np.ndarray,
 ) -> pd.DataFrame:
-    """Hypervolume, expected utility and cardinality of each env's runs, overall and per agent."""
+    """Hypervolume, expected utility, cardinality and sparsity of each env's runs, overall and
+    per agent."""
     import pandas as pd
 
     columns = [mean_column(o) for o in objectives]
@@ -89,19 +91,20 @@ def indicators(
         points = frame[columns].to_numpy()
         row = {ENV: env, "scope": scope, "runs": len(points)}
         rows.append({**row, **_set_indicators(points, reference, weights)})
-    return pd.DataFrame(
-        rows, columns=[ENV, "scope", "runs", "cardinality", "hypervolume", "expected_utility"]
-    )
+    return pd.DataFrame(rows, columns=[ENV, "scope", "runs", *SET_INDICATORS])
 
 
 def _set_indicators(
     points: np.ndarray, reference: tuple[float, ...], weights: np.ndarray
 ) -> dict[str, float]:
-    # The indicators of one set of points: its front's size, hypervolume, expected utility.
+    # The indicators of one set of points: its front's size (distinct points, as
+    # morl-baselines counts them), hypervolume, expected utility and the front's sparsity.
+    front = distinct_front(points)
     return {
-        "cardinality": len(non_dominated(points)),
+        "cardinality": len(front),
         "hypervolume": hypervolume(points, reference),
         "expected_utility": expected_utility(points, weights),
+        "sparsity": sparsity(front),
     }
 
 
@@ -148,7 +151,7 @@ def front_of_means(summary: pd.DataFrame, objectives: tuple[str, ...]) -> pd.Dat
     return table
 
 
-SEED_INDICATORS = ("hypervolume", "expected_utility", "cardinality")
+SEED_INDICATORS = ("hypervolume", "expected_utility", "cardinality", "sparsity")
 
 
 def seed_indicators(
@@ -157,7 +160,7 @@ def seed_indicators(
     reference: tuple[float, ...],
     weights: np.ndarray,
 ) -> pd.DataFrame:
-    """Hypervolume, expected utility and cardinality of each seed's own front (the runs of one
+    """Hypervolume, expected utility, cardinality and sparsity of each seed's own front (the runs of one
     seed, one per configuration), overall and per agent, summarised over the seeds: mean,
     bootstrap 95% interval of the mean and interquartile mean (``morl.seed_analysis``)."""
     import pandas as pd

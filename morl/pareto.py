@@ -6,6 +6,10 @@ maximised::
     non_dominated(points)                      # -> array([0, 1, 2])
     hypervolume(points, ref=[0, 0])            # -> 6.0
     expected_utility(points, [[1, 0], [0, 1]]) # -> 3.0
+    sparsity(distinct_front(points))           # -> 2.0
+
+Against a known optimal front (``reference_front``): ``inverted_generational_distance`` and
+``maximum_utility_loss``.
 
 It imports numpy alone (pymoo on first use). The same indicators over a study's summary table,
 by env and agent, are :mod:`morl.fronts`; over a study's results folder,
@@ -82,3 +86,60 @@ def expected_utility(points: ArrayLike, weights: ArrayLike) -> float:
             f"weights have {w.shape[1]} objectives but the points have {array.shape[1]}"
         )
     return float(np.mean(np.max(w @ array.T, axis=1)))
+
+
+def _same_width(points: np.ndarray, other: np.ndarray, name: str) -> None:
+    if len(points) and len(other) and points.shape[1] != other.shape[1]:
+        raise ValueError(
+            f"{name} has {other.shape[1]} objectives but the points have {points.shape[1]}"
+        )
+
+
+def distinct_front(points: ArrayLike) -> np.ndarray:
+    """The non-dominated points, each distinct point once (in ascending order of their rows):
+    the front whose size is its cardinality. Several policies with one return, such as a
+    multi-policy run's weights that agree, are one point of the front."""
+    array = _as_points(points)
+    front = array[non_dominated(array)]
+    return np.unique(front, axis=0) if len(front) else front
+
+
+def sparsity(front: ArrayLike) -> float:
+    """How far apart neighbouring points of a front lie: for each objective, the squared gaps
+    between its sorted values, summed over the objectives and divided by ``n - 1`` (PGMORL's
+    sparsity, Xu et al., 2020); 0 for fewer than two points. Lower is denser. Give it a front
+    (``distinct_front``): dominated points would count as neighbours."""
+    array = _as_points(front)
+    if len(array) < 2:
+        return 0.0
+    gaps = np.diff(np.sort(array, axis=0), axis=0)
+    return float(np.sum(gaps * gaps) / (len(array) - 1))
+
+
+def inverted_generational_distance(points: ArrayLike, reference_front: ArrayLike) -> float:
+    """The mean, over the points of a known optimal front, of the Euclidean distance to the
+    nearest of ``points``: 0 where ``points`` hold the whole front. Uses pymoo's IGD."""
+    array = _as_points(points)
+    reference = _as_points(reference_front, "reference_front")
+    if len(array) == 0 or len(reference) == 0:
+        raise ValueError("IGD needs at least one point and one point of the reference front")
+    _same_width(array, reference, "reference_front")
+    from pymoo.indicators.igd import IGD
+
+    return float(IGD(reference)(array))
+
+
+def maximum_utility_loss(
+    points: ArrayLike, reference_front: ArrayLike, weights: ArrayLike
+) -> float:
+    """The largest loss of best linear utility against a known optimal front, over the weight
+    vectors: ``max_w (max_r w . r - max_p w . p)`` (Zintgraf et al., 2015); 0 where ``points``
+    serve every weight as well as the front does."""
+    array = _as_points(points)
+    reference = _as_points(reference_front, "reference_front")
+    w = _as_points(weights, "weights")
+    if len(array) == 0 or len(reference) == 0:
+        raise ValueError("maximum utility loss needs at least one point and one of the front")
+    _same_width(array, reference, "reference_front")
+    _same_width(array, w, "weights")
+    return float(np.max(np.max(w @ reference.T, axis=1) - np.max(w @ array.T, axis=1)))

@@ -11,7 +11,15 @@ import pytest
 
 from morl.curves import steps_to_threshold
 from morl.fronts import indicators, mean_column, pareto_front, weight_column
-from morl.pareto import expected_utility, hypervolume, non_dominated
+from morl.pareto import (
+    distinct_front,
+    expected_utility,
+    hypervolume,
+    inverted_generational_distance,
+    maximum_utility_loss,
+    non_dominated,
+    sparsity,
+)
 from morl.study.analysis import analyse
 
 
@@ -324,3 +332,66 @@ def test_lander_returns_stay_inside_its_documented_bounds():
             total += reward
             done = terminated or truncated
         assert np.all(low <= total) and np.all(total <= high), total
+
+
+def test_distinct_front_keeps_each_point_once():
+    points = [[1, 3], [2, 2], [2, 2], [3, 1], [1, 1], [3, 1]]
+    assert distinct_front(points).tolist() == [[1, 3], [2, 2], [3, 1]]
+    assert distinct_front(np.zeros((0, 2))).shape == (0, 2)
+
+
+def test_sparsity_by_hand():
+    # Sorted per objective: gaps (1, 1) and (1, 1); squares sum to 4, over n - 1 = 2.
+    assert sparsity([[1, 3], [2, 2], [3, 1]]) == 2.0
+    # Uneven gaps: objective 0 gaps 1 and 3 (1 + 9), objective 1 gaps 2 and 2 (4 + 4): 18 / 2.
+    assert sparsity([[0, 4], [1, 2], [4, 0]]) == 9.0
+    # Three objectives, two points: gaps 2, 0, 1 squared, over 1.
+    assert sparsity([[0, 1, 1], [2, 1, 0]]) == 5.0
+    assert sparsity([[5, 5]]) == 0.0
+    assert sparsity(np.zeros((0, 2))) == 0.0
+
+
+def test_inverted_generational_distance_by_hand():
+    front = [[1, 3], [2, 2], [3, 1]]
+    assert inverted_generational_distance(front, front) == 0.0
+    # (2, 2) is sqrt(2) from its nearest point, the other two are found: mean sqrt(2) / 3.
+    assert inverted_generational_distance([[1, 3], [3, 1]], front) == pytest.approx(
+        math.sqrt(2) / 3
+    )
+    # Extra points beyond the front do not lower it below 0, nor raise it.
+    assert inverted_generational_distance([*front, [0, 0]], front) == 0.0
+    with pytest.raises(ValueError, match="objectives"):
+        inverted_generational_distance([[1, 2, 3]], front)
+
+
+def test_maximum_utility_loss_by_hand():
+    front = [[1, 3], [2.5, 2.5], [3, 1]]
+    weights = [[0.5, 0.5], [1, 0], [0, 1]]
+    # Only the even weight loses: 2.5 on the front against 2 for the best of the points.
+    assert maximum_utility_loss([[1, 3], [3, 1]], front, weights) == 0.5
+    assert maximum_utility_loss(front, front, weights) == 0.0
+    # A set better than the reference loses nothing, and says so with a negative number.
+    assert maximum_utility_loss([[4, 4]], front, weights) == -1.0
+    with pytest.raises(ValueError, match="weights"):
+        maximum_utility_loss(front, front, [[1, 0, 0]])
+
+
+def test_cardinality_counts_distinct_points_and_sparsity_is_the_fronts():
+    # Two runs with the same final returns are one point of the front, as morl-baselines
+    # counts it; a dominated run changes neither indicator.
+    summary = pd.DataFrame(
+        {
+            "run_id": ["a", "b", "c", "d"],
+            "status": "done",
+            "env": "e",
+            "agent": "x",
+            "scalarizer": "s",
+            "seed": 0,
+            mean_column("p"): [1.0, 1.0, 3.0, 0.0],
+            mean_column("q"): [3.0, 3.0, 1.0, 0.0],
+        }
+    )
+    table = indicators(summary, ("p", "q"), (0.0, 0.0), np.eye(2)).set_index("scope")
+    assert table.loc["overall", "cardinality"] == 2
+    assert table.loc["overall", "sparsity"] == 8.0  # gaps 2 and 2, squared, over 1
+    assert table.loc["overall", "runs"] == 4
