@@ -36,7 +36,14 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from morl.fronts import RANDOM_AGENT, SEED_INDICATORS, env_column, mean_column, weight_column
+from morl.fronts import (
+    KNOWN_FRONT_INDICATORS,
+    RANDOM_AGENT,
+    SEED_INDICATORS,
+    env_column,
+    mean_column,
+    weight_column,
+)
 from morl.io import atomic_write_bytes, atomic_write_text
 from morl.pareto import non_dominated
 from morl.policy_front import POLICY
@@ -733,7 +740,8 @@ def indicator_tables(analysis: Analysis) -> str:
     seeds = analysis.seed_indicators
     if seeds is not None and len(seeds):
         header = ["env", "scope", "seeds"]
-        names = SEED_INDICATORS
+        known = [n for n in KNOWN_FRONT_INDICATORS if f"{n}_mean" in seeds.columns]
+        names = (*SEED_INDICATORS, *known)
         rows = []
         for _, row in seeds.iterrows():
             cells = [

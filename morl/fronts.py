@@ -6,11 +6,20 @@ those and calls them)."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from morl.pareto import distinct_front, expected_utility, hypervolume, non_dominated, sparsity
+from morl.pareto import (
+    distinct_front,
+    expected_utility,
+    hypervolume,
+    inverted_generational_distance,
+    maximum_utility_loss,
+    non_dominated,
+    sparsity,
+)
 from morl.policy_front import POLICY
 from morl.seed_analysis import mean_interval, over_seeds
 
@@ -18,6 +27,9 @@ if TYPE_CHECKING:
     import pandas as pd
 
 SET_INDICATORS = ("cardinality", "hypervolume", "expected_utility", "sparsity")  # indicators()
+# Against an env's true front, where the analysis has one: IGD, maximum utility loss, and the
+# hypervolume as a fraction of the true front's.
+KNOWN_FRONT_INDICATORS = ("igd", "maximum_utility_loss", "hypervolume_fraction")
 RANDOM_AGENT = "random"  # the agent label of each env's random-policy row
 ENV = "env"  # the summary column of env labels
 OVERALL = "overall"  # the scope of every agent's runs pooled
@@ -80,9 +92,11 @@ def indicators(
     objectives: tuple[str, ...],
     reference: tuple[float, ...],
     weights: np.ndarray,
+    known_fronts: dict[str, np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """Hypervolume, expected utility, cardinality and sparsity of each env's runs, overall and
-    per agent."""
+    per agent; with ``known_fronts`` (an env's true front, by env label), also the indicators
+    against it (``KNOWN_FRONT_INDICATORS``; NaN for an env without one)."""
     import pandas as pd
 
     columns = [mean_column(o) for o in objectives]
@@ -90,22 +104,43 @@ def indicators(
     for env, scope, frame in _scopes(finished_runs(summary, objectives)):
         points = frame[columns].to_numpy()
         row = {ENV: env, "scope": scope, "runs": len(points)}
-        rows.append({**row, **_set_indicators(points, reference, weights)})
-    return pd.DataFrame(rows, columns=[ENV, "scope", "runs", *SET_INDICATORS])
+        values = _set_indicators(points, reference, weights, _front_of(known_fronts, env))
+        rows.append({**row, **values})
+    names = _indicator_names(SET_INDICATORS, known_fronts)
+    return pd.DataFrame(rows, columns=[ENV, "scope", "runs", *names])
 
 
 def _set_indicators(
-    points: np.ndarray, reference: tuple[float, ...], weights: np.ndarray
+    points: np.ndarray,
+    reference: tuple[float, ...],
+    weights: np.ndarray,
+    known_front: np.ndarray | None = None,
 ) -> dict[str, float]:
     # The indicators of one set of points: its front's size (distinct points, as
-    # morl-baselines counts them), hypervolume, expected utility and the front's sparsity.
+    # morl-baselines counts them), hypervolume, expected utility and the front's sparsity;
+    # against the env's true front where it has one, as morl-baselines compares the front found.
     front = distinct_front(points)
-    return {
+    values = {
         "cardinality": len(front),
         "hypervolume": hypervolume(points, reference),
         "expected_utility": expected_utility(points, weights),
         "sparsity": sparsity(front),
     }
+    if known_front is not None:
+        best = hypervolume(known_front, reference)
+        values["igd"] = inverted_generational_distance(front, known_front)
+        values["maximum_utility_loss"] = maximum_utility_loss(front, known_front, weights)
+        values["hypervolume_fraction"] = values["hypervolume"] / best if best > 0 else math.nan
+    return values
+
+
+def _front_of(known_fronts: dict[str, np.ndarray] | None, env: str) -> np.ndarray | None:
+    return None if known_fronts is None else known_fronts.get(env)
+
+
+def _indicator_names(names: tuple[str, ...], known_fronts: dict | None) -> tuple[str, ...]:
+    # The columns against a true front exist where the analysis has one for some env.
+    return (*names, *KNOWN_FRONT_INDICATORS) if known_fronts else names
 
 
 def _configurations(frame: pd.DataFrame) -> list[tuple[tuple[str, str, str, str], pd.DataFrame]]:
@@ -159,26 +194,31 @@ def seed_indicators(
     objectives: tuple[str, ...],
     reference: tuple[float, ...],
     weights: np.ndarray,
+    known_fronts: dict[str, np.ndarray] | None = None,
 ) -> pd.DataFrame:
-    """Hypervolume, expected utility, cardinality and sparsity of each seed's own front (the runs of one
-    seed, one per configuration), overall and per agent, summarised over the seeds: mean,
-    bootstrap 95% interval of the mean and interquartile mean (``morl.seed_analysis``)."""
+    """Hypervolume, expected utility, cardinality and sparsity of each seed's own front (the
+    runs of one seed, one per configuration), overall and per agent, summarised over the seeds:
+    mean, bootstrap 95% interval of the mean and interquartile mean (``morl.seed_analysis``).
+    With ``known_fronts`` (an env's true front, by env label), also the indicators against it
+    (``KNOWN_FRONT_INDICATORS``; NaN for an env without one)."""
     import pandas as pd
 
     columns = [mean_column(o) for o in objectives]
     rows = []
+    indicator_names = _indicator_names(SEED_INDICATORS, known_fronts)
     for env, scope, frame in _scopes(finished_runs(summary, objectives)):
-        per_seed: dict[str, list[float]] = {name: [] for name in SEED_INDICATORS}
+        per_seed: dict[str, list[float]] = {name: [] for name in indicator_names}
+        known_front = _front_of(known_fronts, env)
         for _, runs in frame.groupby("seed", sort=True):
-            values = _set_indicators(runs[columns].to_numpy(), reference, weights)
-            for name in SEED_INDICATORS:
-                per_seed[name].append(float(values[name]))
+            values = _set_indicators(runs[columns].to_numpy(), reference, weights, known_front)
+            for name in indicator_names:
+                per_seed[name].append(float(values.get(name, math.nan)))
         row: dict[str, Any] = {ENV: env, "scope": scope, "seeds": len(per_seed["cardinality"])}
         for name, seed_values in per_seed.items():
             row.update(over_seeds(seed_values).as_row(name))
         rows.append(row)
     names = [ENV, "scope", "seeds"]
-    for name in SEED_INDICATORS:
+    for name in indicator_names:
         names += [f"{name}_{part}" for part in ("mean", "ci_low", "ci_high", "iqm")]
     return pd.DataFrame(rows, columns=names)
 

@@ -4,7 +4,9 @@ row per env), ``pareto.csv`` (the non-dominated runs per agent and overall), ``i
 (hypervolume, expected utility, cardinality of all runs pooled) and the seed-aware views:
 ``pareto_means.csv`` (each configuration's mean over its seeds, with t intervals, and the front
 of those means) and ``indicators_seeds.csv`` (the indicators of each seed's own front, as mean,
-bootstrap interval and IQM over the seeds). The tables come from :mod:`morl.fronts`; this module
+bootstrap interval and IQM over the seeds). For an env with a true front (``KNOWN_FRONT_ENVS``)
+both tables also hold IGD, maximum utility loss and the hypervolume as a fraction of the true
+front's, and ``known_fronts.json`` the front itself. The tables come from :mod:`morl.fronts`; this module
 reads the study file and the runs' folders, and evaluates what the runs do not record.
 """
 
@@ -20,6 +22,7 @@ import numpy as np
 
 from morl import scalarizers
 from morl.curves import SOLVED_WINDOW, steps_to_threshold
+from morl.envs.adapters import make_env
 from morl.fronts import (
     RANDOM_AGENT,
     env_column,
@@ -32,6 +35,7 @@ from morl.fronts import (
     weight_column,
 )
 from morl.io import atomic_write_bytes, atomic_write_text
+from morl.pareto import distinct_front
 from morl.policy_front import is_multi_policy, policy_points, run_front
 from morl.study.expand import env_labels, expand
 from morl.study.layout import ResultsLayout
@@ -47,6 +51,16 @@ PARETO_MEANS = "pareto_means.csv"  # the front of configuration means (front_of_
 SEED_INDICATORS_FILE = "indicators_seeds.csv"  # per-seed indicators over seeds
 NORMALISATION_FILE = "normalisation.json"  # the bounds of normalised indicators
 POINTS_FILE = "points.csv"  # the points of the analysis (a run, or a multi-policy run's weight)
+KNOWN_FRONTS_FILE = "known_fronts.json"  # the true fronts the indicators were compared with
+# MO-Gymnasium envs whose pareto_front(gamma) is the true optimal front. Minecart's shipped
+# front is known not to be optimal (MO-Gymnasium issue 78), so it is not used as one.
+KNOWN_FRONT_ENVS = (
+    "deep-sea-treasure-v0",
+    "deep-sea-treasure-concave-v0",
+    "fruit-tree-v0",
+    "resource-gathering-v0",
+)
+KNOWN_FRONT_SOURCE = "the env's pareto_front(gamma=1.0): undiscounted, as the runs' returns are"
 
 
 class UnfinishedStudyError(ValueError):
@@ -110,23 +124,40 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
     weights = _utility_weights(len(objectives), loaded.study.pareto.utility_partitions)
     means = front_of_means(points, objectives)
     scaling = normalisation(loaded)
+    true_fronts = known_fronts(loaded)
     if scaling is None:
-        table = indicators(points, objectives, reference, weights)
-        by_seed = seed_indicators(points, objectives, reference, weights)
+        table = indicators(points, objectives, reference, weights, true_fronts)
+        by_seed = seed_indicators(points, objectives, reference, weights, true_fronts)
     else:
-        # Indicators on returns scaled to [0, 1] by each env's bounds, the reference too.
+        # Indicators on returns scaled to [0, 1] by each env's bounds, the reference and any
+        # true front too.
         tables, seed_tables = [], []
         for env, scale in scaling.items():
             scaled = normalised(points[points[env_column(points)] == env], objectives, scale)
             scaled_reference = tuple(scale["reference_normalised"])
-            tables.append(indicators(scaled, objectives, scaled_reference, weights))
-            seed_tables.append(seed_indicators(scaled, objectives, scaled_reference, weights))
+            low, high = np.asarray(scale["low"]), np.asarray(scale["high"])
+            scaled_front = (
+                {env: (true_fronts[env] - low) / (high - low)} if env in true_fronts else None
+            )
+            tables.append(indicators(scaled, objectives, scaled_reference, weights, scaled_front))
+            seed_tables.append(
+                seed_indicators(scaled, objectives, scaled_reference, weights, scaled_front)
+            )
         table, by_seed = (
             pd.concat(tables, ignore_index=True),
             pd.concat(seed_tables, ignore_index=True),
         )
         atomic_write_text(
             layout.root / NORMALISATION_FILE, json.dumps(scaling, indent=2, sort_keys=True) + "\n"
+        )
+    if true_fronts:
+        known = {
+            env: {"objectives": list(objectives), "source": KNOWN_FRONT_SOURCE, "points": front}
+            for env, front in true_fronts.items()
+        }
+        atomic_write_text(
+            layout.root / KNOWN_FRONTS_FILE,
+            json.dumps(known, indent=2, sort_keys=True, default=np.ndarray.tolist) + "\n",
         )
     for frame in (table, by_seed):
         frame.insert(2, "normalised", scaling is not None)
@@ -190,6 +221,26 @@ def multi_policy_fronts(
                 "its final evaluation as one point",
                 stacklevel=2,
             )
+    return fronts
+
+
+def known_fronts(loaded: LoadedStudy) -> dict[str, np.ndarray]:
+    """Per env label, the env's true front over the study's Pareto objectives (undiscounted,
+    each distinct point once), for the envs of ``KNOWN_FRONT_ENVS``; the others have none."""
+    objectives = tuple(loaded.pareto_objectives)
+    fronts = {}
+    for label, env in zip(env_labels(loaded.study), loaded.envs, strict=True):
+        if env.env_id not in KNOWN_FRONT_ENVS or not set(objectives) <= set(env.objectives):
+            continue
+        instance = make_env(env.env_id, **env.kwargs)
+        try:
+            points = np.asarray(instance.unwrapped.pareto_front(gamma=1.0), dtype=np.float64)
+        finally:
+            instance.close()
+        # A policy on the front of these objectives is on the front of all of them, so the
+        # projection's front is the true front of the objectives analysed.
+        columns = [env.objectives.index(name) for name in objectives]
+        fronts[label] = distinct_front(points[:, columns])
     return fronts
 
 
