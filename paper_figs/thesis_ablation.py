@@ -81,7 +81,10 @@ EARLIER_PRIORITIES = {
     and getattr(make_config("pdqn"), key) != getattr(make_config("per_dqn"), key)
 }
 # Each setting in which the thesis presets differ from the earlier ones (REPORT.md's settings
-# table), by a short name used in labels.
+# table, which traces each to its line), by a short name used in labels: the explorer
+# (001:629-634), the 1,000-step limit stored as terminal (the thesis's lander reports it as
+# done), BasicDQN's update clock and its bootstrap inside the gradient (001:615-627; RLZoo
+# v0.1.7's basic_dqn.jl), PDQN's priorities (001:896; RLZoo v0.1.7's prioritized_dqn.jl).
 REVERTS = {
     "exploration": Revert(
         "0.01 + 0.99 exp(-t / 3000)",
