@@ -12,11 +12,17 @@ from __future__ import annotations
 import gymnasium
 
 from morl.envs.adapters import VectorRewardSyncVectorEnv
-from morl.envs.lunar_lander import OBJECTIVES, InvalidActionError, MOLunarLander
+from morl.envs.lunar_lander import (
+    MO_GYMNASIUM_OBJECTIVES,
+    OBJECTIVES,
+    InvalidActionError,
+    MOLunarLander,
+)
 
 __all__ = [
     "DISCRETE_ID",
     "CONTINUOUS_ID",
+    "MO_GYMNASIUM_OBJECTIVES",
     "OBJECTIVES",
     "InvalidActionError",
     "MOLunarLander",

@@ -21,6 +21,12 @@ screen, at rest) Gymnasium replaces its whole reward by +-100, so shaping and fu
 MO-Gymnasium's lander keeps that step's shaping and fuel; ``terminal_shaping_and_fuel=True``
 follows its convention.
 
+``reward_layout="mo-gymnasium"`` gives MO-Gymnasium's ``mo-lunar-lander-v3`` reward instead, in
+its order and scale: (landing, shaping, main_fuel, side_fuel), the fuel terms the engines'
+throttles (-1 for a full burn of one step), shaping and fuel kept on the terminal step as it
+keeps them (``mo_gymnasium/envs/lunar_lander/lunar_lander.py``, ``step``). Its fronts then
+compare with those published on that env.
+
 An env can be pickled or deep-copied at any step; the copy continues on a bit-identical
 trajectory (see ``MOLunarLander.__getstate__``).
 
@@ -58,6 +64,9 @@ from morl.envs import constants as C
 from morl.envs.terrain import Terrain, generate_terrain
 
 OBJECTIVES: tuple[str, ...] = ("landing", "leg_first", "shaping", "fuel")
+# MO-Gymnasium's mo-lunar-lander-v3 reward: result, shaping, main engine cost, side engine cost.
+MO_GYMNASIUM_OBJECTIVES: tuple[str, ...] = ("landing", "shaping", "main_fuel", "side_fuel")
+REWARD_LAYOUTS = ("morl", "mo-gymnasium")
 
 # Box2D runs 180 velocity iterations per step; pymunk's default of 10 leaves the leg hinges soft
 # enough that the body sags onto the ground, and the lander never comes to rest. This count keeps
@@ -463,6 +472,9 @@ class MOLunarLander(gym.Env):
             in the reward vector, as MO-Gymnasium's lander does. By default they are 0 on that
             step, where Gymnasium's reward is exactly +-100, so that weights (1, 0, 1, 1) give
             Gymnasium's reward at every step.
+        reward_layout: ``"morl"`` (the four objectives above) or ``"mo-gymnasium"``
+            (MO-Gymnasium's lander reward, see the module docstring; it implies
+            ``terminal_shaping_and_fuel``).
         observe_rest: append a ninth observation, the share of the rest time served so far
             (consecutive resting steps / REST_STEPS, in [0, 1]). The episode ends at rest after
             REST_STEPS quiet steps in a row, a count that Gymnasium's eight observations do not
@@ -474,14 +486,19 @@ class MOLunarLander(gym.Env):
     objectives: tuple[str, ...] = OBJECTIVES
     reward_dim: int = len(OBJECTIVES)
 
-    @staticmethod
-    def episode_return_bounds(max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    def episode_return_bounds(self, max_steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of an episode's return vector when episodes last at most ``max_steps``
         steps, for normalising returns: landing and leg-first pay at most once (+-100, +-1);
         the shaping rewards sum to the difference of two potentials, each in the potential's
         range over the clipped observation box (+-SHAPING_BOUND); fuel costs at most
-        FUEL_BOUND a step. The first two are attained; the last two are safe, not tight.
+        FUEL_BOUND a step (MO-Gymnasium's layout: each engine's cost at most 1 a step). The
+        first two are attained; the last two are safe, not tight.
         """
+        if self.reward_layout == "mo-gymnasium":
+            steps = float(max_steps)
+            return np.array([-100.0, -SHAPING_BOUND, -steps, -steps]), np.array(
+                [100.0, SHAPING_BOUND, 0.0, 0.0]
+            )
         low = np.array([-100.0, -1.0, -SHAPING_BOUND, -round(FUEL_BOUND * max_steps, 9)])
         high = np.array([100.0, 1.0, SHAPING_BOUND, 0.0])
         return low, high
@@ -496,6 +513,7 @@ class MOLunarLander(gym.Env):
         turbulence_power: float = 1.5,
         terminal_shaping_and_fuel: bool = False,
         observe_rest: bool = False,
+        reward_layout: str = "morl",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -515,6 +533,11 @@ class MOLunarLander(gym.Env):
                 )
             if not np.isfinite(value):
                 raise ValueError(f"{name}={value!r} is not allowed (allowed: a finite number)")
+        if reward_layout not in REWARD_LAYOUTS:
+            raise ValueError(
+                f"reward_layout={reward_layout!r} is not a layout (allowed: "
+                f"{', '.join(map(repr, REWARD_LAYOUTS))})"
+            )
         if not _GRAVITY_MIN < gravity < _GRAVITY_MAX:
             raise ValueError(
                 f"gravity={gravity!r} is out of range; it must lie strictly between "
@@ -532,7 +555,12 @@ class MOLunarLander(gym.Env):
         self.enable_wind = bool(enable_wind)
         self.wind_power = float(wind_power)
         self.turbulence_power = float(turbulence_power)
-        self.terminal_shaping_and_fuel = bool(terminal_shaping_and_fuel)
+        self.reward_layout = reward_layout
+        self._mo_gymnasium_reward = reward_layout == "mo-gymnasium"
+        # MO-Gymnasium keeps the terminal step's shaping and fuel.
+        self.terminal_shaping_and_fuel = (
+            bool(terminal_shaping_and_fuel) or self._mo_gymnasium_reward
+        )
         self.observe_rest = bool(observe_rest)
 
         if self.observe_rest:
@@ -547,9 +575,17 @@ class MOLunarLander(gym.Env):
         else:
             # 0 noop, 1 left engine, 2 main engine, 3 right engine.
             self.action_space = spaces.Discrete(4)
+        if self._mo_gymnasium_reward:
+            self.objectives = MO_GYMNASIUM_OBJECTIVES
+            low, high = [-100.0, -SHAPING_BOUND, -1.0, -1.0], [100.0, SHAPING_BOUND, 0.0, 0.0]
+        else:
+            low, high = (
+                [-100.0, -1.0, -SHAPING_BOUND, -FUEL_BOUND],
+                [100.0, 1.0, SHAPING_BOUND, 0.0],
+            )
         self.reward_space = spaces.Box(
-            low=np.array([-100.0, -1.0, -SHAPING_BOUND, -FUEL_BOUND], dtype=np.float32),
-            high=np.array([100.0, 1.0, SHAPING_BOUND, 0.0], dtype=np.float32),
+            low=np.array(low, dtype=np.float32),
+            high=np.array(high, dtype=np.float32),
             dtype=np.float32,
         )
 
@@ -880,7 +916,10 @@ class MOLunarLander(gym.Env):
         if self.observe_rest:
             features = (*features, min(self._rest_steps, REST_STEPS) / REST_STEPS)
         observation = _array(features, _FLOAT32)
-        reward = _array((landing, leg_first, shaping, fuel), _FLOAT32)
+        if self._mo_gymnasium_reward:
+            reward = _array((landing, shaping, -main, -side), _FLOAT32)
+        else:
+            reward = _array((landing, leg_first, shaping, fuel), _FLOAT32)
         info = {
             "main_throttle": main,
             "side_throttle": side,

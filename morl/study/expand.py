@@ -67,7 +67,7 @@ LATER_RUN_FIELDS: dict[str, Any] = {"max_episodes": None}
 """TrainConfig fields added after results format 2, at the default that trains as before they
 existed: left out of the identity at that value, so that earlier runs keep their ids."""
 
-LATER_ENV_OPTIONS: dict[str, Any] = {"observe_rest": False}
+LATER_ENV_OPTIONS: dict[str, Any] = {"observe_rest": False, "reward_layout": "morl"}
 """Env keyword arguments added after results format 2, at the default that gives the env as it
 was before they existed: left out of a run's env settings at that value, so that earlier runs
 keep their ids."""

@@ -168,4 +168,10 @@ def scalarizer_problem(
             f"scalarizer {name!r} has {scalarizer.num_objectives} objectives, but the env has "
             f"{len(objectives)} ({', '.join(objectives)})"
         )
+    try:
+        # A named preset's objectives (gymnasium's, the thesis's) must be the env's, in order:
+        # its weights mean nothing on another layout of as many objectives.
+        scalarizer.check_compatible(len(objectives), objectives, where="env")
+    except ValueError as error:
+        return str(error)
     return None

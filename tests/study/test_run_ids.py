@@ -180,6 +180,11 @@ def test_an_env_option_added_later_leaves_the_ids_of_earlier_runs_alone():
     held = {**lander, "env_kwargs": {"action_repeat": 4}}
     assert run_identity(held)["env_settings"]["action_repeat"] == 4
     assert run_id(held) != run_id(lander)
+    # MO-Gymnasium's reward layout, added later still: hashed where it is not the default.
+    assert "reward_layout" in LATER_ENV_OPTIONS
+    mo_layout = {**lander, "env_kwargs": {"reward_layout": "mo-gymnasium"}}
+    assert run_identity(mo_layout)["env_settings"]["reward_layout"] == "mo-gymnasium"
+    assert run_id(mo_layout) != run_id(lander)
 
 
 def test_an_algorithms_later_option_leaves_its_earlier_ids_alone_and_no_other_algorithms():

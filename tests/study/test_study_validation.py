@@ -13,7 +13,7 @@ from morl.agents import DDPGConfig, OnPolicyConfig, preset_names
 from morl.agents.config import AgentConfig
 from morl.cli import main
 from morl.messages import suggest
-from morl.study.errors import line_of
+from morl.study.errors import StudyValidationError, line_of
 from morl.study.validate import load_study_text
 
 VALID = """\
@@ -243,6 +243,8 @@ def test_an_actor_critic_preset_takes_its_own_hyperparameters_and_a_box_env():
 def test_mo_gymnasium_ids_are_accepted():
     text = (
         VALID.replace("id: morl/MOLunarLander-v0", "id: mo-lunar-lander-v3")
+        # The gymnasium preset names morl's objectives, which MO-Gymnasium's lander has not.
+        .replace("  - name: gymnasium\n", "")
         .replace("axis: leg_first", "axis: shaping")
         .replace("objectives: [landing, leg_first]", "objectives: [landed, shaping]")
         .replace("{output}", "results")
@@ -270,7 +272,7 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: action_repeat, continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, terminal_shaping_and_fuel, turbulence_power, wind_power)
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: action_repeat, continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, reward_layout, terminal_shaping_and_fuel, turbulence_power, wind_power)
         """)
     # A value the env refuses is reported at its line, with the env's own reason.
     assert _check(tmp_path, capsys, text.replace("gravty: -5", "action_repeat: 0")).startswith(
@@ -353,3 +355,32 @@ def test_an_env_whose_dependency_is_missing_is_a_located_study_error(tmp_path, c
     assert "Traceback" not in err
     assert err.splitlines()[1].startswith("study.yaml:4: envs[0].id: cannot make environment")
     assert "Widget is not installed, run `pip install widget`" in err
+
+
+def test_a_named_preset_must_name_the_envs_objectives_in_order(tmp_path):
+    # The gymnasium preset's weights (1, 0, 1, 1) are for (landing, leg_first, shaping, fuel);
+    # on MO-Gymnasium's layout of the lander (as many objectives, other ones) they mean nothing.
+    text = """\
+name: layout
+envs:
+  - id: morl/MOLunarLander-v0
+    kwargs: {{reward_layout: mo-gymnasium}}
+agents:
+  - preset: dqn
+scalarizers:
+  - name: {scalarizer}
+seeds: [0]
+steps: 1000
+pareto:
+  objectives: [landing, shaping]
+  reference: [-150, -500]
+"""
+    with pytest.raises(StudyValidationError) as caught:
+        load_study_text(text.format(scalarizer="gymnasium"), tmp_path / "layout.yaml")
+    message = str(caught.value)
+    assert "scalarizers[0]" in message
+    assert "['landing', 'shaping', 'main_fuel', 'side_fuel']" in message
+    assert "the names and their order must match" in message
+    linear = "linear\n    params: {weights: [1, 1, 0.3, 0.03]}"
+    loaded = load_study_text(text.format(scalarizer=linear), tmp_path / "layout.yaml")
+    assert loaded.envs[0].objectives == ("landing", "shaping", "main_fuel", "side_fuel")
