@@ -232,3 +232,37 @@ def normalised(
     for name, low, high in zip(objectives, scale["low"], scale["high"], strict=True):
         scaled[mean_column(name)] = (scaled[mean_column(name)] - low) / (high - low)
     return scaled
+
+
+def policy_fronts(points: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataFrame:
+    """Each multi-policy run's policies (a row per weight of its front) with their undiscounted
+    and discounted mean returns side by side, and whether each policy is on its run's front by
+    either: ``on_front`` (the undiscounted returns, which the other tables and the figures use)
+    and ``on_discounted_front`` (the returns discounted by the agent's gamma, which it
+    optimises and which morl-baselines reports). Empty where there is no multi-policy run; a
+    run evaluated before discounted returns were recorded gets NaN for the second."""
+    import pandas as pd
+
+    plain = [mean_column(o) for o in objectives]
+    discounted = [f"discounted_{column}" for column in plain]
+    keep = [ENV, "run_id", "agent", "seed", POLICY, "discount", *plain, *discounted]
+    if POLICY not in points.columns:
+        return pd.DataFrame(columns=[*keep, "on_front", "on_discounted_front"])
+    done = finished_runs(points, objectives)
+    multi = done[done[POLICY].fillna("") != ""]
+    parts = []
+    for _, run in multi.groupby("run_id", sort=True):
+        part = run.reindex(columns=keep).copy()
+        part["on_front"] = False
+        part.iloc[non_dominated(run[plain].to_numpy()), part.columns.get_loc("on_front")] = True
+        values = run[discounted].to_numpy(dtype=np.float64)
+        if np.isfinite(values).all():
+            on_discounted = np.zeros(len(run), dtype=bool)
+            on_discounted[non_dominated(values)] = True
+            part["on_discounted_front"] = on_discounted
+        else:
+            part["on_discounted_front"] = math.nan
+        parts.append(part)
+    if not parts:
+        return pd.DataFrame(columns=[*keep, "on_front", "on_discounted_front"])
+    return pd.concat(parts, ignore_index=True)

@@ -31,6 +31,7 @@ from morl.fronts import (
     mean_column,
     normalised,
     pareto_front,
+    policy_fronts,
     seed_indicators,
     weight_column,
 )
@@ -51,6 +52,7 @@ PARETO_MEANS = "pareto_means.csv"  # the front of configuration means (front_of_
 SEED_INDICATORS_FILE = "indicators_seeds.csv"  # per-seed indicators over seeds
 NORMALISATION_FILE = "normalisation.json"  # the bounds of normalised indicators
 POINTS_FILE = "points.csv"  # the points of the analysis (a run, or a multi-policy run's weight)
+POLICY_FRONTS_FILE = "policy_fronts.csv"  # multi-policy runs: undiscounted and discounted fronts
 KNOWN_FRONTS_FILE = "known_fronts.json"  # the true fronts the indicators were compared with
 # MO-Gymnasium envs whose pareto_front(gamma) is the true optimal front. Minecart's shipped
 # front is known not to be optimal (MO-Gymnasium issue 78), so it is not used as one.
@@ -89,6 +91,8 @@ class Analysis:
     # The points the fronts and indicators are taken over: the summary's rows, with a
     # multi-policy run's row replaced by a row per weight of its front (``policy`` column).
     points: pd.DataFrame | None = None
+    # Each multi-policy run's fronts by undiscounted and by discounted returns (policy_fronts).
+    policy_fronts: pd.DataFrame | None = None
 
 
 def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
@@ -163,6 +167,9 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
         frame.insert(2, "normalised", scaling is not None)
     atomic_write_bytes(layout.summary, summary.to_parquet(index=False))
     atomic_write_text(layout.root / POINTS_FILE, points.to_csv(index=False))
+    by_policy = policy_fronts(points, objectives)
+    if len(by_policy):
+        atomic_write_text(layout.root / POLICY_FRONTS_FILE, by_policy.to_csv(index=False))
     atomic_write_text(layout.pareto, front.to_csv(index=False))
     atomic_write_text(layout.indicators, table.to_csv(index=False))
     atomic_write_text(layout.root / PARETO_MEANS, means.to_csv(index=False))
@@ -182,6 +189,7 @@ def analyse(root: str | Path, random_episodes: int | None = None) -> Analysis:
         utility_partitions=loaded.study.pareto.utility_partitions,
         normalisation=scaling,
         points=points,
+        policy_fronts=by_policy,
     )
 
 

@@ -170,6 +170,7 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         markdown_table(analysis.indicators) if len(analysis.indicators) else "No finished runs.",
         "",
         *_reference_warning(analysis),
+        *_policy_fronts_section(analysis),
         "## Pareto front",
         "",
         markdown_table(analysis.front) if len(analysis.front) else "No finished runs.",
@@ -299,5 +300,42 @@ def _reference_warning(analysis: Analysis) -> list[str]:
         f"Every hypervolume is 0: no run is better than the reference point "
         f"{list(analysis.reference)} in every Pareto objective. Choose a worse reference point "
         "(pareto.reference in the study file).",
+        "",
+    ]
+
+
+def _policy_fronts_section(analysis: Analysis) -> list[str]:
+    # A multi-policy run's fronts by undiscounted and by discounted returns, side by side.
+    import pandas as pd
+
+    table = analysis.policy_fronts
+    if table is None or not len(table):
+        return []
+    rows = []
+    for run_id, run in table.groupby("run_id", sort=True):
+        discounted = run["on_discounted_front"]
+        known = discounted.notna().all()
+        rows.append(
+            {
+                "run_id": run_id,
+                "agent": run["agent"].iloc[0],
+                "seed": run["seed"].iloc[0],
+                "gamma": run["discount"].iloc[0],
+                "policies": len(run),
+                "on front": int(run["on_front"].astype(bool).sum()),
+                "on discounted front": int(discounted.astype(bool).sum()) if known else "-",
+                "on both": int((run["on_front"] & discounted).astype(bool).sum()) if known else "-",
+            }
+        )
+    return [
+        "## Multi-policy fronts, undiscounted and discounted",
+        "",
+        "Each multi-policy run's policies (one per weight) are on its front by their "
+        "undiscounted returns, which the tables and figures here use, or by their returns "
+        "discounted by the agent's gamma, which it optimises and which morl-baselines reports. "
+        "The two fronts need not agree; every policy's returns of both kinds are in "
+        "`policy_fronts.csv`.",
+        "",
+        markdown_table(pd.DataFrame(rows)),
         "",
     ]

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from morl.pareto import non_dominated
 from morl.policy_front import equally_spaced_weights, policy_label
 from morl.study.analysis import analyse
 from morl.study.report import plot_results
@@ -106,6 +107,18 @@ def test_envelope_front_joins_the_analysis_beside_single_policy_runs(tmp_path):
     assert "Multi-policy runs (`envelope`) were evaluated greedily under 3 equally spaced" in report
     assert "2 episodes each" in report and (root / "figures" / "pareto_front.png").is_file()
     assert {p: p.stat().st_mtime_ns for p in root.glob("runs/*/front.csv")} == cached
+    # Each envelope run's fronts by undiscounted and by discounted returns, side by side.
+    fronts = pd.read_csv(root / "policy_fronts.csv", keep_default_na=False)
+    assert len(fronts) == 2 * 3 and set(fronts["agent"]) == {"envelope"}
+    for _, run in fronts.groupby("run_id"):
+        for column, on in (("mean", "on_front"), ("discounted_mean", "on_discounted_front")):
+            values = run[[f"{column}_treasure", f"{column}_time_penalty"]].to_numpy()
+            expected = np.zeros(len(run), dtype=bool)
+            expected[non_dominated(values)] = True
+            assert run[on].astype(bool).tolist() == expected.tolist()
+    # The discounted returns are the undiscounted ones' discounting: never larger in size.
+    assert (fronts["discounted_mean_time_penalty"] >= fronts["mean_time_penalty"]).all()
+    assert "## Multi-policy fronts, undiscounted and discounted" in report
 
 
 def test_agent_scalarizers_must_name_entries_of_the_study(tmp_path):
