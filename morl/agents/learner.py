@@ -44,21 +44,11 @@ from morl.agents.replay import (
     discounts_per_objective,
     replay_capacity,
 )
+from morl.agents.td_loss import td_loss_terms
 from morl.agents.update_metrics import UpdateMetrics
 
 if TYPE_CHECKING:
     from morl.agents.population_math import StackedParameters
-
-
-def td_loss_terms(diff: np.ndarray, loss: str) -> tuple[np.ndarray, np.ndarray]:
-    """The per-element TD loss of ``diff = Q - target`` and its derivative in ``diff``: Huber
-    (delta 1) or squared error, as torch's smooth_l1_loss and mse_loss compute them."""
-    if loss == "huber":
-        magnitude = np.abs(diff)
-        return np.where(magnitude < 1.0, 0.5 * diff * diff, magnitude - 0.5), np.clip(
-            diff, -1.0, 1.0
-        )
-    return diff * diff, 2.0 * diff
 
 
 def epsilon_at(config: AgentConfig, step: int, episodes: int = 0) -> float:

@@ -24,11 +24,12 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from morl.agents.learner import OffPolicyLearner, epsilon_at, td_loss_terms
+from morl.agents.learner import OffPolicyLearner, epsilon_at
 from morl.agents.numpy_mlp import linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors, discounts_per_objective
+from morl.agents.td_loss import td_loss_terms
 
 
 class _StepDetails(NamedTuple):

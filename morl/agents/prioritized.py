@@ -6,6 +6,7 @@ import numpy as np
 
 from morl.agents.replay import Batch, ReplayBuffer
 from morl.agents.sum_tree import SumTree
+from morl.agents.td_loss import td_loss
 
 
 class PrioritizedReplayBuffer(ReplayBuffer):
@@ -101,10 +102,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         or with ``source="td_loss"`` its unreduced loss (Huber with delta 1, or squared)."""
         errors = np.abs(np.asarray(td_errors, dtype=np.float64))
         if self.source == "td_loss":
-            if self.loss == "huber":
-                errors = np.where(errors <= 1.0, 0.5 * errors * errors, errors - 0.5)
-            else:
-                errors = errors * errors
+            errors = td_loss(errors, self.loss)
         priorities = errors + self.eps
         self.max_priority = max(self.max_priority, float(priorities.max()))
         self.tree.update(indices, priorities**self.alpha)
