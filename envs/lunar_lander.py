@@ -494,7 +494,7 @@ class MOLunarLander(gym.Env):
         FUEL_BOUND a step (MO-Gymnasium's layout: each engine's cost at most 1 a step). The
         first two are attained; the last two are safe, not tight.
         """
-        if self.reward_layout == "mo-gymnasium":
+        if self._mo_gymnasium_reward:
             steps = float(max_steps)
             return np.array([-100.0, -SHAPING_BOUND, -steps, -steps]), np.array(
                 [100.0, SHAPING_BOUND, 0.0, 0.0]

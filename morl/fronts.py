@@ -246,8 +246,9 @@ def policy_fronts(points: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataF
     plain = [mean_column(o) for o in objectives]
     discounted = [f"discounted_{column}" for column in plain]
     keep = [ENV, "run_id", "agent", "seed", POLICY, "discount", *plain, *discounted]
+    empty = pd.DataFrame(columns=[*keep, "on_front", "on_discounted_front"])
     if POLICY not in points.columns:
-        return pd.DataFrame(columns=[*keep, "on_front", "on_discounted_front"])
+        return empty
     done = finished_runs(points, objectives)
     multi = done[done[POLICY].fillna("") != ""]
     parts = []
@@ -264,5 +265,5 @@ def policy_fronts(points: pd.DataFrame, objectives: tuple[str, ...]) -> pd.DataF
             part["on_discounted_front"] = math.nan
         parts.append(part)
     if not parts:
-        return pd.DataFrame(columns=[*keep, "on_front", "on_discounted_front"])
+        return empty
     return pd.concat(parts, ignore_index=True)

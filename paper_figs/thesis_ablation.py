@@ -74,11 +74,11 @@ class Revert:
 
 # The earlier PDQN's priorities: the per_dqn preset's values of every priority option the
 # thesis's pdqn sets.
+_THESIS_PDQN, _EARLIER_PDQN = make_config("pdqn").to_dict(), make_config("per_dqn").to_dict()
 EARLIER_PRIORITIES = {
-    key: getattr(make_config("per_dqn"), key)
-    for key in make_config("pdqn").to_dict()
-    if key.startswith("priority_")
-    and getattr(make_config("pdqn"), key) != getattr(make_config("per_dqn"), key)
+    key: value
+    for key, value in _EARLIER_PDQN.items()
+    if key.startswith("priority_") and value != _THESIS_PDQN[key]
 }
 # Each setting in which the thesis presets differ from the earlier ones (REPORT.md's settings
 # table, which traces each to its line), by a short name used in labels: the explorer
