@@ -137,10 +137,11 @@ def run_front(
 
 
 def is_multi_policy(preset: str, overrides: dict[str, Any]) -> bool:
-    """Whether runs of ``preset`` with ``overrides`` hold a policy per weight (Envelope)."""
+    """Whether runs of ``preset`` with ``overrides`` hold a policy per weight (Envelope,
+    GPI-LS)."""
     from morl.agents import make_config
 
-    return bool(getattr(make_config(preset, overrides), "envelope", False))
+    return bool(getattr(make_config(preset, overrides), "weight_conditioned", False))
 
 
 def policy_points(summary: pd.DataFrame, fronts: dict[str, pd.DataFrame]) -> pd.DataFrame:

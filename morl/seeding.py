@@ -15,6 +15,7 @@ import numpy as np
 
 TRAINING = "training"
 EVALUATION = "evaluation"
+WEIGHT_SELECTION = "weight-selection"  # GPI-LS's rounds: its policies valued at weights
 EVALUATION_ACTIONS = "evaluation-actions"  # the random reference policy's actions
 
 

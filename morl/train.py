@@ -213,6 +213,48 @@ class PeriodicEvaluation(Callback):
         return self.evaluate(run)
 
 
+class WeightRounds(Callback):
+    """For an agent that picks the weights it learns (GPI-LS: ``selects_weights``): begin
+    each round when it is due, measuring the agent's policies with greedy episodes of the run's
+    env, discounted by its gamma. A round's episodes are seeded by the run's seed and the
+    round, apart from the training and evaluation episodes."""
+
+    def on_start(self, run: Run) -> None:
+        self.begin_due_round(run)
+
+    def on_step(self, run: Run, before: int) -> None:
+        self.begin_due_round(run)
+
+    def begin_due_round(self, run: Run) -> None:
+        """Begin the agent's next round if it is due now."""
+        from morl.evaluate import evaluate_episodes_together
+        from morl.seeding import WEIGHT_SELECTION, derive_seeds
+
+        agent, config = run.agent, run.config
+        if not agent.round_due():
+            return
+        (seed,) = derive_seeds(config.seed, f"{WEIGHT_SELECTION}-{agent.rounds}", 1)
+        discount = evaluation_discount(run)
+
+        def values(greedy: Callable[..., np.ndarray], weights: np.ndarray) -> np.ndarray:
+            weights = np.asarray(weights, dtype=np.float32)
+
+            def act(obs: np.ndarray) -> np.ndarray:
+                return greedy(obs, weights)
+
+            results = evaluate_episodes_together(
+                config.env_id,
+                config.env_kwargs,
+                act,
+                agent.config.gpi_eval_episodes,
+                [seed] * len(weights),
+                discount=discount,
+            )
+            return np.stack([result.discounted_returns.mean(axis=0) for result in results])
+
+        agent.begin_round(values)
+
+
 class MetricsLog(Callback):
     """A row of the agent's training metrics every ``every`` updates (``take_metrics``), with
     the steps per second since the previous row; a shorter row closes the log."""
@@ -621,6 +663,9 @@ def open_run(
         if out_path is not None:
             _start_run_folder(run, out_path, existing)
         built_in: list[Callback] = [metrics, evaluation]
+        if getattr(agent, "selects_weights", False):
+            # First: a round's weights are in place before the step's evaluation plays.
+            built_in.insert(0, WeightRounds())
         if out_path is not None:
             built_in.append(Checkpoints(checkpoint_every, metrics))
             if tensorboard:

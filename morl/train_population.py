@@ -76,8 +76,11 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
             "the members of a population share one exploration rate, by steps; the per_episode "
             "schedule differs per member"
         )
-    if agent_config.envelope:
-        return "the population kernels do not implement envelope's weight-conditioned network"
+    if agent_config.weight_conditioned:
+        return (
+            f"the population kernels do not implement {agent_config.multi_policy_method}'s "
+            "weight-conditioned network"
+        )
     if agent_config.bootstrap_gradient:
         return "the population kernels do not implement bootstrap_gradient's residual gradient"
     if agent_config.action_gap:

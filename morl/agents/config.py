@@ -230,6 +230,37 @@ class AgentConfig(Hyperparameters):
         "Envelope: transitions over which lambda is annealed; None means the run's length.",
         default=None,
     )
+    gpi_ls: bool = _doc(
+        "GPI-LS (Alegre et al., AAMAS 2023): a weight-conditioned Q(s, w) as envelope's, "
+        "trained round by round on the weights that linear support proposes (each round the "
+        "corner weight where the GPI policy of the weights learned so far gains most over "
+        "their partial convex coverage set), acting by generalized policy improvement over "
+        "those weights' policies. The run's linear scalarizer is its default preference. "
+        "Torch backend.",
+        default=False,
+    )
+    steps_per_weight: int = _doc(
+        "GPI-LS: environment transitions per round, each round learning one proposed weight "
+        "(morl-baselines' timesteps_per_iter).",
+        default=10000,
+    )
+    weight_budget: int | None = _doc(
+        "GPI-LS: rounds, and so weights proposed, at most; None means as many as the run's "
+        "steps hold (total steps // steps_per_weight). Steps beyond the last round go on "
+        "training on its weights.",
+        default=None,
+    )
+    gpi_eval_episodes: int = _doc(
+        "GPI-LS: greedy episodes per weight when the GPI policy's values at the corner weights "
+        "and at a round's weights are measured (discounted by gamma).",
+        default=5,
+    )
+    gpi_corner_weights: int = _doc(
+        "GPI-LS: besides the proposed weight and those of the CCS, how many of the next "
+        "corner weights in the queue a round also trains on (each episode acts under one of "
+        "them, drawn at its start).",
+        default=4,
+    )
 
     def __post_init__(self) -> None:
         problems, need = self._checker()
@@ -299,39 +330,54 @@ class AgentConfig(Hyperparameters):
             "homotopy_steps",
             "None or >= 1",
         )
-        if self.envelope:
+        need(self.steps_per_weight >= 1, "steps_per_weight", ">= 1")
+        need(
+            self.weight_budget is None or self.weight_budget >= 1,
+            "weight_budget",
+            "None (as many rounds as the steps hold) or an integer >= 1",
+        )
+        need(self.gpi_eval_episodes >= 1, "gpi_eval_episodes", ">= 1")
+        need(self.gpi_corner_weights >= 0, "gpi_corner_weights", ">= 0")
+        if self.envelope and self.gpi_ls:
+            problems.append(
+                "envelope and gpi_ls are two multi-policy methods of the one weight-conditioned "
+                "network (allowed: one of them true)"
+            )
+        if self.weight_conditioned:
             if self.backend == "numpy":
                 problems.append(
-                    "backend='numpy' does not implement envelope's weight-conditioned network "
-                    "(allowed: backend='torch' or 'auto')"
+                    f"backend='numpy' does not implement {self.multi_policy_method}'s "
+                    "weight-conditioned network (allowed: backend='torch' or 'auto')"
                 )
             if self.vector_mode is False:
                 problems.append(
-                    "envelope=True learns vector Q-values, but vector_mode=False "
-                    "(allowed: vector_mode=true or none)"
+                    f"{self.multi_policy_method}=True learns vector Q-values, but "
+                    "vector_mode=False (allowed: vector_mode=true or none)"
                 )
+        method = self.multi_policy_method
         if not (isinstance(self.action_gap, (int, float)) and 0.0 <= self.action_gap < 1.0):
             problems.append(
                 f"action_gap={self.action_gap!r} is not allowed; expected a number with "
                 "0 <= action_gap < 1 (0: plain Q-learning)"
             )
-        elif self.action_gap and self.envelope:
+        elif self.action_gap and method:
             problems.append(
-                "action_gap applies to the DQN target, which envelope's target replaces "
-                "(allowed: action_gap=0 with envelope=true)"
+                f"action_gap applies to the DQN target, which {method}'s target replaces "
+                f"(allowed: action_gap=0 with {method}=true)"
             )
-        if self.objective_gammas is not None and self.envelope:
+        if self.objective_gammas is not None and method:
             problems.append(
-                "objective_gammas applies to the DQN target, which envelope's target replaces "
-                "(allowed: objective_gammas=none with envelope=true)"
+                f"objective_gammas applies to the DQN target, which {method}'s target replaces "
+                f"(allowed: objective_gammas=none with {method}=true)"
             )
         # Options that would silently do nothing are mistakes worth reporting.
         if self.bootstrap_gradient:
-            if self.envelope or self.action_gap:
+            if self.weight_conditioned or self.action_gap:
                 problems.append(
                     "bootstrap_gradient=True is BasicDQN's residual gradient through the plain "
-                    "Q-learning target; envelope's target and action_gap's gap term have none "
-                    "(allowed: bootstrap_gradient=false with envelope or action_gap)"
+                    "Q-learning target; envelope's and gpi_ls's targets and action_gap's gap "
+                    "term have none (allowed: bootstrap_gradient=false with envelope, gpi_ls or "
+                    "action_gap)"
                 )
             if self.use_target_network:
                 problems.append(
@@ -358,11 +404,21 @@ class AgentConfig(Hyperparameters):
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
 
+    @property
+    def weight_conditioned(self) -> bool:
+        """Whether the network is Q(s, w), conditioned on linear weights (envelope, gpi_ls)."""
+        return self.envelope or self.gpi_ls
+
+    @property
+    def multi_policy_method(self) -> str | None:
+        """'envelope' or 'gpi_ls' where one is on, else None."""
+        return "envelope" if self.envelope else "gpi_ls" if self.gpi_ls else None
+
     def uses_vector_mode(self, scalarizer: Any) -> bool:
         """Whether this config learns vector Q-values with ``scalarizer`` (see vector_mode)."""
         if self.vector_mode is not None:
             return self.vector_mode
-        return self.envelope or not bool(getattr(scalarizer, "is_linear", False))
+        return self.weight_conditioned or not bool(getattr(scalarizer, "is_linear", False))
 
     def scalarizer_problem(self, scalarizer: Any) -> str | None:
         """Why these hyperparameters cannot train with ``scalarizer``, or None if they can.
@@ -374,9 +430,10 @@ class AgentConfig(Hyperparameters):
         name = getattr(scalarizer, "name", scalarizer)
         is_linear = bool(getattr(scalarizer, "is_linear", False))
         vector = self.uses_vector_mode(scalarizer)
-        if self.envelope and not is_linear:
+        if self.weight_conditioned and not is_linear:
             return (
-                f"envelope learns the policies of linear weights; {name!r} is not linear: use "
+                f"{self.multi_policy_method} learns the policies of linear weights; {name!r} is "
+                "not linear: use "
                 "a linear scalarizer (its weights are the default preference), or a vector-mode "
                 "DQN preset (dqn, pdqn, ...) for Chebyshev or lexicographic orderings"
             )

@@ -86,9 +86,11 @@ class EnvelopeLearner(OffPolicyLearner):
     numpy_backend = False
     multi_policy = True  # policy(weights) gives a policy for any linear weights
 
+    method = "envelope"  # the config flag that selects this class
+
     def __init__(self, config: Any, *args: Any, **kwargs: Any) -> None:
-        if not config.envelope:
-            raise ValueError("EnvelopeLearner needs envelope=True in its config")
+        if config.multi_policy_method != self.method:
+            raise ValueError(f"{type(self).__name__} needs {self.method}=True in its config")
         super().__init__(config, *args, **kwargs)
         total = float(self.weights.sum())
         self.default_weights = (self.weights / total).astype(np.float32)

@@ -83,6 +83,33 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
                 "n_step": 3,
             }
         ),
+        # morl-baselines' GPILS (gpi_pd.py, GPIPD with dyna and gpi_pd off) is where these
+        # numbers come from; the round settings are AgentConfig's defaults, which are its
+        # timesteps_per_iter (10,000), num_eval_episodes_for_front (5) and the top 4 corners.
+        "gpi_ls": MappingProxyType(
+            {
+                "gpi_ls": True,
+                # Envelope's network, the observation and w concatenated into 2 x 256, where
+                # morl-baselines multiplies 256 observation features by 256 weight features
+                # into 3 more layers of 256 with layer norm and dropout 0.01.
+                "hidden_sizes": (256, 256),
+                "learning_rate": 3e-4,
+                "batch_size": 128,
+                "train_every": 1,
+                "target_update_every": 1000,
+                "learning_starts": 100,
+                "random_steps": 100,  # its actions before learning_starts are uniform
+                "epsilon_start": 0.01,  # its epsilon is a constant 0.01
+                "epsilon_end": 0.01,
+                "prioritized": True,
+                "priority_alpha": 0.6,
+                # It floors a priority at 0.01 (a clip) where ours adds priority_eps.
+                "priority_eps": 0.01,
+                # Its loss takes no importance weights: beta 0 makes them all 1.
+                "priority_beta_start": 0.0,
+                "priority_beta_end": 0.0,
+            }
+        ),
     }
 )
 
@@ -101,5 +128,8 @@ PRESET_DESCRIPTIONS: MappingProxyType[str, str] = MappingProxyType(
         "n_step_dqn": "DQN with 3-step returns",
         "envelope": "Envelope Q-learning: one weight-conditioned Q(s, w) for every linear "
         "preference (multi-policy), with prioritized replay and 3-step returns",
+        "gpi_ls": "GPI-LS: a weight-conditioned Q(s, w) trained round by round on the corner "
+        "weights linear support proposes, acting by generalized policy improvement over them "
+        "(multi-policy), with prioritized replay",
     }
 )

@@ -19,6 +19,7 @@ from morl.agents.config import AgentConfig
 from morl.agents.ddpg import DDPGLearner
 from morl.agents.ddpg_config import DDPGConfig
 from morl.agents.envelope import EnvelopeLearner
+from morl.agents.gpi_ls import GPILSLearner
 from morl.agents.hyperparameters import Hyperparameters
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.on_policy import OnPolicyLearner
@@ -80,6 +81,8 @@ RUN_SETTINGS = ("num_envs",)
 
 
 def _dqn_class(config: AgentConfig) -> type:
+    if config.gpi_ls:
+        return GPILSLearner
     return EnvelopeLearner if config.envelope else OffPolicyLearner
 
 

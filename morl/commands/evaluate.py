@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     eval_parser.add_argument(
         "--weights",
         default=None,
-        help="a multi-policy (envelope) run's policy under these linear weights, e.g. 1,0,1,1 "
+        help="a multi-policy (envelope, gpi_ls) run's policy under these linear weights, e.g. 1,0,1,1 "
         "(default: the run's own scalarizer's)",
     )
     eval_parser.set_defaults(func=_eval_command)
@@ -108,7 +108,7 @@ def _policy(learner: Any, weights: str | None) -> Callable[[np.ndarray], Any]:
         return learner.policy()
     if not getattr(learner, "multi_policy", False):
         raise ValueError(
-            f"--weights {weights}: only a multi-policy run (envelope) has a policy per weight; "
+            f"--weights {weights}: only a multi-policy run (envelope, gpi_ls) has a policy per weight; "
             "this one learned its scalarizer's alone"
         )
     try:

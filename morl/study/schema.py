@@ -88,7 +88,7 @@ class AgentSpec(_Strict):
     scalarizers: Annotated[list[str], Field(min_length=1)] | None = Field(
         default=None,
         description="the scalarizer entries (by label, or name where unlabelled) this agent "
-        "trains with; all of them when left out. A multi-policy agent (envelope) learns every "
+        "trains with; all of them when left out. A multi-policy agent (envelope, gpi_ls) learns every "
         "linear weight in one run, so it needs one entry, not a sweep",
     )
 
@@ -226,7 +226,7 @@ class ParetoSpec(_Strict):
     )
     policy_weights: Annotated[int, Field(gt=0)] = Field(
         default=20,
-        description="equally spaced weights a multi-policy run (envelope) is evaluated under; "
+        description="equally spaced weights a multi-policy run (envelope, gpi_ls) is evaluated under; "
         "each weight's policy is one point of the analysis",
     )
     policy_episodes: Annotated[int, Field(gt=0)] = Field(

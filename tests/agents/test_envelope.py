@@ -252,4 +252,4 @@ def test_morl_eval_plays_an_envelope_run_under_given_weights(tmp_path, capsys):
     assert main(["eval", str(envelope_run), "--weights", "1"]) == 2
     assert "expected [2]" in capsys.readouterr().err
     assert main(["eval", str(dqn_run), "--weights", "0.2,0.8"]) == 2
-    assert "only a multi-policy run (envelope)" in capsys.readouterr().err
+    assert "only a multi-policy run (envelope, gpi_ls)" in capsys.readouterr().err

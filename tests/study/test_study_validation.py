@@ -223,7 +223,7 @@ def test_a_continuous_agent_on_a_discrete_env_is_one_line_before_anything_runs(t
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:6: agents[0].preset: morl/MOLunarLander-v0: agent 'td3' (ddpg_family) needs a Box (1-D) action space, not Discrete(4); presets that can: basic_dqn, dqn, pdqn, per_dqn, double_dqn, dueling_dqn, n_step_dqn, envelope, a2c, ac_one_step, ac_n_step, ac_full_return, ppo
+        study.yaml:6: agents[0].preset: morl/MOLunarLander-v0: agent 'td3' (ddpg_family) needs a Box (1-D) action space, not Discrete(4); presets that can: basic_dqn, dqn, pdqn, per_dqn, double_dqn, dueling_dqn, n_step_dqn, envelope, gpi_ls, a2c, ac_one_step, ac_n_step, ac_full_return, ppo
         """)
 
 

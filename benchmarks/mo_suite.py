@@ -1,0 +1,258 @@
+"""Multi-policy methods, morl's against morl-baselines', on MO-Gymnasium's benchmark envs.
+
+One call trains one side's method on one env for one seed, at the steps given, and evaluates it
+by morl-baselines' own protocol: ``policy_evaluation_mo`` under each of its 100
+``equally_spaced_weights`` (``--front-episodes`` episodes each), undiscounted and discounted by
+the env's gamma. The front is the non-dominated set of those points; hypervolume (against the
+env's reference point below), expected utility (its 100 equally spaced weights), cardinality
+and sparsity come from morl-baselines' ``performance_indicators``, and where MO-Gymnasium ships
+a true front, IGD and maximum utility loss against it too.
+
+Run in the peers' venv (``make peers``), one call at a time, nothing else running:
+
+    .venv-peers/bin/python benchmarks/mo_suite.py --side morl --algorithm gpi_ls \\
+        --env deep-sea-treasure-v0 --steps 5000 --steps-per-weight 1000 --seed 0
+    .venv-peers/bin/python benchmarks/mo_suite.py --table
+
+Each call writes ``benchmarks/results/suite-<env>-<algorithm>-<side>-seed<N><tag>.json``;
+``--table`` prints them as one markdown table (no training), medians over seeds per side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from envelope_peer import MorlEvalAdapter, timed  # noqa: E402
+
+RESULTS = Path(__file__).resolve().parent / "results"
+# Reference points: (0, -25) for deep-sea-treasure (the issue's, below every treasure's time);
+# morl-baselines' benchmark's own for the others (its openrlbenchmark reports).
+REFERENCES = {
+    "deep-sea-treasure-v0": [0.0, -25.0],
+    "fruit-tree-v0": [0.0] * 6,
+    "minecart-v0": [-1.0, -1.0, -200.0],
+    "mo-lunar-lander-v3": [-101.0, -1001.0, -101.0, -101.0],
+}
+KNOWN_FRONT = ("deep-sea-treasure-v0", "fruit-tree-v0")  # minecart's is known not optimal
+FRONT_WEIGHTS = 100
+GAMMA = 0.99
+
+
+def make_env(env_id: str):
+    import mo_gymnasium
+
+    return mo_gymnasium.make(env_id)
+
+
+def train_morl(algorithm: str, env_id: str, seed: int, steps: int, overrides: dict):
+    """Train morl's preset ``algorithm`` with ``overrides``; returns it behind the peer's
+    evaluation interface, and the wall and CPU seconds of training."""
+    import tempfile
+
+    from morl.agents.checkpoint import load_agent
+    from morl.train import TrainConfig, train
+
+    dim = make_env(env_id).unwrapped.reward_space.shape[0]
+    config = TrainConfig(
+        env_id=env_id,
+        agent=algorithm,
+        scalarizer={"name": "linear", "params": {"weights": [1.0] * dim}},
+        seed=seed,
+        steps=steps,
+        overrides=overrides,
+        eval_every=0,
+        eval_episodes=1,
+    )
+    with tempfile.TemporaryDirectory() as folder:
+        result, wall, cpu = timed(lambda: train(config, out_dir=folder, progress=False))
+    learner, _ = load_agent(result.checkpoint)
+    return MorlEvalAdapter(learner), wall, cpu
+
+
+def train_peer(algorithm: str, env_id: str, seed: int, steps: int, steps_per_weight: int):
+    """Train morl-baselines' ``GPILS`` or ``Envelope`` with its defaults, logging off."""
+    import torch
+
+    torch.set_num_threads(1)
+    env, eval_env = make_env(env_id), make_env(env_id)
+    reference = np.array(REFERENCES[env_id])
+    if algorithm == "gpi_ls":
+        from morl_baselines.multi_policy.gpi_pd.gpi_pd import GPILS
+
+        agent = GPILS(env, log=False, seed=seed, device="cpu")
+
+        def work():
+            agent.train(
+                total_timesteps=steps,
+                eval_env=eval_env,
+                ref_point=reference,
+                timesteps_per_iter=steps_per_weight,
+                checkpoints=False,
+            )
+
+    else:
+        from morl_baselines.multi_policy.envelope.envelope import Envelope
+
+        agent = Envelope(env, log=False, seed=seed, device="cpu")
+
+        def work():
+            agent.train(total_timesteps=steps, eval_env=None, ref_point=reference)
+
+    _, wall, cpu = timed(work)
+    return agent, wall, cpu
+
+
+def evaluate(agent, env_id: str, seed: int, episodes: int) -> dict:
+    """morl-baselines' front evaluation of ``agent`` and its indicators."""
+    from morl_baselines.common.evaluation import policy_evaluation_mo
+    from morl_baselines.common.pareto import filter_pareto_dominated
+    from morl_baselines.common.performance_indicators import (
+        cardinality,
+        expected_utility,
+        hypervolume,
+        igd,
+        maximum_utility_loss,
+        sparsity,
+    )
+    from morl_baselines.common.weights import equally_spaced_weights
+
+    env = make_env(env_id)
+    env.reset(seed=10_000 + seed)
+    dim = env.unwrapped.reward_space.shape[0]
+    weights = equally_spaced_weights(dim, FRONT_WEIGHTS)
+    reference = np.array(REFERENCES[env_id])
+    points = {"undiscounted": [], "discounted": []}
+    for w in weights:
+        _, _, vector, discounted = policy_evaluation_mo(agent, env, w, rep=episodes)
+        points["undiscounted"].append(np.asarray(vector, dtype=float))
+        points["discounted"].append(np.asarray(discounted, dtype=float))
+    known = None
+    if env_id in KNOWN_FRONT:
+        known = {
+            "undiscounted": np.asarray(env.unwrapped.pareto_front(gamma=1.0), dtype=float),
+            "discounted": np.asarray(env.unwrapped.pareto_front(gamma=GAMMA), dtype=float),
+        }
+    out: dict = {}
+    for name, found in points.items():
+        front = filter_pareto_dominated(found)
+        row = {
+            "hypervolume": float(hypervolume(reference, front)),
+            "expected_utility": float(expected_utility(front, weights_set=weights)),
+            "cardinality": int(cardinality(front)),
+            "sparsity": float(sparsity(front)),
+            "points": [p.tolist() for p in found],
+        }
+        if known is not None:
+            true = known[name]
+            row["igd"] = float(igd(known_front=true, current_estimate=front))
+            row["maximum_utility_loss"] = float(
+                maximum_utility_loss(front, reference_set=true, weights_set=weights)
+            )
+            row["true_hypervolume"] = float(hypervolume(reference, list(true)))
+        out[name] = row
+    return out
+
+
+def print_table(folder: Path = RESULTS) -> None:
+    """The suite's result files as one markdown table: per env, algorithm and side, the
+    median over seeds of training wall time and of the undiscounted indicators."""
+    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    for path in sorted(folder.glob("suite-*.json")):
+        record = json.loads(path.read_text())
+        key = (record["env"], record["algorithm"], record["side"], record.get("tag", ""))
+        groups.setdefault(key, []).append(record)
+    print(
+        "| env | algorithm | side | seeds | steps | train s | HV | HV / true | EUM | "
+        "cardinality | IGD | MUL | HV disc. | EUM disc. |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+
+    def median(records, *path):
+        values = []
+        for record in records:
+            value = record
+            for key in path:
+                value = value.get(key) if isinstance(value, dict) else None
+            if value is not None:
+                values.append(value)
+        return statistics.median(values) if values else float("nan")
+
+    for (env, algorithm, side, tag), records in sorted(groups.items()):
+        plain = ("undiscounted",)
+        hv = median(records, *plain, "hypervolume")
+        true = median(records, *plain, "true_hypervolume")
+        print(
+            f"| {env} | {algorithm}{tag} | {side} | {len(records)} | {records[0]['steps']} "
+            f"| {median(records, 'train_seconds'):.0f} | {hv:.4g} | {hv / true:.3f} "
+            f"| {median(records, *plain, 'expected_utility'):.3g} "
+            f"| {median(records, *plain, 'cardinality'):.0f} "
+            f"| {median(records, *plain, 'igd'):.3g} "
+            f"| {median(records, *plain, 'maximum_utility_loss'):.3g} "
+            f"| {median(records, 'discounted', 'hypervolume'):.4g} "
+            f"| {median(records, 'discounted', 'expected_utility'):.3g} |"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--side", choices=["morl", "morl-baselines"])
+    parser.add_argument("--algorithm", choices=["gpi_ls", "envelope"], default="gpi_ls")
+    parser.add_argument("--env", choices=sorted(REFERENCES), default="deep-sea-treasure-v0")
+    parser.add_argument("--table", action="store_true", help="print the results; no training")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument(
+        "--steps-per-weight", type=int, default=1000, help="GPI-LS: steps per round, both sides"
+    )
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--tag", default="", help="suffix of the result file's name")
+    parser.add_argument("--front-episodes", type=int, default=5)
+    args = parser.parse_args()
+    if args.table:
+        print_table()
+        return
+    if args.side is None:
+        parser.error("--side is required unless --table is given")
+    os.environ.setdefault("WANDB_MODE", "disabled")
+    overrides = dict(item.split("=", 1) for item in args.set)
+    if args.side == "morl":
+        if args.algorithm == "gpi_ls":
+            overrides.setdefault("steps_per_weight", str(args.steps_per_weight))
+        agent, wall, cpu = train_morl(args.algorithm, args.env, args.seed, args.steps, overrides)
+    else:
+        agent, wall, cpu = train_peer(
+            args.algorithm, args.env, args.seed, args.steps, args.steps_per_weight
+        )
+    record = {
+        "env": args.env,
+        "algorithm": args.algorithm,
+        "side": args.side,
+        "seed": args.seed,
+        "steps": args.steps,
+        "steps_per_weight": args.steps_per_weight,
+        "overrides": overrides,
+        "tag": args.tag,
+        "train_seconds": wall,
+        "train_cpu_seconds": cpu,
+        "front_episodes": args.front_episodes,
+        **evaluate(agent, args.env, args.seed, args.front_episodes),
+    }
+    RESULTS.mkdir(exist_ok=True)
+    name = f"suite-{args.env}-{args.algorithm}-{args.side}-seed{args.seed}{args.tag}.json"
+    (RESULTS / name).write_text(json.dumps(record, indent=1) + "\n")
+    summary = {k: v for k, v in record.items() if k not in ("undiscounted", "discounted")}
+    for key in ("undiscounted", "discounted"):
+        summary[key] = {k: v for k, v in record[key].items() if k != "points"}
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
