@@ -25,8 +25,11 @@ POLICY = "policy"  # the column that names a point's weights; empty for a single
 # Summary columns of a multi-policy run's own evaluation (under its default weights) that no
 # weight's point shares: cleared on the points.
 DEFAULT_WEIGHT_ONLY = ("utility_std", "gymnasium_score", "solved_", "episodes_to_solve")
-# The seed of the energy method's layout of the weights (the one MO-Gymnasium-based peers use,
-# so that their fronts and ours are taken under the same weights).
+# The seed of the energy method's layout of the weights, morl-baselines' own. The layout also
+# depends on pymoo's release: from 0.6.1.6 on it differs from the 0.6.1.5 that morl-baselines'
+# venv needs (up to 0.002 apart in 2-D, 0.05 in 3-D, 0.11 in 4-D, measured with
+# benchmarks/indicator_agreement.py's recorded weights), so the benchmarks against it evaluate
+# both sides under its weights.
 WEIGHT_LAYOUT_SEED = 42
 
 
