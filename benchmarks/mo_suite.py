@@ -33,12 +33,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from envelope_peer import MorlEvalAdapter, timed  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-# Reference points: (0, -25) for deep-sea-treasure (the issue's, below every treasure's time);
-# morl-baselines' benchmark's own for the others (its openrlbenchmark reports).
+# Reference points: morl-baselines' own, from its examples (ols_dst.py, lcn_fruit_tree.py,
+# gpi_pd_minecart.py, morld_lunar_lander.py).
 REFERENCES = {
     "deep-sea-treasure-v0": [0.0, -25.0],
     "fruit-tree-v0": [0.0] * 6,
-    "minecart-v0": [-1.0, -1.0, -200.0],
+    "minecart-v0": [0.0, 0.0, -200.0],
     "mo-lunar-lander-v3": [-101.0, -1001.0, -101.0, -101.0],
 }
 KNOWN_FRONT = ("deep-sea-treasure-v0", "fruit-tree-v0")  # minecart's is known not optimal
@@ -113,6 +113,25 @@ def train_peer(algorithm: str, env_id: str, seed: int, steps: int, steps_per_wei
 def evaluate(agent, env_id: str, seed: int, episodes: int) -> dict:
     """morl-baselines' front evaluation of ``agent`` and its indicators."""
     from morl_baselines.common.evaluation import policy_evaluation_mo
+    from morl_baselines.common.weights import equally_spaced_weights
+
+    env = make_env(env_id)
+    env.reset(seed=10_000 + seed)
+    dim = env.unwrapped.reward_space.shape[0]
+    weights = equally_spaced_weights(dim, FRONT_WEIGHTS)
+    points = {"undiscounted": [], "discounted": []}
+    for w in weights:
+        _, _, vector, discounted = policy_evaluation_mo(agent, env, w, rep=episodes)
+        points["undiscounted"].append(np.asarray(vector, dtype=float).tolist())
+        points["discounted"].append(np.asarray(discounted, dtype=float).tolist())
+    return {
+        name: indicators(env_id, found, discounted=name == "discounted")
+        for name, found in points.items()
+    }
+
+
+def indicators(env_id: str, found: list[list[float]], discounted: bool = False) -> dict:
+    """morl-baselines' indicators of the points ``found`` (one per weight), with the points."""
     from morl_baselines.common.pareto import filter_pareto_dominated
     from morl_baselines.common.performance_indicators import (
         cardinality,
@@ -124,41 +143,38 @@ def evaluate(agent, env_id: str, seed: int, episodes: int) -> dict:
     )
     from morl_baselines.common.weights import equally_spaced_weights
 
-    env = make_env(env_id)
-    env.reset(seed=10_000 + seed)
-    dim = env.unwrapped.reward_space.shape[0]
-    weights = equally_spaced_weights(dim, FRONT_WEIGHTS)
+    array = np.asarray(found, dtype=float)
+    weights = equally_spaced_weights(array.shape[1], FRONT_WEIGHTS)
     reference = np.array(REFERENCES[env_id])
-    points = {"undiscounted": [], "discounted": []}
-    for w in weights:
-        _, _, vector, discounted = policy_evaluation_mo(agent, env, w, rep=episodes)
-        points["undiscounted"].append(np.asarray(vector, dtype=float))
-        points["discounted"].append(np.asarray(discounted, dtype=float))
-    known = None
+    front = filter_pareto_dominated(array)
+    row = {
+        "hypervolume": float(hypervolume(reference, list(front))),
+        "expected_utility": float(expected_utility(front, weights_set=weights)),
+        "cardinality": int(cardinality(front)),
+        "sparsity": float(sparsity(front)),
+        "points": array.tolist(),
+    }
     if env_id in KNOWN_FRONT:
-        known = {
-            "undiscounted": np.asarray(env.unwrapped.pareto_front(gamma=1.0), dtype=float),
-            "discounted": np.asarray(env.unwrapped.pareto_front(gamma=GAMMA), dtype=float),
-        }
-    out: dict = {}
-    for name, found in points.items():
-        front = filter_pareto_dominated(found)
-        row = {
-            "hypervolume": float(hypervolume(reference, front)),
-            "expected_utility": float(expected_utility(front, weights_set=weights)),
-            "cardinality": int(cardinality(front)),
-            "sparsity": float(sparsity(front)),
-            "points": [p.tolist() for p in found],
-        }
-        if known is not None:
-            true = known[name]
-            row["igd"] = float(igd(known_front=true, current_estimate=front))
-            row["maximum_utility_loss"] = float(
-                maximum_utility_loss(front, reference_set=true, weights_set=weights)
-            )
-            row["true_hypervolume"] = float(hypervolume(reference, list(true)))
-        out[name] = row
-    return out
+        gamma = GAMMA if discounted else 1.0
+        true = np.asarray(make_env(env_id).unwrapped.pareto_front(gamma=gamma), dtype=float)
+        row["igd"] = float(igd(known_front=list(true), current_estimate=list(front)))
+        row["maximum_utility_loss"] = float(
+            maximum_utility_loss(front, reference_set=true, weights_set=weights)
+        )
+        row["true_hypervolume"] = float(hypervolume(reference, list(true)))
+    return row
+
+
+def rescore(folder: Path = RESULTS) -> None:
+    """Recompute every result file's indicators from its recorded points (after a change of
+    reference point, say); nothing is trained or played."""
+    for path in sorted(folder.glob("suite-*.json")):
+        record = json.loads(path.read_text())
+        for name in ("undiscounted", "discounted"):
+            points = record[name]["points"]
+            record[name] = indicators(record["env"], points, discounted=name == "discounted")
+        path.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"rescored {path.name}")
 
 
 def print_table(folder: Path = RESULTS) -> None:
@@ -207,6 +223,9 @@ def main() -> None:
     parser.add_argument("--algorithm", choices=["gpi_ls", "envelope"], default="gpi_ls")
     parser.add_argument("--env", choices=sorted(REFERENCES), default="deep-sea-treasure-v0")
     parser.add_argument("--table", action="store_true", help="print the results; no training")
+    parser.add_argument(
+        "--rescore", action="store_true", help="recompute the results' indicators; no training"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument(
@@ -216,8 +235,8 @@ def main() -> None:
     parser.add_argument("--tag", default="", help="suffix of the result file's name")
     parser.add_argument("--front-episodes", type=int, default=5)
     args = parser.parse_args()
-    if args.table:
-        print_table()
+    if args.table or args.rescore:
+        rescore() if args.rescore else print_table()
         return
     if args.side is None:
         parser.error("--side is required unless --table is given")

@@ -30,6 +30,14 @@ SET_INDICATORS = ("cardinality", "hypervolume", "expected_utility", "sparsity") 
 # Against an env's true front, where the analysis has one: IGD, maximum utility loss, and the
 # hypervolume as a fraction of the true front's.
 KNOWN_FRONT_INDICATORS = ("igd", "maximum_utility_loss", "hypervolume_fraction")
+# MO-Gymnasium envs whose pareto_front(gamma) is the true optimal front. Minecart's shipped
+# front is known not to be optimal (MO-Gymnasium issue 78), so it is not used as one.
+KNOWN_FRONT_ENVS = (
+    "deep-sea-treasure-v0",
+    "deep-sea-treasure-concave-v0",
+    "fruit-tree-v0",
+    "resource-gathering-v0",
+)
 RANDOM_AGENT = "random"  # the agent label of each env's random-policy row
 ENV = "env"  # the summary column of env labels
 OVERALL = "overall"  # the scope of every agent's runs pooled

@@ -95,6 +95,9 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
                 "hidden_sizes": (256, 256),
                 "learning_rate": 3e-4,
                 "batch_size": 128,
+                # One gradient step a transition, as morl-baselines takes before step 5,000;
+                # from there on it takes 20 (its gradient_updates, gated by dynamics_rollout_starts
+                # even with the model off), 20 times the arithmetic per step.
                 "train_every": 1,
                 "target_update_every": 1000,
                 "learning_starts": 100,

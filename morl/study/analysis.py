@@ -24,6 +24,7 @@ from morl import scalarizers
 from morl.curves import SOLVED_WINDOW, steps_to_threshold
 from morl.envs.adapters import make_env
 from morl.fronts import (
+    KNOWN_FRONT_ENVS,
     RANDOM_AGENT,
     env_column,
     front_of_means,
@@ -54,14 +55,6 @@ NORMALISATION_FILE = "normalisation.json"  # the bounds of normalised indicators
 POINTS_FILE = "points.csv"  # the points of the analysis (a run, or a multi-policy run's weight)
 POLICY_FRONTS_FILE = "policy_fronts.csv"  # multi-policy runs: undiscounted and discounted fronts
 KNOWN_FRONTS_FILE = "known_fronts.json"  # the true fronts the indicators were compared with
-# MO-Gymnasium envs whose pareto_front(gamma) is the true optimal front. Minecart's shipped
-# front is known not to be optimal (MO-Gymnasium issue 78), so it is not used as one.
-KNOWN_FRONT_ENVS = (
-    "deep-sea-treasure-v0",
-    "deep-sea-treasure-concave-v0",
-    "fruit-tree-v0",
-    "resource-gathering-v0",
-)
 KNOWN_FRONT_SOURCE = "the env's pareto_front(gamma=1.0): undiscounted, as the runs' returns are"
 
 

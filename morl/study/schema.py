@@ -232,6 +232,12 @@ class ParetoSpec(_Strict):
     policy_episodes: Annotated[int, Field(gt=0)] = Field(
         default=5, description="evaluation episodes per weight of a multi-policy run"
     )
+    known_front: bool = Field(
+        default=False,
+        description="require every env to have a known optimal front, so that IGD, maximum "
+        "utility loss and the hypervolume fraction are computed for all of them (they are for "
+        "any env that has one either way); a study with an env that has none is refused",
+    )
 
     @field_validator("reference")
     @classmethod

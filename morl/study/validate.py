@@ -17,6 +17,7 @@ from pydantic import ValidationError
 
 from morl import limits
 from morl.env_batch import rendering_kwarg_problem
+from morl.fronts import KNOWN_FRONT_ENVS
 from morl.messages import suggest, unknown_name
 from morl.study import registry, schema
 from morl.study.errors import (
@@ -851,6 +852,17 @@ def _check_pareto(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) -
                     )
                     break
     _check_bounds(pareto, objectives, envs, issues)
+    if pareto.known_front:
+        for env in envs:
+            if env.env_id not in KNOWN_FRONT_ENVS:
+                issues.append(
+                    StudyIssue(
+                        ("pareto", "known_front"),
+                        f"{env.env_id} has no known optimal front, so IGD and maximum utility "
+                        "loss cannot be computed for it (envs with one: "
+                        f"{', '.join(KNOWN_FRONT_ENVS)}; or set known_front: false)",
+                    )
+                )
     # The analysis makes this grid of weights for expected utility: counted before it exists.
     grid = math.comb(pareto.utility_partitions + len(objectives) - 1, len(objectives) - 1)
     subject = (

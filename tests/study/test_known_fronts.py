@@ -91,3 +91,33 @@ def test_an_env_without_a_true_front_gets_no_such_columns(tmp_path):
     columns = pd.read_csv(root / "indicators.csv").columns
     assert not set(KNOWN_FRONT_INDICATORS) & set(columns)
     assert not (root / KNOWN_FRONTS_FILE).exists()
+
+
+def test_a_study_that_requires_a_known_front_refuses_an_env_without_one(tmp_path, capsys):
+    from morl.cli import main
+
+    path = tmp_path / "study.yaml"
+    path.write_text(
+        f"""\
+name: minecart
+output: {tmp_path / "out"}
+envs:
+  - id: minecart-v0
+agents:
+  - preset: dqn
+scalarizers:
+  - name: linear
+    params: {{weights: [1, 1, 1]}}
+seeds: [0]
+steps: 1000
+pareto:
+  reference: [-1, -1, -200]
+  known_front: true
+"""
+    )
+    assert main(["study", str(path), "--dry-run"]) == 2
+    header, error = capsys.readouterr().err.strip().splitlines()
+    assert header.endswith("1 error in the study file")
+    assert "pareto.known_front: minecart-v0 has no known optimal front" in error
+    assert "envs with one: deep-sea-treasure-v0" in error
+    assert not (tmp_path / "out").exists()
