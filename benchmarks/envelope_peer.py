@@ -199,12 +199,16 @@ def main() -> None:
         "front_episodes": args.front_episodes,
         **evaluate(agent, args.seed, args.front_weights, args.front_episodes),
     }
+    save_record(record, f"envelope-{args.side}-seed{args.seed}{args.tag}.json")
+
+
+def save_record(record: dict, name: str) -> None:
+    """Write ``record`` as ``RESULTS/name`` and print it without its points."""
     RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"envelope-{args.side}-seed{args.seed}{args.tag}.json"
-    path.write_text(json.dumps(record, indent=1) + "\n")
+    (RESULTS / name).write_text(json.dumps(record, indent=1) + "\n")
     summary = {k: v for k, v in record.items() if k not in ("undiscounted", "discounted")}
-    for name in ("undiscounted", "discounted"):
-        summary[name] = {k: v for k, v in record[name].items() if k != "points"}
+    for key in ("undiscounted", "discounted"):
+        summary[key] = {k: v for k, v in record[key].items() if k != "points"}
     print(json.dumps(summary, indent=1))
 
 

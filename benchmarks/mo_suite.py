@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from envelope_peer import MorlEvalAdapter, timed  # noqa: E402
+from envelope_peer import MorlEvalAdapter, save_record, timed  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 # Reference points: morl-baselines' own, from its examples (ols_dst.py, lcn_fruit_tree.py,
@@ -264,13 +264,9 @@ def main() -> None:
         "front_episodes": args.front_episodes,
         **evaluate(agent, args.env, args.seed, args.front_episodes),
     }
-    RESULTS.mkdir(exist_ok=True)
-    name = f"suite-{args.env}-{args.algorithm}-{args.side}-seed{args.seed}{args.tag}.json"
-    (RESULTS / name).write_text(json.dumps(record, indent=1) + "\n")
-    summary = {k: v for k, v in record.items() if k not in ("undiscounted", "discounted")}
-    for key in ("undiscounted", "discounted"):
-        summary[key] = {k: v for k, v in record[key].items() if k != "points"}
-    print(json.dumps(summary, indent=1))
+    save_record(
+        record, f"suite-{args.env}-{args.algorithm}-{args.side}-seed{args.seed}{args.tag}.json"
+    )
 
 
 if __name__ == "__main__":

@@ -25,3 +25,20 @@ def feed(agent, steps: int, seed: int = 0, done_rate: float = 0.05) -> None:
                 np.zeros(1, bool),
             )
         )
+
+
+def random_steps(count: int, obs_dim: int, num_actions: int, reward_dim: int, num_envs=1, seed=0):
+    """``count`` vector steps of ``num_envs`` envs with standard-normal observations and
+    rewards and random actions; every env's episode terminates at each 7th step and is
+    truncated at each 11th."""
+    rng = np.random.default_rng(seed)
+    for t in range(count):
+        obs = rng.standard_normal((num_envs, obs_dim)).astype(np.float32)
+        yield VectorStep(
+            obs=obs,
+            actions=rng.integers(0, num_actions, num_envs),
+            rewards=rng.standard_normal((num_envs, reward_dim)).astype(np.float32),
+            next_obs=rng.standard_normal((num_envs, obs_dim)).astype(np.float32),
+            terminated=np.array([t % 7 == 6] * num_envs),
+            truncated=np.array([t % 11 == 10] * num_envs),
+        )

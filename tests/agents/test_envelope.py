@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from random_transitions import random_steps as shared_random_steps
 
 from morl import scalarizers
 from morl.agents import make_config
@@ -27,20 +28,7 @@ def envelope(total_steps=400, num_envs=1, **overrides):
 
 
 def random_steps(count, num_envs=1, seed=0):
-    rng = np.random.default_rng(seed)
-    for t in range(count):
-        obs = rng.standard_normal((num_envs, OBS)).astype(np.float32)
-        yield (
-            obs,
-            VectorStep(
-                obs=obs,
-                actions=rng.integers(0, ACTIONS, num_envs),
-                rewards=rng.standard_normal((num_envs, D)).astype(np.float32),
-                next_obs=rng.standard_normal((num_envs, OBS)).astype(np.float32),
-                terminated=np.array([t % 7 == 6] * num_envs),
-                truncated=np.array([t % 11 == 10] * num_envs),
-            ),
-        )
+    return shared_random_steps(count, OBS, ACTIONS, D, num_envs, seed)
 
 
 def test_envelope_target_by_hand():
@@ -93,7 +81,7 @@ def test_simplex_weights_lie_on_the_simplex():
 
 def test_policy_under_w_is_the_greedy_action_of_q_conditioned_on_w():
     agent = envelope()
-    for _, step in random_steps(200):
+    for step in random_steps(200):
         agent.observe(step)
     rng = np.random.default_rng(3)
     obs = rng.standard_normal((50, OBS)).astype(np.float32)
@@ -121,7 +109,7 @@ def test_training_steps_learn_with_the_homotopy_schedule():
     agent = envelope(total_steps=300, homotopy_start=0.0, homotopy_end=1.0, prioritized=True)
     assert agent.homotopy == 0.0
     losses = []
-    for _, step in random_steps(300):
+    for step in random_steps(300):
         metrics = agent.observe(step)
         if "loss" in metrics:
             losses.append(metrics["loss"])
@@ -182,13 +170,13 @@ def test_each_env_draws_new_acting_weights_when_its_episode_ends():
 def test_checkpoint_restored_mid_run_continues_identically():
     agent = envelope()
     steps = list(random_steps(160, seed=4))
-    for obs, step in steps[:80]:
-        agent.act(obs)
+    for step in steps[:80]:
+        agent.act(step.obs)
         agent.observe(step)
     state = load_agent(checkpoint_bytes(agent, include_replay=True), continue_episodes=True)[0]
     assert isinstance(state, EnvelopeLearner)
-    for obs, step in steps[80:]:
-        np.testing.assert_array_equal(agent.act(obs), state.act(obs))
+    for step in steps[80:]:
+        np.testing.assert_array_equal(agent.act(step.obs), state.act(step.obs))
         assert agent.observe(step) == state.observe(step)
     for a, b in zip(agent.online.parameters(), state.online.parameters(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0)

@@ -9,13 +9,13 @@ import itertools
 import numpy as np
 import pytest
 from gymnasium import spaces
+from random_transitions import random_steps as shared_random_steps
 
 from morl import scalarizers
 from morl.agents import make_config
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
 from morl.agents.gpi_ls import GPILSLearner, gpi_actions
 from morl.agents.linear_support import LinearSupport, corner_weights
-from morl.agents.protocol import VectorStep
 from morl.agents.registry import make_agent
 from morl.runs import TrainConfig
 from morl.train import collect, open_run
@@ -39,17 +39,7 @@ def gpi_learner(total_steps=400, num_envs=1, **overrides):
 
 
 def random_steps(count, num_envs=1, seed=0):
-    rng = np.random.default_rng(seed)
-    for t in range(count):
-        obs = rng.standard_normal((num_envs, OBS)).astype(np.float32)
-        yield VectorStep(
-            obs=obs,
-            actions=rng.integers(0, ACTIONS, num_envs),
-            rewards=rng.standard_normal((num_envs, D)).astype(np.float32),
-            next_obs=rng.standard_normal((num_envs, OBS)).astype(np.float32),
-            terminated=np.array([t % 7 == 6] * num_envs),
-            truncated=np.array([t % 11 == 10] * num_envs),
-        )
+    return shared_random_steps(count, OBS, ACTIONS, D, num_envs, seed)
 
 
 def fixed_values(table):
