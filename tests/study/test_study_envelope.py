@@ -157,3 +157,30 @@ def test_entries_that_differ_only_in_steps_get_labels_of_their_own(tmp_path):
     )
     labels = agent_labels(load_study_text(text).study)
     assert labels[0] == "envelope" and len(set(labels)) == 3
+
+
+def test_a_gpi_ls_run_in_a_study_is_a_front_of_its_weights(tmp_path):
+    from morl.agents.checkpoint import load_agent
+    from morl.agents.gpi_ls import GPILSLearner
+
+    text = STUDY.format(output=tmp_path).replace("name: envelope_small", "name: gpi_small")
+    text = text.replace(
+        "  - preset: envelope\n    overrides: {learning_starts: 50, batch_size: 16, "
+        "hidden_sizes: [32, 32]}",
+        "  - preset: gpi_ls\n    overrides: {learning_starts: 50, batch_size: 16, "
+        "hidden_sizes: [32, 32], steps_per_weight: 100}",
+    )
+    text = text.replace("seeds: [0, 1]", "seeds: [0]")
+    study = tmp_path / "study.yaml"
+    study.write_text(text)
+    assert run_study(study, workers=1, progress=False, analyse=False) == 0
+    root = tmp_path / "gpi_small"
+    analyse(root)
+    points = pd.read_csv(root / "points.csv", keep_default_na=False)
+    gpi = points[points["agent"] == "gpi_ls"]
+    assert set(gpi["policy"]) == {policy_label(w) for w in equally_spaced_weights(2, 3)}
+    (run_id,) = gpi["run_id"].unique()
+    agent, _ = load_agent(root / "runs" / run_id / "checkpoint.pt")
+    # 400 steps in rounds of 100: four weights proposed, each trained on.
+    assert isinstance(agent, GPILSLearner) and agent.rounds == 4
+    assert (root / "runs" / run_id / "front.csv").is_file()
