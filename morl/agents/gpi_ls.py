@@ -83,31 +83,35 @@ class GPILSLearner(EnvelopeLearner):
     def support_q(self, obs: np.ndarray, support: np.ndarray) -> np.ndarray:
         """``Q(s_j, a, w_i)`` of each observation under each weight of ``support``:
         ``[n, k, A, d]``."""
+        return self._support_q(obs, self._preference(support, len(support)))
+
+    def _support_q(self, obs: np.ndarray, simplex_support: np.ndarray) -> np.ndarray:
+        # support_q for weights already on the simplex: the acting path checks them once.
         obs = np.asarray(obs, dtype=np.float32)
-        count = len(support)
+        count = len(simplex_support)
         rows = np.repeat(obs, count, axis=0)
-        preference = np.tile(np.asarray(support, dtype=np.float32), (obs.shape[0], 1))
-        q = super().q_values(rows, preference)
+        inputs = np.concatenate([rows, np.tile(simplex_support, (obs.shape[0], 1))], axis=1)
+        q = super(EnvelopeLearner, self).q_values(inputs)
         return q.reshape(obs.shape[0], count, self.num_actions, self.reward_dim)
 
     def gpi_greedy(self, support: np.ndarray) -> WeightedGreedy:
         """The GPI policy over ``support``'s policies (its own weights' greedy policy while
         ``support`` is empty)."""
-        support = np.asarray(support, dtype=np.float32)
+        if len(support):
+            support = self._preference(support, len(support))
 
         def act(obs: np.ndarray, weights: np.ndarray) -> np.ndarray:
             preference = self._preference(weights, np.shape(obs)[0])
             if len(support) == 0:
                 return super(GPILSLearner, self).greedy_actions(obs, preference)
-            return gpi_actions(self.support_q(obs, support), preference)
+            return gpi_actions(self._support_q(obs, support), preference)
 
         return act
 
     def greedy_actions(self, obs: np.ndarray, weights: Any = None) -> np.ndarray:
         """The GPI action under ``weights`` (one vector or one per observation; default: the
         run's own) over the policies of the current weight set."""
-        obs = np.asarray(obs, dtype=np.float32)
-        return self.gpi_greedy(self.support)(obs, self._preference(weights, obs.shape[0]))
+        return self.gpi_greedy(self.support)(np.asarray(obs, dtype=np.float32), weights)
 
     def observe(self, step: VectorStep) -> dict[str, float]:
         """As the DQN core's; an env whose episode ended acts next under a weight of the set."""
@@ -166,9 +170,7 @@ class GPILSLearner(EnvelopeLearner):
         own = self.acting_weights[np.arange(batch) % self.num_envs]
         copies = 2 if len(self.support) > 1 else 1
         if copies == 2:
-            own = np.concatenate(
-                [own, self.support[self.rng.integers(len(self.support), size=batch)]]
-            )
+            own = np.concatenate([own, self._drawn_from_support(batch)])
         weights = torch.as_tensor(own, device=self.device)
         repeat = (copies, 1)
         obs, next_obs = b["obs"].repeat(*repeat), b["next_obs"].repeat(*repeat)
