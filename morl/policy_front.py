@@ -10,12 +10,13 @@ study's analysis beside the single-policy runs (``policy_points``).
 
 from __future__ import annotations
 
-import functools
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from morl.weight_layout import equally_spaced_weights
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -25,37 +26,6 @@ POLICY = "policy"  # the column that names a point's weights; empty for a single
 # Summary columns of a multi-policy run's own evaluation (under its default weights) that no
 # weight's point shares: cleared on the points.
 DEFAULT_WEIGHT_ONLY = ("utility_std", "gymnasium_score", "solved_", "episodes_to_solve")
-# The seed of the energy method's layout of the weights, morl-baselines' own. The layout also
-# depends on pymoo's release: from 0.6.1.6 on it differs from the 0.6.1.5 that morl-baselines'
-# venv needs (up to 0.002 apart in 2-D, 0.05 in 3-D, 0.11 in 4-D, measured with
-# benchmarks/indicator_agreement.py's recorded weights), so the benchmarks against it evaluate
-# both sides under its weights.
-WEIGHT_LAYOUT_SEED = 42
-
-
-def equally_spaced_weights(num_objectives: int, count: int) -> np.ndarray:
-    """``count`` weight vectors spread evenly over the ``num_objectives``-simplex (pymoo's
-    Riesz s-energy reference directions, seeded), float64 ``[count, d]``, each summing to 1."""
-    if num_objectives < 1 or count < 1:
-        raise ValueError(
-            f"equally_spaced_weights({num_objectives}, {count}): expected num_objectives >= 1 "
-            "and count >= 1"
-        )
-    if num_objectives == 1:
-        return np.ones((count, 1))
-    if count == 1:
-        return np.full((1, num_objectives), 1.0 / num_objectives)
-    return _energy_directions(num_objectives, count).copy()
-
-
-@functools.lru_cache(maxsize=32)
-def _energy_directions(num_objectives: int, count: int) -> np.ndarray:
-    # The energy method optimises the layout (seconds for a few dozen points in 4-D): once.
-    from pymoo.util.ref_dirs import get_reference_directions
-
-    weights = get_reference_directions("energy", num_objectives, count, seed=WEIGHT_LAYOUT_SEED)
-    weights = np.clip(np.asarray(weights, dtype=np.float64), 0.0, None)
-    return weights / weights.sum(axis=1, keepdims=True)
 
 
 def evaluate_front(

@@ -278,7 +278,8 @@ def test_a_training_run_begins_a_round_every_steps_per_weight(budget, begins):
 @pytest.mark.slow
 def test_a_short_gpi_ls_run_on_deep_sea_treasure_finds_treasures_of_the_true_front():
     from morl.envs.adapters import make_env
-    from morl.policy_front import equally_spaced_weights, evaluate_front
+    from morl.policy_front import evaluate_front
+    from morl.weight_layout import equally_spaced_weights
 
     config = TrainConfig(
         env_id="deep-sea-treasure-v0",

@@ -10,11 +10,12 @@ import pandas as pd
 import pytest
 
 from morl.pareto import non_dominated
-from morl.policy_front import equally_spaced_weights, policy_label
+from morl.policy_front import policy_label
 from morl.study.analysis import analyse
 from morl.study.report import plot_results
 from morl.study.runner import run_study
 from morl.study.validate import StudyValidationError, load_study_text
+from morl.weight_layout import equally_spaced_weights
 
 STUDY = """\
 name: envelope_small
@@ -45,19 +46,6 @@ pareto:
   policy_weights: 3
   policy_episodes: 2
 """
-
-
-def test_equally_spaced_weights_cover_the_simplex():
-    for d, count in ((2, 3), (3, 10), (4, 20)):
-        weights = equally_spaced_weights(d, count)
-        assert weights.shape == (count, d)
-        np.testing.assert_allclose(weights.sum(axis=1), 1.0)
-        assert (weights >= 0).all()
-        assert len(np.unique(weights.round(6), axis=0)) == count
-    np.testing.assert_allclose(
-        equally_spaced_weights(2, 3), [[0, 1], [0.5, 0.5], [1, 0]], atol=0.01
-    )
-    np.testing.assert_array_equal(equally_spaced_weights(3, 7), equally_spaced_weights(3, 7))
 
 
 def test_envelope_front_joins_the_analysis_beside_single_policy_runs(tmp_path):
