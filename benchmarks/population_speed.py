@@ -16,6 +16,7 @@ evaluations during training).
     flock /tmp/morl-bench.lock .venv/bin/python benchmarks/population_speed.py --profile 8
 
 ``--profile K``: where a population of K spends its time, per member-step, by part.
+``--agent pdqn``: the runs train the thesis's prioritized DQN instead (any preset works).
 
 ``--ceiling K``: the most any population of K could gain on this machine. Its learning
 arithmetic (each batched update's forward, backward and Adam, and acting's forward, timed as
@@ -54,12 +55,15 @@ WEIGHTS = (
 )
 
 
+AGENT = "dqn"  # --agent: the preset every run trains
+
+
 def member(index: int, steps: int) -> TrainConfig:
     """Member ``index``: the sweep's weights in turn, seed ``index``."""
     weights = WEIGHTS[index % len(WEIGHTS)]
     return TrainConfig(
         env_id="morl/MOLunarLander-v0",
-        agent="dqn",
+        agent=AGENT,
         scalarizer={"name": "linear", "params": {"weights": weights}},
         seed=index,
         steps=steps,
@@ -232,11 +236,14 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20_000, help="steps per member")
     parser.add_argument("--sizes", default="1,2,4,8,16,32", help="population sizes K")
     parser.add_argument("--solo-runs", type=int, default=3, help="solo runs to time")
+    parser.add_argument("--agent", default="dqn", help="the preset of every run (dqn, pdqn, ...)")
     parser.add_argument("--profile", type=int, default=None, metavar="K", help="profile K")
     parser.add_argument(
         "--ceiling", type=int, default=None, metavar="K", help="the speed-up bound at K"
     )
     args = parser.parse_args()
+    global AGENT
+    AGENT = args.agent
     torch.set_num_threads(1)
     train(member(0, 500), progress=False)  # imports and first-call costs, untimed
     if args.profile is not None:

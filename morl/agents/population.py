@@ -9,8 +9,11 @@ all K members at once. The members step in lockstep (same config, same number of
 gradient steps fall due together.
 
 The parts that are cheap per member stay per member, in the solo code: storing transitions,
-sampling the replay, the scalarizer's ``best`` in vector mode (so any scalarizer batches),
-priorities and target updates. A member whose loss turns NaN or infinite is marked failed: its
+gathering the sampled rows, the scalarizer's ``best`` in vector mode (so any scalarizer
+batches) and target updates. Prioritized replay is the exception: its sum tree is searched and
+updated once per tree level, which costs about as much for K members stacked as for one, so
+the members' trees are rows of one stack (``StackedPrioritizedReplay``), each member drawing
+the indices and importance weights its solo run would. A member whose loss turns NaN or infinite is marked failed: its
 parameters keep their last good values, it takes no further steps, and the others go on.
 """
 
@@ -27,6 +30,7 @@ import torch.nn.functional as F
 from morl.agents.learner import OffPolicyLearner, epsilon_at
 from morl.agents.numpy_mlp import linearly_decayed, set_learning_rate
 from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+from morl.agents.prioritized import StackedPrioritizedReplay
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors, discounts_per_objective
 from morl.agents.td_loss import td_loss_terms
@@ -116,6 +120,10 @@ class PopulationLearner:
             member.replay.batch = Batch(**{name: array[k] for name, array in self.batch.items()})
             if self.backend == "torch":
                 member.bind_batch_tensors()  # its own tensors follow its replay's batch
+        # Prioritized replay: the members' sum trees as one stack, sampled and updated at once.
+        self.stacked_replay = None
+        if first.config.prioritized:
+            self.stacked_replay = StackedPrioritizedReplay([m.replay for m in members])
         self._members_index = np.arange(count)[:, None]
         self._rows = np.arange(batch_size)[None, :]
         if self.backend == "torch":
@@ -260,14 +268,17 @@ class PopulationLearner:
         """One gradient step of every active member on its own replayed minibatch; returns the
         losses [K] (0 for failed members)."""
         members = self.members
-        for k in self.active:
-            member = members[k]
-            member.replay.sample(member.rng, member.beta)
+        active = self.active
+        if self.stacked_replay is not None:
+            rngs = [members[k].rng for k in active]
+            self.stacked_replay.sample(active, rngs, members[active[0]].beta)
+        else:
+            for k in active:
+                members[k].replay.sample(members[k].rng, members[k].beta)
         if self.backend == "numpy":
             values, step = self._numpy_gradient_step()
         else:
             values, step = self._torch_gradient_step()
-        config = self.config
         for k in self.active:
             member = members[k]
             member.updates += 1
@@ -275,8 +286,10 @@ class PopulationLearner:
             member.update_metrics.add_loss(float(values[k]))
             if member.update_metrics.sample_due():
                 member.update_metrics.sample(step.grad_norm(k), step.q_mean(k))
-            if config.prioritized:
-                member.replay.update_priorities(self.batch["indices"][k], step.priorities(k))
+        if self.stacked_replay is not None and self.active:
+            active = self.active  # without the members this step failed
+            errors = np.stack([step.priorities(k) for k in active])
+            self.stacked_replay.update_priorities(active, self.batch["indices"][active], errors)
         values[list(self.failed)] = 0.0
         return values
 

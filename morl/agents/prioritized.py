@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from morl.agents.replay import Batch, ReplayBuffer
-from morl.agents.sum_tree import SumTree
+from morl.agents.sum_tree import SumTree, prefix_values
 from morl.agents.td_loss import td_loss
 
 
@@ -55,7 +55,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         self.source, self.loss = source, loss
         self.initial = None if initial is None else float(initial)
         self.stratified = bool(stratified)
-        self.tree = SumTree(self.capacity)
+        self.tree = SumTree(self.capacity)  # or one row of a population's stack (use_tree)
         self.max_priority = 1.0  # in the priority's units, before the alpha exponent
         # New slots wait here and enter the tree in one vectorised update before the next sample.
         self._pending = np.zeros(self.capacity, dtype=np.int64)
@@ -79,11 +79,25 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             self._num_pending = 1
         return slot
 
+    def use_tree(self, tree: SumTree) -> None:
+        """Keep the priorities in ``tree`` from now on (one row of a population's stacked
+        tree, ``SumTree.row``), with the ones held so far."""
+        if tree.capacity != self.capacity or tree.trees != 1:
+            raise ValueError(
+                f"a replay of capacity {self.capacity} needs one tree of that capacity, "
+                f"got {tree.trees} of capacity {tree.capacity}"
+            )
+        tree.nodes[...] = self.tree.nodes
+        self.tree = tree
+
+    def entry_priority(self) -> float:
+        """The sampling weight a new transition enters the tree at."""
+        return self.max_priority**self.alpha if self.initial is None else self.initial
+
     def _flush(self) -> None:
         if self._num_pending:
             slots = self._pending[: self._num_pending]
-            entry = self.max_priority**self.alpha if self.initial is None else self.initial
-            self.tree.update(slots, np.full(slots.shape, entry))
+            self.tree.update(slots, np.full(slots.shape, self.entry_priority()))
             self._num_pending = 0
 
     def sample_indices(self, rng: np.random.Generator) -> np.ndarray:
@@ -92,20 +106,22 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         return self.tree.sample(self.batch_size, rng, self.stratified)
 
     def _set_importance_weights(self, batch: Batch, beta: float) -> None:
-        """w_i = (N * P(i))**(-beta), normalised by the largest weight of the batch."""
-        probabilities = self.tree.get(batch.indices) / self.tree.total
-        weights = (self.size * probabilities) ** (-beta)
-        batch.weights[:] = weights / weights.max()
+        leaves = self.tree.get(batch.indices)
+        batch.weights[:] = importance_weights(leaves, self.tree.total, self.size, beta)
 
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
         """Set the priorities of sampled transitions from their TD errors: the absolute error,
         or with ``source="td_loss"`` its unreduced loss (Huber with delta 1, or squared)."""
+        priorities = self.priorities_of(td_errors)
+        self.max_priority = max(self.max_priority, float(priorities.max()))
+        self.tree.update(indices, priorities**self.alpha)
+
+    def priorities_of(self, td_errors: np.ndarray) -> np.ndarray:
+        """The priorities (before the alpha exponent) of TD errors of any shape."""
         errors = np.abs(np.asarray(td_errors, dtype=np.float64))
         if self.source == "td_loss":
             errors = td_loss(errors, self.loss)
-        priorities = errors + self.eps
-        self.max_priority = max(self.max_priority, float(priorities.max()))
-        self.tree.update(indices, priorities**self.alpha)
+        return errors + self.eps
 
     def state_dict(self) -> dict:
         self._flush()
@@ -119,3 +135,89 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         self.tree.update(np.arange(int(state["size"])), state["priorities"])
         self.max_priority = float(state["max_priority"])
         self._num_pending = 0
+
+
+def importance_weights(
+    leaves: np.ndarray, totals: float | np.ndarray, sizes: int | np.ndarray, beta: float
+) -> np.ndarray:
+    """w_i = (N * P(i))**(-beta), P(i) = leaf_i / total, normalised by the largest weight of
+    each batch (the last axis); ``totals`` and ``sizes`` broadcast against ``leaves``."""
+    weights = (sizes * (leaves / totals)) ** (-beta)
+    return weights / weights.max(axis=-1, keepdims=True)
+
+
+class StackedPrioritizedReplay:
+    """The prioritized replays of a population's members with their priorities in one stacked
+    sum tree: each member draws the minibatch its own ``sample`` would draw (its own random
+    numbers, indices and importance weights) and sets the priorities its own
+    ``update_priorities`` would set, while the tree is searched and updated once per level for
+    all of them."""
+
+    def __init__(self, buffers: list[PrioritizedReplayBuffer]) -> None:
+        first = buffers[0]
+        for index, buffer in enumerate(buffers):
+            settings = (buffer.capacity, buffer.batch_size, buffer.alpha, buffer.eps)
+            same = (first.capacity, first.batch_size, first.alpha, first.eps)
+            if settings != same or (buffer.source, buffer.stratified) != (
+                first.source,
+                first.stratified,
+            ):
+                raise ValueError(f"replay {index} has other settings than replay 0")
+        self.buffers = buffers
+        self.tree = SumTree(first.capacity, trees=len(buffers))
+        for k, buffer in enumerate(buffers):
+            buffer.use_tree(self.tree.row(k))
+
+    def sample(self, members: list[int], rngs: list[np.random.Generator], beta: float) -> None:
+        """Fill the minibatch of each buffer in ``members`` (their random streams ``rngs``)."""
+        buffers = [self.buffers[k] for k in members]
+        if any(buffer.size == 0 for buffer in buffers):
+            raise ValueError("cannot sample from an empty replay buffer")
+        rows = np.asarray(members)[:, None]
+        self._flush(buffers, rows)
+        totals = self.tree.totals(rows)
+        values = np.stack(
+            [
+                prefix_values(float(total), buffer.batch_size, rng, buffer.stratified)
+                for total, buffer, rng in zip(totals[:, 0], buffers, rngs, strict=True)
+            ]
+        )
+        indices = self.tree.find(values, rows).reshape(values.shape)  # [T, B], also for T = 1
+        for buffer, chosen in zip(buffers, indices, strict=True):
+            buffer._gather(chosen)
+        sizes = np.array([[buffer.size] for buffer in buffers])
+        weights = importance_weights(self.tree.get(indices, rows), totals, sizes, beta)
+        for buffer, row in zip(buffers, weights, strict=True):
+            buffer.batch.weights[:] = row
+
+    def update_priorities(
+        self, members: list[int], indices: np.ndarray, td_errors: np.ndarray
+    ) -> None:
+        """Each member's ``update_priorities(indices[k], td_errors[k])``, in one tree update."""
+        buffers = [self.buffers[k] for k in members]
+        priorities = buffers[0].priorities_of(td_errors)
+        for buffer, row in zip(buffers, priorities, strict=True):
+            buffer.max_priority = max(buffer.max_priority, float(row.max()))
+        self.tree.update(indices, priorities ** buffers[0].alpha, np.asarray(members)[:, None])
+
+    def _flush(self, buffers: list[PrioritizedReplayBuffer], rows: np.ndarray) -> None:
+        # Members that step in lockstep have the same slots pending; otherwise one by one.
+        first = buffers[0]
+        count = first._num_pending
+        slots = first._pending[:count]
+        if any(
+            b._num_pending != count or not np.array_equal(b._pending[:count], slots)
+            for b in buffers
+        ):
+            for buffer in buffers:
+                buffer._flush()
+            return
+        if count:
+            entries = np.array([[buffer.entry_priority()] for buffer in buffers])
+            self.tree.update(
+                np.broadcast_to(slots, (len(buffers), count)),
+                np.broadcast_to(entries, (len(buffers), count)),
+                rows,
+            )
+            for buffer in buffers:
+                buffer._num_pending = 0

@@ -10,11 +10,14 @@ from morl import scalarizers
 from morl.agents.config import AgentConfig
 from morl.agents.learner import OffPolicyLearner
 from morl.agents.population import PopulationLearner
+from morl.agents.presets import THESIS_PRIORITIES
 from morl.agents.protocol import VectorStep
 
 CONFIGS = {
     "dqn": {},
     "double_per": {"double_q": True, "prioritized": True, "loss": "mse"},
+    # The thesis's pdqn: Huber-loss priorities ** 0.5, entry at 100, independent draws, beta 0.5.
+    "thesis_priorities": dict(THESIS_PRIORITIES),
     "vector_clipped": {"vector_mode": True, "max_grad_norm": 1.0, "n_step": 3},
     "annealed": {"anneal_learning_rate": True},
     "own_discounts": {"vector_mode": True, "n_step": 3, "objective_gammas": (1.0, 0.5, 0.9)},
@@ -73,6 +76,11 @@ def _same(a, b):
         for name in ("exp_avg", "exp_avg_sq"):
             assert torch.equal(entry[name], sb["optimizer"]["state"][index][name])
     assert np.array_equal(sa["replay"]["rewards"], sb["replay"]["rewards"])
+    if "priorities" in sa["replay"]:  # prioritized replay: every priority, bit for bit
+        assert np.array_equal(sa["replay"]["priorities"], sb["replay"]["priorities"])
+        assert sa["replay"]["max_priority"] == sb["replay"]["max_priority"]
+        assert np.array_equal(a.replay.tree.nodes, b.replay.tree.nodes)
+        assert np.array_equal(a.replay.batch.weights, b.replay.batch.weights)
     assert (a.steps, a.updates) == (b.steps, b.updates)
     assert a.take_metrics() == pytest.approx(b.take_metrics(), nan_ok=True)
 
@@ -104,9 +112,11 @@ def test_changing_one_members_weights_leaves_the_others_unchanged():
     assert any(not torch.equal(first[name], second[name]) for name in first)
 
 
+@pytest.mark.parametrize("prioritized", [False, True], ids=["uniform", "prioritized"])
 @pytest.mark.parametrize("backend", ["numpy", "torch"])
-def test_a_nan_loss_fails_that_member_alone(backend):
-    population = PopulationLearner([_learner(k, WEIGHTS[k], backend=backend) for k in range(3)])
+def test_a_nan_loss_fails_that_member_alone(backend, prioritized):
+    members = [_learner(k, WEIGHTS[k], backend=backend, prioritized=prioritized) for k in range(3)]
+    population = PopulationLearner(members)
     _run_population(population, [0, 1, 2], 40)
     sick = population.members[1]
     frozen = {k: v.clone() for k, v in sick.state_dict()["online"].items()}
@@ -118,6 +128,11 @@ def test_a_nan_loss_fails_that_member_alone(backend):
     assert all(torch.equal(frozen[name], after[name]) for name in frozen)
     healthy = [population.members[k] for k in (0, 2)]
     assert all(np.isfinite(m.last_loss) for m in healthy)
+    if backend == "numpy":  # the others go on as their solo runs, bit for bit
+        for k in (0, 2):
+            solo = _learner(k, WEIGHTS[k], backend=backend, prioritized=prioritized)
+            _run_solo(_run_solo(solo, k, 40), k, 40)
+            _same(population.members[k], solo)
 
 
 def test_members_must_share_the_config():

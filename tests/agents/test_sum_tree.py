@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.stats import chisquare
 
-from morl.agents.sum_tree import SumTree
+from morl.agents.sum_tree import SumTree, prefix_values
 
 
 @pytest.mark.parametrize("capacity", [1, 2, 7, 16, 1000])
@@ -19,7 +19,7 @@ def test_totals_stay_right_under_updates(capacity):
         assert tree.total == pytest.approx(leaves.sum(), rel=1e-12, abs=1e-12)
         np.testing.assert_allclose(tree.get(np.arange(capacity)), leaves)
     # Every internal node is the sum of its children.
-    nodes = tree.nodes
+    nodes = tree.nodes[0]
     internal = np.arange(1, tree.offset)
     np.testing.assert_allclose(nodes[internal], nodes[2 * internal] + nodes[2 * internal + 1])
 
@@ -66,3 +66,51 @@ def test_bad_input_is_rejected():
         tree.update(np.array([0]), np.array([np.nan]))
     with pytest.raises(ValueError, match="all zero"):
         tree.sample(8, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("capacity", [1, 5, 64, 1000])
+def test_a_stack_of_trees_is_each_tree_on_its_own_bit_for_bit(capacity):
+    rng = np.random.default_rng(capacity)
+    count, batch = 4, 6
+    stack = SumTree(capacity, trees=count)
+    alone = [SumTree(capacity) for _ in range(count)]
+    for _ in range(60):
+        # A subset of the trees at a time, as a population with failed members steps.
+        members = np.flatnonzero(rng.random(count) < 0.7)
+        if members.size == 0:
+            continue
+        rows = members[:, None]
+        indices = rng.integers(0, capacity, size=(members.size, batch))
+        priorities = rng.random((members.size, batch)) * 10
+        stack.update(indices, priorities, rows)
+        for row, k in enumerate(members):
+            alone[k].update(indices[row], priorities[row])
+        totals = stack.totals(rows)
+        values = np.stack(
+            [
+                prefix_values(float(t), batch, np.random.default_rng(k))
+                for k, t in zip(members, totals[:, 0], strict=True)
+            ]
+        )
+        found = stack.find(values, rows)
+        for row, k in enumerate(members):
+            assert totals[row, 0] == alone[k].total
+            np.testing.assert_array_equal(found[row], alone[k].find(values[row]))
+            np.testing.assert_array_equal(stack.get(found, rows)[row], alone[k].get(found[row]))
+    for k in range(count):
+        np.testing.assert_array_equal(stack.nodes[k], alone[k].nodes[0])
+
+
+def test_a_row_of_a_stack_shares_its_memory():
+    stack = SumTree(8, trees=3)
+    row = stack.row(1)
+    row.update(np.array([2, 5]), np.array([1.5, 2.5]))
+    assert stack.totals().ravel().tolist() == [0.0, 4.0, 0.0]
+    stack.update(np.array([[0], [0], [7]]), np.array([[1.0], [1.0], [3.0]]))
+    assert row.total == 5.0
+    assert (
+        row.sample(4, np.random.default_rng(0)).tolist()
+        == stack.row(1).sample(4, np.random.default_rng(0)).tolist()
+    )
+    with pytest.raises(ValueError, match="totals"):
+        _ = stack.total
