@@ -13,9 +13,11 @@ Run in the peers' venv (``make peers``), one call at a time, nothing else runnin
     .venv-peers/bin/python benchmarks/mo_suite.py --side morl --algorithm gpi_ls \\
         --env deep-sea-treasure-v0 --steps 5000 --steps-per-weight 1000 --seed 0
     .venv-peers/bin/python benchmarks/mo_suite.py --table
+    .venv-peers/bin/python benchmarks/mo_suite.py --goals
 
 Each call writes ``benchmarks/results/suite-<env>-<algorithm>-<side>-seed<N><tag>.json``;
-``--table`` prints them as one markdown table (no training), medians over seeds per side.
+``--table`` prints them as one markdown table (no training), medians over seeds per side;
+``--goals`` computes from them which of the goals hold (``TIME_GOAL``, ``WHOLE_FRONT_HV``).
 """
 
 from __future__ import annotations
@@ -180,11 +182,7 @@ def rescore(folder: Path = RESULTS) -> None:
 def print_table(folder: Path = RESULTS) -> None:
     """The suite's result files as one markdown table: per env, algorithm and side, the
     median over seeds of training wall time and of the undiscounted indicators."""
-    groups: dict[tuple[str, str, str, str], list[dict]] = {}
-    for path in sorted(folder.glob("suite-*.json")):
-        record = json.loads(path.read_text())
-        key = (record["env"], record["algorithm"], record["side"], record.get("tag", ""))
-        groups.setdefault(key, []).append(record)
+    groups = _records(folder)
     print(
         "| env | algorithm | side | seeds | steps | train s | HV | HV / true | EUM | "
         "cardinality | IGD | MUL | HV disc. | EUM disc. |"
@@ -217,12 +215,86 @@ def print_table(folder: Path = RESULTS) -> None:
         )
 
 
+def _records(folder: Path) -> dict[tuple[str, str, str, str], list[dict]]:
+    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    for path in sorted(folder.glob("suite-*.json")):
+        record = json.loads(path.read_text())
+        key = (record["env"], record["algorithm"], record["side"], record.get("tag", ""))
+        groups.setdefault(key, []).append(record)
+    return groups
+
+
+# The issue's goals: morl's median HV and EUM at least the peer's median, in at most this
+# fraction of its training wall time; where the env has a true front, that front found whole
+# on deep-sea-treasure, on every seed (HV within 1% of the true front's, IGD 0).
+TIME_GOAL = 0.10
+WHOLE_FRONT_HV = 0.99
+WHOLE_FRONT_ENVS = ("deep-sea-treasure-v0",)
+
+
+def _median_of(records: list[dict], *path: str) -> float:
+    values = list(records)
+    for key in path:
+        values = [value[key] for value in values]
+    return statistics.median(values)
+
+
+def print_goals(folder: Path = RESULTS) -> None:
+    """Each env and algorithm's goals, computed from the result files: morl's medians against
+    the peer's, and whether each goal holds."""
+    groups = _records(folder)
+    print(
+        "| env | algorithm | HV, morl / peer | EUM, morl − peer | train time, morl / peer "
+        "| whole front on every seed | goals met | goals not met |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for (env, algorithm, side, tag), ours in sorted(groups.items()):
+        theirs = groups.get((env, algorithm, "morl-baselines", tag))
+        if side != "morl" or not theirs:
+            continue
+        median = _median_of
+        hv = (
+            median(ours, "undiscounted", "hypervolume"),
+            median(theirs, "undiscounted", "hypervolume"),
+        )
+        eum = (
+            median(ours, "undiscounted", "expected_utility"),
+            median(theirs, "undiscounted", "expected_utility"),
+        )
+        time = median(ours, "train_seconds") / median(theirs, "train_seconds")
+        met = {
+            "HV": hv[0] >= hv[1],
+            "EUM": eum[0] >= eum[1],
+            f"time <= {TIME_GOAL}": time <= TIME_GOAL,
+        }
+        whole = ""
+        if env in WHOLE_FRONT_ENVS:
+            found = [
+                record["undiscounted"]["hypervolume"]
+                >= WHOLE_FRONT_HV * record["undiscounted"]["true_hypervolume"]
+                and record["undiscounted"]["igd"] == 0.0
+                for record in ours
+            ]
+            met["whole front"] = all(found)
+            whole = f"{sum(found)} of {len(found)} seeds"
+        ratio = f"{hv[0]:.4g} / {hv[1]:.4g}" + (f" = {hv[0] / hv[1]:.2f}" if hv[1] else "")
+        print(
+            f"| {env} | {algorithm}{tag} | {ratio} | {eum[0]:.4g} − {eum[1]:.4g} = "
+            f"{eum[0] - eum[1]:+.3g} | {time:.3f} | {whole} "
+            f"| {', '.join(k for k, v in met.items() if v) or 'none'} "
+            f"| {', '.join(k for k, v in met.items() if not v) or 'none'} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--side", choices=["morl", "morl-baselines"])
     parser.add_argument("--algorithm", choices=["gpi_ls", "envelope"], default="gpi_ls")
     parser.add_argument("--env", choices=sorted(REFERENCES), default="deep-sea-treasure-v0")
     parser.add_argument("--table", action="store_true", help="print the results; no training")
+    parser.add_argument(
+        "--goals", action="store_true", help="print the goals, met or not; no training"
+    )
     parser.add_argument(
         "--rescore", action="store_true", help="recompute the results' indicators; no training"
     )
@@ -235,6 +307,9 @@ def main() -> None:
     parser.add_argument("--tag", default="", help="suffix of the result file's name")
     parser.add_argument("--front-episodes", type=int, default=5)
     args = parser.parse_args()
+    if args.goals:
+        print_goals()
+        return
     if args.table or args.rescore:
         rescore() if args.rescore else print_table()
         return

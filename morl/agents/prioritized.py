@@ -87,7 +87,8 @@ class PrioritizedReplayBuffer(ReplayBuffer):
                 f"a replay of capacity {self.capacity} needs one tree of that capacity, "
                 f"got {tree.trees} of capacity {tree.capacity}"
             )
-        tree.nodes[...] = self.tree.nodes
+        leaves = np.arange(self.capacity)
+        tree.update(leaves, self.tree.get(leaves))
         self.tree = tree
 
     def entry_priority(self) -> float:

@@ -9,15 +9,18 @@ import numpy as np
 class SumTree:
     """Binary trees in one array whose internal nodes hold the sum of their children.
 
-    ``trees`` trees of one capacity share a ``[trees, 2 * offset]`` array, one row per tree.
-    The leaves are padded to a power of two; leaf ``i`` lives at ``offset + i``. Updates and
-    searches are vectorised over a batch of indices, and over the trees: one numpy operation per
-    tree level whatever the number of trees, so a population's members cost one call, not one
-    each. A tree's results do not depend on the others in its stack: each row's sums are the
-    same float64 operations in the same order as a tree of its own.
+    Node k has children 2k and 2k+1. One tree of ``offset`` leaves (the capacity padded to a
+    power of two) has its root at node 1 and leaf ``i`` at ``offset + i``. A stack of ``trees``
+    trees is one larger tree of that shape whose subtrees ``depth`` levels above its leaves are
+    the trees: tree k is rooted at node ``R + k`` (``R`` the number of trees padded to a power
+    of two) and its leaf i is node ``(R + k) * offset + i``. Every tree's nodes are then found
+    by the same arithmetic as one tree's, so updates and searches walk all trees' batches up or
+    down together, one numpy operation per level whatever the number of trees, and each tree's
+    sums are the same float64 operations, in the same order, as a tree of its own.
 
-    With one tree, indices are ``[B]``; with several, ``[T, B]`` for ``T`` rows picked by
-    ``rows`` (default: every tree). ``SumTree.row`` is one tree of a stack, sharing its memory.
+    With one tree, indices are ``[B]``; with several, ``[T, B]`` for the ``T`` trees picked by
+    ``rows`` (``[T, 1]``, default every tree). ``SumTree.row`` is one tree of a stack, sharing
+    its memory.
     """
 
     def __init__(self, capacity: int, trees: int = 1) -> None:
@@ -29,9 +32,10 @@ class SumTree:
         self.offset = 1 << max(0, (self.capacity - 1).bit_length())
         self.depth = self.offset.bit_length() - 1
         self.trees = int(trees)
-        # Node k has children 2k and 2k+1; the root is node 1 (node 0 is unused).
-        self.nodes = np.zeros((self.trees, 2 * self.offset), dtype=np.float64)
-        self._all_rows = np.arange(self.trees)[:, None]
+        first_root = 1 << max(0, (self.trees - 1).bit_length())
+        self.roots = first_root + np.arange(self.trees)  # each tree's root node
+        # Node 0 is unused; the nodes above the trees' roots are never written.
+        self.nodes = np.zeros(2 * first_root * self.offset, dtype=np.float64)
 
     def row(self, tree: int) -> SumTree:
         """Tree ``tree`` of this stack as a one-tree ``SumTree`` over the same memory: what
@@ -39,35 +43,31 @@ class SumTree:
         view = SumTree.__new__(SumTree)
         view.capacity, view.offset, view.depth = self.capacity, self.offset, self.depth
         view.trees = 1
-        view.nodes = self.nodes[tree : tree + 1]
-        view._all_rows = np.zeros((1, 1), dtype=np.int64)
+        view.roots = self.roots[tree : tree + 1]
+        view.nodes = self.nodes
         return view
 
-    def _at(self, nodes: np.ndarray, rows: np.ndarray | None) -> tuple | np.ndarray:
-        # The index of in-tree node ids: a plain 1-D index for a single tree (the solo run's
-        # fast path), (row, node) pairs broadcast over the batch for a stack.
+    def _picked_roots(self, rows: np.ndarray | None) -> np.ndarray | int:
+        # One tree: its root as a plain int, so its indices keep their [B] shape.
         if self.trees == 1:
-            return nodes
-        return (self._all_rows if rows is None else rows, nodes)
-
-    def _view(self) -> np.ndarray:
-        return self.nodes[0] if self.trees == 1 else self.nodes
+            return int(self.roots[0])
+        return self.roots[:, None] if rows is None else self.roots[np.asarray(rows)]
 
     @property
     def total(self) -> float:
         """Sum of all leaf priorities (of the one tree)."""
         if self.trees != 1:
             raise ValueError(f"total of a stack of {self.trees} trees: use totals")
-        return float(self.nodes[0, 1])
+        return float(self.nodes[self.roots[0]])
 
     def totals(self, rows: np.ndarray | None = None) -> np.ndarray:
         """Each tree's sum of leaf priorities, ``[T, 1]`` (the trees ``rows``, default all)."""
-        picked = self._all_rows if rows is None else rows
-        return self.nodes[picked.reshape(-1), 1][:, None]
+        picked = self.roots if rows is None else self.roots[np.asarray(rows).reshape(-1)]
+        return self.nodes[picked][:, None]
 
     def get(self, indices: np.ndarray | int, rows: np.ndarray | None = None) -> np.ndarray:
         """Priorities of the given leaves."""
-        return self._view()[self._at(self.offset + np.asarray(indices), rows)]
+        return self.nodes[np.asarray(indices) + self._picked_roots(rows) * self.offset]
 
     def update(
         self, indices: np.ndarray, priorities: np.ndarray, rows: np.ndarray | None = None
@@ -87,33 +87,31 @@ class SumTree:
             raise IndexError(f"leaf index out of range 0..{self.capacity - 1}")
         if not np.all(np.isfinite(priorities)) or priorities.min() < 0:
             raise ValueError("priorities must be finite and >= 0")
-        nodes = self._view()
-        node = indices + self.offset
-        nodes[self._at(node, rows)] = priorities
+        nodes = self.nodes
+        node = indices + self._picked_roots(rows) * self.offset
+        nodes[node] = priorities
         for _ in range(self.depth):
             node >>= 1
             # Recomputing (not incrementing) the parent makes duplicate indices harmless.
-            left = 2 * node
-            nodes[self._at(node, rows)] = (
-                nodes[self._at(left, rows)] + nodes[self._at(left + 1, rows)]
-            )
+            nodes[node] = nodes[2 * node] + nodes[2 * node + 1]
 
     def find(self, values: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Leaf index for each prefix-sum value in [0, total): the leaf whose interval holds it."""
         values = np.array(values, dtype=np.float64, copy=True)
         if self.trees == 1:
             values = values.reshape(-1)
-        nodes = self._view()
-        node = np.ones(values.shape, dtype=np.int64)
+        nodes = self.nodes
+        roots = self._picked_roots(rows)
+        node = np.broadcast_to(roots, values.shape).astype(np.int64)
         for _ in range(self.depth):
             left = 2 * node
-            left_sum = nodes[self._at(left, rows)]
+            left_sum = nodes[left]
             # Never step into an empty right subtree: rounding can push a value past the left
             # sum by an ulp, and an empty leaf (an unfilled replay slot) must never be drawn.
-            go_right = (values >= left_sum) & (nodes[self._at(left + 1, rows)] > 0.0)
+            go_right = (values >= left_sum) & (nodes[left + 1] > 0.0)
             values -= np.where(go_right, left_sum, 0.0)
             node = left + go_right
-        return node - self.offset
+        return node - roots * self.offset
 
     def sample(
         self, batch_size: int, rng: np.random.Generator, stratified: bool = True

@@ -19,7 +19,7 @@ def test_totals_stay_right_under_updates(capacity):
         assert tree.total == pytest.approx(leaves.sum(), rel=1e-12, abs=1e-12)
         np.testing.assert_allclose(tree.get(np.arange(capacity)), leaves)
     # Every internal node is the sum of its children.
-    nodes = tree.nodes[0]
+    nodes = tree.nodes
     internal = np.arange(1, tree.offset)
     np.testing.assert_allclose(nodes[internal], nodes[2 * internal] + nodes[2 * internal + 1])
 
@@ -97,8 +97,16 @@ def test_a_stack_of_trees_is_each_tree_on_its_own_bit_for_bit(capacity):
             assert totals[row, 0] == alone[k].total
             np.testing.assert_array_equal(found[row], alone[k].find(values[row]))
             np.testing.assert_array_equal(stack.get(found, rows)[row], alone[k].get(found[row]))
+    leaves = np.arange(capacity)
     for k in range(count):
-        np.testing.assert_array_equal(stack.nodes[k], alone[k].nodes[0])
+        row = np.array([[k]])
+        np.testing.assert_array_equal(stack.get(leaves[None], row)[0], alone[k].get(leaves))
+        # Every sum of tree k, level by level, as its own tree holds it.
+        for level in range(stack.depth + 1):
+            width = 1 << level
+            own = alone[k].nodes[width : 2 * width]
+            start = int(stack.roots[k]) * width
+            np.testing.assert_array_equal(stack.nodes[start : start + width], own)
 
 
 def test_a_row_of_a_stack_shares_its_memory():
@@ -106,6 +114,7 @@ def test_a_row_of_a_stack_shares_its_memory():
     row = stack.row(1)
     row.update(np.array([2, 5]), np.array([1.5, 2.5]))
     assert stack.totals().ravel().tolist() == [0.0, 4.0, 0.0]
+    assert stack.row(1).get(np.array([2, 5, 0])).tolist() == [1.5, 2.5, 0.0]
     stack.update(np.array([[0], [0], [7]]), np.array([[1.0], [1.0], [3.0]]))
     assert row.total == 5.0
     assert (
