@@ -98,6 +98,7 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
     unless ``quiet``."""
     from morl.agents import population as population_module
     from morl.agents import population_math
+    from morl.agents.prioritized import StackedPrioritizedReplay
     from morl.env_batch import EnvBatch
     from morl.train import Run
 
@@ -110,6 +111,8 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
         (population_math.StackedQNetworkMath, "backward", "    backward passes"),
         (population_math.StackedAdam, "step", "    Adam"),
         (population_module.PopulationLearner, "_targets", "    TD targets"),
+        (StackedPrioritizedReplay, "sample", "    prioritized replay: sampling (stacked)"),
+        (StackedPrioritizedReplay, "update_priorities", "    prioritized replay: priorities"),
         (EnvBatch, "step", "env steps (lander + wrappers)"),
         (Run, "notify", "callbacks (logs, schedules)"),
     ]
