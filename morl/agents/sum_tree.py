@@ -34,8 +34,10 @@ class SumTree:
         self.trees = int(trees)
         first_root = 1 << max(0, (self.trees - 1).bit_length())
         self.roots = first_root + np.arange(self.trees)  # each tree's root node
-        # Node 0 is unused; the nodes above the trees' roots are never written.
-        self.nodes = np.zeros(2 * first_root * self.offset, dtype=np.float64)
+        # Node 0 is unused, and so are the nodes above the trees' roots and those right of the
+        # last tree at each level: never written, so their zeroed pages are never touched, and
+        # the resident memory is the trees' own. The last tree's last leaf ends the array.
+        self.nodes = np.zeros((first_root + self.trees) * self.offset, dtype=np.float64)
 
     def row(self, tree: int) -> SumTree:
         """Tree ``tree`` of this stack as a one-tree ``SumTree`` over the same memory: what
