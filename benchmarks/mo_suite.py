@@ -179,6 +179,19 @@ def rescore(folder: Path = RESULTS) -> None:
         print(f"rescored {path.name}")
 
 
+def _median_of(records: list[dict], *path: str) -> float:
+    """The median over ``records`` of the value at ``path`` (nested keys); records that lack
+    it are left out, and none gives nan."""
+    values = []
+    for record in records:
+        value = record
+        for key in path:
+            value = value.get(key) if isinstance(value, dict) else None
+        if value is not None:
+            values.append(value)
+    return statistics.median(values) if values else float("nan")
+
+
 def print_table(folder: Path = RESULTS) -> None:
     """The suite's result files as one markdown table: per env, algorithm and side, the
     median over seeds of training wall time and of the undiscounted indicators."""
@@ -189,29 +202,19 @@ def print_table(folder: Path = RESULTS) -> None:
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
-    def median(records, *path):
-        values = []
-        for record in records:
-            value = record
-            for key in path:
-                value = value.get(key) if isinstance(value, dict) else None
-            if value is not None:
-                values.append(value)
-        return statistics.median(values) if values else float("nan")
-
     for (env, algorithm, side, tag), records in sorted(groups.items()):
         plain = ("undiscounted",)
-        hv = median(records, *plain, "hypervolume")
-        true = median(records, *plain, "true_hypervolume")
+        hv = _median_of(records, *plain, "hypervolume")
+        true = _median_of(records, *plain, "true_hypervolume")
         print(
             f"| {env} | {algorithm}{tag} | {side} | {len(records)} | {records[0]['steps']} "
-            f"| {median(records, 'train_seconds'):.0f} | {hv:.4g} | {hv / true:.3f} "
-            f"| {median(records, *plain, 'expected_utility'):.3g} "
-            f"| {median(records, *plain, 'cardinality'):.0f} "
-            f"| {median(records, *plain, 'igd'):.3g} "
-            f"| {median(records, *plain, 'maximum_utility_loss'):.3g} "
-            f"| {median(records, 'discounted', 'hypervolume'):.4g} "
-            f"| {median(records, 'discounted', 'expected_utility'):.3g} |"
+            f"| {_median_of(records, 'train_seconds'):.0f} | {hv:.4g} | {hv / true:.3f} "
+            f"| {_median_of(records, *plain, 'expected_utility'):.3g} "
+            f"| {_median_of(records, *plain, 'cardinality'):.0f} "
+            f"| {_median_of(records, *plain, 'igd'):.3g} "
+            f"| {_median_of(records, *plain, 'maximum_utility_loss'):.3g} "
+            f"| {_median_of(records, 'discounted', 'hypervolume'):.4g} "
+            f"| {_median_of(records, 'discounted', 'expected_utility'):.3g} |"
         )
 
 
@@ -232,13 +235,6 @@ WHOLE_FRONT_HV = 0.99
 WHOLE_FRONT_ENVS = ("deep-sea-treasure-v0",)
 
 
-def _median_of(records: list[dict], *path: str) -> float:
-    values = list(records)
-    for key in path:
-        values = [value[key] for value in values]
-    return statistics.median(values)
-
-
 def print_goals(folder: Path = RESULTS) -> None:
     """Each env and algorithm's goals, computed from the result files: morl's medians against
     the peer's, and whether each goal holds."""
@@ -252,16 +248,15 @@ def print_goals(folder: Path = RESULTS) -> None:
         theirs = groups.get((env, algorithm, "morl-baselines", tag))
         if side != "morl" or not theirs:
             continue
-        median = _median_of
         hv = (
-            median(ours, "undiscounted", "hypervolume"),
-            median(theirs, "undiscounted", "hypervolume"),
+            _median_of(ours, "undiscounted", "hypervolume"),
+            _median_of(theirs, "undiscounted", "hypervolume"),
         )
         eum = (
-            median(ours, "undiscounted", "expected_utility"),
-            median(theirs, "undiscounted", "expected_utility"),
+            _median_of(ours, "undiscounted", "expected_utility"),
+            _median_of(theirs, "undiscounted", "expected_utility"),
         )
-        time = median(ours, "train_seconds") / median(theirs, "train_seconds")
+        time = _median_of(ours, "train_seconds") / _median_of(theirs, "train_seconds")
         met = {
             "HV": hv[0] >= hv[1],
             "EUM": eum[0] >= eum[1],

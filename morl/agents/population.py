@@ -12,9 +12,10 @@ The parts that are cheap per member stay per member, in the solo code: storing t
 gathering the sampled rows, the scalarizer's ``best`` in vector mode (so any scalarizer
 batches) and target updates. Prioritized replay is the exception: its sum tree is searched and
 updated once per tree level, which costs about as much for K members stacked as for one, so
-the members' trees are rows of one stack (``StackedPrioritizedReplay``), each member drawing
-the indices and importance weights its solo run would. A member whose loss turns NaN or infinite is marked failed: its
-parameters keep their last good values, it takes no further steps, and the others go on.
+the members' trees are one stack (``StackedPrioritizedReplay``), each member drawing the
+indices and importance weights its solo run would. A member whose loss turns NaN or infinite
+is marked failed: its parameters keep their last good values, it takes no further steps, and
+the others go on.
 """
 
 from __future__ import annotations

@@ -155,15 +155,15 @@ class StackedPrioritizedReplay:
     all of them."""
 
     def __init__(self, buffers: list[PrioritizedReplayBuffer]) -> None:
-        first = buffers[0]
+        # What the stacked calls take from buffer 0 for all: the tree's shape, the batch, and
+        # how TD errors become priorities and prefix sums.
+        def settings(b: PrioritizedReplayBuffer) -> tuple:
+            return (b.capacity, b.batch_size, b.alpha, b.eps, b.source, b.loss, b.stratified)
+
         for index, buffer in enumerate(buffers):
-            settings = (buffer.capacity, buffer.batch_size, buffer.alpha, buffer.eps)
-            same = (first.capacity, first.batch_size, first.alpha, first.eps)
-            if settings != same or (buffer.source, buffer.stratified) != (
-                first.source,
-                first.stratified,
-            ):
+            if settings(buffer) != settings(buffers[0]):
                 raise ValueError(f"replay {index} has other settings than replay 0")
+        first = buffers[0]
         self.buffers = buffers
         self.tree = SumTree(first.capacity, trees=len(buffers))
         for k, buffer in enumerate(buffers):
