@@ -96,8 +96,8 @@ def population_speed(size: int, steps: int) -> float:
 def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
     """Where a population of ``size`` spends its time, per member-step (us by part); printed
     unless ``quiet``."""
+    from morl.agents import numpy_mlp, population_math
     from morl.agents import population as population_module
-    from morl.agents import population_math
     from morl.agents.prioritized import StackedPrioritizedReplay
     from morl.env_batch import EnvBatch
     from morl.train import Run
@@ -107,8 +107,8 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
         (population_module.PopulationLearner, "act", "acting (stacked forward, exploration)"),
         (population_module.PopulationLearner, "observe", "observe: storing + learning"),
         (population_module.PopulationLearner, "train_step", "  gradient steps"),
-        (population_math.StackedQNetworkMath, "forward", "    forward passes (all)"),
-        (population_math.StackedQNetworkMath, "backward", "    backward passes"),
+        (numpy_mlp.QNetworkMath, "forward", "    forward passes (all)"),
+        (numpy_mlp.QNetworkMath, "backward", "    backward passes"),
         (population_math.StackedAdam, "step", "    Adam"),
         (population_module.PopulationLearner, "_targets", "    TD targets"),
         (StackedPrioritizedReplay, "sample", "    prioritized replay: sampling (stacked)"),
@@ -164,7 +164,8 @@ def learning_arithmetic(size: int) -> tuple[float, float]:
     import numpy as np
 
     from morl.agents.networks import QNetwork
-    from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+    from morl.agents.numpy_mlp import QNetworkMath
+    from morl.agents.population_math import StackedAdam, StackedParameters
     from morl.agents.registry import make_config
 
     config = make_config("dqn")
@@ -175,8 +176,8 @@ def learning_arithmetic(size: int) -> tuple[float, float]:
 
     online = StackedParameters([network() for _ in range(size)])
     target = StackedParameters([network() for _ in range(size)])
-    online_math = StackedQNetworkMath(network(), online)
-    target_math = StackedQNetworkMath(network(), target)
+    online_math = QNetworkMath(network(), online)
+    target_math = QNetworkMath(network(), target)
     adam = StackedAdam(online, config.learning_rate)
     rng = np.random.default_rng(0)
     obs = rng.standard_normal((size, batch, obs_dim), dtype=np.float32)

@@ -25,6 +25,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
+from morl import torch_scalarize
 from morl.agents.config import AgentConfig
 from morl.agents.networks import NumpyQ, QNetwork
 from morl.agents.nstep import NStepAccumulator
@@ -41,10 +42,10 @@ from morl.agents.replay import (
     Batch,
     BatchTensors,
     ReplayBuffer,
-    discounts_per_objective,
     replay_capacity,
 )
 from morl.agents.td_loss import td_loss_terms
+from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.update_metrics import UpdateMetrics
 
 if TYPE_CHECKING:
@@ -259,7 +260,6 @@ class OffPolicyLearner:
             self._action_index = actions.view(-1, 1)
         if self.weights is not None:
             self._weights_t = torch.as_tensor(self.weights, device=self.device)
-        self._arange_batch = torch.arange(self.config.batch_size, device=self.device)
 
     def _load_batch(self, batch: Batch) -> None:
         self._batch_tensors.load()
@@ -400,52 +400,50 @@ class OffPolicyLearner:
         """``_targets`` with autograd as the caller has it: with bootstrap_gradient the loss
         differentiates through the online network's bootstrap too."""
         b = self._batch
-        next_obs = b["next_obs"]
-        bootstrap = self._bootstrap_network()
-        next_q = bootstrap(next_obs)
-        if self.config.double_q and self.target is not None:
-            selector = self.online(next_obs)
-        else:
-            selector = next_q
-        next_value = next_q[self._arange_batch, self._greedy_tensor(selector)]
-        if self.vector_mode:
-            discounts = discounts_per_objective(b["discounts"], b["rewards"])
-            targets = b["rewards"] + discounts * next_value
-        else:
-            targets = b["rewards"] @ self._weights_t + b["discounts"] * next_value
-        if self.config.action_gap:
-            q_here = bootstrap(b["obs"])
-            rows, actions = self._arange_batch, b["actions"]
-            gap = q_here[rows, self._greedy_tensor(q_here)] - q_here[rows, actions]
-            targets = targets - self.config.action_gap * gap
-        return targets
+        weights = self._weights_t if self.weights is not None else None
+        return self._td_targets(
+            (b["obs"], b["actions"], b["rewards"], b["next_obs"], b["discounts"]),
+            self._bootstrap_network(),
+            self.online,
+            self._greedy_tensor,
+            None if self.vector_mode else (lambda rewards: rewards @ weights),
+        )
 
     def _greedy_tensor(self, q: torch.Tensor) -> torch.Tensor:
         """``greedy_choice`` on tensors: greedy actions [B] of Q-values [B, A] or [B, A, d]."""
         if self.vector_mode:
-            from morl import torch_scalarize
-
             return torch_scalarize.best(self.scalarizer, q)
         return q.argmax(dim=1)
 
     def _numpy_targets(self, batch: Batch) -> np.ndarray:
         """The same TD targets as ``_targets``, computed by the numpy backend."""
         bootstrap = self.target_math if self.target_math is not None else self.online_math
-        next_q = bootstrap.forward(batch.next_obs)
-        if self.config.double_q and self.target_math is not None:
-            selector = self.online_math.forward(batch.next_obs)
-        else:
-            selector = next_q
-        next_value = next_q[self.batch_rows, self.greedy_choice(selector)]
-        if self.vector_mode:
-            discounts = discounts_per_objective(batch.discounts, batch.rewards)
-            targets = batch.rewards + discounts * next_value
-        else:
-            targets = batch.rewards @ self.weights + batch.discounts * next_value
+        return self._td_targets(
+            (batch.obs, batch.actions, batch.rewards, batch.next_obs, batch.discounts),
+            bootstrap.forward,
+            self.online_math.forward,
+            self.greedy_choice,
+            None if self.vector_mode else (lambda rewards: rewards @ self.weights),
+        )
+
+    def _td_targets(
+        self,
+        arrays: tuple[Any, Any, Any, Any, Any],
+        bootstrap: Callable[[Any], Any],
+        online: Callable[[Any], Any],
+        greedy: Callable[[Any], Any],
+        scalarize: Callable[[Any], Any] | None,
+    ) -> Any:
+        # The TD targets of (obs, actions, rewards, next_obs, discounts) on either backend:
+        # its forward passes, greedy choice and scalarization are the arguments.
+        obs, actions, rewards, next_obs, discounts = arrays
+        next_q = bootstrap(next_obs)
+        use_online = self.config.double_q and self.target is not None
+        selector = online(next_obs) if use_online else next_q
+        targets = bootstrapped_targets(next_q, selector, rewards, discounts, greedy, scalarize)
         if self.config.action_gap:
-            q_here = bootstrap.forward(batch.obs)
-            rows = self.batch_rows
-            gap = q_here[rows, self.greedy_choice(q_here)] - q_here[rows, batch.actions]
+            q_here = bootstrap(obs)
+            gap = select_actions(q_here, greedy(q_here)) - select_actions(q_here, actions)
             targets = targets - self.config.action_gap * gap
         return targets
 
@@ -462,36 +460,30 @@ class OffPolicyLearner:
     def torch_priorities(
         self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor
     ) -> torch.Tensor:
-        if not self.vector_mode:
-            return td_error.abs()
-        metric = self.config.priority_metric
-        if metric == "auto":
-            metric = "scalarized" if self.weights is not None else "norm"
-        if metric == "scalarized":
-            return (td_error @ self._weights_t).abs()
-        if metric == "utility":
-            from morl import torch_scalarize
-
-            return (
-                torch_scalarize.utility(self.scalarizer, targets)
-                - torch_scalarize.utility(self.scalarizer, q_taken)
-            ).abs()
-        return td_error.norm(dim=1)
+        """New replay priorities from a batch's TD errors, as tensors (``replay_priorities``)."""
+        return replay_priorities(
+            td_error,
+            q_taken,
+            targets,
+            vector_mode=self.vector_mode,
+            metric=self.config.priority_metric,
+            weights=self._weights_t if self.weights is not None else None,
+            utility=lambda values: torch_scalarize.utility(self.scalarizer, values),
+        )
 
     def numpy_priorities(
         self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray
     ) -> np.ndarray:
-        if not self.vector_mode:
-            return np.abs(td_error)
-        metric = self.config.priority_metric
-        if metric == "auto":
-            metric = "scalarized" if self.weights is not None else "norm"
-        if metric == "scalarized":
-            return np.abs(td_error @ self.weights)
-        if metric == "utility":
-            utility = self.scalarizer.utility
-            return np.abs(np.asarray(utility(targets)) - np.asarray(utility(q_taken)))
-        return np.sqrt((td_error * td_error).sum(axis=1))
+        """New replay priorities from a batch's TD errors, as numpy arrays."""
+        return replay_priorities(
+            td_error,
+            q_taken,
+            targets,
+            vector_mode=self.vector_mode,
+            metric=self.config.priority_metric,
+            weights=self.weights,
+            utility=lambda values: np.asarray(self.scalarizer.utility(values)),
+        )
 
     def _numpy_train_step(self, batch: Batch) -> float:
         config = self.config

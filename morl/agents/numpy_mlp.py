@@ -4,7 +4,8 @@ For a 64-64-32 MLP on a batch of 64, torch spends most of a gradient step in per
 dispatch and autograd bookkeeping; the same arithmetic in numpy takes a fraction of the time on
 a CPU. ``FlatParameters`` moves a module's parameters into one flat float32 array (the torch
 parameters become views of it, so checkpoints, ``state_dict`` and torch forwards keep working),
-``QNetworkMath`` runs the forward and backward pass of ``QNetwork`` by hand, and ``NumpyAdam``
+``QNetworkMath`` runs the forward and backward pass of ``QNetwork`` by hand (of one network, or
+of a population's K stacked ones with the same code), and ``NumpyAdam``
 is torch's Adam (same formulas, same state layout) on the flat arrays.
 """
 
@@ -59,14 +60,27 @@ class FlatParameters:
                 self.grad_views.append(self.grads[offset : offset + n].reshape(tuple(p.shape)))
                 offset += n
 
+    def views(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each parameter's (values, gradient) arrays, in the module's order."""
+        return list(zip(self.value_views, self.grad_views, strict=True))
+
 
 class QNetworkMath:
-    """Forward and backward of a ``QNetwork`` whose parameters are ``FlatParameters``."""
+    """Forward and backward of a ``QNetwork`` by hand, on parameter arrays shared with it.
 
-    def __init__(self, network: QNetwork, flat: FlatParameters) -> None:
+    One code for one network and for a population's K networks of one layout: ``parameters``
+    is a ``FlatParameters`` (each array in its parameter's shape) or a population's
+    ``StackedParameters`` (each with a leading member axis, ``[K, *shape]``), and the
+    observations, Q-values and gradients then carry the same leading axes: ``[B, obs]`` and
+    ``[B, A(, d)]`` alone, ``[K, B, obs]`` and ``[K, B, A(, d)]`` stacked. Every operation
+    broadcasts over those axes or is a batched matmul, so a member of a population takes its
+    solo run's arithmetic on its own slice, bit for bit.
+    """
+
+    def __init__(self, network: QNetwork, parameters: Any) -> None:
         self.network = network
-        self.flat = flat
-        views = iter(zip(flat.value_views, flat.grad_views, strict=True))
+        self.flat = parameters
+        views = iter(parameters.views())
         # Parameter order is the module's: trunk linears, head, value head (weight, bias each).
         self.trunk = []
         for module in network.trunk:
@@ -85,11 +99,12 @@ class QNetworkMath:
         self.vector = network.reward_dim is not None
 
     def forward(self, obs: np.ndarray, cache: list | None = None) -> np.ndarray:
-        """Q-values [B, A] (scalar) or [B, A, d] (vector); fills ``cache`` for ``backward``."""
+        """Q-values [..., B, A] (scalar) or [..., B, A, d] (vector); fills ``cache`` for
+        ``backward``."""
         h = obs
         for w, b, _, _ in self.trunk:
-            z = h @ w.T
-            z += b
+            z = h @ w.swapaxes(-1, -2)
+            z += b[..., None, :]
             if cache is not None:
                 cache.append((h, z))
             h = np.maximum(z, self.slope * z)
@@ -97,29 +112,33 @@ class QNetworkMath:
         if cache is not None:
             cache.append(features)
         w, b, _, _ = self.head
-        out = (features @ w.T + b).reshape(-1, self.num_actions, self.m)
+        out = features @ w.swapaxes(-1, -2)
+        out += b[..., None, :]
+        out = out.reshape(*features.shape[:-1], self.num_actions, self.m)
         if self.value_head is not None:
             vw, vb, _, _ = self.value_head
-            value = features @ vw.T + vb
-            out = value[:, None, :] + out - out.mean(axis=1, keepdims=True)
-        return out if self.vector else out[:, :, 0]
+            value = features @ vw.swapaxes(-1, -2) + vb[..., None, :]
+            out = value[..., None, :] + out - out.mean(axis=-2, keepdims=True)
+        return out if self.vector else out[..., 0]
 
     def backward(self, cache: list, grad_q: np.ndarray) -> None:
-        """Write d loss / d parameters into the flat gradient, given d loss / d Q [B, A(, d)]."""
-        grad_q = grad_q.reshape(grad_q.shape[0], self.num_actions, self.m)
+        """Write d loss / d parameters into the gradient arrays, given d loss / d Q
+        [..., B, A(, d)]."""
         features = cache[-1]
+        lead = features.shape[:-1]  # [..., B]
+        grad_q = grad_q.reshape(*lead, self.num_actions, self.m)
         grad_features = None
         if self.value_head is not None:
             vw, _, gvw, gvb = self.value_head
-            grad_value = grad_q.sum(axis=1)
-            np.matmul(grad_value.T, features, out=gvw)
-            gvb[...] = grad_value.sum(axis=0)
+            grad_value = grad_q.sum(axis=-2)
+            np.matmul(grad_value.swapaxes(-1, -2), features, out=gvw)
+            gvb[...] = grad_value.sum(axis=-2)
             grad_features = grad_value @ vw
-            grad_q = grad_q - grad_q.mean(axis=1, keepdims=True)
-        grad_out = grad_q.reshape(grad_q.shape[0], -1)
+            grad_q = grad_q - grad_q.mean(axis=-2, keepdims=True)
+        grad_out = grad_q.reshape(*lead, -1)
         w, _, gw, gb = self.head
-        np.matmul(grad_out.T, features, out=gw)
-        gb[...] = grad_out.sum(axis=0)
+        np.matmul(grad_out.swapaxes(-1, -2), features, out=gw)
+        gb[...] = grad_out.sum(axis=-2)
         grad_h = grad_out @ w
         if grad_features is not None:
             grad_h += grad_features
@@ -127,8 +146,8 @@ class QNetworkMath:
             w, _, gw, gb = self.trunk[i]
             h_in, z = cache[i]
             grad_z = leaky_relu_grad(grad_h, z, self.slope)
-            np.matmul(grad_z.T, h_in, out=gw)
-            gb[...] = grad_z.sum(axis=0)
+            np.matmul(grad_z.swapaxes(-1, -2), h_in, out=gw)
+            gb[...] = grad_z.sum(axis=-2)
             if i > 0:
                 grad_h = grad_z @ w
 

@@ -28,13 +28,16 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from morl import torch_scalarize
 from morl.agents.learner import OffPolicyLearner, epsilon_at
-from morl.agents.numpy_mlp import linearly_decayed, set_learning_rate
-from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+from morl.agents.networks import QNetwork
+from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
+from morl.agents.population_math import StackedAdam, StackedParameters
 from morl.agents.prioritized import StackedPrioritizedReplay
 from morl.agents.protocol import NonFiniteLossError, VectorStep
-from morl.agents.replay import Batch, BatchTensors, discounts_per_objective
+from morl.agents.replay import Batch, BatchTensors
 from morl.agents.td_loss import td_loss_terms
+from morl.agents.td_targets import bootstrapped_targets
 
 
 class _StepDetails(NamedTuple):
@@ -80,6 +83,12 @@ class PopulationLearner:
                     raise ValueError(f"population member {index} differs from member 0 in {name}")
             if member.steps or member.updates:
                 raise ValueError("population members must be fresh learners (no steps taken)")
+        if type(first.online) is not QNetwork or first.online.value_head is not None:
+            # The stacked torch kernel (population_torch) has no dueling head.
+            raise ValueError(
+                "populations train the plain QNetwork, not the dueling head (allowed: "
+                "dueling=false)"
+            )
         self.members = members
         self.config = first.config
         self.steps = 0  # environment transitions of each member (they step in lockstep)
@@ -91,14 +100,14 @@ class PopulationLearner:
         count, batch_size = len(members), first.config.batch_size
         if self.backend == "numpy":
             self.online = StackedParameters([m.online for m in members])
-            self.online_math = StackedQNetworkMath(first.online, self.online)
+            self.online_math = QNetworkMath(first.online, self.online)
             self.optimizer = StackedAdam(
                 self.online, first.config.learning_rate, eps=first.config.adam_eps
             )
             self.target = None
             if first.target is not None:
                 self.target = StackedParameters([m.target for m in members])
-                self.target_math = StackedQNetworkMath(first.target, self.target)
+                self.target_math = QNetworkMath(first.target, self.target)
             for k, member in enumerate(members):
                 member.share_parameters(
                     self.online,
@@ -130,7 +139,6 @@ class PopulationLearner:
         if self.backend == "torch":
             names = ("obs", "actions", "rewards", "next_obs", "discounts", "weights")
             self._batch_tensors = BatchTensors(SimpleNamespace(**self.batch), names, first.device)
-            self._torch_rows = torch.arange(batch_size, device=first.device)
             if first.weights is not None:
                 weights = np.stack([m.weights for m in members])
                 self._torch_weights = torch.as_tensor(weights, device=first.device)
@@ -415,8 +423,6 @@ class PopulationLearner:
     @torch.no_grad()
     def _torch_targets(self) -> torch.Tensor:
         """Every member's TD targets [K, B] or [K, B, d] on the torch path."""
-        from morl import torch_scalarize
-
         b = self._batch_tensors.tensors
         bootstrap = self.torch_target if self.torch_target is not None else self.torch_online
         next_q = bootstrap.forward(b["next_obs"])
@@ -424,19 +430,26 @@ class PopulationLearner:
             selector = self.torch_online.forward(b["next_obs"])
         else:
             selector = next_q
-        rows = self._torch_rows
-        if self.vector_mode:
-            values = []
-            for k, member in enumerate(self.members):
-                actions = torch_scalarize.best(member.scalarizer, selector[k])
-                values.append(next_q[k][rows, actions])
-            discounts = discounts_per_objective(b["discounts"], b["rewards"])
-            return b["rewards"] + discounts * torch.stack(values)
-        next_actions = selector.argmax(dim=2, keepdim=True)
-        next_value = next_q.gather(2, next_actions).squeeze(2)
-        # The linear scalarizers of all members as one [K, d] weight matrix.
-        rewards = torch.bmm(b["rewards"], self._torch_weights.unsqueeze(-1)).squeeze(-1)
-        return rewards + b["discounts"] * next_value
+
+        def greedy(q: torch.Tensor) -> torch.Tensor:
+            if not self.vector_mode:
+                return q.argmax(dim=-1)
+            return torch.stack(
+                [torch_scalarize.best(m.scalarizer, q[k]) for k, m in enumerate(self.members)]
+            )
+
+        def scalarize(rewards: torch.Tensor) -> torch.Tensor:
+            # The linear scalarizers of all members as one [K, d] weight matrix.
+            return torch.bmm(rewards, self._torch_weights.unsqueeze(-1)).squeeze(-1)
+
+        return bootstrapped_targets(
+            next_q,
+            selector,
+            b["rewards"],
+            b["discounts"],
+            greedy,
+            None if self.vector_mode else scalarize,
+        )
 
     def _torch_state_tensors(self) -> list[torch.Tensor]:
         out = []
@@ -475,20 +488,24 @@ class PopulationLearner:
             selector = self.online_math.forward(batch["next_obs"])
         else:
             selector = next_q
-        first = members[0]
-        rows = first.batch_rows
-        out = []
-        for k, member in enumerate(members):
-            # The scalarizer's part, per member and in the solo code's exact arithmetic.
-            rewards, discounts = batch["rewards"][k], batch["discounts"][k]
-            if first.vector_mode:
-                actions = np.asarray(member.scalarizer.best(selector[k]), dtype=np.int64)
-                discounts = discounts_per_objective(discounts, rewards)
-                out.append(rewards + discounts * next_q[k][rows, actions])
-            else:
-                value = next_q[k][rows, selector[k].argmax(axis=1)]
-                out.append(rewards @ member.weights + discounts * value)
-        return np.stack(out)
+
+        # The scalarizer's parts per member, in the solo code's exact arithmetic.
+        def greedy(q: np.ndarray) -> np.ndarray:
+            if not self.vector_mode:
+                return q.argmax(axis=-1)
+            return np.stack([m.greedy_choice(q[k]) for k, m in enumerate(members)])
+
+        def scalarize(rewards: np.ndarray) -> np.ndarray:
+            return np.stack([rewards[k] @ m.weights for k, m in enumerate(members)])
+
+        return bootstrapped_targets(
+            next_q,
+            selector,
+            batch["rewards"],
+            batch["discounts"],
+            greedy,
+            None if self.vector_mode else scalarize,
+        )
 
     # ----------------------------------------------------------------------------- state
     def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:

@@ -4,10 +4,10 @@ training.
 K members of a weight sweep share the architecture and every hyperparameter, so their
 parameters stack into one [K, P] float32 array. ``StackedParameters`` makes each member's torch
 parameters views of its row (so each member's ``state_dict`` and checkpoint are a solo run's);
-``StackedQNetworkMath`` runs the forward and backward pass of all K ``QNetwork``s with batched
-matmuls, and ``StackedAdam`` is ``NumpyAdam`` on the [K, P] arrays. With K = 1 every result is
-bit-identical to the solo kernels of ``morl.agents.numpy_mlp`` (a test holds them to it); a
-member of a larger population gets the same arithmetic on its own slice.
+the solo kernel ``morl.agents.numpy_mlp.QNetworkMath`` runs the forward and backward pass of all
+K ``QNetwork``s on its ``views`` with batched matmuls, and ``StackedAdam`` is ``NumpyAdam`` on
+the [K, P] arrays. Every member's result is bit-identical to its solo run's (a test holds them
+to it): it gets the same arithmetic on its own slice.
 """
 
 from __future__ import annotations
@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from morl.agents.networks import QNetwork
-from morl.agents.numpy_mlp import _torch_layout, adam_update, leaky_relu_grad
+from morl.agents.numpy_mlp import _torch_layout, adam_update
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -68,71 +67,13 @@ class StackedParameters:
         start, end = self.offsets[index], self.offsets[index + 1]
         return array[:, start:end].reshape(self.members, *self.shapes[index])
 
-
-class StackedQNetworkMath:
-    """Forward and backward of K ``QNetwork``s whose parameters are ``StackedParameters``.
-
-    Inputs and outputs carry the member axis first: observations [K, B, obs_dim], Q-values
-    [K, B, A] (scalar) or [K, B, A, d] (vector).
-    """
-
-    def __init__(self, network: QNetwork, stacked: StackedParameters) -> None:
-        if type(network) is not QNetwork:
-            raise ValueError(f"population kernels implement QNetwork, not {type(network)}")
-        if network.value_head is not None:
-            raise ValueError("population kernels do not implement the dueling head yet")
-        count = sum(isinstance(m, torch.nn.Linear) for m in network.trunk)
-        layers = []
-        for i in range(count + 1):  # the trunk's linears, then the head: (weight, bias) each
-            layers.append(
-                (
-                    stacked.stacked(stacked.values, 2 * i),
-                    stacked.stacked(stacked.values, 2 * i + 1),
-                    stacked.stacked(stacked.grads, 2 * i),
-                    stacked.stacked(stacked.grads, 2 * i + 1),
-                )
-            )
-        self.trunk, self.head = layers[:-1], layers[-1]
-        self.slope = np.float32(network.leaky_relu_slope)
-        self.num_actions = network.num_actions
-        self.m = network.values_per_action
-        self.vector = network.reward_dim is not None
-
-    def forward(self, obs: np.ndarray, cache: list | None = None) -> np.ndarray:
-        """Q-values of every member for its own observations [K, B, obs_dim]."""
-        h = obs
-        for w, b, _, _ in self.trunk:
-            z = np.matmul(h, w.transpose(0, 2, 1))
-            z += b[:, None, :]
-            if cache is not None:
-                cache.append((h, z))
-            h = np.maximum(z, self.slope * z)
-        if cache is not None:
-            cache.append(h)
-        w, b, _, _ = self.head
-        out = np.matmul(h, w.transpose(0, 2, 1))
-        out += b[:, None, :]
-        out = out.reshape(obs.shape[0], obs.shape[1], self.num_actions, self.m)
-        return out if self.vector else out[..., 0]
-
-    def backward(self, cache: list, grad_q: np.ndarray) -> None:
-        """Write every member's d loss / d parameters into the stacked gradient, given
-        d loss / d Q [K, B, A(, d)]."""
-        members, batch = grad_q.shape[0], grad_q.shape[1]
-        features = cache[-1]
-        grad_out = grad_q.reshape(members, batch, -1)
-        w, _, gw, gb = self.head
-        np.matmul(grad_out.transpose(0, 2, 1), features, out=gw)
-        gb[...] = grad_out.sum(axis=1)
-        grad_h = np.matmul(grad_out, w)
-        for i in range(len(self.trunk) - 1, -1, -1):
-            w, _, gw, gb = self.trunk[i]
-            h_in, z = cache[i]
-            grad_z = leaky_relu_grad(grad_h, z, self.slope)
-            np.matmul(grad_z.transpose(0, 2, 1), h_in, out=gw)
-            gb[...] = grad_z.sum(axis=1)
-            if i > 0:
-                grad_h = np.matmul(grad_z, w)
+    def views(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each parameter of every member as (values, gradient) arrays [K, *shape], in the
+        module's order: what ``numpy_mlp.QNetworkMath`` runs K networks on."""
+        return [
+            (self.stacked(self.values, i), self.stacked(self.grads, i))
+            for i in range(len(self.shapes))
+        ]
 
 
 class StackedAdam:

@@ -140,6 +140,11 @@ def test_members_must_share_the_config():
         PopulationLearner([_learner(0, WEIGHTS[0]), _learner(1, WEIGHTS[1], gamma=0.9)])
 
 
+def test_a_dueling_population_is_refused_with_what_is_allowed():
+    with pytest.raises(ValueError, match=r"dueling head \(allowed: dueling=false\)"):
+        PopulationLearner([_learner(k, WEIGHTS[k], dueling=True) for k in (0, 1)])
+
+
 def _drive_with_fixed_actions(learners, seeds, steps, population=None) -> None:
     """Feed every learner its own stream with actions from one fixed stream, so that the
     comparison sees the kernels' rounding alone (a greedy action flipped by one rounding

@@ -1,4 +1,5 @@
-"""The stacked kernels of population training against the solo kernels they batch."""
+"""Population training's stacked parameters and Adam, and the solo kernel run on them with a
+leading member axis, against solo runs."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import torch
 
 from morl.agents.networks import QNetwork
 from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
-from morl.agents.population_math import StackedAdam, StackedParameters, StackedQNetworkMath
+from morl.agents.population_math import StackedAdam, StackedParameters
 
 
 def _networks(count, reward_dim, seed0=0, hidden=(64, 64, 32)):
@@ -42,7 +43,7 @@ def test_each_member_takes_its_solo_steps(members, reward_dim):
 
     stacked_nets = _networks(members, reward_dim)
     stacked = StackedParameters(stacked_nets)
-    population = StackedQNetworkMath(stacked_nets[0], stacked)
+    population = QNetworkMath(stacked_nets[0], stacked)
     population_seen = _steps(population, StackedAdam(stacked, 1e-3), obs, grads, steps)
 
     for k, solo_net in enumerate(_networks(members, reward_dim)):
@@ -65,7 +66,7 @@ def test_members_do_not_leak_into_each_other():
         stacked = StackedParameters(nets)
         changed = grads.copy()
         changed[:, 1] *= scale
-        _steps(StackedQNetworkMath(nets[0], stacked), StackedAdam(stacked, 1e-2), obs, changed, 10)
+        _steps(QNetworkMath(nets[0], stacked), StackedAdam(stacked, 1e-2), obs, changed, 10)
         runs.append(stacked.values.copy())
     assert np.array_equal(runs[0][[0, 2]], runs[1][[0, 2]])
     assert not np.array_equal(runs[0][1], runs[1][1])
@@ -75,7 +76,7 @@ def test_member_state_is_a_solo_state():
     nets = _networks(2, None)
     stacked = StackedParameters(nets)
     optimizer = StackedAdam(stacked, 1e-3)
-    math_ = StackedQNetworkMath(nets[0], stacked)
+    math_ = QNetworkMath(nets[0], stacked)
     obs = np.ones((2, 4, 8), np.float32)
     cache: list = []
     math_.forward(obs, cache)
@@ -89,9 +90,37 @@ def test_member_state_is_a_solo_state():
     assert np.array_equal(state[0]["exp_avg"].numpy(), first)
 
 
-def test_layouts_that_differ_or_are_not_implemented_are_refused():
+def test_layouts_that_differ_are_refused():
     with pytest.raises(ValueError, match="another network layout"):
         StackedParameters([*_networks(1, None), *_networks(1, None, hidden=(8,))])
-    dueling = QNetwork(8, 4, None, (8,), dueling=True)
-    with pytest.raises(ValueError, match="dueling"):
-        StackedQNetworkMath(dueling, StackedParameters([dueling]))
+
+
+@pytest.mark.parametrize("reward_dim", [None, 3])
+def test_stacked_dueling_networks_take_their_solo_steps(reward_dim):
+    """The dueling head too: the kernel's one code, stacked, is each member's solo arithmetic."""
+    rng = np.random.default_rng(2)
+    members, steps, batch = 3, 5, 8
+    shape = (4,) if reward_dim is None else (4, reward_dim)
+
+    def nets():
+        return [
+            QNetwork(
+                8, 4, reward_dim, (16, 8), dueling=True, generator=torch.Generator().manual_seed(k)
+            )
+            for k in range(members)
+        ]
+
+    obs = rng.standard_normal((steps, members, batch, 8)).astype(np.float32)
+    grads = rng.standard_normal((steps, members, batch, *shape)).astype(np.float32)
+    stacked_nets = nets()
+    stacked = StackedParameters(stacked_nets)
+    seen = _steps(
+        QNetworkMath(stacked_nets[0], stacked), StackedAdam(stacked, 1e-2), obs, grads, steps
+    )
+    for k, solo_net in enumerate(nets()):
+        flat = FlatParameters(solo_net)
+        solo_seen = _steps(
+            QNetworkMath(solo_net, flat), NumpyAdam(flat, 1e-2), obs[:, k], grads[:, k], steps
+        )
+        for t in range(steps):
+            assert np.array_equal(seen[t][k], solo_seen[t])
