@@ -44,7 +44,7 @@ from morl.agents.replay import (
     ReplayBuffer,
     replay_capacity,
 )
-from morl.agents.td_loss import td_loss_terms
+from morl.agents.td_loss import td_loss_gradient
 from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.update_metrics import UpdateMetrics
 
@@ -214,7 +214,6 @@ class OffPolicyLearner:
             self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
         self.bind_batch_tensors()
         self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
-        self.batch_rows = np.arange(config.batch_size)
 
     def share_parameters(
         self,
@@ -490,22 +489,13 @@ class OffPolicyLearner:
         targets = self._numpy_targets(batch).astype(np.float32, copy=False)
         cache: list = []
         q = self.online_math.forward(batch.obs, cache)
-        rows, actions = self.batch_rows, batch.actions
-        q_taken = q[rows, actions]
-        diff = q_taken - targets
-        elementwise, slope = td_loss_terms(diff, config.loss)
-        scale = np.float32(1.0 / diff.size)  # mean over the batch (and the objectives)
-        if config.prioritized:
-            weights = batch.weights if diff.ndim == 1 else batch.weights[:, None]
-            value = float((weights * elementwise).sum() * scale)
-            slope = slope * weights
-        else:
-            value = float(elementwise.sum() * scale)
+        importance = batch.weights if config.prioritized else None
+        step = td_loss_gradient(q, batch.actions, targets, config.loss, importance)
+        value = float(step.losses)
         if not math.isfinite(value):
             raise NonFiniteLossError(self.steps, self.updates, value)
-        grad_q = np.zeros_like(q)
-        grad_q[rows, actions] = slope * scale
-        self.online_math.backward(cache, grad_q)
+        self.online_math.backward(cache, step.grad_q)
+        q_taken, diff = step.q_taken, step.diff
         metrics = self.update_metrics
         sample = metrics.sample_due()
         if config.max_grad_norm is not None:

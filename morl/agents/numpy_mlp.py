@@ -97,27 +97,36 @@ class QNetworkMath:
         self.num_actions = network.num_actions
         self.m = network.values_per_action
         self.vector = network.reward_dim is not None
+        # The forward pass's operands, as views made once (they alias the parameters, so
+        # every update shows through): each weight transposed, each bias with a row axis.
+        self._forward_layers = [(w.swapaxes(-1, -2), b[..., None, :]) for w, b, _, _ in self.trunk]
+        self._forward_head = self._operands(self.head)
+        self._forward_value = self._operands(self.value_head) if self.value_head else None
+
+    @staticmethod
+    def _operands(layer: tuple) -> tuple[np.ndarray, np.ndarray]:
+        return layer[0].swapaxes(-1, -2), layer[1][..., None, :]
 
     def forward(self, obs: np.ndarray, cache: list | None = None) -> np.ndarray:
         """Q-values [..., B, A] (scalar) or [..., B, A, d] (vector); fills ``cache`` for
         ``backward``."""
         h = obs
-        for w, b, _, _ in self.trunk:
-            z = h @ w.swapaxes(-1, -2)
-            z += b[..., None, :]
+        for w_t, b in self._forward_layers:
+            z = h @ w_t
+            z += b
             if cache is not None:
                 cache.append((h, z))
             h = np.maximum(z, self.slope * z)
         features = h
         if cache is not None:
             cache.append(features)
-        w, b, _, _ = self.head
-        out = features @ w.swapaxes(-1, -2)
-        out += b[..., None, :]
+        w_t, b = self._forward_head
+        out = features @ w_t
+        out += b
         out = out.reshape(*features.shape[:-1], self.num_actions, self.m)
-        if self.value_head is not None:
-            vw, vb, _, _ = self.value_head
-            value = features @ vw.swapaxes(-1, -2) + vb[..., None, :]
+        if self._forward_value is not None:
+            vw_t, vb = self._forward_value
+            value = features @ vw_t + vb
             out = value[..., None, :] + out - out.mean(axis=-2, keepdims=True)
         return out if self.vector else out[..., 0]
 

@@ -36,7 +36,7 @@ from morl.agents.population_math import StackedAdam, StackedParameters
 from morl.agents.prioritized import StackedPrioritizedReplay
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
-from morl.agents.td_loss import td_loss_terms
+from morl.agents.td_loss import td_loss_gradient
 from morl.agents.td_targets import bootstrapped_targets
 
 
@@ -97,7 +97,7 @@ class PopulationLearner:
         self.failed: dict[int, Exception] = {}
         self.backend = first.backend
         self.vector_mode = first.vector_mode
-        count, batch_size = len(members), first.config.batch_size
+        count = len(members)
         if self.backend == "numpy":
             self.online = StackedParameters([m.online for m in members])
             self.online_math = QNetworkMath(first.online, self.online)
@@ -134,8 +134,6 @@ class PopulationLearner:
         self.stacked_replay = None
         if first.config.prioritized:
             self.stacked_replay = StackedPrioritizedReplay([m.replay for m in members])
-        self._members_index = np.arange(count)[:, None]
-        self._rows = np.arange(batch_size)[None, :]
         if self.backend == "torch":
             names = ("obs", "actions", "rewards", "next_obs", "discounts", "weights")
             self._batch_tensors = BatchTensors(SimpleNamespace(**self.batch), names, first.device)
@@ -315,20 +313,11 @@ class PopulationLearner:
         targets = self._targets().astype(np.float32, copy=False)
         cache: list = []
         q = self.online_math.forward(batch["obs"], cache)
-        q_taken = q[self._members_index, self._rows, batch["actions"]]
-        diff = q_taken - targets
-        elementwise, slope = td_loss_terms(diff, config.loss)
-        scale = np.float32(1.0 / diff[0].size)
-        if config.prioritized:
-            weights = batch["weights"] if diff.ndim == 2 else batch["weights"][..., None]
-            elementwise = weights * elementwise
-            slope = slope * weights
-        count = len(members)
-        values = elementwise.reshape(count, -1).sum(axis=1) * scale
+        importance = batch["weights"] if config.prioritized else None
+        step = td_loss_gradient(q, batch["actions"], targets, config.loss, importance)
+        values, q_taken, diff, grad_q = step
         self._mark_failures(values)
         active = self.active
-        grad_q = np.zeros_like(q)
-        grad_q[self._members_index, self._rows, batch["actions"]] = slope * scale
         grad_q[list(self.failed)] = 0.0
         self.online_math.backward(cache, grad_q)
         frozen = list(self.failed)

@@ -10,6 +10,7 @@ backend's result is the one its own former copy of this code gave, bit for bit.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -22,16 +23,32 @@ from morl.agents.replay import discounts_per_objective
 Array = Any
 
 
+@functools.lru_cache(maxsize=64)
+def _leading_index(shape: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+    # Index arrays that pick every position of an array of ``shape`` (broadcasting against
+    # each other), made once per shape: with the actions they index like ``q[rows, actions]``.
+    return tuple(
+        np.arange(size).reshape((-1,) + (1,) * (len(shape) - 1 - axis))
+        for axis, size in enumerate(shape)
+    )
+
+
 def select_actions(q: Array, actions: Array) -> Array:
     """``q[..., b, a_b]``: each row's value of its action, from ``q [..., B, A]`` or
     ``q [..., B, A, d]`` and integer ``actions [..., B]``; ``[..., B]`` or ``[..., B, d]``."""
+    if isinstance(q, np.ndarray):
+        return q[(*_leading_index(actions.shape), actions)]
     vector = q.ndim == actions.ndim + 2
     index = actions[..., None, None] if vector else actions[..., None]
-    if isinstance(q, np.ndarray):
-        return np.take_along_axis(q, index, axis=actions.ndim).squeeze(actions.ndim)
     if vector:
         index = index.expand(*actions.shape, 1, q.shape[-1])
     return q.gather(actions.ndim, index).squeeze(actions.ndim)
+
+
+def scatter_actions(out: np.ndarray, actions: np.ndarray, values: np.ndarray) -> None:
+    """Write ``values [..., B(, d)]`` into ``out [..., B, A(, d)]`` at each row's action (the
+    inverse of ``select_actions``, numpy only)."""
+    out[(*_leading_index(actions.shape), actions)] = values
 
 
 def bootstrapped_targets(
