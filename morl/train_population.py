@@ -81,8 +81,11 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
             f"the population kernels do not implement {agent_config.multi_policy_method}'s "
             "weight-conditioned network"
         )
-    if agent_config.bootstrap_gradient:
-        return "the population kernels do not implement bootstrap_gradient's residual gradient"
+    if agent_config.bootstrap_gradient and agent_config.backend == "torch":
+        return (
+            "the population's torch kernels do not implement bootstrap_gradient's residual "
+            "gradient (its numpy kernels do: backend numpy or auto)"
+        )
     if agent_config.action_gap:
         return "the population kernels do not implement advantage learning (action_gap)"
     return None

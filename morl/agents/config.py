@@ -109,8 +109,7 @@ class AgentConfig(Hyperparameters):
     bootstrap_gradient: bool = _doc(
         "Without a target network: let the gradient flow through the bootstrap term "
         "max_a Q(s', a) too (a residual gradient), as ReinforcementLearning.jl's BasicDQNLearner "
-        "does, which computes it inside its gradient; False is the usual semi-gradient. Torch "
-        "backend.",
+        "does, which computes it inside its gradient; False is the usual semi-gradient.",
         default=False,
     )
     bootstrap_truncated: bool = _doc(
@@ -384,11 +383,6 @@ class AgentConfig(Hyperparameters):
                     "bootstrap_gradient=True lets the gradient flow through the online "
                     "network's bootstrap, but use_target_network=True bootstraps from the "
                     "target (allowed: use_target_network=false, or bootstrap_gradient=false)"
-                )
-            if self.backend == "numpy":
-                problems.append(
-                    "backend='numpy' does not implement bootstrap_gradient (allowed: "
-                    "backend='torch' or 'auto')"
                 )
         if not self.use_target_network:
             if self.double_q:

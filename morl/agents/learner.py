@@ -44,7 +44,7 @@ from morl.agents.replay import (
     ReplayBuffer,
     replay_capacity,
 )
-from morl.agents.td_loss import td_loss_gradient
+from morl.agents.td_loss import residual_td_gradient, td_loss_gradient
 from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.update_metrics import UpdateMetrics
 
@@ -135,8 +135,7 @@ class OffPolicyLearner:
         if self.target is not None:
             self.target.requires_grad_(False)
         backend = config.backend
-        # The numpy gradient step has no residual gradient through the bootstrap.
-        numpy_backend = self.numpy_backend and not config.bootstrap_gradient
+        numpy_backend = self.numpy_backend
         if backend == "auto":
             backend = "numpy" if self.device.type == "cpu" and numpy_backend else "torch"
         if backend == "numpy" and self.device.type != "cpu":
@@ -486,16 +485,28 @@ class OffPolicyLearner:
 
     def _numpy_train_step(self, batch: Batch) -> float:
         config = self.config
-        targets = self._numpy_targets(batch).astype(np.float32, copy=False)
-        cache: list = []
-        q = self.online_math.forward(batch.obs, cache)
         importance = batch.weights if config.prioritized else None
-        step = td_loss_gradient(q, batch.actions, targets, config.loss, importance)
+        if config.bootstrap_gradient:  # the gradient through the bootstrap too
+            arrays = (batch.obs, batch.actions, batch.rewards, batch.next_obs, batch.discounts)
+            step, cache, grad = residual_td_gradient(
+                self.online_math.forward,
+                arrays,
+                self.greedy_choice,
+                None if self.vector_mode else (lambda rewards: rewards @ self.weights),
+                config.loss,
+                importance,
+            )
+        else:
+            targets = self._numpy_targets(batch).astype(np.float32, copy=False)
+            cache = []
+            q = self.online_math.forward(batch.obs, cache)
+            step = td_loss_gradient(q, batch.actions, targets, config.loss, importance)
+            grad = step.grad_q
         value = float(step.losses)
         if not math.isfinite(value):
             raise NonFiniteLossError(self.steps, self.updates, value)
-        self.online_math.backward(cache, step.grad_q)
-        q_taken, diff = step.q_taken, step.diff
+        self.online_math.backward(cache, grad)
+        q_taken, diff, targets = step.q_taken, step.diff, step.targets
         metrics = self.update_metrics
         sample = metrics.sample_due()
         if config.max_grad_norm is not None:

@@ -36,7 +36,7 @@ from morl.agents.population_math import StackedAdam, StackedParameters
 from morl.agents.prioritized import StackedPrioritizedReplay
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
-from morl.agents.td_loss import td_loss_gradient
+from morl.agents.td_loss import residual_td_gradient, td_loss_gradient
 from morl.agents.td_targets import bootstrapped_targets
 
 
@@ -88,6 +88,11 @@ class PopulationLearner:
             raise ValueError(
                 "populations train the plain QNetwork, not the dueling head (allowed: "
                 "dueling=false)"
+            )
+        if first.backend == "torch" and first.config.bootstrap_gradient:
+            raise ValueError(
+                "the population's torch kernels do not implement bootstrap_gradient's residual "
+                "gradient (allowed: backend numpy or auto on the CPU)"
             )
         self.members = members
         self.config = first.config
@@ -310,16 +315,28 @@ class PopulationLearner:
         config = self.config
         members = self.members
         batch = self.batch
-        targets = self._targets().astype(np.float32, copy=False)
-        cache: list = []
-        q = self.online_math.forward(batch["obs"], cache)
         importance = batch["weights"] if config.prioritized else None
-        step = td_loss_gradient(q, batch["actions"], targets, config.loss, importance)
-        values, q_taken, diff, grad_q = step
+        if config.bootstrap_gradient:  # the gradient through the bootstrap too
+            names = ("obs", "actions", "rewards", "next_obs", "discounts")
+            step, cache, grad = residual_td_gradient(
+                self.online_math.forward,
+                tuple(batch[name] for name in names),
+                self._greedy,
+                None if self.vector_mode else self._scalarized,
+                config.loss,
+                importance,
+            )
+        else:
+            targets = self._targets().astype(np.float32, copy=False)
+            cache = []
+            q = self.online_math.forward(batch["obs"], cache)
+            step = td_loss_gradient(q, batch["actions"], targets, config.loss, importance)
+            grad = step.grad_q
+        values, q_taken, diff, targets = step.losses, step.q_taken, step.diff, step.targets
         self._mark_failures(values)
         active = self.active
-        grad_q[list(self.failed)] = 0.0
-        self.online_math.backward(cache, grad_q)
+        grad[list(self.failed)] = 0.0
+        self.online_math.backward(cache, grad)
         frozen = list(self.failed)
         if frozen:  # failed members keep their parameters and moments as they were
             saved = [a[frozen].copy() for a in self._optimizer_arrays()]
@@ -470,31 +487,30 @@ class PopulationLearner:
 
     def _targets(self) -> np.ndarray:
         """Every member's TD targets [K, B] or [K, B, d], as ``OffPolicyLearner`` computes."""
-        batch, members = self.batch, self.members
+        batch = self.batch
         bootstrap = self.target_math if self.target is not None else self.online_math
         next_q = bootstrap.forward(batch["next_obs"])
         if self.config.double_q and self.target is not None:
             selector = self.online_math.forward(batch["next_obs"])
         else:
             selector = next_q
-
-        # The scalarizer's parts per member, in the solo code's exact arithmetic.
-        def greedy(q: np.ndarray) -> np.ndarray:
-            if not self.vector_mode:
-                return q.argmax(axis=-1)
-            return np.stack([m.greedy_choice(q[k]) for k, m in enumerate(members)])
-
-        def scalarize(rewards: np.ndarray) -> np.ndarray:
-            return np.stack([rewards[k] @ m.weights for k, m in enumerate(members)])
-
         return bootstrapped_targets(
             next_q,
             selector,
             batch["rewards"],
             batch["discounts"],
-            greedy,
-            None if self.vector_mode else scalarize,
+            self._greedy,
+            None if self.vector_mode else self._scalarized,
         )
+
+    # The scalarizer's parts per member, in the solo code's exact arithmetic.
+    def _greedy(self, q: np.ndarray) -> np.ndarray:
+        if not self.vector_mode:
+            return q.argmax(axis=-1)
+        return np.stack([m.greedy_choice(q[k]) for k, m in enumerate(self.members)])
+
+    def _scalarized(self, rewards: np.ndarray) -> np.ndarray:
+        return np.stack([rewards[k] @ m.weights for k, m in enumerate(self.members)])
 
     # ----------------------------------------------------------------------------- state
     def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:

@@ -5,11 +5,13 @@ The learners' gradient steps and prioritized replay's loss-based priorities shar
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
-from morl.agents.td_targets import scatter_actions, select_actions
+from morl.agents.replay import discounts_per_objective
+from morl.agents.td_targets import bootstrapped_targets, scatter_actions, select_actions
 
 
 def td_loss(diff: np.ndarray, loss: str) -> np.ndarray:
@@ -34,6 +36,7 @@ class TDGradient(NamedTuple):
     q_taken: np.ndarray  # [..., B(, d)]: Q(s, a) of the replayed transitions
     diff: np.ndarray  # [..., B(, d)]: Q(s, a) - target
     grad_q: np.ndarray  # [..., B, A(, d)]: d loss / d Q, zero off the actions taken
+    targets: np.ndarray  # [..., B(, d)]: the TD targets
 
 
 def td_loss_gradient(
@@ -62,4 +65,38 @@ def td_loss_gradient(
     losses = elementwise.reshape(*lead, -1).sum(axis=-1) * scale
     grad_q = np.zeros_like(q)
     scatter_actions(grad_q, actions, slope * scale)
-    return TDGradient(losses, q_taken, diff, grad_q)
+    return TDGradient(losses, q_taken, diff, grad_q, targets)
+
+
+def residual_td_gradient(
+    forward: Callable[[np.ndarray, list], np.ndarray],
+    arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    greedy: Callable[[np.ndarray], np.ndarray],
+    scalarize: Callable[[np.ndarray], np.ndarray] | None,
+    loss: str,
+    importance: np.ndarray | None = None,
+) -> tuple[TDGradient, list, np.ndarray]:
+    """BasicDQN's step (``bootstrap_gradient``): the TD loss differentiated through its own
+    bootstrap ``Q(s', a*)`` too, for a learner or a population's members, on numpy arrays.
+
+    ``arrays`` are ``(obs, actions, rewards, next_obs, discounts)``; the online network's
+    ``forward(inputs, cache)`` runs once on the observations and the next observations
+    together (one batch of 2B rows), so that one backward pass over the returned cache and
+    gradient ``[..., 2B, A(, d)]`` sums both paths. Returns the step (its ``grad_q`` the
+    observations' half), that cache, and the whole gradient.
+    """
+    obs, actions, rewards, next_obs, discounts = arrays
+    batch_axis = actions.ndim - 1
+    size = actions.shape[-1]
+    cache: list = []
+    both = forward(np.concatenate([obs, next_obs], axis=batch_axis), cache)
+    lead = (slice(None),) * batch_axis
+    q, next_q = both[(*lead, slice(0, size))], both[(*lead, slice(size, None))]
+    best = greedy(next_q)
+    targets = bootstrapped_targets(next_q, next_q, rewards, discounts, lambda _: best, scalarize)
+    step = td_loss_gradient(q, actions, targets.astype(np.float32, copy=False), loss, importance)
+    # d loss / d Q(s', a*) = -(d loss / d Q(s, a)) times the bootstrap factor of the target.
+    factor = discounts if scalarize is not None else discounts_per_objective(discounts, rewards)
+    grad_next = np.zeros_like(next_q)
+    scatter_actions(grad_next, best, -select_actions(step.grad_q, actions) * factor)
+    return step, cache, np.concatenate([step.grad_q, grad_next], axis=batch_axis)

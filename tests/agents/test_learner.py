@@ -405,6 +405,10 @@ def test_end_episodes_flushes_windows_as_truncations():
         {"prioritized": True, "dueling": True, "tau": 0.3, "target_update_every": 1},
         {"action_gap": 0.5},
         {"action_gap": 0.5, "prioritized": True, "double_q": True},
+        # BasicDQN's residual gradient through the bootstrap.
+        {"use_target_network": False, "bootstrap_gradient": True},
+        {"use_target_network": False, "bootstrap_gradient": True, "vector_mode": True},
+        {"use_target_network": False, "bootstrap_gradient": True, "prioritized": True},
         {
             "action_gap": 0.9,
             "vector_mode": True,
@@ -427,9 +431,10 @@ def test_numpy_backend_matches_torch_autograd_and_adam(options):
     action_gap=st.sampled_from([0.0, 0.3, 0.9]),
     n_step=st.sampled_from([1, 3]),
     objective_gammas=st.sampled_from([None, (1.0, 0.5, 0.9)]),
+    residual=st.booleans(),
 )
 def test_numpy_backend_matches_torch_over_many_layouts(
-    vector_mode, dueling, target, loss, action_gap, n_step, objective_gammas
+    vector_mode, dueling, target, loss, action_gap, n_step, objective_gammas, residual
 ):
     """The same agreement over combinations of the options the numpy path implements."""
     options = {"vector_mode": vector_mode, "dueling": dueling, "loss": loss, "n_step": n_step}
@@ -438,6 +443,8 @@ def test_numpy_backend_matches_torch_over_many_layouts(
         options["objective_gammas"] = objective_gammas
     options["use_target_network"] = target != "none"
     options["double_q"] = target == "double"
+    # Without a target network and advantage learning, the residual gradient (BasicDQN's).
+    options["bootstrap_gradient"] = residual and target == "none" and not action_gap
     if target == "soft":
         options.update(tau=0.3, target_update_every=1)
     # Adam divides by sqrt(v) + eps: where a gradient element is near eps (1e-8 by default),

@@ -72,8 +72,19 @@ CASES = {
             {"name": "lexicographic", "params": {"order": [2, 0, 1, 3]}},
             _linear(1, 0, 1, 1),
         ],
-        # No target network, with the semi-gradient that the population kernels implement.
+        # No target network, with the semi-gradient.
         {"vector_mode": True, "bootstrap_gradient": False},
+    ),
+    # The thesis's BasicDQN: the residual gradient through the bootstrap, in scalar and vector
+    # mode.
+    "basic_dqn": ("basic_dqn", [_linear(1, 0, 1, 1), _linear(5, 50, 1, 1)], {}),
+    "basic_dqn_vector": (
+        "basic_dqn",
+        [
+            {"name": "chebyshev", "params": {"weights": [1, 1, 1, 1], "reference": [0, 0, 0, 0]}},
+            _linear(0, 100, 1, 1),
+        ],
+        {"vector_mode": True},
     ),
 }
 
