@@ -85,6 +85,10 @@ def main() -> None:
     (wall_auto, _, auto_root), (wall_off, _, off_root) = timings["auto"], timings["off"]
     if wall_auto and wall_off:
         print(f"wall time ratio off / auto: {wall_off / wall_auto:.2f}x")
+    missing = [root for root in (auto_root, off_root) if not (root / "runs").is_dir()]
+    if missing:
+        print(f"no comparison: {missing[0]} holds no finished study (run its mode too)")
+        return
     auto_finals, off_finals = finals(auto_root), finals(off_root)
     same_runs = auto_finals.keys() == off_finals.keys()
     identical = same_runs and all(auto_finals[k] == off_finals[k] for k in off_finals)

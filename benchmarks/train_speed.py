@@ -6,6 +6,8 @@ after 100 transitions, a gradient step every 4 transitions, the target network c
 measured in the same process one after the other.
 
     flock /tmp/morl-bench.lock .venv/bin/python benchmarks/train_speed.py --steps 30000
+    .venv/bin/python benchmarks/train_speed.py --agent basic_dqn --env morl/MOLunarLander-v0 \
+        --num-envs 1 --compare-backends   # morl's two gradient steps, no SB3
 """
 
 from __future__ import annotations
@@ -82,7 +84,26 @@ def main() -> None:
     parser.add_argument("--agent", default="dqn")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--backend", default="auto", help="morl gradient step: auto, numpy, torch")
+    parser.add_argument(
+        "--compare-backends",
+        action="store_true",
+        help="time morl's torch (autograd) and numpy (hand-written) gradient steps against each "
+        "other, one after the other, instead of against SB3",
+    )
     args = parser.parse_args()
+    if args.compare_backends:
+        for num_envs in args.num_envs:
+            speeds = {
+                backend: morl_steps_per_second(
+                    args.env, args.steps, num_envs, args.seed, args.agent, backend
+                )
+                for backend in ("torch", "numpy")
+            }
+            row = {"env": args.env, "agent": args.agent, "num_envs": num_envs}
+            row.update({f"{b}_sps": round(v) for b, v in speeds.items()})
+            row["numpy_over_torch"] = round(speeds["numpy"] / speeds["torch"], 2)
+            print(json.dumps(row), flush=True)
+        return
     rows = []
     for num_envs in args.num_envs:
         ours = morl_steps_per_second(
