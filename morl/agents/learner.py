@@ -455,32 +455,27 @@ class OffPolicyLearner:
         self._load_batch(own)
         return self._targets().cpu().numpy()
 
-    def torch_priorities(
-        self, td_error: torch.Tensor, q_taken: torch.Tensor, targets: torch.Tensor
-    ) -> torch.Tensor:
-        """New replay priorities from a batch's TD errors, as tensors (``replay_priorities``)."""
-        return replay_priorities(
-            td_error,
-            q_taken,
-            targets,
-            vector_mode=self.vector_mode,
-            metric=self.config.priority_metric,
-            weights=self._weights_t if self.weights is not None else None,
-            utility=lambda values: torch_scalarize.utility(self.scalarizer, values),
+    def new_priorities(self, td_error: Any, q_taken: Any, targets: Any) -> Any:
+        """New replay priorities from a batch's TD errors (``td_targets.replay_priorities``),
+        on numpy arrays or torch tensors alike: the weights and the utility come in the
+        errors' kind."""
+        on_torch = isinstance(td_error, torch.Tensor)
+        weights = None
+        if self.weights is not None:
+            weights = self._weights_t if on_torch else self.weights
+        utility = (
+            (lambda values: torch_scalarize.utility(self.scalarizer, values))
+            if on_torch
+            else (lambda values: np.asarray(self.scalarizer.utility(values)))
         )
-
-    def numpy_priorities(
-        self, td_error: np.ndarray, q_taken: np.ndarray, targets: np.ndarray
-    ) -> np.ndarray:
-        """New replay priorities from a batch's TD errors, as numpy arrays."""
         return replay_priorities(
             td_error,
             q_taken,
             targets,
             vector_mode=self.vector_mode,
             metric=self.config.priority_metric,
-            weights=self.weights,
-            utility=lambda values: np.asarray(self.scalarizer.utility(values)),
+            weights=weights,
+            utility=utility,
         )
 
     def _numpy_train_step(self, batch: Batch) -> float:
@@ -521,7 +516,7 @@ class OffPolicyLearner:
         self.last_loss = value
         metrics.add_loss(value)
         if config.prioritized:
-            priorities = self.numpy_priorities(-diff, q_taken, targets)
+            priorities = self.new_priorities(-diff, q_taken, targets)
             self.replay.update_priorities(batch.indices, priorities)
         return value
 
@@ -566,7 +561,7 @@ class OffPolicyLearner:
 
         def priorities() -> torch.Tensor:
             q_detached, target_values = q_taken.detach(), targets.detach()
-            return self.torch_priorities(target_values - q_detached, q_detached, target_values)
+            return self.new_priorities(target_values - q_detached, q_detached, target_values)
 
         return loss, q_taken, priorities
 

@@ -360,7 +360,7 @@ class PopulationLearner:
         return values, _StepDetails(
             grad_norm=grad_norm,
             q_mean=lambda k: float(q_taken[k].mean()),
-            priorities=lambda k: members[k].numpy_priorities(-diff[k], q_taken[k], targets[k]),
+            priorities=lambda k: members[k].new_priorities(-diff[k], q_taken[k], targets[k]),
         )
 
     def _torch_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
@@ -418,7 +418,7 @@ class PopulationLearner:
             member = members[k]
             with torch.no_grad():
                 error = targets[k] - q_host[k]
-                return member.torch_priorities(error, q_host[k], targets[k]).cpu().numpy()
+                return member.new_priorities(error, q_host[k], targets[k]).cpu().numpy()
 
         return values, _StepDetails(
             grad_norm=lambda k: float(norms_host[k]),
