@@ -8,9 +8,12 @@ Scalar mode learns Q(s, a) of the linearly scalarized reward; vector mode learns
 R^d, one value per objective, and lets the scalarizer's ``best`` choose greedy and bootstrap
 actions, which is what non-linear scalarizers (Chebyshev, lexicographic) need.
 
-The gradient step has two implementations of the same arithmetic: torch autograd with Adam (any
-device) and a numpy one on memory shared with the torch module (``morl.agents.numpy_mlp``, the
-CPU default, several times faster for nets this small). A test holds them to the same steps.
+The TD targets and replay priorities are written once for both backends
+(``morl.agents.td_targets``), and so is the hand-written loss and its gradient for a learner and
+a population (``morl.agents.td_loss``). The gradient step itself has two implementations: torch
+autograd with Adam (any device) and the hand-written one in numpy on memory shared with the
+torch module (``morl.agents.numpy_mlp``, the CPU default, several times faster for nets this
+small). Tests hold them to the same steps.
 """
 
 from __future__ import annotations
