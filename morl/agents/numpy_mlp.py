@@ -199,9 +199,9 @@ class NumpyAdam:
             g += np.float32(self.weight_decay) * self.flat.values
         adam_update(self, self.flat.values, g)
 
-    def state_dict(self) -> dict[str, Any]:
-        """In torch.optim.Adam's format, so checkpoints load into either implementation."""
-        group = {
+    def torch_group(self) -> dict[str, Any]:
+        """The settings of torch.optim.Adam's parameter group that this optimiser is."""
+        return {
             "lr": self.lr,
             "betas": (self.beta1, self.beta2),
             "eps": self.eps,
@@ -214,8 +214,11 @@ class NumpyAdam:
             "fused": None,
             "decoupled_weight_decay": False,
         }
+
+    def state_dict(self) -> dict[str, Any]:
+        """In torch.optim.Adam's format, so checkpoints load into either implementation."""
         moments = {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq}
-        return _torch_layout(self.flat, self.step_count, moments, group)
+        return _torch_layout(self.flat, self.step_count, moments, self.torch_group())
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         moments = {"exp_avg": self.exp_avg, "exp_avg_sq": self.exp_avg_sq}

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from morl.agents.numpy_mlp import _torch_layout, adam_update
+from morl.agents.numpy_mlp import NumpyAdam, _torch_layout
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -76,31 +76,30 @@ class StackedParameters:
         ]
 
 
-class StackedAdam:
+class StackedAdam(NumpyAdam):
     """``NumpyAdam`` on [K, P] arrays: every member's own Adam, in one pass.
 
-    The members share the step count (they update in lockstep); ``state_dict(k)`` is member k's
-    optimiser state in torch.optim.Adam's layout, as its solo run would write it.
+    The members share the step count (they update in lockstep); ``member_state_dict(k)`` is
+    member k's optimiser state in torch.optim.Adam's layout, as its solo run would write it.
+    The stack as a whole has no torch state (``state_dict`` refuses): it is saved per member.
     """
 
     def __init__(
         self, stacked: StackedParameters, lr: float, betas=(0.9, 0.999), eps: float = 1e-8
     ) -> None:
+        # NumpyAdam's arithmetic on the stacked values and gradients, [K, P] each.
+        super().__init__(stacked, lr, betas, eps)
         self.stacked = stacked
-        self.lr = float(lr)
-        self.beta1, self.beta2 = (float(b) for b in betas)
-        self.eps = float(eps)
-        self.step_count = 0
-        self.exp_avg = np.zeros_like(stacked.values)
-        self.exp_avg_sq = np.zeros_like(stacked.values)
-        self._scratch = np.zeros_like(stacked.values)
 
-    def step(self) -> None:
-        """One Adam step of every member from the stacked gradient."""
-        self.step_count += 1
-        adam_update(self, self.stacked.values, self.stacked.grads)
+    def state_dict(self) -> dict[str, Any]:
+        """Refused: a population's optimiser state is each member's (``member_state_dict``)."""
+        raise TypeError("a population's Adam is saved per member: member_state_dict(k)")
 
-    def state_dict(self, member: int) -> dict[str, Any]:
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        """Refused, as ``state_dict``: each member's optimiser loads its own state."""
+        raise TypeError("a population's Adam is loaded per member, by each member's optimiser")
+
+    def member_state_dict(self, member: int) -> dict[str, Any]:
         """Member ``member``'s state in torch.optim.Adam's format (as ``NumpyAdam`` writes)."""
 
         class _Row:  # the member's parameters, as _torch_layout reads them
@@ -109,18 +108,5 @@ class StackedAdam:
                 for i in range(len(self.stacked.shapes))
             ]
 
-        group = {
-            "lr": self.lr,
-            "betas": (self.beta1, self.beta2),
-            "eps": self.eps,
-            "weight_decay": 0.0,
-            "amsgrad": False,
-            "maximize": False,
-            "foreach": None,
-            "capturable": False,
-            "differentiable": False,
-            "fused": None,
-            "decoupled_weight_decay": False,
-        }
         moments = {"exp_avg": self.exp_avg[member], "exp_avg_sq": self.exp_avg_sq[member]}
-        return _torch_layout(_Row, self.step_count, moments, group)
+        return _torch_layout(_Row, self.step_count, moments, self.torch_group())

@@ -83,7 +83,7 @@ def test_member_state_is_a_solo_state():
     math_.backward(cache, np.ones((2, 4, 4), np.float32))
     optimizer.step()
     torch_adam = torch.optim.Adam(nets[1].parameters(), lr=1e-3)
-    torch_adam.load_state_dict(optimizer.state_dict(1))  # loads into torch's own Adam
+    torch_adam.load_state_dict(optimizer.member_state_dict(1))  # loads into torch's own Adam
     state = torch_adam.state_dict()["state"]
     assert int(state[0]["step"]) == 1
     first = stacked.row_view(optimizer.exp_avg, 1, 0)
