@@ -1,6 +1,7 @@
 # The thesis study: three DQN-family agents under Gymnasium's weighting and the thesis's
 # (5, 50, 1, 1), plus a linear sweep that moves weight from landing to leg-first, 3 seeds each.
-# 54 runs x 150k steps: 10 to 30 minutes on a 2-core machine (by its load), less on a Ray cluster:
+# 54 runs x 150k steps: about 9 minutes on an idle 2-core machine (6 populations of 9 runs;
+# benchmarks/RESULTS.md, "Where the thesis study's time goes"), less on a Ray cluster:
 #   morl study studies/weights.yaml [--backend ray --address auto]
 name: weights
 envs:
