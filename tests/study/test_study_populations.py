@@ -101,14 +101,12 @@ def test_auto_plans_the_thesis_study_as_balanced_populations():
     tasks = plan_tasks(runs, "auto", workers=2)
     for task in tasks:
         assert len({run.agent for run in task}) == 1
-    sizes = {
-        agent: sorted(len(t) for t in tasks if t[0].agent == agent) for agent in ("dqn", "pdqn")
-    }
-    assert sum(sizes["dqn"]) == sum(sizes["pdqn"]) == 18
-    assert all(size > 1 for size in sizes["dqn"] + sizes["pdqn"])
-    # basic_dqn's residual gradient (the thesis's BasicDQNLearner) has no population kernel,
-    # so its 18 runs train one by one.
-    assert sorted(len(t) for t in tasks if t[0].agent == "basic_dqn") == [1] * 18
+    agents = ("basic_dqn", "dqn", "pdqn")
+    sizes = {agent: sorted(len(t) for t in tasks if t[0].agent == agent) for agent in agents}
+    # All three, basic_dqn's residual gradient (the thesis's BasicDQNLearner) included, train
+    # as populations: each agent's 18 runs in populations of more than one.
+    assert all(sum(sizes[agent]) == 18 for agent in agents)
+    assert all(size > 1 for agent in agents for size in sizes[agent])
 
 
 @pytest.mark.parametrize("value", ["0", "-2", "two", "3.5", ""])
@@ -189,8 +187,7 @@ def test_dry_run_shows_the_planned_populations(tmp_path, capsys):
     path = tmp_path / "weights.yaml"
     path.write_text(yaml.safe_dump({**study, "output": str(tmp_path / "results")}))
     assert main(["study", str(path), "--dry-run", "--workers", "2"]) == 0
-    # basic_dqn's residual gradient has no population kernel: its 18 runs train alone.
-    assert "--population auto: 2 populations of 18 runs, 18 runs alone" in capsys.readouterr().out
+    assert "--population auto: 6 populations of 9 runs" in capsys.readouterr().out
     assert main(["study", str(path), "--dry-run", "--population", "off"]) == 0
     assert "--population" not in capsys.readouterr().out
     assert not (tmp_path / "results").exists()
