@@ -4,6 +4,7 @@ and A2C's budget of 16-env steps."""
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 
@@ -131,32 +132,38 @@ def test_pdqn_learns_the_importance_weighted_mean_and_stores_its_priorities(back
     )
 
 
-def test_basic_dqn_differentiates_through_its_bootstrap():
-    agent = thesis_learner("basic_dqn", learning_starts=40, batch_size=16)
-    assert agent.backend == "torch"  # the numpy step has no residual gradient
+@pytest.mark.parametrize("backend", ["torch", "numpy"])
+def test_basic_dqn_differentiates_through_its_bootstrap(backend):
+    agent = thesis_learner("basic_dqn", learning_starts=40, batch_size=16, backend=backend)
+    assert agent.config.max_grad_norm is None  # the gradient below is the one Adam takes
     feed(agent, 40)
     batch = agent.replay.sample(agent.rng)
-    agent._load_batch(batch)
-    loss, _, _ = agent._torch_loss()
-    agent.optimizer.zero_grad()
-    loss.backward()
-    got = [p.grad.clone() for p in agent.online.parameters()]
+    obs, next_obs = torch.as_tensor(batch.obs.copy()), torch.as_tensor(batch.next_obs.copy())
+    actions = torch.as_tensor(batch.actions.copy()).view(-1, 1)
+    rewards = torch.as_tensor(batch.rewards.copy())[:, 0]
+    discounts = torch.as_tensor(batch.discounts.copy())
+    network = copy.deepcopy(agent.online)  # the parameters the step starts from
+    if backend == "torch":
+        agent._load_batch(batch)
+        loss, _, _ = agent._torch_loss()
+        agent.optimizer.zero_grad()
+        loss.backward()
+        got = [p.grad.clone() for p in agent.online.parameters()]
+    else:  # the hand-written step leaves its gradient in the flat gradient array
+        agent._numpy_train_step(batch)
+        got = [torch.as_tensor(g.copy()) for g in agent.online_flat.grad_views]
     # By hand: G = r + gamma (1 - t) max_a Q(s', a) inside the gradient, as BasicDQNLearner.
-    agent.optimizer.zero_grad()
-    obs, next_obs = torch.as_tensor(batch.obs), torch.as_tensor(batch.next_obs)
-    rewards = torch.as_tensor(batch.rewards)[:, 0]
-    discounts = torch.as_tensor(batch.discounts)
-    q = agent.online(obs).gather(1, torch.as_tensor(batch.actions).view(-1, 1)).squeeze(1)
-    bootstrap = rewards + discounts * agent.online(next_obs).max(dim=1).values
+    q = network(obs).gather(1, actions).squeeze(1)
+    bootstrap = rewards + discounts * network(next_obs).max(dim=1).values
     F.smooth_l1_loss(q, bootstrap).backward()
-    expected = [p.grad.clone() for p in agent.online.parameters()]
+    expected = [p.grad.clone() for p in network.parameters()]
     for g, e in zip(got, expected, strict=True):
-        torch.testing.assert_close(g, e)
-    agent.optimizer.zero_grad()
-    q = agent.online(obs).gather(1, torch.as_tensor(batch.actions).view(-1, 1)).squeeze(1)
+        torch.testing.assert_close(g, e, rtol=1e-4, atol=1e-6)
+    network.zero_grad()
+    q = network(obs).gather(1, actions).squeeze(1)
     F.smooth_l1_loss(q, bootstrap.detach()).backward()  # the semi-gradient
-    semi = [p.grad.clone() for p in agent.online.parameters()]
-    assert not all(torch.equal(g, s) for g, s in zip(got, semi, strict=True))
+    semi = [p.grad.clone() for p in network.parameters()]
+    assert not all(torch.allclose(g, s) for g, s in zip(got, semi, strict=True))
 
 
 @pytest.mark.parametrize(("preset", "bootstrapped"), [("dqn", False), ("double_dqn", True)])
