@@ -47,7 +47,7 @@ from morl.agents.replay import (
     ReplayBuffer,
     replay_capacity,
 )
-from morl.agents.td_loss import residual_td_gradient, td_loss_gradient
+from morl.agents.td_loss import td_step
 from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.update_metrics import UpdateMetrics
 
@@ -484,22 +484,16 @@ class OffPolicyLearner:
     def _numpy_train_step(self, batch: Batch) -> float:
         config = self.config
         importance = batch.weights if config.prioritized else None
-        if config.bootstrap_gradient:  # the gradient through the bootstrap too
-            arrays = (batch.obs, batch.actions, batch.rewards, batch.next_obs, batch.discounts)
-            step, cache, grad = residual_td_gradient(
-                self.online_math.forward,
-                arrays,
-                self.greedy_choice,
-                None if self.vector_mode else (lambda rewards: rewards @ self.weights),
-                config.loss,
-                importance,
-            )
-        else:
-            targets = self._numpy_targets(batch).astype(np.float32, copy=False)
-            cache = []
-            q = self.online_math.forward(batch.obs, cache)
-            step = td_loss_gradient(q, batch.actions, targets, config.loss, importance)
-            grad = step.grad_q
+        step, cache, grad = td_step(
+            self.online_math.forward,
+            (batch.obs, batch.actions, batch.rewards, batch.next_obs, batch.discounts),
+            lambda: self._numpy_targets(batch),
+            self.greedy_choice,
+            None if self.vector_mode else (lambda rewards: rewards @ self.weights),
+            config.loss,
+            importance,
+            config.bootstrap_gradient,
+        )
         value = float(step.losses)
         if not math.isfinite(value):
             raise NonFiniteLossError(self.steps, self.updates, value)

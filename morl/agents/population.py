@@ -36,7 +36,7 @@ from morl.agents.population_math import StackedAdam, StackedParameters
 from morl.agents.prioritized import StackedPrioritizedReplay
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
-from morl.agents.td_loss import residual_td_gradient, td_loss_gradient
+from morl.agents.td_loss import td_step
 from morl.agents.td_targets import bootstrapped_targets
 
 
@@ -315,23 +315,17 @@ class PopulationLearner:
         config = self.config
         members = self.members
         batch = self.batch
-        importance = batch["weights"] if config.prioritized else None
-        if config.bootstrap_gradient:  # the gradient through the bootstrap too
-            names = ("obs", "actions", "rewards", "next_obs", "discounts")
-            step, cache, grad = residual_td_gradient(
-                self.online_math.forward,
-                tuple(batch[name] for name in names),
-                self._greedy,
-                None if self.vector_mode else self._scalarized,
-                config.loss,
-                importance,
-            )
-        else:
-            targets = self._targets().astype(np.float32, copy=False)
-            cache = []
-            q = self.online_math.forward(batch["obs"], cache)
-            step = td_loss_gradient(q, batch["actions"], targets, config.loss, importance)
-            grad = step.grad_q
+        names = ("obs", "actions", "rewards", "next_obs", "discounts")
+        step, cache, grad = td_step(
+            self.online_math.forward,
+            tuple(batch[name] for name in names),
+            self._targets,
+            self._greedy,
+            None if self.vector_mode else self._scalarized,
+            config.loss,
+            batch["weights"] if config.prioritized else None,
+            config.bootstrap_gradient,
+        )
         values, q_taken, diff, targets = step.losses, step.q_taken, step.diff, step.targets
         self._mark_failures(values)
         active = self.active

@@ -100,3 +100,28 @@ def residual_td_gradient(
     grad_next = np.zeros_like(next_q)
     scatter_actions(grad_next, best, -select_actions(step.grad_q, actions) * factor)
     return step, cache, np.concatenate([step.grad_q, grad_next], axis=batch_axis)
+
+
+def td_step(
+    forward: Callable[[np.ndarray, list], np.ndarray],
+    arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    targets: Callable[[], np.ndarray],
+    greedy: Callable[[np.ndarray], np.ndarray],
+    scalarize: Callable[[np.ndarray], np.ndarray] | None,
+    loss: str,
+    importance: np.ndarray | None,
+    residual: bool,
+) -> tuple[TDGradient, list, np.ndarray]:
+    """One hand-written TD step's loss and gradient, for a learner or a population: the
+    semi-gradient against ``targets()`` (the TD targets, from whatever network bootstraps), or
+    with ``residual`` BasicDQN's gradient through its own bootstrap
+    (``residual_td_gradient``). Returns the step, the forward cache and the gradient that one
+    backward pass over that cache takes."""
+    if residual:
+        return residual_td_gradient(forward, arrays, greedy, scalarize, loss, importance)
+    cache: list = []
+    q = forward(arrays[0], cache)
+    step = td_loss_gradient(
+        q, arrays[1], targets().astype(np.float32, copy=False), loss, importance
+    )
+    return step, cache, step.grad_q
