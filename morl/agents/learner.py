@@ -416,6 +416,11 @@ class OffPolicyLearner:
             return torch_scalarize.best(self.scalarizer, q)
         return q.argmax(dim=1)
 
+    @property
+    def _numpy_scalarize(self) -> Callable[[np.ndarray], np.ndarray] | None:
+        # Scalar mode's rewards under the linear weights, on numpy arrays; None in vector mode.
+        return None if self.vector_mode else (lambda rewards: rewards @ self.weights)
+
     def _numpy_targets(self, batch: Batch) -> np.ndarray:
         """The same TD targets as ``_targets``, computed by the numpy backend."""
         bootstrap = self.target_math if self.target_math is not None else self.online_math
@@ -424,7 +429,7 @@ class OffPolicyLearner:
             bootstrap.forward,
             self.online_math.forward,
             self.greedy_choice,
-            None if self.vector_mode else (lambda rewards: rewards @ self.weights),
+            self._numpy_scalarize,
         )
 
     def _td_targets(
@@ -489,7 +494,7 @@ class OffPolicyLearner:
             (batch.obs, batch.actions, batch.rewards, batch.next_obs, batch.discounts),
             lambda: self._numpy_targets(batch),
             self.greedy_choice,
-            None if self.vector_mode else (lambda rewards: rewards @ self.weights),
+            self._numpy_scalarize,
             config.loss,
             importance,
             config.bootstrap_gradient,
