@@ -2,7 +2,8 @@
 front's 10 treasures one run's GPI policy reaches, and under how many weights it loops.
 
 One run of morl's ``gpi_ls`` preset with the given overrides (a JSON object; ``"agent"`` picks
-another preset, e.g. ``envelope``; ``"env_kwargs"`` the env's, e.g. ``{"float_state": true}``), evaluated under 100 equally spaced weights, one episode
+another preset, e.g. ``envelope``; ``"env_kwargs"`` the env's, e.g. ``{"float_state": true}`` or
+``{"one_hot_observation": true}``), evaluated under 100 equally spaced weights, one episode
 each (the env is deterministic). Prints one JSON line: the training wall time, the true
 front's points found, whether the two extreme treasures (0.7 at -1 and 23.7 at -19) are among
 them, and how many weights' episodes ran to the 100-step time limit.

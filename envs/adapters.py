@@ -151,8 +151,18 @@ def env_kwarg_names(env_id: str) -> tuple[str, ...] | None:
         for parameter in parameters
         if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
     ]
-    # gymnasium.make's own keywords, which make_env passes on, and make_env's action_repeat.
-    return tuple(sorted({*own, "max_episode_steps", "disable_env_checker", "action_repeat"}))
+    # gymnasium.make's own keywords, which make_env passes on, and make_env's own wrappers.
+    return tuple(
+        sorted(
+            {
+                *own,
+                "max_episode_steps",
+                "disable_env_checker",
+                "action_repeat",
+                "one_hot_observation",
+            }
+        )
+    )
 
 
 def env_ids() -> tuple[str, ...]:
@@ -196,7 +206,9 @@ def import_env_module(module: str | None) -> None:
         raise EnvCreationError(f"--env-module {module}: cannot import it: {error}") from None
 
 
-def make_env(env_id: str, action_repeat: int = 1, **kwargs: Any) -> gym.Env:
+def make_env(
+    env_id: str, action_repeat: int = 1, one_hot_observation: bool = False, **kwargs: Any
+) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with a vector reward (see the module docstring).
 
     MO-Gymnasium's ids work when mo-gymnasium is installed. The passive environment checker is
@@ -204,10 +216,16 @@ def make_env(env_id: str, action_repeat: int = 1, **kwargs: Any) -> gym.Env:
     on every step; pass ``disable_env_checker=False`` to keep it. ``action_repeat`` above 1
     holds each action for that many steps of the env (``morl.envs.wrappers.ActionRepeat``,
     outside its time limit, so ``max_episode_steps`` still counts the env's own steps).
+    ``one_hot_observation=True`` turns a grid env's whole-number cells into one-hot vectors
+    (``morl.envs.wrappers.OneHotObservation``).
     """
-    from morl.envs.wrappers import ActionRepeat
+    from morl.envs.wrappers import ActionRepeat, OneHotObservation
 
     ActionRepeat.check_repeat(action_repeat)
+    if not isinstance(one_hot_observation, bool):
+        raise ValueError(
+            f"one_hot_observation={one_hot_observation!r} is invalid; allowed: true or false"
+        )
     ensure_registered(env_id)
     kwargs.setdefault("disable_env_checker", True)
     try:
@@ -225,6 +243,11 @@ def make_env(env_id: str, action_repeat: int = 1, **kwargs: Any) -> gym.Env:
         raise EnvCreationError(
             f"cannot make environment {env_id!r} with {given}: {cause}"
         ) from error
+    if one_hot_observation:
+        try:
+            env = OneHotObservation(env)
+        except ValueError as error:
+            raise EnvCreationError(f"cannot make environment {env_id!r}: {error}") from None
     if action_repeat > 1:
         env = ActionRepeat(env, action_repeat)
     return VectorRewardEnv(env)

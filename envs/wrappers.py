@@ -1,6 +1,6 @@
 """Gymnasium wrappers: a vector-reward env made into one any single-objective library can use
 (``ScalarizedReward``), each action held for several steps (``ActionRepeat``), binned
-observations (``DiscretisedObservation``)."""
+observations (``DiscretisedObservation``), grid cells as one-hot vectors (``OneHotObservation``)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from morl.scalarizers import Scalarizer, from_config
 
-__all__ = ["ActionRepeat", "ScalarizedReward"]
+__all__ = ["ActionRepeat", "OneHotObservation", "ScalarizedReward"]
 
 
 def _env_attr(env: gym.Env, name: str) -> Any:
@@ -175,6 +175,75 @@ class DiscretisedObservation(gym.ObservationWrapper, gym.utils.RecordConstructor
         """The observation's grid cell."""
         cells = np.round((np.asarray(observation, dtype=np.float64) - self.low) * self.scale)
         return cells.astype(np.float32)
+
+
+# Cells a one-hot observation may have: a network's first layer holds this many rows per unit.
+ONE_HOT_CELL_LIMIT = 100_000
+
+
+class OneHotObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """A grid env's cell as a one-hot vector: the observation ``(i, j, ...)`` of whole numbers in
+    ``[low, high]`` becomes a float32 vector with a single 1 at the cell's flat index
+    (row-major over the Box's bounds), of length ``prod(high - low + 1)``.
+
+    A network's first layer is then a table of the cells, so values of neighbouring cells are
+    learned apart rather than interpolated. On deep-sea-treasure that matters: under the weights
+    (1, 0) the farthest treasure beats the next by 0.73 of a discounted value near 20, finer
+    than a small network fitted to the raw coordinates separates (benchmarks/RESULTS.md,
+    "A short run for the test suite").
+
+    Args:
+        env: an env with a 1-D Box observation space of finite, whole-number bounds.
+
+    Raises:
+        ValueError: the space is not such a Box or has more than ``ONE_HOT_CELL_LIMIT`` cells;
+            at a step, an observation that is not a cell of that grid.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise ValueError(
+                f"one_hot_observation needs a 1-D Box observation space of grid cells, got {space}"
+            )
+        low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))) or np.any(
+            (low != np.round(low)) | (high != np.round(high))
+        ):
+            raise ValueError(
+                f"one_hot_observation needs finite whole-number bounds, got low {space.low} "
+                f"and high {space.high}"
+            )
+        self.low = low.astype(np.int64)
+        self.shape = tuple(int(n) for n in (high - low + 1).astype(np.int64))
+        cells = int(np.prod(self.shape, dtype=np.float64))
+        if cells > ONE_HOT_CELL_LIMIT:
+            raise ValueError(
+                f"one_hot_observation would make {cells} cells from bounds {space.low} to "
+                f"{space.high}; allowed: at most {ONE_HOT_CELL_LIMIT}"
+            )
+        self.observation_space = gym.spaces.Box(0.0, 1.0, (cells,), np.float32)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """The one-hot vector of the observation's cell."""
+        values = np.asarray(observation, dtype=np.float64)
+        cell = values - self.low if values.shape == self.low.shape else None
+        if (
+            cell is None
+            or np.any(cell != np.round(cell))
+            or np.any(cell < 0)
+            or np.any(cell >= self.shape)
+        ):
+            raise ValueError(
+                f"observation {observation!r} is not a cell of the grid from {tuple(self.low)} "
+                f"of shape {self.shape}; one_hot_observation needs whole numbers within the "
+                "observation space's bounds"
+            )
+        vector = np.zeros(self.observation_space.shape, dtype=np.float32)
+        vector[np.ravel_multi_index(tuple(cell.astype(np.int64)), self.shape)] = 1.0
+        return vector
 
 
 MOUNTAINCAR_REPORT_SCALE = (10.0, 50.0)

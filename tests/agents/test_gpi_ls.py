@@ -275,18 +275,37 @@ def test_a_training_run_begins_a_round_every_steps_per_weight(budget, begins):
     assert agent.rounds == len(begins)
 
 
+# Setting W of benchmarks/gpi_ls_dst_settings.jsonl, chosen on held-out seeds 100 to 105 (both
+# extremes on all six) before this test's seed 0 ran: one-hot cells, 64 x 64, lr 1e-3, 3-step
+# returns, a target every 200 steps, epsilon from 1 to 0.05 over 80% of the run, four rounds.
+SHORT_DST_RUN = {
+    "hidden_sizes": [64, 64],
+    "n_step": 3,
+    "learning_rate": 0.001,
+    "target_update_every": 200,
+    "epsilon_start": 1.0,
+    "epsilon_end": 0.05,
+    "epsilon_schedule": "linear",
+    "epsilon_decay_steps": 16000,
+    "steps_per_weight": 5000,
+    "train_every": 1,
+}
+
+
 @pytest.mark.slow
-def test_a_short_gpi_ls_run_on_deep_sea_treasure_finds_treasures_of_the_true_front():
+def test_a_short_gpi_ls_run_on_deep_sea_treasure_finds_both_extreme_treasures():
     from morl.envs.adapters import make_env
     from morl.policy_front import evaluate_front
     from morl.weight_layout import equally_spaced_weights
 
+    env_kwargs = {"one_hot_observation": True}
     config = TrainConfig(
         env_id="deep-sea-treasure-v0",
+        env_kwargs=env_kwargs,
         agent="gpi_ls",
-        steps=4000,
+        steps=20000,
         seed=0,
-        overrides={"steps_per_weight": 1000},
+        overrides=SHORT_DST_RUN,
         eval_every=0,
         eval_episodes=1,
     )
@@ -296,19 +315,17 @@ def test_a_short_gpi_ls_run_on_deep_sea_treasure_finds_treasures_of_the_true_fro
         collect(session.run)
     finally:
         session.close()
-    weights = equally_spaced_weights(2, 20)
+    weights = equally_spaced_weights(2, 100)
     front = evaluate_front(
-        session.run.agent, config.env_id, None, ("treasure", "time"), weights, 1, 0
+        session.run.agent, config.env_id, env_kwargs, ("treasure", "time"), weights, 1, 0
     )
     found = {tuple(p) for p in front[["mean_treasure", "mean_time"]].round(1).to_numpy()}
     true = {
         tuple(p) for p in np.round(make_env(config.env_id).unwrapped.pareto_front(gamma=1.0), 1)
     }
-    # Every weight's policy reaches a treasure of the convex front (none wanders to the time
-    # limit or stops at a dominated one), the nearest among them; the farthest two are not
-    # found within budgets like this one (benchmarks/RESULTS.md, "GPI-LS on deep-sea-treasure").
-    assert found <= true
-    assert (0.7, -1.0) in found and len(found) >= 4
+    # The nearest treasure (under weights that value time) and the farthest (under weights
+    # that value treasure alone), both points of the true front.
+    assert {(0.7, -1.0), (23.7, -19.0)} <= found & true
 
 
 # ------------------------------------------------------------------------------ refusals
