@@ -93,7 +93,7 @@ def run_sb3(seed: int, steps: int, overrides: dict[str, str], probe_every: int) 
     from stable_baselines3.common.callbacks import BaseCallback
 
     from morl.agents import make_config
-    from morl.agents.learner import epsilon_at
+    from morl.agents.dqn.learner import epsilon_at
     from morl.evaluate import evaluate_policy
 
     torch.set_num_threads(1)

@@ -112,8 +112,8 @@ def update_milliseconds(backend: str, hidden: tuple[int, ...], batch: int, updat
     from gymnasium import spaces
 
     from morl import scalarizers
-    from morl.agents.ddpg import DDPGLearner
-    from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
+    from morl.agents.ddpg.config import DDPG_PRESETS, DDPGConfig
+    from morl.agents.ddpg.learner import DDPGLearner
     from morl.agents.protocol import VectorStep
 
     config = DDPGConfig().with_overrides(

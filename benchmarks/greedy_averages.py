@@ -31,8 +31,8 @@ import torch  # noqa: E402
 from learning import CASES, case_config  # noqa: E402
 
 from morl.agents import algorithm_of  # noqa: E402
-from morl.agents.continuous_networks import NumpyActor  # noqa: E402
-from morl.agents.networks import NumpyQ  # noqa: E402
+from morl.agents.ddpg.networks import NumpyActor  # noqa: E402
+from morl.agents.dqn.networks import NumpyQ  # noqa: E402
 from morl.evaluate import evaluate_episodes  # noqa: E402
 from morl.train import Callback, Run, train  # noqa: E402
 

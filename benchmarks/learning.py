@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from morl.agents.learner import epsilon_at  # noqa: E402  (after the thread setting)
+from morl.agents.dqn.learner import epsilon_at  # noqa: E402  (after the thread setting)
 from morl.hyperparams import tuned_settings  # noqa: E402
 
 LANDER = "morl/MOLunarLander-v0"

@@ -96,9 +96,9 @@ def population_speed(size: int, steps: int) -> float:
 def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
     """Where a population of ``size`` spends its time, per member-step (us by part); printed
     unless ``quiet``."""
-    from morl.agents import numpy_mlp, population_math
-    from morl.agents import population as population_module
-    from morl.agents.prioritized import StackedPrioritizedReplay
+    from morl.agents.dqn import population as population_module
+    from morl.agents.dqn import population_math, q_network_math
+    from morl.agents.dqn.prioritized import StackedPrioritizedReplay
     from morl.env_batch import EnvBatch
     from morl.train import Run
 
@@ -107,8 +107,8 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
         (population_module.PopulationLearner, "act", "acting (stacked forward, exploration)"),
         (population_module.PopulationLearner, "observe", "observe: storing + learning"),
         (population_module.PopulationLearner, "train_step", "  gradient steps"),
-        (numpy_mlp.QNetworkMath, "forward", "    forward passes (all)"),
-        (numpy_mlp.QNetworkMath, "backward", "    backward passes"),
+        (q_network_math.QNetworkMath, "forward", "    forward passes (all)"),
+        (q_network_math.QNetworkMath, "backward", "    backward passes"),
         (population_math.StackedAdam, "step", "    Adam"),
         (population_module.PopulationLearner, "_targets", "    TD targets"),
         (StackedPrioritizedReplay, "sample", "    prioritized replay: sampling (stacked)"),
@@ -163,9 +163,9 @@ def learning_arithmetic(size: int) -> tuple[float, float]:
     (us per member-step, float operations per member-step)."""
     import numpy as np
 
-    from morl.agents.networks import QNetwork
-    from morl.agents.numpy_mlp import QNetworkMath
-    from morl.agents.population_math import StackedAdam, StackedParameters
+    from morl.agents.dqn.networks import QNetwork
+    from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+    from morl.agents.dqn.q_network_math import QNetworkMath
     from morl.agents.registry import make_config
 
     config = make_config("dqn")

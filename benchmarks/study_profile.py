@@ -25,7 +25,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from morl import evaluate, train, train_population
-from morl.agents import learner, population, prioritized, replay
+from morl.agents import replay
+from morl.agents.dqn import learner, population, prioritized
 from morl.env_batch import EnvBatch
 from morl.study.backends import execute_task
 from morl.study.expand import expand
@@ -34,11 +35,11 @@ from morl.study.validate import load_study
 
 # (owner, method, label, depth): the parts, in the order they are printed.
 PARTS = [
-    (learner.OffPolicyLearner, "act", "acting", 0),
+    (learner.DQNLearner, "act", "acting", 0),
     (population.PopulationLearner, "act", "acting", 0),
-    (learner.OffPolicyLearner, "observe", "storing and learning", 0),
+    (learner.DQNLearner, "observe", "storing and learning", 0),
     (population.PopulationLearner, "observe", "storing and learning", 0),
-    (learner.OffPolicyLearner, "train_step", "gradient steps", 1),
+    (learner.DQNLearner, "train_step", "gradient steps", 1),
     (population.PopulationLearner, "train_step", "gradient steps", 1),
     (replay.ReplayBuffer, "sample", "replay sampling", 2),
     (prioritized.StackedPrioritizedReplay, "sample", "replay sampling", 2),

@@ -49,7 +49,7 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     plain (not dueling) Q-network and plain Q-learning targets (no action_gap).
     """
     from morl.agents import make_config
-    from morl.agents.config import AgentConfig
+    from morl.agents.dqn.config import DQNConfig
 
     if not configs:
         return "a population needs at least one run"
@@ -67,7 +67,7 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
             "ends each member at its own step"
         )
     agent_config = make_config(first.agent, first.overrides)
-    if not isinstance(agent_config, AgentConfig):
+    if not isinstance(agent_config, DQNConfig):
         return f"agent {first.agent!r} is not of the DQN family; populations batch that family"
     if agent_config.dueling:
         return "the population kernels do not implement the dueling head"
@@ -103,7 +103,7 @@ def train_population(
     written to disk: the caller (the study driver) writes each result.
     """
     from morl.agents import make_config
-    from morl.agents.population import PopulationLearner
+    from morl.agents.dqn.population import PopulationLearner
 
     problem = population_problem(configs)
     if problem is not None:

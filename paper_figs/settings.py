@@ -69,8 +69,8 @@ def a2c_network(config: Any) -> str:
 
 RLZOO = "ReinforcementLearningZoo v0.1.7"  # the thesis's Manifest.toml pins it (RL.jl 0.6.0)
 RLCORE = "ReinforcementLearningCore v0.4.6"
-PRESETS = "morl/agents/presets.py"
-CONFIG = "morl/agents/config.py"
+PRESETS = "morl/agents/dqn/presets.py"
+CONFIG = "morl/agents/dqn/config.py"
 
 THESIS: tuple[Setting, ...] = (
     Setting(
@@ -251,7 +251,7 @@ THESIS: tuple[Setting, ...] = (
         16,
         "001:1027 (NENV)",
         lambda: recommended_num_envs("a2c"),
-        "morl/agents/on_policy_config.py ON_POLICY_PRESETS",
+        "morl/agents/actor_critic/config.py ON_POLICY_PRESETS",
     ),
     Setting(
         "A2C transitions per run",
@@ -265,45 +265,49 @@ THESIS: tuple[Setting, ...] = (
         10,
         "001:1029 (UPDATEFREQ)",
         option("a2c", "n_steps"),
-        "morl/agents/on_policy_config.py",
+        "morl/agents/actor_critic/config.py",
     ),
     Setting(
-        "A2C discount", 0.99, "001:1051", option("a2c", "gamma"), "morl/agents/on_policy_config.py"
+        "A2C discount",
+        0.99,
+        "001:1051",
+        option("a2c", "gamma"),
+        "morl/agents/actor_critic/config.py",
     ),
     Setting(
         "A2C critic loss weight",
         0.5,
         "001:1054",
         option("a2c", "value_coef"),
-        "morl/agents/on_policy_config.py",
+        "morl/agents/actor_critic/config.py",
     ),
     Setting(
         "A2C entropy weight",
         0.001,
         "001:1056",
         option("a2c", "entropy_coef"),
-        "morl/agents/on_policy_config.py",
+        "morl/agents/actor_critic/config.py",
     ),
     Setting(
         "A2C learning rate",
         1e-3,
         "001:1047 (ADAM())",
         option("a2c", "learning_rate"),
-        "morl/agents/on_policy_config.py",
+        "morl/agents/actor_critic/config.py",
     ),
     Setting(
         "A2C networks (actor and critic)",
         "small_net_model: 32-32-16 leaky ReLU, Glorot uniform",
         "001:1044-1046 call it; defined at JuliaRL d5b95da shared.jl l.32-38 only",
         lambda: a2c_network(make_config("a2c", {})),
-        "morl/agents/on_policy_config.py ON_POLICY_PRESETS",
+        "morl/agents/actor_critic/config.py ON_POLICY_PRESETS",
     ),
     Setting(
         "A2C time limit learned as",
         "terminal",
         "JuliaRL lunar_lander.py l.369-370",
         lambda: "bootstrapped" if make_config("a2c", {}).bootstrap_truncated else "terminal",
-        "morl/agents/on_policy_config.py ON_POLICY_PRESETS",
+        "morl/agents/actor_critic/config.py ON_POLICY_PRESETS",
     ),
     Setting(
         "random seed",
@@ -442,7 +446,7 @@ def cleanrl_dqn_option(name: str) -> Callable[[], Any]:
 
 
 CLEANRL_DQN = "CleanRL's dqn.py defaults (not in the seeds)"
-DDPG = "morl/agents/ddpg_config.py"
+DDPG = "morl/agents/ddpg/config.py"
 
 CLEANRL: tuple[Setting, ...] = (
     Setting(

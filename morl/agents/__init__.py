@@ -2,14 +2,14 @@
 PPO and the course report's variants) and the deterministic actor-critic core (DDPG, TD3),
 behind one protocol and one registry of presets."""
 
-from morl.agents.config import AgentConfig
-from morl.agents.ddpg import DDPGLearner
-from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
+from morl.agents.actor_critic.config import OnPolicyConfig
+from morl.agents.actor_critic.learner import OnPolicyLearner
+from morl.agents.ddpg.config import DDPG_PRESETS, DDPGConfig
+from morl.agents.ddpg.learner import DDPGLearner
+from morl.agents.dqn.config import DQNConfig
+from morl.agents.dqn.learner import DQNLearner, epsilon_at
+from morl.agents.dqn.presets import PRESETS
 from morl.agents.hyperparameters import UnknownHyperparameterError
-from morl.agents.learner import OffPolicyLearner, epsilon_at
-from morl.agents.on_policy import OnPolicyLearner
-from morl.agents.on_policy_config import OnPolicyConfig
-from morl.agents.presets import PRESETS
 from morl.agents.protocol import Agent, NonFiniteLossError, VectorStep
 from morl.agents.registry import (
     ALGORITHMS,
@@ -28,11 +28,11 @@ __all__ = [
     "DDPG_PRESETS",
     "PRESETS",
     "Agent",
-    "AgentConfig",
+    "DQNConfig",
     "DDPGConfig",
     "DDPGLearner",
     "NonFiniteLossError",
-    "OffPolicyLearner",
+    "DQNLearner",
     "OnPolicyConfig",
     "OnPolicyLearner",
     "UnknownHyperparameterError",

@@ -1,8 +1,8 @@
 """What every algorithm's config dataclass shares: documented fields, overrides by name with
 their types checked, and the gradient-step backends.
 
-The base of the three families' configs (:mod:`morl.agents.config`,
-:mod:`morl.agents.on_policy_config`, :mod:`morl.agents.ddpg_config`), which import none of one
+The base of the three families' configs (:mod:`morl.agents.dqn.config`,
+:mod:`morl.agents.actor_critic.config`, :mod:`morl.agents.ddpg.config`), which import none of one
 another.
 """
 

@@ -14,16 +14,18 @@ from typing import Any
 
 from gymnasium import spaces
 
-from morl.agents import ddpg_config, on_policy_config, presets
-from morl.agents.config import AgentConfig
-from morl.agents.ddpg import DDPGLearner
-from morl.agents.ddpg_config import DDPGConfig
-from morl.agents.envelope import EnvelopeLearner
-from morl.agents.gpi_ls import GPILSLearner
+from morl.agents.actor_critic import config as on_policy_config
+from morl.agents.actor_critic.config import OnPolicyConfig
+from morl.agents.actor_critic.learner import OnPolicyLearner
+from morl.agents.ddpg import config as ddpg_config
+from morl.agents.ddpg.config import DDPGConfig
+from morl.agents.ddpg.learner import DDPGLearner
+from morl.agents.dqn import presets
+from morl.agents.dqn.config import DQNConfig
+from morl.agents.dqn.envelope import EnvelopeLearner
+from morl.agents.dqn.gpi_ls import GPILSLearner
+from morl.agents.dqn.learner import DQNLearner
 from morl.agents.hyperparameters import Hyperparameters
-from morl.agents.learner import OffPolicyLearner
-from morl.agents.on_policy import OnPolicyLearner
-from morl.agents.on_policy_config import OnPolicyConfig
 
 
 class UnknownPresetError(KeyError):
@@ -80,10 +82,10 @@ def _read_at_call_time(module: Any, name: str) -> Callable[[], Any]:
 RUN_SETTINGS = ("num_envs",)
 
 
-def _dqn_class(config: AgentConfig) -> type:
+def _dqn_class(config: DQNConfig) -> type:
     if config.gpi_ls:
         return GPILSLearner
-    return EnvelopeLearner if config.envelope else OffPolicyLearner
+    return EnvelopeLearner if config.envelope else DQNLearner
 
 
 def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
@@ -108,10 +110,10 @@ ALGORITHMS: dict[str, Algorithm] = {
     "dqn_family": Algorithm(
         name="dqn_family",
         description="off-policy DQN family: replay, target network, double, dueling, PER, n-step",
-        config_class=AgentConfig,
+        config_class=DQNConfig,
         presets=_read_at_call_time(presets, "PRESETS"),
         descriptions=_read_at_call_time(presets, "PRESET_DESCRIPTIONS"),
-        agent_class=OffPolicyLearner,
+        agent_class=DQNLearner,
         state_keys=("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online"),
         build=_build_dqn,
         class_for=_dqn_class,
@@ -179,7 +181,7 @@ def _split(preset: str) -> tuple[Algorithm, dict[str, Any], dict[str, Any]]:
 
 
 def make_config(preset: str = "dqn", overrides: dict[str, Any] | None = None) -> Any:
-    """The config of ``preset`` (an ``AgentConfig``, ``OnPolicyConfig``, ...) with ``overrides``
+    """The config of ``preset`` (an ``DQNConfig``, ``OnPolicyConfig``, ...) with ``overrides``
     (hyperparameters by name, strings parsed as on the command line) applied."""
     algorithm, settings, _ = _split(preset)
     settings.update(overrides or {})

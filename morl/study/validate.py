@@ -320,7 +320,7 @@ def _check_replays(study: Study, envs: list[EnvInfo], issues: list[StudyIssue]) 
     """Each run's replay memory against limits.REPLAY_GIB, estimated as the agent would size
     it: otherwise a long run would fail only once it starts, after the study had begun."""
     from morl.agents import make_config
-    from morl.agents.prioritized import PrioritizedReplayBuffer
+    from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
     from morl.agents.replay import ReplayBuffer, replay_capacity, transition_bytes
 
     for index, agent in enumerate(study.agents):

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from morl.agents.advantages import gae, n_step_returns
+from morl.agents.actor_critic.advantages import gae, n_step_returns
 
 GAMMA = 0.5
 

@@ -11,7 +11,7 @@ import torch
 from random_transitions import feed
 
 from morl import scalarizers
-from morl.agents import AgentConfig, OffPolicyLearner
+from morl.agents import DQNConfig, DQNLearner
 from morl.agents.checkpoint import (
     CheckpointError,
     checkpoint_bytes,
@@ -24,15 +24,15 @@ from morl.agents.checkpoint import (
 OBS, ACTIONS, D = 4, 3, 2
 
 
-def _learner(**overrides) -> OffPolicyLearner:
-    config = AgentConfig().with_overrides(
+def _learner(**overrides) -> DQNLearner:
+    config = DQNConfig().with_overrides(
         {"learning_starts": 10, "batch_size": 8, "hidden_sizes": [16], **overrides}
     )
     scalarizer = scalarizers.get("linear", weights=[1.0, 0.5])
-    return OffPolicyLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=500, seed=5)
+    return DQNLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=500, seed=5)
 
 
-def _feed(agent: OffPolicyLearner, steps: int, seed: int) -> None:
+def _feed(agent: DQNLearner, steps: int, seed: int) -> None:
     feed(agent, steps, seed, done_rate=0.1)
 
 

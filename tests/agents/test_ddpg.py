@@ -15,11 +15,16 @@ from hypothesis import strategies as st
 
 from morl import scalarizers
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
-from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor
-from morl.agents.ddpg import DDPGLearner, critic_targets, polyak_update, smoothed_target_actions
-from morl.agents.ddpg_config import DDPG_PRESETS, DDPGConfig
-from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
-from morl.agents.numpy_mlp import FlatParameters
+from morl.agents.ddpg.config import DDPG_PRESETS, DDPGConfig
+from morl.agents.ddpg.learner import (
+    DDPGLearner,
+    critic_targets,
+    polyak_update,
+    smoothed_target_actions,
+)
+from morl.agents.ddpg.networks import CriticEnsemble, DeterministicActor
+from morl.agents.ddpg.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
+from morl.agents.numpy_optim import FlatParameters
 from morl.agents.protocol import VectorStep
 from morl.agents.registry import make_agent
 

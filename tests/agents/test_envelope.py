@@ -11,7 +11,7 @@ from random_transitions import random_steps as shared_random_steps
 from morl import scalarizers
 from morl.agents import make_config
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
-from morl.agents.envelope import EnvelopeLearner, envelope_targets, simplex_weights
+from morl.agents.dqn.envelope import EnvelopeLearner, envelope_targets, simplex_weights
 from morl.agents.protocol import VectorStep
 from morl.agents.registry import make_agent
 

@@ -14,8 +14,8 @@ from random_transitions import random_steps as shared_random_steps
 from morl import scalarizers
 from morl.agents import make_config
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
-from morl.agents.gpi_ls import GPILSLearner, gpi_actions
-from morl.agents.linear_support import LinearSupport, corner_weights
+from morl.agents.dqn.gpi_ls import GPILSLearner, gpi_actions
+from morl.agents.dqn.linear_support import LinearSupport, corner_weights
 from morl.agents.registry import make_agent
 from morl.runs import TrainConfig
 from morl.train import collect, open_run

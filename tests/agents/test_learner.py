@@ -6,9 +6,9 @@ from hypothesis import strategies as st
 
 from morl import scalarizers
 from morl.agents import (
-    AgentConfig,
+    DQNConfig,
+    DQNLearner,
     NonFiniteLossError,
-    OffPolicyLearner,
     UnknownHyperparameterError,
     UnknownPresetError,
     epsilon_at,
@@ -26,8 +26,8 @@ def learner(scalarizer=None, total_steps=1000, **overrides):
     scalarizer = scalarizer or scalarizers.get("linear", weights=WEIGHTS)
     overrides.setdefault("learning_starts", 10)
     overrides.setdefault("batch_size", 16)
-    config = AgentConfig().with_overrides(overrides)
-    return OffPolicyLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, seed=3)
+    config = DQNConfig().with_overrides(overrides)
+    return DQNLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, seed=3)
 
 
 def random_batch(size=16, seed=0):
@@ -190,19 +190,19 @@ def test_objective_gammas_without_a_scalarizer_count_is_checked_against_the_rewa
         def best(self, q):
             return q.sum(axis=-1).argmax(axis=-1)
 
-    config = AgentConfig().with_overrides({"vector_mode": True, "objective_gammas": [1.0, 0.9]})
+    config = DQNConfig().with_overrides({"vector_mode": True, "objective_gammas": [1.0, 0.9]})
     with pytest.raises(ValueError, match="reward has 3 objectives"):
-        OffPolicyLearner(config, (OBS,), ACTIONS, D, SumOfObjectives(), total_steps=100)
+        DQNLearner(config, (OBS,), ACTIONS, D, SumOfObjectives(), total_steps=100)
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1.0, "half"])
 def test_action_gap_outside_zero_to_one_is_refused(bad):
     with pytest.raises(ValueError, match="action_gap"):
-        AgentConfig().with_overrides({"action_gap": bad})
+        DQNConfig().with_overrides({"action_gap": bad})
 
 
 def test_epsilon_schedules():
-    config = AgentConfig()
+    config = DQNConfig()
     assert epsilon_at(config, 0) == 1.0
     assert epsilon_at(config, 1500) == pytest.approx(0.1)  # geometric: sqrt(1 * 0.01)
     assert epsilon_at(config, 3000) == pytest.approx(0.01)
@@ -323,7 +323,7 @@ def test_config_errors_name_what_is_allowed():
         make_config("dqn", {"gamma": "1.5"})
     config = make_config("pdqn", {"n_step": "3", "max_grad_norm": "10", "buffer_size": "none"})
     assert config.prioritized and config.n_step == 3 and config.max_grad_norm == 10.0
-    assert set(AgentConfig.describe()) == set(AgentConfig.names())
+    assert set(DQNConfig.describe()) == set(DQNConfig.names())
     assert make_config("basic_dqn").use_target_network is False
     with pytest.raises(ValueError, match=r"cannot parse learning_rate='fast': expected a number"):
         make_config("dqn", {"learning_rate": "fast"})
@@ -488,10 +488,10 @@ def assert_backends_agree(options):
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 def test_cuda_device_trains_and_its_checkpoint_loads_on_the_cpu():
     scalarizer = scalarizers.get("linear", weights=WEIGHTS)
-    config = AgentConfig().with_overrides(
+    config = DQNConfig().with_overrides(
         {"learning_starts": 10, "batch_size": 16, "prioritized": True, "vector_mode": True}
     )
-    agent = OffPolicyLearner(
+    agent = DQNLearner(
         config, (OBS,), ACTIONS, D, scalarizer, total_steps=1000, seed=3, device="cuda"
     )
     assert agent.backend == "torch"
@@ -527,7 +527,7 @@ def test_per_episode_epsilon_decays_at_each_episode_end_and_survives_a_checkpoin
     restored = load_agent(checkpoint_bytes(agent))[0]
     assert restored.episodes == 3 and restored.epsilon == 0.125
     with pytest.raises(ValueError, match="epsilon_decay"):
-        AgentConfig(epsilon_decay=0.0)
+        DQNConfig(epsilon_decay=0.0)
 
 
 def test_random_steps_act_uniformly_at_random_whatever_the_schedule():
@@ -553,7 +553,7 @@ def test_random_steps_act_uniformly_at_random_whatever_the_schedule():
     assert epsilon_at(agent.config, 49) == 1.0 and epsilon_at(agent.config, 50) == 0.0
     assert taken[50:] == [greedy] * 10  # no update yet (learning_starts 100): still greedy
     with pytest.raises(ValueError, match="random_steps"):
-        AgentConfig(random_steps=-1)
+        DQNConfig(random_steps=-1)
 
 
 @pytest.mark.parametrize("backend", ["numpy", "torch"])

@@ -12,12 +12,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from morl import scalarizers
+from morl.agents.actor_critic.config import ON_POLICY_PRESETS, OnPolicyConfig
+from morl.agents.actor_critic.learner import (
+    OnPolicyLearner,
+    actor_critic_loss,
+    clipped_surrogate_loss,
+)
+from morl.agents.actor_critic.networks import ActorCriticNetwork
+from morl.agents.actor_critic.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
-from morl.agents.numpy_mlp import FlatParameters
-from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
-from morl.agents.on_policy import OnPolicyLearner, actor_critic_loss, clipped_surrogate_loss
-from morl.agents.on_policy_config import ON_POLICY_PRESETS, OnPolicyConfig
-from morl.agents.policy_networks import ActorCriticNetwork
+from morl.agents.numpy_optim import FlatParameters
 from morl.agents.protocol import VectorStep
 from morl.envs.adapters import make_vector_env
 

@@ -7,10 +7,10 @@ import pytest
 import torch
 
 from morl import scalarizers
-from morl.agents.config import AgentConfig
-from morl.agents.learner import OffPolicyLearner
-from morl.agents.population import PopulationLearner
-from morl.agents.presets import THESIS_PRIORITIES
+from morl.agents.dqn.config import DQNConfig
+from morl.agents.dqn.learner import DQNLearner
+from morl.agents.dqn.population import PopulationLearner
+from morl.agents.dqn.presets import THESIS_PRIORITIES
 from morl.agents.protocol import VectorStep
 
 CONFIGS = {
@@ -25,7 +25,7 @@ CONFIGS = {
 
 
 def _learner(seed, weights, **settings):
-    config = AgentConfig(
+    config = DQNConfig(
         **{
             "hidden_sizes": (16, 8),
             "batch_size": 8,
@@ -36,7 +36,7 @@ def _learner(seed, weights, **settings):
         }
     )
     scalarizer = scalarizers.Linear(weights)
-    return OffPolicyLearner(config, (5,), 3, 3, scalarizer, total_steps=400, seed=seed)
+    return DQNLearner(config, (5,), 3, 3, scalarizer, total_steps=400, seed=seed)
 
 
 def _stream(seed, steps):

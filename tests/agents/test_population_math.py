@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 import torch
 
-from morl.agents.networks import QNetwork
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, QNetworkMath
-from morl.agents.population_math import StackedAdam, StackedParameters
+from morl.agents.dqn.networks import QNetwork
+from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+from morl.agents.dqn.q_network_math import QNetworkMath
+from morl.agents.numpy_optim import FlatParameters, NumpyAdam
 
 
 def _networks(count, reward_dim, seed0=0, hidden=(64, 64, 32)):

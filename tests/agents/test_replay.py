@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from morl.agents.prioritized import PrioritizedReplayBuffer
+from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
 from morl.agents.replay import ReplayBuffer
 
 

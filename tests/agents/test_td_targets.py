@@ -9,7 +9,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
+from morl.agents.dqn.td_targets import bootstrapped_targets, replay_priorities, select_actions
 
 LAYOUTS = st.fixed_dictionaries(
     {

@@ -31,7 +31,7 @@ def _lint(*args: str) -> subprocess.CompletedProcess[str]:
 def test_every_import_contract_is_kept():
     result = _lint()
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "5 kept, 0 broken" in result.stdout, result.stdout
+    assert "6 kept, 0 broken" in result.stdout, result.stdout
 
 
 def test_an_upward_import_breaks_the_layers(tmp_path):

@@ -50,7 +50,7 @@ def test_sb3_follows_the_thesis_exploration_schedule_of_the_config():
     from stable_baselines3 import DQN
 
     from morl.agents import make_config
-    from morl.agents.learner import epsilon_at
+    from morl.agents.dqn.learner import epsilon_at
 
     config = make_config("dqn", {})  # the thesis's 0.01 + 0.99 exp(-t / 3000)
     steps, every = 1200, 300

@@ -86,12 +86,12 @@ def test_the_ablation_reverts_every_setting_in_which_the_thesis_presets_differ()
     # All reversals that apply to a thesis preset, put back together, give the earlier preset:
     # BasicDQN was DQN without a target network, DQN the family's defaults, PDQN Schaul et
     # al.'s PER (now per_dqn). So each reversal alone covers one difference, and none is left.
-    from morl.agents.config import AgentConfig
+    from morl.agents.dqn.config import DQNConfig
     from morl.agents.registry import make_config
 
     earlier = {
-        "basic_dqn": AgentConfig().with_overrides({"use_target_network": False}),
-        "dqn": AgentConfig(),
+        "basic_dqn": DQNConfig().with_overrides({"use_target_network": False}),
+        "dqn": DQNConfig(),
         "pdqn": make_config("per_dqn"),
     }
     for agent, config in earlier.items():

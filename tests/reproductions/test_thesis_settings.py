@@ -17,8 +17,8 @@ from repo_paths import REPO
 
 from morl import scalarizers
 from morl.agents import make_config
-from morl.agents.learner import OffPolicyLearner, epsilon_at
-from morl.agents.prioritized import PrioritizedReplayBuffer
+from morl.agents.dqn.learner import DQNLearner, epsilon_at
+from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
 from morl.agents.protocol import VectorStep
 from morl.agents.registry import recommended_num_envs
 from morl.study.expand import expand
@@ -31,9 +31,9 @@ import thesis  # noqa: E402  (paper_figs is a folder of scripts, not a package)
 OBS, ACTIONS = 4, 3
 
 
-def thesis_learner(preset: str, total_steps: int = 2000, **overrides) -> OffPolicyLearner:
+def thesis_learner(preset: str, total_steps: int = 2000, **overrides) -> DQNLearner:
     config = make_config(preset, overrides)
-    return OffPolicyLearner(
+    return DQNLearner(
         config,
         (OBS,),
         ACTIONS,
@@ -241,7 +241,7 @@ def test_exp_schedule_is_what_its_formula_says_at_every_step():
 def test_the_thesis_a2c_ends_its_returns_at_a_time_limit(overrides, bootstrapped):
     from gymnasium import spaces
 
-    from morl.agents.on_policy import OnPolicyLearner
+    from morl.agents.actor_critic.learner import OnPolicyLearner
 
     # A 2-step rollout, so that one stored step does not update yet.
     config = make_config("a2c", {"n_steps": 2, **overrides})
@@ -292,7 +292,7 @@ def test_pdqn_draws_its_minibatch_index_by_index_in_proportion_to_priority():
 def test_the_thesis_a2c_networks_are_its_small_net_model():
     from gymnasium import spaces
 
-    from morl.agents.on_policy import OnPolicyLearner
+    from morl.agents.actor_critic.learner import OnPolicyLearner
 
     agent = OnPolicyLearner(
         make_config("a2c", {}),

@@ -9,7 +9,7 @@ import subprocess
 import sys
 from types import MappingProxyType
 
-import morl.agents.presets as agent_presets
+import morl.agents.dqn.presets as agent_presets
 import morl.scalarizers.presets as scalarizer_presets
 from morl.study.expand import RESULTS_FORMAT, expand, run_id, run_identity
 from morl.study.validate import load_study_text

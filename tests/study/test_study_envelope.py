@@ -149,7 +149,7 @@ def test_entries_that_differ_only_in_steps_get_labels_of_their_own(tmp_path):
 
 def test_a_gpi_ls_run_in_a_study_is_a_front_of_its_weights(tmp_path):
     from morl.agents.checkpoint import load_agent
-    from morl.agents.gpi_ls import GPILSLearner
+    from morl.agents.dqn.gpi_ls import GPILSLearner
 
     text = STUDY.format(output=tmp_path).replace("name: envelope_small", "name: gpi_small")
     text = text.replace(

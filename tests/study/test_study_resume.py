@@ -215,7 +215,7 @@ pareto:
 
 
 def test_a_changed_preset_default_reruns_its_runs_and_says_so(tmp_path, monkeypatch, capsys):
-    import morl.agents.presets as presets
+    import morl.agents.dqn.presets as presets
 
     output = tmp_path / "results"
     study = tmp_path / "changing.yaml"

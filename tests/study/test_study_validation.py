@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from morl.agents import DDPGConfig, OnPolicyConfig, preset_names
-from morl.agents.config import AgentConfig
+from morl.agents.dqn.config import DQNConfig
 from morl.cli import main
 from morl.messages import suggest
 from morl.study.errors import StudyValidationError, line_of
@@ -138,7 +138,7 @@ def test_unknown_names_suggest_the_closest(tmp_path, capsys):
     presets = ", ".join(sorted(preset_names()))
     # The preset is unknown, so an override may name a hyperparameter of any algorithm.
     every_hyperparameter = sorted(
-        {*AgentConfig.names(), *OnPolicyConfig.names(), *DDPGConfig.names()}
+        {*DQNConfig.names(), *OnPolicyConfig.names(), *DDPGConfig.names()}
     )
     err = _check(tmp_path, capsys, text)
     assert err.splitlines()[:4] == [

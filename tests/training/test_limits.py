@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from morl import limits
-from morl.agents.prioritized import PrioritizedReplayBuffer
+from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
 from morl.agents.replay import ReplayBuffer, transition_bytes
 from morl.cli import main
 from morl.study.errors import StudyValidationError

@@ -45,7 +45,7 @@ def test_episode_log_matches_the_steps():
 
 @pytest.mark.parametrize("num_envs", [1, 4])
 def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs):
-    from morl.agents import OffPolicyLearner, make_config
+    from morl.agents import DQNLearner, make_config
     from morl.env_batch import EnvBatch
     from morl.runs import resolve_scalarizer
 
@@ -54,7 +54,7 @@ def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs)
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
     # bootstrap_truncated: gymnasium's meaning (the thesis presets learn a time limit as terminal).
     config = make_config("dqn", {"learning_starts": 10**9, "bootstrap_truncated": True})
-    agent = OffPolicyLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
+    agent = DQNLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
     truncations = 0
     episode_ends: list[bool] = []
     for _ in range(1600 // num_envs):

@@ -32,12 +32,12 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor, NumpyActor
-from morl.agents.ddpg_config import DDPGConfig
+from morl.agents.ddpg.config import DDPGConfig
+from morl.agents.ddpg.networks import CriticEnsemble, DeterministicActor, NumpyActor
+from morl.agents.ddpg.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.exploration import make_noise
 from morl.agents.nstep import NStepAccumulator
-from morl.agents.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
-from morl.agents.numpy_mlp import FlatParameters, NumpyAdam, linearly_decayed, set_learning_rate
+from morl.agents.numpy_optim import FlatParameters, NumpyAdam, linearly_decayed, set_learning_rate
 from morl.agents.protocol import (
     NonFiniteLossError,
     Supports,
@@ -394,7 +394,7 @@ class DDPGLearner:
         return value
 
     def _numpy_train_step(self) -> float:
-        """``train_step``'s arithmetic in numpy (``morl.agents.numpy_ddpg``)."""
+        """``train_step``'s arithmetic in numpy (``morl.agents.ddpg.numpy_ddpg``)."""
         config = self.config
         batch = self.replay.batch
         obs, weights = batch.obs, self._weights32

@@ -27,17 +27,17 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from morl.agents.advantages import gae, n_step_returns
-from morl.agents.numpy_mlp import (
+from morl.agents.actor_critic.advantages import gae, n_step_returns
+from morl.agents.actor_critic.config import OnPolicyConfig
+from morl.agents.actor_critic.networks import ActorCriticNetwork
+from morl.agents.actor_critic.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
+from morl.agents.numpy_optim import (
     FlatParameters,
     NumpyAdam,
     NumpyRMSprop,
     linearly_decayed,
     set_learning_rate,
 )
-from morl.agents.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
-from morl.agents.on_policy_config import OnPolicyConfig
-from morl.agents.policy_networks import ActorCriticNetwork
 from morl.agents.protocol import (
     NonFiniteLossError,
     Supports,
@@ -415,7 +415,7 @@ class OnPolicyLearner:
         return float(self.optimizer.param_groups[0]["lr"])
 
     def _numpy_gradient_step(self, mb: dict[str, np.ndarray]) -> dict[str, float]:
-        """The torch step's arithmetic in numpy (morl.agents.numpy_policy)."""
+        """The torch step's arithmetic in numpy (morl.agents.actor_critic.numpy_policy)."""
         config = self.config
         metrics = actor_critic_gradient(
             self._numpy,
@@ -557,7 +557,7 @@ def actor_critic_loss(
     network: ActorCriticNetwork, mb: dict[str, torch.Tensor], config: OnPolicyConfig
 ) -> tuple[torch.Tensor, dict[str, float]]:
     """``policy_loss + value_coef * value_loss - entropy_coef * entropy`` on a minibatch (the
-    autograd reference of ``morl.agents.numpy_policy.actor_critic_gradient``), and its parts.
+    autograd reference of ``morl.agents.actor_critic.numpy_policy.actor_critic_gradient``), and its parts.
 
     The policy loss is the plain policy gradient -mean(A log pi), or PPO's clipped surrogate
     with ``clip_range``; the value loss is the mean squared error of the (optionally clipped)

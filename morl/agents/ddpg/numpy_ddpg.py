@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from morl.agents.continuous_networks import CriticEnsemble, DeterministicActor
-from morl.agents.numpy_mlp import FlatParameters
+from morl.agents.ddpg.networks import CriticEnsemble, DeterministicActor
+from morl.agents.numpy_optim import FlatParameters
 
 
 def _views(module, flat: FlatParameters) -> dict[int, tuple[np.ndarray, np.ndarray]]:
@@ -144,7 +144,7 @@ def numpy_critic_targets(
     next_q: np.ndarray,
     weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``morl.agents.ddpg.critic_targets`` on numpy arrays: rewards [B, d] + discounts [B] times
+    """``morl.agents.ddpg.learner.critic_targets`` on numpy arrays: rewards [B, d] + discounts [B] times
     the next value of the one critic, or of the critic with the smallest (w .) Q' per row."""
     if next_q.shape[0] == 1:
         chosen = next_q[0]

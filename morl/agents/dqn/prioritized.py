@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from morl.agents.dqn.td_loss import td_loss
 from morl.agents.replay import Batch, ReplayBuffer
 from morl.agents.sum_tree import SumTree, prefix_values
-from morl.agents.td_loss import td_loss
 
 
 class PrioritizedReplayBuffer(ReplayBuffer):

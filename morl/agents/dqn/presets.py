@@ -7,7 +7,7 @@ from __future__ import annotations
 from types import MappingProxyType
 from typing import Any
 
-# AgentConfig's defaults are the thesis's network, optimiser, batch, replay and clocks (seed
+# DQNConfig's defaults are the thesis's network, optimiser, batch, replay and clocks (seed
 # 001:226-266, 001:581-648). Its ReinforcementLearning.jl agents differ from them in what the
 # three thesis presets below add, each traced in paper_figs/REPORT.md's settings table.
 THESIS_EXPLORATION: MappingProxyType[str, Any] = MappingProxyType(
@@ -41,7 +41,7 @@ THESIS_PRIORITIES: MappingProxyType[str, Any] = MappingProxyType(
     }
 )
 
-# A preset names only what it changes from AgentConfig's defaults.
+# A preset names only what it changes from DQNConfig's defaults.
 PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
     {
         # BasicDQNLearner has no update frequency: a gradient step every transition, and no
@@ -84,7 +84,7 @@ PRESETS: MappingProxyType[str, MappingProxyType[str, Any]] = MappingProxyType(
             }
         ),
         # morl-baselines' GPILS (gpi_pd.py, GPIPD with dyna and gpi_pd off) is where these
-        # numbers come from; the round settings are AgentConfig's defaults, which are its
+        # numbers come from; the round settings are DQNConfig's defaults, which are its
         # timesteps_per_iter (10,000), num_eval_episodes_for_front (5) and the top 4 corners.
         "gpi_ls": MappingProxyType(
             {

@@ -1,6 +1,6 @@
 """The one off-policy learner of the DQN family; every variant is a combination of its options.
 
-Options (see ``AgentConfig``): target network (hard or soft), double Q, dueling head, n-step
+Options (see ``DQNConfig``): target network (hard or soft), double Q, dueling head, n-step
 returns, proportional prioritized replay, Huber or MSE loss, gradient clipping, and
 epsilon-greedy exploration with exponential or linear decay.
 
@@ -9,10 +9,10 @@ R^d, one value per objective, and lets the scalarizer's ``best`` choose greedy a
 actions, which is what non-linear scalarizers (Chebyshev, lexicographic) need.
 
 The TD targets and replay priorities are written once for both backends
-(``morl.agents.td_targets``), and so is the hand-written loss and its gradient for a learner and
-a population (``morl.agents.td_loss``). The gradient step itself has two implementations: torch
+(``morl.agents.dqn.td_targets``), and so is the hand-written loss and its gradient for a learner and
+a population (``morl.agents.dqn.td_loss``). The gradient step itself has two implementations: torch
 autograd with Adam (any device) and the hand-written one in numpy on memory shared with the
-torch module (``morl.agents.numpy_mlp``, the CPU default, several times faster for nets this
+torch module (``morl.agents.dqn.q_network_math``, the CPU default, several times faster for nets this
 small). Tests hold them to the same steps.
 """
 
@@ -29,17 +29,19 @@ import torch.nn.functional as F
 from gymnasium import spaces
 
 from morl import torch_scalarize
-from morl.agents.config import AgentConfig
-from morl.agents.networks import NumpyQ, QNetwork
+from morl.agents.dqn.config import DQNConfig
+from morl.agents.dqn.networks import NumpyQ, QNetwork
+from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
+from morl.agents.dqn.q_network_math import QNetworkMath
+from morl.agents.dqn.td_loss import td_step
+from morl.agents.dqn.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.nstep import NStepAccumulator
-from morl.agents.numpy_mlp import (
+from morl.agents.numpy_optim import (
     FlatParameters,
     NumpyAdam,
-    QNetworkMath,
     linearly_decayed,
     set_learning_rate,
 )
-from morl.agents.prioritized import PrioritizedReplayBuffer
 from morl.agents.protocol import NonFiniteLossError, Supports, VectorStep, set_run_settings
 from morl.agents.replay import (
     Batch,
@@ -47,15 +49,13 @@ from morl.agents.replay import (
     ReplayBuffer,
     replay_capacity,
 )
-from morl.agents.td_loss import td_step
-from morl.agents.td_targets import bootstrapped_targets, replay_priorities, select_actions
 from morl.agents.update_metrics import UpdateMetrics
 
 if TYPE_CHECKING:
-    from morl.agents.population_math import StackedParameters
+    from morl.agents.dqn.population_math import StackedParameters
 
 
-def epsilon_at(config: AgentConfig, step: int, episodes: int = 0) -> float:
+def epsilon_at(config: DQNConfig, step: int, episodes: int = 0) -> float:
     """Exploration rate after ``step`` environment transitions and ``episodes`` finished
     episodes (only the per_episode schedule counts those); 1 during the first
     ``random_steps`` transitions."""
@@ -73,7 +73,7 @@ def epsilon_at(config: AgentConfig, step: int, episodes: int = 0) -> float:
     return start * (end / start) ** fraction
 
 
-class OffPolicyLearner:
+class DQNLearner:
     """DQN-family agent: acting, storing transitions, and learning from replay.
 
     Observations are batched over ``num_envs`` environments: ``act`` takes [n, *obs_shape] and
@@ -92,7 +92,7 @@ class OffPolicyLearner:
 
     def __init__(
         self,
-        config: AgentConfig,
+        config: DQNConfig,
         obs_shape: tuple[int, ...],
         num_actions: int,
         reward_dim: int,
@@ -660,12 +660,12 @@ class OffPolicyLearner:
     @classmethod
     def from_state_dict(
         cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
-    ) -> OffPolicyLearner:
+    ) -> DQNLearner:
         """Rebuild a learner of this class from ``state_dict``'s output (see ``load_state_dict``);
         :func:`morl.agents.checkpoint.load_agent` picks the class (Envelope's for its config)."""
         from morl import scalarizers
 
-        config = AgentConfig.from_dict(state["config"])
+        config = DQNConfig.from_dict(state["config"])
         learner = cls(
             config,
             tuple(state["obs_shape"]),

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from torch import nn
 
-from morl.agents.numpy_mlp import FlatParameters
-from morl.agents.policy_networks import LEAKY_SLOPE, ActorCriticNetwork
+from morl.agents.actor_critic.networks import LEAKY_SLOPE, ActorCriticNetwork
+from morl.agents.numpy_optim import FlatParameters
 
 _HALF_LOG_2PI = np.float32(0.5 * math.log(2.0 * math.pi))
 _LEAKY = np.float32(LEAKY_SLOPE)

@@ -85,7 +85,7 @@ def replay_priorities(
 ) -> Array:
     """New replay priorities of a batch from its TD errors ``targets - q_taken``: ``|error|``
     in scalar mode; in vector mode (errors ``[..., B, d]``) by ``metric``
-    (``AgentConfig.priority_metric``; ``auto`` is resolved here): ``|w . error|`` under the
+    (``DQNConfig.priority_metric``; ``auto`` is resolved here): ``|w . error|`` under the
     linear ``weights``, ``|u(target) - u(Q(s, a))|`` under ``utility`` (the backend's), or the
     error's L2 norm."""
     if not vector_mode:

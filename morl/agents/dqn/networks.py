@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from morl.agents.config import INITS
+from morl.agents.dqn.config import INITS
 
 
 def init_linear(layer: nn.Linear, init: str, generator: torch.Generator | None) -> None:

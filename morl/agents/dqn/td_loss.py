@@ -10,8 +10,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from morl.agents.dqn.td_targets import bootstrapped_targets, scatter_actions, select_actions
 from morl.agents.replay import discounts_per_objective
-from morl.agents.td_targets import bootstrapped_targets, scatter_actions, select_actions
 
 
 def td_loss(diff: np.ndarray, loss: str) -> np.ndarray:

@@ -1,10 +1,10 @@
 """A population of DQN-family learners that differ only in scalarizer and seed, trained as one.
 
-Each member is a full ``OffPolicyLearner`` (numpy backend): its own replay, n-step windows,
+Each member is a full ``DQNLearner`` (numpy backend): its own replay, n-step windows,
 random stream, counters, ``act``, ``policy`` and ``state_dict``, so each writes the checkpoint
 of the solo run it stands for. What the population changes is where the members' parameters,
 gradients, Adam moments and sampled batches live: rows of stacked [K, ...] arrays
-(``morl.agents.population_math``), so that one batched forward, backward and Adam step updates
+(``morl.agents.dqn.population_math``), so that one batched forward, backward and Adam step updates
 all K members at once. The members step in lockstep (same config, same number of envs), so their
 gradient steps fall due together.
 
@@ -29,15 +29,16 @@ import torch
 import torch.nn.functional as F
 
 from morl import torch_scalarize
-from morl.agents.learner import OffPolicyLearner, epsilon_at
-from morl.agents.networks import QNetwork
-from morl.agents.numpy_mlp import QNetworkMath, linearly_decayed, set_learning_rate
-from morl.agents.population_math import StackedAdam, StackedParameters
-from morl.agents.prioritized import StackedPrioritizedReplay
+from morl.agents.dqn.learner import DQNLearner, epsilon_at
+from morl.agents.dqn.networks import QNetwork
+from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+from morl.agents.dqn.prioritized import StackedPrioritizedReplay
+from morl.agents.dqn.q_network_math import QNetworkMath
+from morl.agents.dqn.td_loss import td_step
+from morl.agents.dqn.td_targets import bootstrapped_targets
+from morl.agents.numpy_optim import linearly_decayed, set_learning_rate
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
-from morl.agents.td_loss import td_step
-from morl.agents.td_targets import bootstrapped_targets
 
 
 class _StepDetails(NamedTuple):
@@ -60,10 +61,10 @@ _SHARED_SETTINGS = (
 
 
 class PopulationLearner:
-    """K ``OffPolicyLearner``s of one config (numpy or torch backend) whose acting and
+    """K ``DQNLearner``s of one config (numpy or torch backend) whose acting and
     gradient steps run batched."""
 
-    def __init__(self, members: list[OffPolicyLearner]) -> None:
+    def __init__(self, members: list[DQNLearner]) -> None:
         if not members:
             raise ValueError("a population needs at least one member")
         first = members[0]
@@ -146,9 +147,9 @@ class PopulationLearner:
                 weights = np.stack([m.weights for m in members])
                 self._torch_weights = torch.as_tensor(weights, device=first.device)
 
-    def _setup_torch(self, members: list[OffPolicyLearner]) -> None:
+    def _setup_torch(self, members: list[DQNLearner]) -> None:
         """The torch path: stacked leaf tensors, one Adam over them (see population_torch)."""
-        from morl.agents.population_torch import StackedTorchQ
+        from morl.agents.dqn.population_torch import StackedTorchQ
 
         config = self.config
         self.torch_online = StackedTorchQ([m.online for m in members], requires_grad=True)
@@ -228,7 +229,7 @@ class PopulationLearner:
     # ----------------------------------------------------------------------------- learning
     def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
         """Store each member's vector step and take the gradient steps due, batched; returns
-        each member's metrics (as ``OffPolicyLearner.observe``; empty for a failed one)."""
+        each member's metrics (as ``DQNLearner.observe``; empty for a failed one)."""
         first = self.members[0]
         config = self.config
         before = self.steps
@@ -358,7 +359,7 @@ class PopulationLearner:
         )
 
     def _torch_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
-        from morl.agents.population_torch import clip_member_grads, member_norms
+        from morl.agents.dqn.population_torch import clip_member_grads, member_norms
 
         config, members = self.config, self.members
         tensors = self._batch_tensors
@@ -480,7 +481,7 @@ class PopulationLearner:
         return (self.online.values, self.optimizer.exp_avg, self.optimizer.exp_avg_sq)
 
     def _targets(self) -> np.ndarray:
-        """Every member's TD targets [K, B] or [K, B, d], as ``OffPolicyLearner`` computes."""
+        """Every member's TD targets [K, B] or [K, B, d], as ``DQNLearner`` computes."""
         batch = self.batch
         bootstrap = self.target_math if self.target is not None else self.online_math
         next_q = bootstrap.forward(batch["next_obs"])

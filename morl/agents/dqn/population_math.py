@@ -4,7 +4,7 @@ training.
 K members of a weight sweep share the architecture and every hyperparameter, so their
 parameters stack into one [K, P] float32 array. ``StackedParameters`` makes each member's torch
 parameters views of its row (so each member's ``state_dict`` and checkpoint are a solo run's);
-the solo kernel ``morl.agents.numpy_mlp.QNetworkMath`` runs the forward and backward pass of all
+the solo kernel ``morl.agents.dqn.q_network_math.QNetworkMath`` runs the forward and backward pass of all
 K ``QNetwork``s on its ``views`` with batched matmuls, and ``StackedAdam`` is ``NumpyAdam`` on
 the [K, P] arrays. Every member's result is bit-identical to its solo run's (a test holds them
 to it): it gets the same arithmetic on its own slice.
@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from morl.agents.numpy_mlp import NumpyAdam, _torch_layout
+from morl.agents.numpy_optim import NumpyAdam, _torch_layout
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -69,7 +69,7 @@ class StackedParameters:
 
     def views(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Each parameter of every member as (values, gradient) arrays [K, *shape], in the
-        module's order: what ``numpy_mlp.QNetworkMath`` runs K networks on."""
+        module's order: what ``q_network_math.QNetworkMath`` runs K networks on."""
         return [
             (self.stacked(self.values, i), self.stacked(self.grads, i))
             for i in range(len(self.shapes))

@@ -38,7 +38,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from morl.agents.learner import OffPolicyLearner
+from morl.agents.dqn.learner import DQNLearner
 from morl.agents.protocol import Supports, VectorStep
 
 
@@ -72,7 +72,7 @@ def envelope_targets(
     return rewards[:, None, :] + discounts[:, None, None] * chosen
 
 
-class EnvelopeLearner(OffPolicyLearner):
+class EnvelopeLearner(DQNLearner):
     """The DQN core with ``envelope=True``: a weight-conditioned Q(s, w) for every linear
     preference (see the module docstring)."""
 
@@ -211,7 +211,7 @@ class EnvelopeLearner(OffPolicyLearner):
         """Not defined without weights: see ``envelope_targets``."""
         raise NotImplementedError(
             "an envelope learner's targets depend on the drawn weights; use "
-            "morl.agents.envelope.envelope_targets"
+            "morl.agents.dqn.envelope.envelope_targets"
         )
 
     # --------------------------------------------------------------------------- checkpoints

@@ -12,7 +12,7 @@ how it acts:
 - **Linear support.** Training goes in rounds of ``steps_per_weight`` transitions. Before a
   round, each weight of the previous round is valued by the GPI policy (``gpi_eval_episodes``
   greedy episodes, discounted by gamma) and offered to a partial convex coverage set
-  (``morl.agents.linear_support``). The round then learns the corner weight of that set where
+  (``morl.agents.dqn.linear_support``). The round then learns the corner weight of that set where
   the GPI policy gains most over it, beside the set's own weights and the next
   ``gpi_corner_weights`` corners; each episode acts under one of them, drawn at its start
   (the first under the proposed weight). The first rounds take the simplex's corners.
@@ -37,8 +37,8 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from morl.agents.envelope import EnvelopeLearner
-from morl.agents.linear_support import LinearSupport, unique_weights
+from morl.agents.dqn.envelope import EnvelopeLearner
+from morl.agents.dqn.linear_support import LinearSupport, unique_weights
 from morl.agents.protocol import Supports, VectorStep
 
 # A policy over a batch: observations [n, *obs] and one weight vector per row [n, d] -> actions.

@@ -17,10 +17,10 @@ INITS = ("glorot", "torch")
 
 
 @dataclass(frozen=True)
-class AgentConfig(Hyperparameters):
+class DQNConfig(Hyperparameters):
     """Hyperparameters of the off-policy learner. The defaults are the thesis's lander network,
     optimiser, batch, replay and clocks; its exploration schedule, BasicDQN's update every step
-    and PDQN's priorities are the basic_dqn, dqn and pdqn presets' (morl.agents.presets)."""
+    and PDQN's priorities are the basic_dqn, dqn and pdqn presets' (morl.agents.dqn.presets)."""
 
     hidden_sizes: tuple[int, ...] = _doc(
         "Widths of the hidden layers of the Q-network MLP.", default=(64, 64, 32)

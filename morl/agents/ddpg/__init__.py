@@ -1,0 +1,1 @@
+"""The deterministic actor-critic core: DDPG and TD3."""
