@@ -114,7 +114,7 @@ def update_milliseconds(backend: str, hidden: tuple[int, ...], batch: int, updat
     from morl import scalarizers
     from morl.agents.ddpg.config import DDPG_PRESETS, DDPGConfig
     from morl.agents.ddpg.learner import DDPGLearner
-    from morl.agents.protocol import VectorStep
+    from morl.agents.protocol import RunSettings, VectorStep
 
     config = DDPGConfig().with_overrides(
         {
@@ -127,7 +127,8 @@ def update_milliseconds(backend: str, hidden: tuple[int, ...], batch: int, updat
         }
     )
     space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-    agent = DDPGLearner(config, (8,), space, 1, scalarizers.Linear([1.0]), total_steps=10_000)
+    run = RunSettings((8,), 1, scalarizers.Linear([1.0]), total_steps=10_000)
+    agent = DDPGLearner(config, space, run)
     rng = np.random.default_rng(0)
     for _ in range(batch + 1):
         obs = rng.standard_normal((1, 8)).astype(np.float32)

@@ -13,6 +13,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from morl import scalarizers
+
 
 @dataclass
 class VectorStep:
@@ -46,29 +48,68 @@ class Supports:
     note: str  # in words, for listings and messages
 
 
-def set_run_settings(
-    agent: Any,
-    obs_shape: tuple[int, ...],
-    reward_dim: int,
-    scalarizer: Any,
-    total_steps: int,
-    num_envs: int,
-    seed: int,
-    device: str,
-) -> None:
-    """Store what every agent is built with (see ``morl.agents.registry.make_agent``) on
-    ``agent``, and refuse a CUDA device that torch does not see."""
-    import torch
+@dataclass(frozen=True)
+class RunSettings:
+    """What every agent is built with beside its config and its action space: the observation
+    shape, the reward's width, the scalarizer, the run's length in env steps, its parallel
+    envs, its seed and its device. ``morl.agents.registry.make_agent`` makes one from an env's
+    spaces; a checkpoint keeps it (``to_state``) and rebuilds it (``from_state``)."""
 
-    agent.obs_shape = tuple(int(s) for s in obs_shape)
-    agent.reward_dim = int(reward_dim)
-    agent.scalarizer = scalarizer
-    agent.total_steps = int(total_steps)
-    agent.num_envs = int(num_envs)
-    agent.seed = int(seed)
-    agent.device = torch.device(device)
-    if agent.device.type == "cuda" and not torch.cuda.is_available():
-        raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
+    obs_shape: tuple[int, ...]
+    reward_dim: int
+    scalarizer: Any
+    total_steps: int
+    num_envs: int = 1
+    seed: int = 0
+    device: str = "cpu"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "obs_shape", tuple(int(s) for s in self.obs_shape))
+        for name in ("reward_dim", "total_steps", "num_envs", "seed"):
+            object.__setattr__(self, name, int(getattr(self, name)))
+        object.__setattr__(self, "device", str(self.device))
+
+    def apply(self, agent: Any) -> None:
+        """Store the settings on ``agent`` as its attributes (``agent.obs_shape``, ...,
+        ``agent.device`` as a ``torch.device``), and refuse a CUDA device torch does not see."""
+        import torch  # light modules import this one; torch loads with the first agent
+
+        agent.run_settings = self
+        agent.obs_shape = self.obs_shape
+        agent.reward_dim = self.reward_dim
+        agent.scalarizer = self.scalarizer
+        agent.total_steps = self.total_steps
+        agent.num_envs = self.num_envs
+        agent.seed = self.seed
+        agent.device = torch.device(self.device)
+        if agent.device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError("device 'cuda' was asked for, but torch sees no CUDA device")
+
+    def to_state(self) -> dict[str, Any]:
+        """The settings as a checkpoint keeps them (JSON-able; the device is not kept: a
+        checkpoint loads onto the device it is asked for)."""
+        to_config = getattr(self.scalarizer, "to_config", None)
+        return {
+            "obs_shape": list(self.obs_shape),
+            "reward_dim": self.reward_dim,
+            "scalarizer": to_config() if to_config is not None else None,
+            "total_steps": self.total_steps,
+            "num_envs": self.num_envs,
+            "seed": self.seed,
+        }
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any], device: str = "cpu") -> RunSettings:
+        """The settings of a checkpoint's state dict (``to_state``'s keys), on ``device``."""
+        return cls(
+            obs_shape=tuple(state["obs_shape"]),
+            reward_dim=state["reward_dim"],
+            scalarizer=scalarizers.from_config(state["scalarizer"]),
+            total_steps=state["total_steps"],
+            num_envs=state["num_envs"],
+            seed=state["seed"],
+            device=device,
+        )
 
 
 def linear_weights(scalarizer: Any, reward_dim: int) -> np.ndarray:

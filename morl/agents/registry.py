@@ -26,6 +26,7 @@ from morl.agents.dqn.envelope import EnvelopeLearner
 from morl.agents.dqn.gpi_ls import GPILSLearner
 from morl.agents.dqn.learner import DQNLearner
 from morl.agents.hyperparameters import Hyperparameters
+from morl.agents.protocol import RunSettings
 
 
 class UnknownPresetError(KeyError):
@@ -46,8 +47,7 @@ class Algorithm:
     descriptions: Callable[[], Mapping[str, str]]
     agent_class: type  # an Agent, with from_state_dict(state, device=, continue_episodes=)
     state_keys: tuple[str, ...]  # what a checkpoint's state must hold
-    build: Callable[..., Any]  # (config, observation_space, action_space, reward_dim, scalarizer,
-    #                              total_steps=, num_envs=, seed=, device=) -> Agent
+    build: Callable[..., Any]  # (config, action_space, RunSettings) -> Agent
     # The class a config builds, where one algorithm has several (Envelope within the DQN core).
     class_for: Callable[[Any], type] | None = None
 
@@ -88,22 +88,16 @@ def _dqn_class(config: DQNConfig) -> type:
     return EnvelopeLearner if config.envelope else DQNLearner
 
 
-def _build_dqn(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    return _dqn_class(config)(
-        config, observation_space.shape, int(action_space.n), reward_dim, scalarizer, **kwargs
-    )
+def _build_dqn(config, action_space, run):
+    return _dqn_class(config)(config, int(action_space.n), run)
 
 
-def _build_on_policy(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    return OnPolicyLearner(
-        config, observation_space.shape, action_space, reward_dim, scalarizer, **kwargs
-    )
+def _build_on_policy(config, action_space, run):
+    return OnPolicyLearner(config, action_space, run)
 
 
-def _build_ddpg(config, observation_space, action_space, reward_dim, scalarizer, **kwargs):
-    return DDPGLearner(
-        config, observation_space.shape, action_space, reward_dim, scalarizer, **kwargs
-    )
+def _build_ddpg(config, action_space, run):
+    return DDPGLearner(config, action_space, run)
 
 
 ALGORITHMS: dict[str, Algorithm] = {
@@ -237,14 +231,13 @@ def make_agent(
         raise ValueError(problem)
     algorithm = algorithm_of(preset)
     config = make_config(preset, overrides)
-    return algorithm.build(
-        config,
-        observation_space,
-        action_space,
-        int(reward_dim),
-        scalarizer,
+    run = RunSettings(
+        obs_shape=observation_space.shape,
+        reward_dim=reward_dim,
+        scalarizer=scalarizer,
         total_steps=total_steps,
         num_envs=num_envs,
         seed=seed,
         device=device,
     )
+    return algorithm.build(config, action_space, run)

@@ -20,6 +20,7 @@ from morl.agents.checkpoint import (
     save_checkpoint,
     upgrade_trusted_checkpoint,
 )
+from morl.agents.protocol import RunSettings
 
 OBS, ACTIONS, D = 4, 3, 2
 
@@ -29,7 +30,7 @@ def _learner(**overrides) -> DQNLearner:
         {"learning_starts": 10, "batch_size": 8, "hidden_sizes": [16], **overrides}
     )
     scalarizer = scalarizers.get("linear", weights=[1.0, 0.5])
-    return DQNLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=500, seed=5)
+    return DQNLearner(config, ACTIONS, RunSettings((OBS,), D, scalarizer, total_steps=500, seed=5))
 
 
 def _feed(agent: DQNLearner, steps: int, seed: int) -> None:

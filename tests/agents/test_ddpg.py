@@ -25,7 +25,7 @@ from morl.agents.ddpg.learner import (
 from morl.agents.ddpg.networks import CriticEnsemble, DeterministicActor
 from morl.agents.ddpg.numpy_ddpg import NumpyActorMath, NumpyCriticMath, numpy_critic_targets
 from morl.agents.numpy_optim import FlatParameters
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.agents.registry import make_agent
 
 BOX = spaces.Box(np.array([-2.0, 0.0], np.float32), np.array([1.0, 5.0], np.float32))
@@ -40,7 +40,9 @@ def _learner(backend="numpy", space=BOX, scalarizer=THREE, reward_dim=3, seed=3,
         "learning_starts": 8,
     }
     config = DDPGConfig(**{**defaults, "backend": backend, **settings_})
-    return DDPGLearner(config, (5,), space, reward_dim, scalarizer, total_steps=1000, seed=seed)
+    return DDPGLearner(
+        config, space, RunSettings((5,), reward_dim, scalarizer, total_steps=1000, seed=seed)
+    )
 
 
 def _feed(agent, steps, seed=0, reward_dim=3):

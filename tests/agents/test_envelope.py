@@ -12,7 +12,7 @@ from morl import scalarizers
 from morl.agents import make_config
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
 from morl.agents.dqn.envelope import EnvelopeLearner, envelope_targets, simplex_weights
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.agents.registry import make_agent
 
 OBS, ACTIONS, D = 4, 3, 2
@@ -23,7 +23,9 @@ def envelope(total_steps=400, num_envs=1, **overrides):
     config = make_config("envelope", overrides)
     scalarizer = scalarizers.get("linear", weights=[3.0, 1.0])
     return EnvelopeLearner(
-        config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, num_envs=num_envs, seed=5
+        config,
+        ACTIONS,
+        RunSettings((OBS,), D, scalarizer, total_steps=total_steps, num_envs=num_envs, seed=5),
     )
 
 

@@ -16,6 +16,7 @@ from morl.agents import make_config
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
 from morl.agents.dqn.gpi_ls import GPILSLearner, gpi_actions
 from morl.agents.dqn.linear_support import LinearSupport, corner_weights
+from morl.agents.protocol import RunSettings
 from morl.agents.registry import make_agent
 from morl.runs import TrainConfig
 from morl.train import collect, open_run
@@ -34,7 +35,9 @@ def gpi_learner(total_steps=400, num_envs=1, **overrides):
     config = make_config("gpi_ls", overrides)
     scalarizer = scalarizers.get("linear", weights=[3.0, 1.0])
     return GPILSLearner(
-        config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, num_envs=num_envs, seed=5
+        config,
+        ACTIONS,
+        RunSettings((OBS,), D, scalarizer, total_steps=total_steps, num_envs=num_envs, seed=5),
     )
 
 

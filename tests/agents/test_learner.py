@@ -15,7 +15,7 @@ from morl.agents import (
     make_config,
 )
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.agents.replay import Batch
 
 OBS, ACTIONS, D = 5, 3, 3
@@ -27,7 +27,9 @@ def learner(scalarizer=None, total_steps=1000, **overrides):
     overrides.setdefault("learning_starts", 10)
     overrides.setdefault("batch_size", 16)
     config = DQNConfig().with_overrides(overrides)
-    return DQNLearner(config, (OBS,), ACTIONS, D, scalarizer, total_steps=total_steps, seed=3)
+    return DQNLearner(
+        config, ACTIONS, RunSettings((OBS,), D, scalarizer, total_steps=total_steps, seed=3)
+    )
 
 
 def random_batch(size=16, seed=0):
@@ -192,7 +194,7 @@ def test_objective_gammas_without_a_scalarizer_count_is_checked_against_the_rewa
 
     config = DQNConfig().with_overrides({"vector_mode": True, "objective_gammas": [1.0, 0.9]})
     with pytest.raises(ValueError, match="reward has 3 objectives"):
-        DQNLearner(config, (OBS,), ACTIONS, D, SumOfObjectives(), total_steps=100)
+        DQNLearner(config, ACTIONS, RunSettings((OBS,), D, SumOfObjectives(), total_steps=100))
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1.0, "half"])
@@ -492,7 +494,7 @@ def test_cuda_device_trains_and_its_checkpoint_loads_on_the_cpu():
         {"learning_starts": 10, "batch_size": 16, "prioritized": True, "vector_mode": True}
     )
     agent = DQNLearner(
-        config, (OBS,), ACTIONS, D, scalarizer, total_steps=1000, seed=3, device="cuda"
+        config, ACTIONS, RunSettings((OBS,), D, scalarizer, total_steps=1000, seed=3, device="cuda")
     )
     assert agent.backend == "torch"
     feed(agent, 60)

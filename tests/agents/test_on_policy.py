@@ -22,7 +22,7 @@ from morl.agents.actor_critic.networks import ActorCriticNetwork
 from morl.agents.actor_critic.numpy_policy import LossTerms, NumpyActorCritic, actor_critic_gradient
 from morl.agents.checkpoint import checkpoint_bytes, load_agent
 from morl.agents.numpy_optim import FlatParameters
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.envs.adapters import make_vector_env
 
 
@@ -37,13 +37,15 @@ def _learner(env, config, num_envs, steps, seed=0, scalarizer=None):
     scalarizer = scalarizer or scalarizers.get("linear", weights=[1.0] * env.reward_dim)
     return OnPolicyLearner(
         config,
-        env.single_observation_space.shape,
         env.single_action_space,
-        env.reward_dim,
-        scalarizer,
-        total_steps=steps,
-        num_envs=num_envs,
-        seed=seed,
+        RunSettings(
+            env.single_observation_space.shape,
+            env.reward_dim,
+            scalarizer,
+            total_steps=steps,
+            num_envs=num_envs,
+            seed=seed,
+        ),
     )
 
 
@@ -335,11 +337,8 @@ def test_an_image_action_space_is_refused():
     with pytest.raises(ValueError, match="not supported by on-policy agents"):
         OnPolicyLearner(
             config,
-            (4,),
             gym.spaces.MultiBinary(3),
-            1,
-            scalarizers.get("linear", weights=[1.0]),
-            total_steps=10,
+            RunSettings((4,), 1, scalarizers.get("linear", weights=[1.0]), total_steps=10),
         )
     env.close()
 

@@ -11,7 +11,7 @@ from morl.agents.dqn.config import DQNConfig
 from morl.agents.dqn.learner import DQNLearner
 from morl.agents.dqn.population import PopulationLearner
 from morl.agents.dqn.presets import THESIS_PRIORITIES
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 
 CONFIGS = {
     "dqn": {},
@@ -36,7 +36,7 @@ def _learner(seed, weights, **settings):
         }
     )
     scalarizer = scalarizers.Linear(weights)
-    return DQNLearner(config, (5,), 3, 3, scalarizer, total_steps=400, seed=seed)
+    return DQNLearner(config, 3, RunSettings((5,), 3, scalarizer, total_steps=400, seed=seed))
 
 
 def _stream(seed, steps):

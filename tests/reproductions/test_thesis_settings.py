@@ -19,7 +19,7 @@ from morl import scalarizers
 from morl.agents import make_config
 from morl.agents.dqn.learner import DQNLearner, epsilon_at
 from morl.agents.dqn.prioritized import PrioritizedReplayBuffer
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.agents.registry import recommended_num_envs
 from morl.study.expand import expand
 from morl.study.validate import load_study_text
@@ -35,12 +35,10 @@ def thesis_learner(preset: str, total_steps: int = 2000, **overrides) -> DQNLear
     config = make_config(preset, overrides)
     return DQNLearner(
         config,
-        (OBS,),
         ACTIONS,
-        1,
-        scalarizers.get("linear", weights=[1.0]),
-        total_steps=total_steps,
-        seed=0,
+        RunSettings(
+            (OBS,), 1, scalarizers.get("linear", weights=[1.0]), total_steps=total_steps, seed=0
+        ),
     )
 
 
@@ -247,13 +245,10 @@ def test_the_thesis_a2c_ends_its_returns_at_a_time_limit(overrides, bootstrapped
     config = make_config("a2c", {"n_steps": 2, **overrides})
     agent = OnPolicyLearner(
         config,
-        (OBS,),
         spaces.Discrete(ACTIONS),
-        1,
-        scalarizers.get("linear", weights=[1.0]),
-        total_steps=100,
-        num_envs=2,
-        seed=0,
+        RunSettings(
+            (OBS,), 1, scalarizers.get("linear", weights=[1.0]), total_steps=100, num_envs=2, seed=0
+        ),
     )
     obs = np.random.default_rng(0).standard_normal((2, OBS)).astype(np.float32)
     actions = agent.act(obs)
@@ -296,13 +291,10 @@ def test_the_thesis_a2c_networks_are_its_small_net_model():
 
     agent = OnPolicyLearner(
         make_config("a2c", {}),
-        (8,),
         spaces.Discrete(4),
-        1,
-        scalarizers.get("linear", weights=[1.0]),
-        total_steps=100,
-        num_envs=16,
-        seed=0,
+        RunSettings(
+            (8,), 1, scalarizers.get("linear", weights=[1.0]), total_steps=100, num_envs=16, seed=0
+        ),
     )
     network = agent.network
     for trunk, head in (

@@ -18,6 +18,7 @@ from repo_paths import REPO
 
 import morl
 from morl.agents import DQNLearner, make_config
+from morl.agents.protocol import RunSettings
 from morl.cli import main
 from morl.runs import METRICS_COLUMNS, resolve_scalarizer
 from morl.train import RunResult, TrainConfig, train
@@ -71,7 +72,7 @@ def test_metrics_csv_logs_every_n_updates(run_folder):
 def test_learner_metrics_are_the_updates_own_figures(backend):
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
     config = make_config("dqn", {"learning_starts": 0, "backend": backend, "max_grad_norm": 1e-3})
-    learner = DQNLearner(config, (4,), 2, 1, scalarizer, total_steps=1000)
+    learner = DQNLearner(config, 2, RunSettings((4,), 1, scalarizer, total_steps=1000))
     rng = np.random.default_rng(0)
     for _ in range(100):
         obs = rng.normal(size=(1, 4)).astype(np.float32)

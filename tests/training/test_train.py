@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from morl.agents import NonFiniteLossError
-from morl.agents.protocol import VectorStep
+from morl.agents.protocol import RunSettings, VectorStep
 from morl.cli import main
 from morl.evaluate import evaluate_policy
 from morl.train import RunResult, TrainConfig, train
@@ -54,7 +54,9 @@ def test_collection_stores_true_final_states_and_bootstraps_truncation(num_envs)
     scalarizer = resolve_scalarizer(None, 1, ("reward",))
     # bootstrap_truncated: gymnasium's meaning (the thesis presets learn a time limit as terminal).
     config = make_config("dqn", {"learning_starts": 10**9, "bootstrap_truncated": True})
-    agent = DQNLearner(config, (4,), 2, 1, scalarizer, total_steps=2000, num_envs=num_envs)
+    agent = DQNLearner(
+        config, 2, RunSettings((4,), 1, scalarizer, total_steps=2000, num_envs=num_envs)
+    )
     truncations = 0
     episode_ends: list[bool] = []
     for _ in range(1600 // num_envs):

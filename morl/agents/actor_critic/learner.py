@@ -40,10 +40,10 @@ from morl.agents.numpy_optim import (
 )
 from morl.agents.protocol import (
     NonFiniteLossError,
+    RunSettings,
     Supports,
     VectorStep,
     linear_weights,
-    set_run_settings,
 )
 
 _METRIC_NAMES = (
@@ -72,22 +72,14 @@ class OnPolicyLearner:
     def __init__(
         self,
         config: OnPolicyConfig,
-        obs_shape: tuple[int, ...],
         action_space: spaces.Space,
-        reward_dim: int,
-        scalarizer: Any,
-        *,
-        total_steps: int,
-        num_envs: int = 1,
-        seed: int = 0,
-        device: str = "cpu",
+        run: RunSettings,
     ) -> None:
         self.config = config
-        set_run_settings(
-            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
-        )
+        run.apply(self)
+        scalarizer = run.scalarizer
         if len(self.obs_shape) != 1:
-            raise ValueError(f"the MLP actor-critic needs flat observations, got {obs_shape}")
+            raise ValueError(f"the MLP actor-critic needs flat observations, got {self.obs_shape}")
         self.action_space = action_space
         problem = config.scalarizer_problem(scalarizer)
         if problem is not None:
@@ -479,13 +471,8 @@ class OnPolicyLearner:
         # optimiser loading them would share its moments with this one).
         return {
             "config": self.config.to_dict(),
-            "obs_shape": list(self.obs_shape),
+            **self.run_settings.to_state(),
             "action_space": action_space,
-            "reward_dim": self.reward_dim,
-            "scalarizer": self.scalarizer.to_config(),
-            "total_steps": self.total_steps,
-            "num_envs": self.num_envs,
-            "seed": self.seed,
             "network": copy.deepcopy(self.network.state_dict()),
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "rng": self.rng.bit_generator.state,
@@ -502,8 +489,6 @@ class OnPolicyLearner:
         cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
     ) -> OnPolicyLearner:
         """Rebuild an agent from ``state_dict``'s output (see ``load_state_dict``)."""
-        from morl import scalarizers
-
         described = state["action_space"]
         if described["kind"] == "discrete":
             action_space: spaces.Space = spaces.Discrete(int(described["n"]))
@@ -513,14 +498,8 @@ class OnPolicyLearner:
             action_space = spaces.Box(low, high, dtype=np.float32)
         learner = cls(
             OnPolicyConfig.from_dict(state["config"]),
-            tuple(state["obs_shape"]),
             action_space,
-            state["reward_dim"],
-            scalarizers.from_config(state["scalarizer"]),
-            total_steps=state["total_steps"],
-            num_envs=state["num_envs"],
-            seed=state["seed"],
-            device=device,
+            RunSettings.from_state(state, device=device),
         )
         learner.load_state_dict(state, continue_episodes=continue_episodes)
         return learner

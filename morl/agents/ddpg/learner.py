@@ -40,10 +40,10 @@ from morl.agents.nstep import NStepAccumulator
 from morl.agents.numpy_optim import FlatParameters, NumpyAdam, linearly_decayed, set_learning_rate
 from morl.agents.protocol import (
     NonFiniteLossError,
+    RunSettings,
     Supports,
     VectorStep,
     linear_weights,
-    set_run_settings,
 )
 from morl.agents.replay import BatchTensors, ReplayBuffer, replay_capacity
 
@@ -101,22 +101,16 @@ class DDPGLearner:
     def __init__(
         self,
         config: DDPGConfig,
-        obs_shape: tuple[int, ...],
         action_space: spaces.Space,
-        reward_dim: int,
-        scalarizer: Any,
-        *,
-        total_steps: int,
-        num_envs: int = 1,
-        seed: int = 0,
-        device: str = "cpu",
+        run: RunSettings,
     ) -> None:
         self.config = config
-        set_run_settings(
-            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
-        )
+        run.apply(self)
+        scalarizer = run.scalarizer
         if len(self.obs_shape) != 1:
-            raise ValueError(f"the MLP actor and critic need flat observations, got {obs_shape}")
+            raise ValueError(
+                f"the MLP actor and critic need flat observations, got {self.obs_shape}"
+            )
         if not isinstance(action_space, spaces.Box) or len(action_space.shape) != 1:
             raise ValueError(
                 f"DDPG/TD3 agents act in a one-dimensional Box action space, not {action_space} "
@@ -501,16 +495,11 @@ class DDPGLearner:
 
         return {
             "config": self.config.to_dict(),
-            "obs_shape": list(self.obs_shape),
+            **self.run_settings.to_state(),
             "action_space": {
                 "low": self.action_space.low.astype(float).tolist(),
                 "high": self.action_space.high.astype(float).tolist(),
             },
-            "reward_dim": self.reward_dim,
-            "scalarizer": self.scalarizer.to_config(),
-            "total_steps": self.total_steps,
-            "num_envs": self.num_envs,
-            "seed": self.seed,
             "steps": self.steps,
             "updates": self.updates,
             "actor_updates": self.actor_updates,
@@ -555,20 +544,12 @@ class DDPGLearner:
         cls, state: dict[str, Any], device: str = "cpu", continue_episodes: bool = False
     ) -> DDPGLearner:
         """Rebuild a learner from ``state_dict``'s output (see ``load_state_dict``)."""
-        from morl import scalarizers
-
         low = np.asarray(state["action_space"]["low"], dtype=np.float32)
         high = np.asarray(state["action_space"]["high"], dtype=np.float32)
         learner = cls(
             DDPGConfig.from_dict(state["config"]),
-            tuple(state["obs_shape"]),
             spaces.Box(low, high, dtype=np.float32),
-            state["reward_dim"],
-            scalarizers.from_config(state["scalarizer"]),
-            total_steps=state["total_steps"],
-            num_envs=state["num_envs"],
-            seed=state["seed"],
-            device=device,
+            RunSettings.from_state(state, device=device),
         )
         learner.load_state_dict(state, continue_episodes=continue_episodes)
         return learner

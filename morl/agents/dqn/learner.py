@@ -42,7 +42,7 @@ from morl.agents.numpy_optim import (
     linearly_decayed,
     set_learning_rate,
 )
-from morl.agents.protocol import NonFiniteLossError, Supports, VectorStep, set_run_settings
+from morl.agents.protocol import NonFiniteLossError, RunSettings, Supports, VectorStep
 from morl.agents.replay import (
     Batch,
     BatchTensors,
@@ -93,20 +93,12 @@ class DQNLearner:
     def __init__(
         self,
         config: DQNConfig,
-        obs_shape: tuple[int, ...],
         num_actions: int,
-        reward_dim: int,
-        scalarizer: Any,
-        *,
-        total_steps: int,
-        num_envs: int = 1,
-        seed: int = 0,
-        device: str = "cpu",
+        run: RunSettings,
     ) -> None:
         self.config = config
-        set_run_settings(
-            self, obs_shape, reward_dim, scalarizer, total_steps, num_envs, seed, device
-        )
+        run.apply(self)
+        scalarizer = run.scalarizer
         self.num_actions = int(num_actions)
         scalarizer_d = getattr(scalarizer, "num_objectives", None)
         if scalarizer_d is not None and int(scalarizer_d) != self.reward_dim:
@@ -120,7 +112,9 @@ class DQNLearner:
             raise ValueError(problem)
         self.vector_mode = config.uses_vector_mode(scalarizer)
         if len(self.obs_shape) != 1:
-            raise ValueError(f"the MLP Q-network needs flat observations, got shape {obs_shape}")
+            raise ValueError(
+                f"the MLP Q-network needs flat observations, got shape {self.obs_shape}"
+            )
 
         torch.set_num_threads(config.torch_threads)
         generator = torch.Generator().manual_seed(self.seed)
@@ -604,18 +598,12 @@ class DQNLearner:
     # --------------------------------------------------------------------------- checkpoints
     def state_dict(self, include_replay: bool = False) -> dict[str, Any]:
         """Everything needed to act and to continue training (replay only when asked)."""
-        to_config = getattr(self.scalarizer, "to_config", None)
         state = {
             "format": 1,
             "config": self.config.to_dict(),
-            "obs_shape": list(self.obs_shape),
+            **self.run_settings.to_state(),
             "num_actions": self.num_actions,
-            "reward_dim": self.reward_dim,
-            "scalarizer": to_config() if to_config is not None else None,
             "vector_mode": self.vector_mode,
-            "total_steps": self.total_steps,
-            "num_envs": self.num_envs,
-            "seed": self.seed,
             "steps": self.steps,
             "episodes": self.episodes,
             "updates": self.updates,
@@ -663,20 +651,8 @@ class DQNLearner:
     ) -> DQNLearner:
         """Rebuild a learner of this class from ``state_dict``'s output (see ``load_state_dict``);
         :func:`morl.agents.checkpoint.load_agent` picks the class (Envelope's for its config)."""
-        from morl import scalarizers
-
         config = DQNConfig.from_dict(state["config"])
-        learner = cls(
-            config,
-            tuple(state["obs_shape"]),
-            state["num_actions"],
-            state["reward_dim"],
-            scalarizers.from_config(state["scalarizer"]),
-            total_steps=state["total_steps"],
-            num_envs=state["num_envs"],
-            seed=state["seed"],
-            device=device,
-        )
+        learner = cls(config, state["num_actions"], RunSettings.from_state(state, device=device))
         if learner.vector_mode != state["vector_mode"]:
             raise ValueError("its vector_mode does not match its config")
         learner.load_state_dict(state, continue_episodes=continue_episodes)
