@@ -483,20 +483,19 @@ def _returns_text(
     return "<br>".join(parts)
 
 
-def _front_figure(
-    data: dict[str, Any],
+Traced = list[tuple[Any, dict[str, Any] | None]]  # plotly traces, each with its restyle series
+
+
+def _run_traces(
     families: list[str],
     finished: pd.DataFrame,
-    random: pd.DataFrame,
+    runs: dict[str, Any],
     objectives: list[str],
-) -> dict[str, Any]:
-    """The front figure for the first pair, and per trace the values of every objective, so
-    that the menus restyle it (``series``) without drawing it anew."""
-    x, y = data["pair"]
-    configs, runs = data["configs"], data["runs"]
-    traces: list[Any] = []
-    series: list[dict[str, Any] | None] = []
-    # Each family's runs (a run per seed; a multi-policy run's point per weight).
+    pair: tuple[str, str],
+) -> Traced:
+    """Each family's runs (a run per seed; a multi-policy run's point per weight)."""
+    x, y = pair
+    traced: Traced = []
     for family_index, family in enumerate(families):
         rows = finished[[runs[str(i)]["family"] == family for i in finished["run_id"]]]
         values = {n: [_number(v) for v in rows[mean_column(n)]] for n in objectives}
@@ -513,22 +512,28 @@ def _front_figure(
                 + f"<br>run {row['run_id']}"
             )
             custom.append([str(row["run_id"]), index])
-        traces.append(
-            _trace(
-                "scatter",
-                x=values[x],
-                y=values[y],
-                mode="markers",
-                name=family,
-                legendgroup=family,
-                meta="runs",
-                marker={"color": _color(family_index), "size": 8, "opacity": 0.55},
-                hovertext=hover,
-                hovertemplate="%{hovertext}<extra>run</extra>",
-                customdata=custom,
-            )
+        trace = _trace(
+            "scatter",
+            x=values[x],
+            y=values[y],
+            mode="markers",
+            name=family,
+            legendgroup=family,
+            meta="runs",
+            marker={"color": _color(family_index), "size": 8, "opacity": 0.55},
+            hovertext=hover,
+            hovertemplate="%{hovertext}<extra>run</extra>",
+            customdata=custom,
         )
-        series.append({"values": values})
+        traced.append((trace, {"values": values}))
+    return traced
+
+
+def _mean_traces(
+    configs: list[dict[str, Any]], front: list[int], objectives: list[str], pair: tuple[str, str]
+) -> Traced:
+    """The configurations' means with their 95% half-widths, and the front of the means."""
+    x, y = pair
     means = {n: [c["mean"][n] for c in configs] for n in objectives}
     halves = {n: [c["ci"][n] for c in configs] for n in objectives}
     mean_hover = [
@@ -537,90 +542,106 @@ def _front_figure(
         f"<br>runs {', '.join(c['runs'])}"
         for c in configs
     ]
-    traces.append(
-        _trace(
-            "scatter",
-            x=means[x],
-            y=means[y],
-            mode="markers",
-            name="configuration means",
-            meta="means",
-            marker={
-                "color": [_color(c["family"]) for c in configs],
-                "size": 14,
-                "symbol": "diamond",
-                "line": {"color": "black", "width": 1.5},
-            },
-            # A colour of their own: by default they take the marker's, here one per point,
-            # which error bars cannot have.
-            error_x={**_ERROR_BARS, "array": halves[x]},
-            error_y={**_ERROR_BARS, "array": halves[y]},
-            hovertext=mean_hover,
-            hovertemplate="%{hovertext}<extra>configuration</extra>",
-            customdata=[[i] for i in range(len(configs))],
-        )
+    mean_trace = _trace(
+        "scatter",
+        x=means[x],
+        y=means[y],
+        mode="markers",
+        name="configuration means",
+        meta="means",
+        marker={
+            "color": [_color(c["family"]) for c in configs],
+            "size": 14,
+            "symbol": "diamond",
+            "line": {"color": "black", "width": 1.5},
+        },
+        # A colour of their own: by default they take the marker's, here one per point,
+        # which error bars cannot have.
+        error_x={**_ERROR_BARS, "array": halves[x]},
+        error_y={**_ERROR_BARS, "array": halves[y]},
+        hovertext=mean_hover,
+        hovertemplate="%{hovertext}<extra>configuration</extra>",
+        customdata=[[i] for i in range(len(configs))],
     )
-    series.append({"values": means, "errors": halves})
-    front = data["fronts"].get(f"{x}|{y}", [])
-    traces.append(
-        _trace(
-            "scatter",
-            x=[means[x][i] for i in front],
-            y=[means[y][i] for i in front],
-            mode="lines",
-            name="front of the means",
-            meta="front",
-            line={"color": "black", "dash": "dot", "width": 1.5, "shape": "vh"},
-            hoverinfo="skip",
-        )
+    front_trace = _trace(
+        "scatter",
+        x=[means[x][i] for i in front],
+        y=[means[y][i] for i in front],
+        mode="lines",
+        name="front of the means",
+        meta="front",
+        line={"color": "black", "dash": "dot", "width": 1.5, "shape": "vh"},
+        hoverinfo="skip",
     )
-    series.append(None)
-    if len(random):
-        values = {n: [_number(v) for v in random[mean_column(n)]] for n in objectives}
-        traces.append(
-            _trace(
-                "scatter",
-                x=values[x],
-                y=values[y],
-                mode="markers",
-                name="random policy",
-                meta="random",
-                marker={"color": "grey", "size": 11, "symbol": "x"},
-                hovertext=[f"random policy [{e}]" for e in random[env_column(random)]],
-                hovertemplate="%{hovertext}<br>%{x:.4g}, %{y:.4g}<extra></extra>",
-            )
-        )
-        series.append({"values": values})
-    # Filled in by the page's script: the chosen run's policy front, and the chosen point.
-    traces.append(
-        _trace(
-            "scatter",
-            x=[],
-            y=[],
-            mode="lines+markers",
-            name="chosen run's policy front",
-            meta="policies",
-            line={"color": "#444", "width": 1},
-            marker={"size": 6, "color": "#444"},
-            hoverinfo="skip",
-            showlegend=False,
-        )
+    return [(mean_trace, {"values": means, "errors": halves}), (front_trace, None)]
+
+
+def _random_traces(random: pd.DataFrame, objectives: list[str], pair: tuple[str, str]) -> Traced:
+    """The random policy's point per env, where the study measured one."""
+    if not len(random):
+        return []
+    x, y = pair
+    values = {n: [_number(v) for v in random[mean_column(n)]] for n in objectives}
+    trace = _trace(
+        "scatter",
+        x=values[x],
+        y=values[y],
+        mode="markers",
+        name="random policy",
+        meta="random",
+        marker={"color": "grey", "size": 11, "symbol": "x"},
+        hovertext=[f"random policy [{e}]" for e in random[env_column(random)]],
+        hovertemplate="%{hovertext}<br>%{x:.4g}, %{y:.4g}<extra></extra>",
     )
-    series.append(None)
-    traces.append(
-        _trace(
-            "scatter",
-            x=[],
-            y=[],
-            mode="markers",
-            name="chosen",
-            meta="chosen",
-            marker={"size": 22, "color": "rgba(0,0,0,0)", "line": {"color": "red", "width": 3}},
-            hoverinfo="skip",
-            showlegend=False,
-        )
+    return [(trace, {"values": values})]
+
+
+def _chosen_traces() -> Traced:
+    """Empty traces the page's script fills: the chosen run's policy front, and the chosen
+    point."""
+    policies = _trace(
+        "scatter",
+        x=[],
+        y=[],
+        mode="lines+markers",
+        name="chosen run's policy front",
+        meta="policies",
+        line={"color": "#444", "width": 1},
+        marker={"size": 6, "color": "#444"},
+        hoverinfo="skip",
+        showlegend=False,
     )
-    series.append(None)
+    chosen = _trace(
+        "scatter",
+        x=[],
+        y=[],
+        mode="markers",
+        name="chosen",
+        meta="chosen",
+        marker={"size": 22, "color": "rgba(0,0,0,0)", "line": {"color": "red", "width": 3}},
+        hoverinfo="skip",
+        showlegend=False,
+    )
+    return [(policies, None), (chosen, None)]
+
+
+def _front_figure(
+    data: dict[str, Any],
+    families: list[str],
+    finished: pd.DataFrame,
+    random: pd.DataFrame,
+    objectives: list[str],
+) -> dict[str, Any]:
+    """The front figure for the first pair, and per trace the values of every objective, so
+    that the menus restyle it (``series``) without drawing it anew."""
+    pair = tuple(data["pair"])
+    x, y = pair
+    traced = [
+        *_run_traces(families, finished, data["runs"], objectives, pair),
+        *_mean_traces(data["configs"], data["fronts"].get(f"{x}|{y}", []), objectives, pair),
+        *_random_traces(random, objectives, pair),
+        *_chosen_traces(),
+    ]
     layout = {
         **_LAYOUT,
         "xaxis": {**_AXIS, "title": {"text": f"{x} (mean return)"}},
@@ -630,7 +651,11 @@ def _front_figure(
         "legend": {"orientation": "h", "y": -0.15},
         "height": 560,
     }
-    return {"data": traces, "layout": layout, "series": series}
+    return {
+        "data": [trace for trace, _ in traced],
+        "layout": layout,
+        "series": [series for _, series in traced],
+    }
 
 
 def _parcoords_figure(

@@ -662,20 +662,38 @@ def open_run(
     try:
         if out_path is not None:
             _start_run_folder(run, out_path, existing)
-        built_in: list[Callback] = [metrics, evaluation]
-        if getattr(agent, "selects_weights", False):
-            # First: a round's weights are in place before the step's evaluation plays.
-            built_in.insert(0, WeightRounds())
-        if out_path is not None:
-            built_in.append(Checkpoints(checkpoint_every, metrics))
-            if tensorboard:
-                built_in.append(TensorBoardLog(out_path / TENSORBOARD_DIR))
-        built_in.append(ProgressBar(progress))
+        built_in = _built_in_callbacks(
+            agent, metrics, evaluation, out_path, checkpoint_every, tensorboard, progress
+        )
         run.callbacks = [*built_in, *callbacks]
     except BaseException:
         envs.close()
         raise
     return RunSession(run, metrics, evaluation)
+
+
+def _built_in_callbacks(
+    agent: Any,
+    metrics: MetricsLog,
+    evaluation: PeriodicEvaluation,
+    out_path: Path | None,
+    checkpoint_every: int,
+    tensorboard: bool,
+    progress: bool,
+) -> list[Callback]:
+    """The callbacks every run has, in the order they run after each step: GPI-LS's weight
+    rounds (first, so that a round's weights are in place before the step's evaluation
+    plays), the metrics log, the periodic evaluation, checkpoints and TensorBoard (with a run
+    folder), and the progress bar."""
+    built_in: list[Callback] = [metrics, evaluation]
+    if getattr(agent, "selects_weights", False):
+        built_in.insert(0, WeightRounds())
+    if out_path is not None:
+        built_in.append(Checkpoints(checkpoint_every, metrics))
+        if tensorboard:
+            built_in.append(TensorBoardLog(out_path / TENSORBOARD_DIR))
+    built_in.append(ProgressBar(progress))
+    return built_in
 
 
 def _previous_run(

@@ -174,10 +174,75 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_train_command)
 
 
-def _train_command(args: argparse.Namespace) -> int:
+def _train_config(args: argparse.Namespace) -> TrainConfig:
+    """The run's config from the command's arguments, with each argument checked (a
+    ValueError names the flag and what is allowed)."""
     from morl import scalarizers
-    from morl.agents import NonFiniteLossError, UnknownHyperparameterError, UnknownPresetError
     from morl.hyperparams import overrides_for
+
+    import_env_module(args.env_module)
+    if args.resume and args.out is None:
+        raise ValueError("--resume needs --out DIR, the folder of the run to continue")
+    if args.overwrite and args.out is None:
+        raise ValueError("--overwrite needs --out DIR, the folder of the run to replace")
+    chosen = None if args.scalarizer is None else scalarizers.parse(args.scalarizer)
+    spec = None if chosen is None else chosen.to_config()
+    env_kwargs = _parse_env_kwargs(args.env_set)
+    from morl.env_batch import check_env_kwargs
+
+    check_env_kwargs(args.env, env_kwargs, where="--env-set")
+    if chosen is not None and chosen.is_linear:
+        # Weights such as 1e308 would train to a non-finite loss and a half-written run.
+        probe = make_env(args.env, **env_kwargs)
+        try:
+            check_reward_scale(
+                np.asarray(chosen.weights, dtype=np.float64),
+                probe.get_wrapper_attr("reward_space"),
+            )
+        finally:
+            probe.close()
+    config = TrainConfig(
+        env_id=args.env,
+        agent=args.agent,
+        scalarizer=spec,
+        seed=args.seed,
+        steps=args.steps,
+        env_kwargs=env_kwargs,
+        overrides=overrides_for(
+            args.hyperparams, args.agent, args.env, _parse_assignments(args.set, "--set")
+        ),
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        num_envs=args.num_envs,
+        device=args.device,
+    )
+    return config
+
+
+def _final_summary(result: Any) -> str:
+    """The final evaluation in one line: each objective's mean and spread, the utility, and
+    the Gymnasium score where the env reports one."""
+    final = result.final_evaluation
+    summary = ", ".join(
+        f"{name} {mean:.2f} ± {std:.2f}"
+        for name, mean, std in zip(final["objectives"], final["mean"], final["std"], strict=True)
+    )
+    utility = final["utility_mean"]
+    utility_text = (
+        "" if math.isnan(utility) else f"; utility {utility:.2f} ± {final['utility_std']:.2f}"
+    )
+    score_text = ""
+    if "gymnasium_score_mean" in final:
+        score_text = (
+            f"; Gymnasium score {final['gymnasium_score_mean']:.2f} ± "
+            f"{final['gymnasium_score_std']:.2f}"
+        )
+    episodes = result.config.eval_episodes
+    return f"final evaluation ({episodes} episodes): {summary}{utility_text}{score_text}"
+
+
+def _train_command(args: argparse.Namespace) -> int:
+    from morl.agents import NonFiniteLossError, UnknownHyperparameterError, UnknownPresetError
 
     out: Path | None = None
 
@@ -186,42 +251,7 @@ def _train_command(args: argparse.Namespace) -> int:
         print(f"morl train: {doing}; run folder {out}", file=sys.stderr, flush=True)
 
     try:
-        import_env_module(args.env_module)
-        if args.resume and args.out is None:
-            raise ValueError("--resume needs --out DIR, the folder of the run to continue")
-        if args.overwrite and args.out is None:
-            raise ValueError("--overwrite needs --out DIR, the folder of the run to replace")
-        chosen = None if args.scalarizer is None else scalarizers.parse(args.scalarizer)
-        spec = None if chosen is None else chosen.to_config()
-        env_kwargs = _parse_env_kwargs(args.env_set)
-        from morl.env_batch import check_env_kwargs
-
-        check_env_kwargs(args.env, env_kwargs, where="--env-set")
-        if chosen is not None and chosen.is_linear:
-            # Weights such as 1e308 would train to a non-finite loss and a half-written run.
-            probe = make_env(args.env, **env_kwargs)
-            try:
-                check_reward_scale(
-                    np.asarray(chosen.weights, dtype=np.float64),
-                    probe.get_wrapper_attr("reward_space"),
-                )
-            finally:
-                probe.close()
-        config = TrainConfig(
-            env_id=args.env,
-            agent=args.agent,
-            scalarizer=spec,
-            seed=args.seed,
-            steps=args.steps,
-            env_kwargs=env_kwargs,
-            overrides=overrides_for(
-                args.hyperparams, args.agent, args.env, _parse_assignments(args.set, "--set")
-            ),
-            eval_every=args.eval_every,
-            eval_episodes=args.eval_episodes,
-            num_envs=args.num_envs,
-            device=args.device,
-        )
+        config = _train_config(args)
         out = Path(args.out) if args.out is not None else new_run_folder(config)
         problem = folder_problem(out)
         if problem is not None:
@@ -266,22 +296,6 @@ def _train_command(args: argparse.Namespace) -> int:
     except (ValueError, MissingExtraError, UnknownHyperparameterError, UnknownPresetError) as error:
         print(f"morl train: {error}", file=sys.stderr)
         return 2
-    final = result.final_evaluation
-    summary = ", ".join(
-        f"{name} {mean:.2f} ± {std:.2f}"
-        for name, mean, std in zip(final["objectives"], final["mean"], final["std"], strict=True)
-    )
-    utility = final["utility_mean"]
-    utility_text = (
-        "" if math.isnan(utility) else f"; utility {utility:.2f} ± {final['utility_std']:.2f}"
-    )
-    score_text = ""
-    if "gymnasium_score_mean" in final:
-        score_text = (
-            f"; Gymnasium score {final['gymnasium_score_mean']:.2f} ± "
-            f"{final['gymnasium_score_std']:.2f}"
-        )
-    episodes = result.config.eval_episodes
-    print(f"final evaluation ({episodes} episodes): {summary}{utility_text}{score_text}")
+    print(_final_summary(result))
     print(f"wrote {out}")
     return 0

@@ -89,6 +89,34 @@ class OnPolicyLearner:
             raise ValueError(problem)
         self.weights = linear_weights(scalarizer, self.reward_dim)
         self.vector_mode = bool(config.vector_mode)
+        action_kwargs = self._action_layout(action_space)
+
+        torch.set_num_threads(config.torch_threads)
+        self.network = ActorCriticNetwork(
+            self.obs_shape[0],
+            value_dim=self.reward_dim if self.vector_mode else 1,
+            actor_hidden_sizes=config.actor_hidden_sizes,
+            critic_hidden_sizes=config.critic_hidden_sizes,
+            shared_trunk=config.shared_trunk,
+            activation=config.activation,
+            init=config.init,
+            log_std_init=config.log_std_init,
+            generator=torch.Generator().manual_seed(self.seed),
+            **action_kwargs,
+        ).to(self.device)
+        self._build_backend(config)
+        self.rng = np.random.default_rng(self.seed)
+        self.steps = 0
+        self.updates = 0
+        self._allocate(config.n_steps)
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._metric_sums: dict[str, float] = {}
+        self._metric_count = 0
+        self._last_metrics: dict[str, float] = {}
+
+    def _action_layout(self, action_space: spaces.Space) -> dict[str, int]:
+        """The policy head's keyword for ``action_space`` (``num_actions`` or ``action_dim``),
+        with the action's shape and bounds kept for acting; refuses other spaces."""
         if isinstance(action_space, spaces.Discrete):
             self.discrete = True
             action_kwargs: dict[str, int] = {"num_actions": int(action_space.n)}
@@ -104,20 +132,11 @@ class OnPolicyLearner:
                 f"action space {action_space} is not supported by on-policy agents "
                 "(allowed: Discrete, or a one-dimensional Box)"
             )
+        return action_kwargs
 
-        torch.set_num_threads(config.torch_threads)
-        self.network = ActorCriticNetwork(
-            self.obs_shape[0],
-            value_dim=self.reward_dim if self.vector_mode else 1,
-            actor_hidden_sizes=config.actor_hidden_sizes,
-            critic_hidden_sizes=config.critic_hidden_sizes,
-            shared_trunk=config.shared_trunk,
-            activation=config.activation,
-            init=config.init,
-            log_std_init=config.log_std_init,
-            generator=torch.Generator().manual_seed(self.seed),
-            **action_kwargs,
-        ).to(self.device)
+    def _build_backend(self, config: OnPolicyConfig) -> None:
+        """Resolve the gradient-step backend and make its optimiser (Adam or RMSprop, numpy's
+        on the flat parameter array or torch's)."""
         backend = config.backend
         if backend == "auto":
             backend = "numpy" if self.device.type == "cpu" else "torch"
@@ -158,14 +177,6 @@ class OnPolicyLearner:
                 alpha=config.rmsprop_alpha,
                 eps=config.rmsprop_eps,
             )
-        self.rng = np.random.default_rng(self.seed)
-        self.steps = 0
-        self.updates = 0
-        self._allocate(config.n_steps)
-        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._metric_sums: dict[str, float] = {}
-        self._metric_count = 0
-        self._last_metrics: dict[str, float] = {}
 
     # ----------------------------------------------------------------------------- storage
     def _allocate(self, capacity: int) -> None:

@@ -107,6 +107,49 @@ class DDPGLearner:
         self.config = config
         run.apply(self)
         scalarizer = run.scalarizer
+        low, high = self._check_spaces(action_space)
+        problem = config.scalarizer_problem(scalarizer)
+        if problem is not None:
+            raise ValueError(problem)
+        self.action_space = action_space
+        self.action_dim = int(action_space.shape[0])
+        self._low32 = action_space.low.astype(np.float32)
+        self._high32 = action_space.high.astype(np.float32)
+        self._scale = (high - low) / 2.0
+        self._bias = (high + low) / 2.0
+        self.weights = linear_weights(scalarizer, self.reward_dim)
+        self.vector_mode = bool(config.vector_mode)
+        value_dim = self.reward_dim if self.vector_mode else 1
+
+        torch.set_num_threads(config.torch_threads)
+        self._build_networks(config, value_dim)
+        self._build_optimizers(config)
+        self._bind_actors(config)
+
+        self.rng = np.random.default_rng(self.seed)
+        self.noise = make_noise(config, self.num_envs, self.action_dim)
+        capacity = replay_capacity(config.buffer_size, config.batch_size, self.total_steps)
+        self.replay = ReplayBuffer(
+            capacity,
+            self.obs_shape,
+            self.reward_dim,
+            config.batch_size,
+            action_shape=(self.action_dim,),
+            action_dtype=np.float32,
+        )
+        self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
+        self.bind_batch_tensors()
+        self.steps = 0
+        self.updates = 0  # critic gradient steps
+        self.actor_updates = 0
+        self._pending: np.ndarray | None = None  # the normalised actions of the last act()
+        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
+        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
+        self._last_critic_loss = float("nan")
+
+    def _check_spaces(self, action_space: spaces.Space) -> tuple[np.ndarray, np.ndarray]:
+        """Refuse observations that are not flat and action spaces that are not a bounded 1-D
+        Box; return the action bounds as float64."""
         if len(self.obs_shape) != 1:
             raise ValueError(
                 f"the MLP actor and critic need flat observations, got {self.obs_shape}"
@@ -123,20 +166,10 @@ class DDPGLearner:
                 f"DDPG/TD3 scale the actor's tanh output to the action bounds, which must be "
                 f"finite with low < high; got low={low.tolist()}, high={high.tolist()}"
             )
-        problem = config.scalarizer_problem(scalarizer)
-        if problem is not None:
-            raise ValueError(problem)
-        self.action_space = action_space
-        self.action_dim = int(action_space.shape[0])
-        self._low32 = action_space.low.astype(np.float32)
-        self._high32 = action_space.high.astype(np.float32)
-        self._scale = (high - low) / 2.0
-        self._bias = (high + low) / 2.0
-        self.weights = linear_weights(scalarizer, self.reward_dim)
-        self.vector_mode = bool(config.vector_mode)
-        value_dim = self.reward_dim if self.vector_mode else 1
+        return low, high
 
-        torch.set_num_threads(config.torch_threads)
+    def _build_networks(self, config: DDPGConfig, value_dim: int) -> None:
+        """The actor, the critic ensemble and their targets, drawn from the run's seed."""
         generator = torch.Generator().manual_seed(self.seed)
         obs_dim = self.obs_shape[0]
         self.actor = DeterministicActor(
@@ -158,6 +191,9 @@ class DDPGLearner:
         ).to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+
+    def _build_optimizers(self, config: DDPGConfig) -> None:
+        """The backend's Adams: numpy ones on flat parameter arrays, or torch's fused ones."""
         self.backend = config.resolved_backend(self.device.type)
         if self.backend == "numpy" and self.device.type != "cpu":
             raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
@@ -200,6 +236,9 @@ class DDPGLearner:
                 weight_decay=config.critic_weight_decay,
                 fused=fused,
             )
+
+    def _bind_actors(self, config: DDPGConfig) -> None:
+        """The parameter lists the updates step, and the numpy actors that act on the CPU."""
         self._actor_params = list(self.actor.parameters())
         self._critic_params = list(self.critic.parameters())
         self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
@@ -213,27 +252,6 @@ class DDPGLearner:
         else:
             # Views of the target's parameters, which the Polyak steps update in place.
             self.numpy_greedy_actor = NumpyActor(self.actor_target)
-
-        self.rng = np.random.default_rng(self.seed)
-        self.noise = make_noise(config, self.num_envs, self.action_dim)
-        capacity = replay_capacity(config.buffer_size, config.batch_size, self.total_steps)
-        self.replay = ReplayBuffer(
-            capacity,
-            self.obs_shape,
-            self.reward_dim,
-            config.batch_size,
-            action_shape=(self.action_dim,),
-            action_dtype=np.float32,
-        )
-        self.nstep = NStepAccumulator(config.n_step, config.gamma, self.num_envs, self.replay.add)
-        self.bind_batch_tensors()
-        self.steps = 0
-        self.updates = 0  # critic gradient steps
-        self.actor_updates = 0
-        self._pending: np.ndarray | None = None  # the normalised actions of the last act()
-        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
-        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
-        self._last_critic_loss = float("nan")
 
     def bind_batch_tensors(self) -> None:
         """Tensors of the replay's preallocated batch arrays (``BatchTensors``) and the

@@ -263,6 +263,13 @@ class DQNConfig(Hyperparameters):
 
     def __post_init__(self) -> None:
         problems, need = self._checker()
+        self._check_ranges(need)
+        problems.extend(self._conflicts())
+        if problems:
+            raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
+
+    def _check_ranges(self, need: Any) -> None:
+        """Each setting on its own: within its range, or one of its allowed values."""
         need(
             len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes),
             "hidden_sizes",
@@ -337,6 +344,10 @@ class DQNConfig(Hyperparameters):
         )
         need(self.gpi_eval_episodes >= 1, "gpi_eval_episodes", ">= 1")
         need(self.gpi_corner_weights >= 0, "gpi_corner_weights", ">= 0")
+
+    def _conflicts(self) -> list[str]:
+        """Settings that contradict one another, or that would silently do nothing."""
+        problems: list[str] = []
         if self.envelope and self.gpi_ls:
             problems.append(
                 "envelope and gpi_ls are two multi-policy methods of the one weight-conditioned "
@@ -395,8 +406,7 @@ class DQNConfig(Hyperparameters):
                     f"tau={self.tau!r} sets the target-network update, but "
                     "use_target_network=False (allowed: tau=1.0, or use_target_network=true)"
                 )
-        if problems:
-            raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
+        return problems
 
     @property
     def weight_conditioned(self) -> bool:

@@ -117,6 +117,26 @@ class DQNLearner:
             )
 
         torch.set_num_threads(config.torch_threads)
+        self._build_networks(config)
+        self._build_backend(config)
+        self.rng = np.random.default_rng(self.seed)
+
+        gamma = self._build_replay(config)
+        self.nstep = NStepAccumulator(config.n_step, gamma, self.num_envs, self.replay.add)
+
+        self.steps = 0  # environment transitions seen
+        self.episodes = 0  # episodes finished (terminated or truncated), over all envs
+        self.updates = 0  # gradient steps taken
+        self.last_loss = float("nan")
+        self.update_metrics = UpdateMetrics()  # read by take_metrics
+        self.weights = None
+        if is_linear:
+            self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
+        self.bind_batch_tensors()
+        self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
+
+    def _build_networks(self, config: DQNConfig) -> None:
+        """The online Q-network, drawn from the run's seed, and its target copy (if any)."""
         generator = torch.Generator().manual_seed(self.seed)
         self.online = QNetwork(
             self.network_input_dim(),
@@ -131,6 +151,11 @@ class DQNLearner:
         self.target = copy.deepcopy(self.online) if config.use_target_network else None
         if self.target is not None:
             self.target.requires_grad_(False)
+
+    def _build_backend(self, config: DQNConfig) -> None:
+        """Resolve the gradient-step backend and make its optimiser (numpy's on flat
+        parameter arrays, with the hand-written forward and backward, or torch's fused
+        Adam)."""
         backend = config.backend
         numpy_backend = self.numpy_backend
         if backend == "auto":
@@ -163,8 +188,10 @@ class DQNLearner:
                 eps=config.adam_eps,
                 fused=self.device.type in ("cpu", "cuda"),
             )
-        self.rng = np.random.default_rng(self.seed)
 
+    def _build_replay(self, config: DQNConfig) -> float | np.ndarray:
+        """The replay (prioritized or uniform) and the discount the n-step returns use, one
+        per objective where ``objective_gammas`` gives them; returns that discount."""
         capacity = replay_capacity(config.buffer_size, config.batch_size, self.total_steps)
         gamma: float | np.ndarray = config.gamma
         if config.objective_gammas is not None:
@@ -198,18 +225,7 @@ class DQNLearner:
                 config.batch_size,
                 per_objective_discounts=per_objective,
             )
-        self.nstep = NStepAccumulator(config.n_step, gamma, self.num_envs, self.replay.add)
-
-        self.steps = 0  # environment transitions seen
-        self.episodes = 0  # episodes finished (terminated or truncated), over all envs
-        self.updates = 0  # gradient steps taken
-        self.last_loss = float("nan")
-        self.update_metrics = UpdateMetrics()  # read by take_metrics
-        self.weights = None
-        if is_linear:
-            self.weights = np.asarray(scalarizer.weights, dtype=np.float32).reshape(-1)
-        self.bind_batch_tensors()
-        self.numpy_q = NumpyQ(self.online) if self.device.type == "cpu" else None
+        return gamma
 
     def share_parameters(
         self,
