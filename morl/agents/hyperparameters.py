@@ -32,6 +32,10 @@ class Hyperparameters:
     """What every algorithm's config dataclass shares: documented fields, and overrides by name
     with the types checked and CLI strings parsed."""
 
+    # Every family's config has this field (its own dataclass field, with its own wording);
+    # the plain annotation here declares it for the methods below and adds no field.
+    backend: str
+
     def _checker(self) -> tuple[list[str], Any]:
         """A list of problems and ``need(ok, name, allowed)``, which adds one when not ok."""
         problems: list[str] = []
@@ -46,6 +50,30 @@ class Hyperparameters:
         """Why this learner cannot train on ``num_envs`` parallel envs, or None if it can (any
         number, unless an algorithm's config says otherwise)."""
         return None
+
+    def numpy_by_default(self) -> bool:
+        """Whether ``backend: auto`` takes the numpy step on the CPU (every family's default
+        but where a config says otherwise, e.g. for wide networks)."""
+        return True
+
+    def resolved_backend(
+        self, device: Any, numpy_implemented: bool = True, learner: str = "this learner"
+    ) -> str:
+        """The gradient-step backend the config's ``backend`` gives on ``device`` (a
+        ``torch.device``): 'auto' resolved (numpy on the CPU where the learner implements it
+        and ``numpy_by_default``, else torch), and a numpy backend it cannot run refused."""
+        backend = self.backend
+        if backend == "auto":
+            use_numpy = device.type == "cpu" and numpy_implemented and self.numpy_by_default()
+            backend = "numpy" if use_numpy else "torch"
+        if backend == "numpy" and device.type != "cpu":
+            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {device}")
+        if backend == "numpy" and not numpy_implemented:
+            raise ValueError(
+                f"backend 'numpy' does not implement {learner}'s network "
+                "(allowed: backend='torch' or 'auto')"
+            )
+        return backend
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

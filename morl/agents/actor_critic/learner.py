@@ -137,11 +137,7 @@ class OnPolicyLearner:
     def _build_backend(self, config: OnPolicyConfig) -> None:
         """Resolve the gradient-step backend and make its optimiser (Adam or RMSprop, numpy's
         on the flat parameter array or torch's)."""
-        backend = config.backend
-        if backend == "auto":
-            backend = "numpy" if self.device.type == "cpu" else "torch"
-        if backend == "numpy" and self.device.type != "cpu":
-            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        backend = config.resolved_backend(self.device)
         self.backend = backend
         # On the CPU the parameters live in one flat array that numpy reads and writes in
         # place: acting (once per vector step, on a few observations) and, with the numpy

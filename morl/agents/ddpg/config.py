@@ -192,12 +192,10 @@ class DDPGConfig(Hyperparameters):
         if problems:
             raise ValueError("invalid agent hyperparameters: " + "; ".join(problems))
 
-    def resolved_backend(self, device_type: str) -> str:
-        """The backend that runs on ``device_type`` ('cpu', 'cuda'); 'auto' resolved."""
-        if self.backend != "auto":
-            return self.backend
+    def numpy_by_default(self) -> bool:
+        """``backend: auto`` takes numpy on the CPU up to ``NUMPY_AUTO_MAX_WIDTH`` wide."""
         widest = max((*self.actor_hidden_sizes, *self.critic_hidden_sizes))
-        return "numpy" if device_type == "cpu" and widest <= NUMPY_AUTO_MAX_WIDTH else "torch"
+        return widest <= NUMPY_AUTO_MAX_WIDTH
 
     def scalarizer_problem(self, scalarizer: Any) -> str | None:
         """Why this learner cannot train with ``scalarizer``, or None if it can.

@@ -194,9 +194,7 @@ class DDPGLearner:
 
     def _build_optimizers(self, config: DDPGConfig) -> None:
         """The backend's Adams: numpy ones on flat parameter arrays, or torch's fused ones."""
-        self.backend = config.resolved_backend(self.device.type)
-        if self.backend == "numpy" and self.device.type != "cpu":
-            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
+        self.backend = config.resolved_backend(self.device)
         self.actor_optimizer: torch.optim.Optimizer | NumpyAdam
         self.critic_optimizer: torch.optim.Optimizer | NumpyAdam
         if self.backend == "numpy":

@@ -156,17 +156,7 @@ class DQNLearner:
         """Resolve the gradient-step backend and make its optimiser (numpy's on flat
         parameter arrays, with the hand-written forward and backward, or torch's fused
         Adam)."""
-        backend = config.backend
-        numpy_backend = self.numpy_backend
-        if backend == "auto":
-            backend = "numpy" if self.device.type == "cpu" and numpy_backend else "torch"
-        if backend == "numpy" and self.device.type != "cpu":
-            raise ValueError(f"backend 'numpy' runs on the CPU only, not on {self.device}")
-        if backend == "numpy" and not numpy_backend:
-            raise ValueError(
-                f"backend 'numpy' does not implement {type(self).__name__}'s network "
-                "(allowed: backend='torch' or 'auto')"
-            )
+        backend = config.resolved_backend(self.device, self.numpy_backend, type(self).__name__)
         self.backend = backend
         self.optimizer: torch.optim.Optimizer | NumpyAdam
         if backend == "numpy":
