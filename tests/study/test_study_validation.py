@@ -272,7 +272,7 @@ def test_env_kwargs_and_objective_names_in_params_suggest_the_closest(tmp_path, 
     )
     assert _check(tmp_path, capsys, text) == textwrap.dedent("""\
         study.yaml: 1 error in the study file
-        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: action_repeat, continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, render_mode, reward_layout, terminal_shaping_and_fuel, turbulence_power, wind_power)
+        study.yaml:5: envs[0].kwargs.gravty: unknown env keyword argument 'gravty'; did you mean 'gravity'? (allowed: action_repeat, continuous, disable_env_checker, enable_wind, gravity, max_episode_steps, observe_rest, one_hot_observation, render_mode, reward_layout, terminal_shaping_and_fuel, turbulence_power, wind_power)
         """)
     # A value the env refuses is reported at its line, with the env's own reason.
     assert _check(tmp_path, capsys, text.replace("gravty: -5", "action_repeat: 0")).startswith(
