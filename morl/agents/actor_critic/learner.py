@@ -45,6 +45,7 @@ from morl.agents.protocol import (
     VectorStep,
     linear_weights,
 )
+from morl.agents.update_metrics import MetricMeans
 
 _METRIC_NAMES = (
     "loss",
@@ -110,8 +111,7 @@ class OnPolicyLearner:
         self.updates = 0
         self._allocate(config.n_steps)
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._metric_sums: dict[str, float] = {}
-        self._metric_count = 0
+        self._metrics = MetricMeans()
         self._last_metrics: dict[str, float] = {}
 
     def _action_layout(self, action_space: spaces.Space) -> dict[str, int]:
@@ -298,9 +298,7 @@ class OnPolicyLearner:
         self.steps += self.num_envs
         if self._update_due():
             metrics = self.update()
-            for key, value in metrics.items():
-                self._metric_sums[key] = self._metric_sums.get(key, 0.0) + value
-            self._metric_count += 1
+            self._metrics.add_all(metrics)
             self._last_metrics = metrics
             return metrics
         return {}
@@ -308,12 +306,7 @@ class OnPolicyLearner:
     def take_metrics(self) -> dict[str, float]:
         """The mean of each update metric since the previous call (which resets them), with
         the ``step`` and ``update`` counters now; NaN where no update happened."""
-        count = self._metric_count
-        names = self._metric_sums or dict.fromkeys(_METRIC_NAMES, 0.0)
-        out: dict[str, float] = {"step": self.steps, "update": self.updates}
-        out.update({k: v / count if count else float("nan") for k, v in names.items()})
-        self._metric_sums, self._metric_count = {}, 0
-        return out
+        return {"step": self.steps, "update": self.updates, **self._metrics.take(_METRIC_NAMES)}
 
     def progress(self) -> dict[str, float]:
         """For a progress bar: the policy's entropy at the last update."""

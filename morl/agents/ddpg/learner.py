@@ -46,6 +46,7 @@ from morl.agents.protocol import (
     linear_weights,
 )
 from morl.agents.replay import BatchTensors, ReplayBuffer, replay_capacity
+from morl.agents.update_metrics import MetricMeans
 
 _METRIC_NAMES = ("critic_loss", "actor_loss", "q_mean")
 
@@ -143,8 +144,7 @@ class DDPGLearner:
         self.updates = 0  # critic gradient steps
         self.actor_updates = 0
         self._pending: np.ndarray | None = None  # the normalised actions of the last act()
-        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
-        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
+        self._metrics = MetricMeans(_METRIC_NAMES)
         self._last_critic_loss = float("nan")
 
     def _check_spaces(self, action_space: spaces.Space) -> tuple[np.ndarray, np.ndarray]:
@@ -353,10 +353,6 @@ class DDPGLearner:
             self.critic_optimizer, linearly_decayed(config.critic_learning_rate, steps, total)
         )
 
-    def _record(self, name: str, value: float) -> None:
-        self._metric_sums[name] += value
-        self._metric_counts[name] += 1
-
     def train_step(self) -> float:
         """One critic gradient step (and, when due, an actor step and a target update) on a
         replayed minibatch; returns the critic loss."""
@@ -395,9 +391,9 @@ class DDPGLearner:
         self.critic_optimizer.step()
         self.updates += 1
         self._last_critic_loss = value
-        self._record("critic_loss", value)
-        if self._metric_counts["q_mean"] == 0:
-            self._record("q_mean", float(q.detach()[0].mean()))
+        self._metrics.add("critic_loss", value)
+        if self._metrics.count("q_mean") == 0:
+            self._metrics.add("q_mean", float(q.detach()[0].mean()))
         if self.updates % config.policy_delay == 0:
             self._actor_step(obs)
             polyak_update(self._target_params, self._online_params, config.tau)
@@ -433,9 +429,9 @@ class DDPGLearner:
         self.critic_optimizer.step()
         self.updates += 1
         self._last_critic_loss = value
-        self._record("critic_loss", value)
-        if self._metric_counts["q_mean"] == 0:
-            self._record("q_mean", float(q[0].mean()))
+        self._metrics.add("critic_loss", value)
+        if self._metrics.count("q_mean") == 0:
+            self._metrics.add("q_mean", float(q[0].mean()))
         if self.updates % config.policy_delay == 0:
             actor_cache: list = []
             actions = self._actor_math.forward(obs, actor_cache)
@@ -453,7 +449,7 @@ class DDPGLearner:
                 self.actor_optimizer.clip_grad_norm(config.max_grad_norm)
             self.actor_optimizer.step()
             self.actor_updates += 1
-            self._record("actor_loss", actor_value)
+            self._metrics.add("actor_loss", actor_value)
             tau = np.float32(config.tau)
             for target, online in ((2, 0), (3, 1)):
                 target_values, online_values = (
@@ -484,19 +480,13 @@ class DDPGLearner:
             torch.nn.utils.clip_grad_norm_(self._actor_params, self.config.max_grad_norm)
         self.actor_optimizer.step()
         self.actor_updates += 1
-        self._record("actor_loss", value)
+        self._metrics.add("actor_loss", value)
 
     def take_metrics(self) -> dict[str, float]:
         """Means since the previous call (which resets them): ``critic_loss`` and
         ``actor_loss`` over the updates, ``q_mean`` (mean Q1 of a replayed batch) of the first
         update; NaN where there was none. With ``step`` and ``update`` (critic steps)."""
-        out: dict[str, float] = {"step": self.steps, "update": self.updates}
-        for name in _METRIC_NAMES:
-            count = self._metric_counts[name]
-            out[name] = self._metric_sums[name] / count if count else float("nan")
-        self._metric_sums = dict.fromkeys(_METRIC_NAMES, 0.0)
-        self._metric_counts = dict.fromkeys(_METRIC_NAMES, 0)
-        return out
+        return {"step": self.steps, "update": self.updates, **self._metrics.take()}
 
     def progress(self) -> dict[str, float]:
         """For a progress bar: the last critic loss."""
