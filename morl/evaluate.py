@@ -19,6 +19,7 @@ class EvaluationResult:
     morl lander reports at every step), so that figures compare with published LunarLander
     scores; None for an env that does not report it. ``discounted_returns``: the same
     episodes' returns discounted by ``discount`` (the agent's gamma), when one was given.
+    ``lengths``: each episode's env steps, [episodes], what the evaluation cost.
     """
 
     returns: np.ndarray
@@ -26,6 +27,7 @@ class EvaluationResult:
     # With a discount gamma: each episode's sum of gamma**t * r_t, [episodes, d] (t from 0).
     discounted_returns: np.ndarray | None = None
     discount: float | None = None
+    lengths: np.ndarray | None = None
 
 
 def evaluate_episodes(
@@ -59,6 +61,7 @@ def evaluate_episodes(
         returns = np.zeros((episodes, env.reward_dim), dtype=np.float64)
         discounted = np.zeros_like(returns)
         scores = np.zeros(episodes, dtype=np.float64)
+        lengths = np.zeros(episodes, dtype=np.int64)
         # A score is only meaningful if every step reported its part of it.
         reported = True
         for k, episode_seed in enumerate(episode_seeds):
@@ -69,6 +72,7 @@ def evaluate_episodes(
                 action = env.action_space.sample() if policy is None else policy(obs)
                 obs, reward, terminated, truncated, info = env.step(action)
                 returns[k] += reward
+                lengths[k] += 1
                 if discount is not None:
                     discounted[k] += factor * np.asarray(reward, dtype=np.float64)
                     factor *= discount
@@ -78,7 +82,7 @@ def evaluate_episodes(
                 else:
                     scores[k] += step_score
                 done = terminated or truncated
-        return _evaluation(returns, scores if reported else None, discounted, discount)
+        return _evaluation(returns, scores if reported else None, discounted, discount, lengths)
     finally:
         env.close()
 
@@ -116,6 +120,7 @@ def evaluate_episodes_together(
         discounted = np.zeros_like(returns)
         factors = np.ones(count)
         scores = np.zeros((count, episodes), dtype=np.float64)
+        lengths = np.zeros((count, episodes), dtype=np.int64)
         reported = [True] * count
         episode = [0] * count
         firsts = [env.reset(seed=own[0])[0] for env, own in zip(envs, episode_seeds, strict=True)]
@@ -128,6 +133,7 @@ def evaluate_episodes_together(
                 new_obs, reward, terminated, truncated, info = envs[k].step(int(actions[k]))
                 e = episode[k]
                 returns[k, e] += reward
+                lengths[k, e] += 1
                 if discount is not None:
                     discounted[k, e] += factors[k] * np.asarray(reward, dtype=np.float64)
                     factors[k] *= discount
@@ -146,7 +152,9 @@ def evaluate_episodes_together(
                 still.append(k)
             playing = still
         return [
-            _evaluation(returns[k], scores[k] if reported[k] else None, discounted[k], discount)
+            _evaluation(
+                returns[k], scores[k] if reported[k] else None, discounted[k], discount, lengths[k]
+            )
             for k in range(count)
         ]
     finally:
@@ -159,10 +167,11 @@ def _evaluation(
     scores: np.ndarray | None,
     discounted: np.ndarray,
     discount: float | None,
+    lengths: np.ndarray,
 ) -> EvaluationResult:
     if discount is None:
-        return EvaluationResult(returns, scores)
-    return EvaluationResult(returns, scores, discounted, float(discount))
+        return EvaluationResult(returns, scores, lengths=lengths)
+    return EvaluationResult(returns, scores, discounted, float(discount), lengths)
 
 
 def evaluate_policy(

@@ -329,8 +329,11 @@ def metrics_columns(rows: list[dict]) -> list[str]:
 
 
 def _columns(objectives: tuple[str, ...], evaluation: bool, rows: list[dict]) -> list[str]:
+    # Evaluations recorded their episodes' lengths from 2026-12-25 on; a run resumed from an
+    # older folder keeps its earlier rows, with the length left empty.
+    has_length = not evaluation or any("length" in row for row in rows)
     head = (
-        ["step", "episode", "utility"] if evaluation else ["step", "episode", "length", "utility"]
+        ["step", "episode", "length", "utility"] if has_length else ["step", "episode", "utility"]
     )
     columns = head + [f"return_{name}" for name in objectives]
     if rows and GYMNASIUM_SCORE in rows[0]:  # an env reports it on every episode or never

@@ -182,9 +182,12 @@ class PeriodicEvaluation(Callback):
         step = run.agent.steps
         scores = evaluation.gymnasium_scores
         discounted = evaluation.discounted_returns
+        lengths = evaluation.lengths
         rows = []
         for k, returns in enumerate(evaluation.returns):
             record = run.returns_record(returns, step=step, episode=k)
+            if lengths is not None:
+                record["length"] = int(lengths[k])
             if scores is not None:
                 record[GYMNASIUM_SCORE] = float(scores[k])
             if discounted is not None:

@@ -200,11 +200,57 @@ def _report(analysis: Analysis, figures: list[Path]) -> str:
         "solved_step",
         "wall_seconds",
     ]
+    lines += _evaluation_cost_section(analysis)
     lines += ["## Runs", "", markdown_table(summary[columns]), ""]
     failed = summary[summary["status"] == "failed"]
     if len(failed):
         lines += ["## Failed runs", "", markdown_table(failed[["run_id", "error"]]), ""]
     return "\n".join(lines)
+
+
+def _evaluation_cost_section(analysis: Analysis) -> list[str]:
+    """What the study's greedy evaluations cost, from the finished runs' evaluations.csv: their
+    episodes and env steps against the runs' training steps."""
+    import pandas as pd
+
+    summary = analysis.summary
+    runs = summary[(summary["status"] == "done") & (summary["agent"] != RANDOM_AGENT)]
+    if not len(runs):
+        return []
+    layout = ResultsLayout(analysis.root)
+    episodes = greedy_steps = training_steps = 0
+    unmeasured = 0
+    for _, run in runs.iterrows():
+        path = layout.run_dir(run["run_id"]) / "evaluations.csv"
+        log = pd.read_csv(path) if path.exists() else None
+        if log is None or "length" not in log.columns or log["length"].isna().any():
+            unmeasured += 1  # written before evaluations recorded their episodes' lengths
+            continue
+        episodes += len(log)
+        greedy_steps += int(log["length"].sum())
+        training_steps += int(run["steps"])
+    if not training_steps:
+        return []
+    schedules = sorted(
+        {(int(r["eval_every"]), int(r["eval_episodes"])) for _, r in runs.iterrows()}
+    )
+    settings = "; ".join(
+        f"{n} episodes every {every:,} steps and at the end" if every else f"{n} at the end"
+        for every, n in schedules
+    )
+    lines = [
+        "## What the evaluations cost",
+        "",
+        f"The greedy evaluations ({settings}) played {episodes:,} episodes, {greedy_steps:,} "
+        f"env steps in all, against the runs' {training_steps:,} training steps: "
+        f"{greedy_steps / training_steps:.2f} env steps of evaluation per training step.",
+    ]
+    if unmeasured:
+        lines.append(
+            f"{unmeasured} run(s) recorded no episode lengths (written by an earlier version) "
+            "and are not counted."
+        )
+    return [*lines, ""]
 
 
 def _normalisation_note(analysis: Analysis) -> list[str]:
