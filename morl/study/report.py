@@ -235,7 +235,9 @@ def _evaluation_cost_section(analysis: Analysis) -> list[str]:
         {(int(r["eval_every"]), int(r["eval_episodes"])) for _, r in runs.iterrows()}
     )
     settings = "; ".join(
-        f"{n} episodes every {every:,} steps and at the end" if every else f"{n} at the end"
+        f"{n} episodes every {every:,} steps and at the end"
+        if every
+        else f"{n} episodes at the end"
         for every, n in schedules
     )
     lines = [
