@@ -7,6 +7,9 @@ vector rewards, the two end flags, and each ended episode's true last observatio
 trajectories are those of ``SyncVectorEnv`` in same-step mode with the same seeds: an ended
 env is reset at once (without a seed, so its own generator goes on), and the next
 observation to act on is the new episode's first.
+
+From ``BATCH_PAYS_FROM`` envs of morl's lander on, the batch hands them to a ``LanderBatch``,
+which steps them together on the same trajectories, bit for bit, at a lower cost per lander.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ class EnvBatch:
         self, env_id: str, env_kwargs: dict[str, Any], num_envs: int, seeds: list[int]
     ) -> None:
         from morl.envs.adapters import make_env
+        from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
 
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -59,9 +63,16 @@ class EnvBatch:
         self.truncated = np.zeros(num_envs, dtype=bool)
         for i, (env, seed) in enumerate(zip(self.envs, seeds, strict=True)):
             self.obs[i], _ = env.reset(seed=int(seed))
+        # The landers of ``envs`` stepped together, where that pays (None: one by one).
+        self.landers = LanderBatch.adopt(self.envs) if num_envs >= BATCH_PAYS_FROM else None
 
     def step(self, actions: np.ndarray) -> None:
         """Step every env with its action; ended episodes restart at once."""
+        if self.landers is not None:
+            self.landers.step_into(
+                actions, self.next_obs, self.rewards, self.terminated, self.truncated, self._after
+            )
+            return
         for i, env in enumerate(self.envs):
             action = int(actions[i]) if self._discrete else actions[i]
             obs, reward, terminated, truncated, _ = env.step(action)

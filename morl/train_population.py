@@ -153,12 +153,20 @@ def _collect_population(sessions: list[RunSession], population: Any, progress: b
     the way (``population.failed``) has its session closed at once."""
     from tqdm import tqdm
 
+    from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
+
     runs = [session.run for session in sessions]
     count, total = len(runs), runs[0].config.steps
     # Every member's env arrays (observations, rewards, end flags) are rows of stacked
     # arrays, and so are its episode returns and lengths: acting is one stacked forward pass,
     # and the per-step bookkeeping one array operation for all members.
     stacked = _StackedEnvArrays([run.envs for run in runs])
+    # All members' landers stepped as one batch where that pays: their trajectories are those
+    # of their own envs, bit for bit. (A failed member's landers go on with no-op actions,
+    # unread.)
+    envs = [env for run in runs for env in run.envs.envs]
+    landers = LanderBatch.adopt(envs) if len(envs) >= BATCH_PAYS_FROM else None
+    flat = stacked.flat_views() if landers is not None else ()
     trackers = [EpisodeTracker(run) for run in runs]
     returns = np.stack([tracker.returns for tracker in trackers])
     lengths = np.stack([tracker.lengths for tracker in trackers])
@@ -190,7 +198,11 @@ def _collect_population(sessions: list[RunSession], population: Any, progress: b
                 active = population.active
                 for k in active:
                     steps[k].actions = actions[k]
-                    runs[k].envs.step(actions[k])
+                if landers is not None:
+                    landers.step_into(actions.reshape(len(envs), *actions.shape[2:]), *flat)
+                else:
+                    for k in active:
+                        runs[k].envs.step(actions[k])
                 population.observe(steps)
                 for k in population.failed:
                     sessions[k].close()  # idempotent: once per failed member in effect
@@ -260,3 +272,14 @@ class _StackedEnvArrays:
             for k, batch in enumerate(batches):
                 setattr(batch, name, stacked[k])
             setattr(self, name.lstrip("_"), stacked)
+
+    def flat_views(self) -> tuple[np.ndarray, ...]:
+        """The next observations, rewards, end flags and next observations to act on as
+        [K * n, ...] views, in ``LanderBatch.step_into``'s order."""
+        views = []
+        for name in ("next_obs", "rewards", "terminated", "truncated", "after"):
+            array = getattr(self, name)
+            view = array.view()
+            view.shape = (array.shape[0] * array.shape[1], *array.shape[2:])  # never a copy
+            views.append(view)
+        return tuple(views)

@@ -144,3 +144,41 @@ def test_the_torch_path_trains_a_population_and_a_population_of_one_is_the_solo_
         assert member.metrics and all(row["loss"] >= 0 for row in member.metrics)
     (alone,) = train_population(configs[:1])
     _assert_same_run(train(configs[0], progress=False), alone)
+
+
+def test_members_whose_landers_step_as_one_batch_equal_their_solo_runs(monkeypatch):
+    from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
+
+    # 2 members of 16 envs: their 32 landers step as one LanderBatch, while each solo run
+    # (16 envs) steps its landers one by one.
+    num_envs = BATCH_PAYS_FROM // 2
+    configs = [
+        dataclasses.replace(_config(seed, scalarizer), num_envs=num_envs, steps=3200)
+        for seed, scalarizer in enumerate([_linear(1, 0, 1, 1), _linear(5, 50, 1, 1)])
+    ]
+    batched_steps = []
+    real_step_into = LanderBatch.step_into
+
+    def counted_step_into(self, *args):
+        batched_steps.append(self.num_landers)
+        return real_step_into(self, *args)
+
+    monkeypatch.setattr(LanderBatch, "step_into", counted_step_into)
+    members = train_population(configs)
+    assert batched_steps == [2 * num_envs] * (3200 // num_envs)
+    assert all(len(m.episodes) > 3 for m in members)
+    for config, member in zip(configs, members, strict=True):
+        _assert_same_run(train(config, progress=False), member)
+
+
+def test_a_nan_member_of_a_batched_population_fails_alone():
+    from morl.envs.lander_batch import BATCH_PAYS_FROM
+
+    num_envs = BATCH_PAYS_FROM // 2
+    configs = [
+        dataclasses.replace(_config(0, _linear(1, 0, 1, 1)), num_envs=num_envs, steps=3200),
+        dataclasses.replace(_config(1, _linear(1, 0, 3e38, 1)), num_envs=num_envs, steps=3200),
+    ]
+    healthy, sick = train_population(configs)
+    assert isinstance(sick, NonFiniteLossError)
+    _assert_same_run(train(configs[0], progress=False), healthy)
