@@ -65,8 +65,9 @@ _SHARED_SETTINGS = (
 _PLAIN_WRAPPERS = ("VectorRewardEnv", "TimeLimit", "OrderEnforcing")
 # From this many landers on, a batch steps them faster than a loop over their envs; below, the
 # batch's fixed cost per step (about a hundred numpy calls) outweighs what it saves
-# (benchmarks/lander_batch_speed.py: 0.47x at 16, 0.99x at 32, 1.23x at 64 landers).
-BATCH_PAYS_FROM = 32
+# (benchmarks/lander_batch_speed.py, RESULTS.md "Many landers as one batch": 0.69x at 16,
+# 0.95x at 32, 1.23x at 64 and 2.09x at 256 landers).
+BATCH_PAYS_FROM = 64
 
 
 class LanderBatch:

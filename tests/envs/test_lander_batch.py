@@ -143,10 +143,10 @@ def test_an_env_batch_of_many_landers_steps_them_as_one_batch_on_the_same_trajec
 
 
 def test_few_envs_or_other_envs_are_stepped_one_by_one():
-    assert EnvBatch(DISCRETE_ID, {}, BATCH_PAYS_FROM - 1, list(range(31))).landers is None
-    repeated = EnvBatch(DISCRETE_ID, {"action_repeat": 2}, BATCH_PAYS_FROM, list(range(32)))
-    assert repeated.landers is None
-    assert EnvBatch("CartPole-v1", {}, BATCH_PAYS_FROM, list(range(32))).landers is None
+    many, fewer = list(range(BATCH_PAYS_FROM)), list(range(BATCH_PAYS_FROM - 1))
+    assert EnvBatch(DISCRETE_ID, {}, len(fewer), fewer).landers is None
+    assert EnvBatch(DISCRETE_ID, {"action_repeat": 2}, len(many), many).landers is None
+    assert EnvBatch("CartPole-v1", {}, len(many), many).landers is None
 
 
 def test_adopt_declines_envs_it_cannot_step_together():

@@ -149,11 +149,13 @@ def test_the_torch_path_trains_a_population_and_a_population_of_one_is_the_solo_
 def test_members_whose_landers_step_as_one_batch_equal_their_solo_runs(monkeypatch):
     from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
 
-    # 2 members of 16 envs: their 32 landers step as one LanderBatch, while each solo run
-    # (16 envs) steps its landers one by one.
+    # 2 members of BATCH_PAYS_FROM / 2 envs: their landers step as one LanderBatch, while
+    # each solo run, with half as many, steps its landers one by one.
     num_envs = BATCH_PAYS_FROM // 2
     configs = [
-        dataclasses.replace(_config(seed, scalarizer), num_envs=num_envs, steps=3200)
+        dataclasses.replace(
+            _config(seed, scalarizer), num_envs=num_envs, steps=BATCH_PAYS_FROM * 100
+        )
         for seed, scalarizer in enumerate([_linear(1, 0, 1, 1), _linear(5, 50, 1, 1)])
     ]
     batched_steps = []
@@ -165,7 +167,7 @@ def test_members_whose_landers_step_as_one_batch_equal_their_solo_runs(monkeypat
 
     monkeypatch.setattr(LanderBatch, "step_into", counted_step_into)
     members = train_population(configs)
-    assert batched_steps == [2 * num_envs] * (3200 // num_envs)
+    assert batched_steps == [2 * num_envs] * 200
     assert all(len(m.episodes) > 3 for m in members)
     for config, member in zip(configs, members, strict=True):
         _assert_same_run(train(config, progress=False), member)
@@ -176,8 +178,12 @@ def test_a_nan_member_of_a_batched_population_fails_alone():
 
     num_envs = BATCH_PAYS_FROM // 2
     configs = [
-        dataclasses.replace(_config(0, _linear(1, 0, 1, 1)), num_envs=num_envs, steps=3200),
-        dataclasses.replace(_config(1, _linear(1, 0, 3e38, 1)), num_envs=num_envs, steps=3200),
+        dataclasses.replace(
+            _config(0, _linear(1, 0, 1, 1)), num_envs=num_envs, steps=BATCH_PAYS_FROM * 100
+        ),
+        dataclasses.replace(
+            _config(1, _linear(1, 0, 3e38, 1)), num_envs=num_envs, steps=BATCH_PAYS_FROM * 100
+        ),
     ]
     healthy, sick = train_population(configs)
     assert isinstance(sick, NonFiniteLossError)
