@@ -97,7 +97,8 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
     """Where a population of ``size`` spends its time, per member-step (us by part); printed
     unless ``quiet``."""
     from morl.agents.dqn import population as population_module
-    from morl.agents.dqn import population_math, q_network_math
+    from morl.agents import stacked
+    from morl.agents.dqn import q_network_math
     from morl.agents.dqn.prioritized import StackedPrioritizedReplay
     from morl.env_batch import EnvBatch
     from morl.train import Run
@@ -109,7 +110,7 @@ def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
         (population_module.PopulationLearner, "train_step", "  gradient steps"),
         (q_network_math.QNetworkMath, "forward", "    forward passes (all)"),
         (q_network_math.QNetworkMath, "backward", "    backward passes"),
-        (population_math.StackedAdam, "step", "    Adam"),
+        (stacked.StackedAdam, "step", "    Adam"),
         (population_module.PopulationLearner, "_targets", "    TD targets"),
         (StackedPrioritizedReplay, "sample", "    prioritized replay: sampling (stacked)"),
         (StackedPrioritizedReplay, "update_priorities", "    prioritized replay: priorities"),
@@ -164,7 +165,7 @@ def learning_arithmetic(size: int) -> tuple[float, float]:
     import numpy as np
 
     from morl.agents.dqn.networks import QNetwork
-    from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+    from morl.agents.stacked import StackedAdam, StackedParameters
     from morl.agents.dqn.q_network_math import QNetworkMath
     from morl.agents.registry import make_config
 

@@ -45,10 +45,21 @@ class FlatParameters:
         """Each parameter's (values, gradient) arrays, in the module's order."""
         return list(zip(self.value_views, self.grad_views, strict=True))
 
+    def use_row(self, stacked: Any, row: int) -> None:
+        """Keep these parameters and their gradients in row ``row`` of a population's
+        ``StackedParameters`` (whose rows the module's torch parameters already view), so that
+        the member's own code and the population's read and write one copy."""
+        indices = range(len(stacked.shapes))
+        self.values, self.grads = stacked.values[row], stacked.grads[row]
+        self.value_views = [stacked.row_view(stacked.values, row, i) for i in indices]
+        self.grad_views = [stacked.row_view(stacked.grads, row, i) for i in indices]
+
 
 class NumpyAdam:
     """torch.optim.Adam (L2 weight decay as torch adds it to the gradient, no amsgrad) on flat
     arrays, with torch's state layout."""
+
+    moments = ("exp_avg", "exp_avg_sq")  # per-element state, shaped like the parameters
 
     def __init__(
         self,
@@ -189,6 +200,7 @@ class NumpyRMSprop:
     torch's state layout; ``clip_grad_norm`` as NumpyAdam's."""
 
     clip_grad_norm = NumpyAdam.clip_grad_norm
+    moments = ("square_avg",)  # per-element state, shaped like the parameters
 
     def __init__(self, flat: FlatParameters, lr: float, alpha: float = 0.99, eps: float = 1e-8):
         self.flat = flat

@@ -145,7 +145,7 @@ class OnPolicyLearner:
         self._numpy: NumpyActorCritic | None = None
         if self.device.type == "cpu":
             self._flat = FlatParameters(self.network)
-            self._numpy = NumpyActorCritic(self.network, self._flat)
+            self._numpy = NumpyActorCritic(self.network, self._flat.views())
         self.optimizer: Any
         if backend == "numpy":
             if config.optimizer == "adam":
@@ -409,22 +409,8 @@ class OnPolicyLearner:
     def _numpy_gradient_step(self, mb: dict[str, np.ndarray]) -> dict[str, float]:
         """The torch step's arithmetic in numpy (morl.agents.actor_critic.numpy_policy)."""
         config = self.config
-        metrics = actor_critic_gradient(
-            self._numpy,
-            LossTerms(
-                obs=mb["obs"],
-                actions=mb["actions"],
-                old_log_probs=mb["log_probs"],
-                old_values=mb["values"],
-                advantages=mb["advantages"],
-                returns=mb["returns"],
-                clip_range=config.clip_range,
-                clip_range_value=config.clip_range_value,
-                normalize_advantage=config.normalize_advantage,
-                value_coef=config.value_coef,
-                entropy_coef=config.entropy_coef,
-            ),
-        )
+        parts = actor_critic_gradient(self._numpy, loss_terms(mb, config))
+        metrics = {key: float(value) for key, value in parts.items()}
         if not np.isfinite(metrics["loss"]):
             raise NonFiniteLossError(self.steps, self.updates, metrics["loss"])
         if config.max_grad_norm is not None:
@@ -521,6 +507,24 @@ class OnPolicyLearner:
             for name in self._rollout_fields():
                 getattr(self, name)[:length] = rollout[name].numpy()
             self._length = length
+
+
+def loss_terms(mb: dict[str, np.ndarray], config: OnPolicyConfig) -> LossTerms:
+    """A minibatch (``update``'s arrays, with any leading member axis) and the config's loss
+    options, as ``actor_critic_gradient`` takes them."""
+    return LossTerms(
+        obs=mb["obs"],
+        actions=mb["actions"],
+        old_log_probs=mb["log_probs"],
+        old_values=mb["values"],
+        advantages=mb["advantages"],
+        returns=mb["returns"],
+        clip_range=config.clip_range,
+        clip_range_value=config.clip_range_value,
+        normalize_advantage=config.normalize_advantage,
+        value_coef=config.value_coef,
+        entropy_coef=config.entropy_coef,
+    )
 
 
 def clipped_surrogate_loss(

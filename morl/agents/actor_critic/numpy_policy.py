@@ -8,6 +8,11 @@ in one flat float32 array (``FlatParameters``, whose views the torch parameters 
 place. ``NumpyActorCritic`` computes the policy head and values, and the gradient of the
 actor-critic loss (``actor_critic_gradient``) by hand. Tests hold both to torch autograd over
 many layouts; a layout this module does not implement is refused.
+
+The same code steps a population: given parameters with a leading member axis (the rows of
+``morl.agents.stacked.StackedParameters``), every array gets that axis too ([K, B, ...]), each
+matmul is a batched one with the solo call per member, and each reduction runs over the same
+axis of the same values, so that a member's result is its solo step's, bit for bit.
 """
 
 from __future__ import annotations
@@ -19,7 +24,6 @@ import numpy as np
 from torch import nn
 
 from morl.agents.actor_critic.networks import LEAKY_SLOPE, ActorCriticNetwork
-from morl.agents.numpy_optim import FlatParameters
 
 _HALF_LOG_2PI = np.float32(0.5 * math.log(2.0 * math.pi))
 _LEAKY = np.float32(LEAKY_SLOPE)
@@ -36,17 +40,16 @@ class _Layer:
 
 
 class NumpyActorCritic:
-    """``ActorCriticNetwork``'s arithmetic in numpy, on the parameters of ``flat``."""
+    """``ActorCriticNetwork``'s arithmetic in numpy, on the parameters ``views``: each
+    parameter's (values, gradient) arrays in the module's order, as ``FlatParameters.views``
+    gives them, or with a leading member axis, as ``StackedParameters.views`` does."""
 
-    def __init__(self, network: ActorCriticNetwork, flat: FlatParameters) -> None:
+    def __init__(
+        self, network: ActorCriticNetwork, views: list[tuple[np.ndarray, np.ndarray]]
+    ) -> None:
         if not isinstance(network, ActorCriticNetwork):
             raise ValueError(f"numpy acting implements ActorCriticNetwork, not {type(network)}")
-        views = {
-            id(p): (value, grad)
-            for p, value, grad in zip(
-                network.parameters(), flat.value_views, flat.grad_views, strict=True
-            )
-        }
+        views = {id(p): view for p, view in zip(network.parameters(), views, strict=True)}
 
         def linear(module: nn.Linear) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             (w, gw), (b, gb) = views[id(module.weight)], views[id(module.bias)]
@@ -69,7 +72,6 @@ class NumpyActorCritic:
                 out.append(_Layer(*linear(module), activation=name))
             return out
 
-        self.flat = flat
         self.discrete = network.discrete
         self.shared_trunk = network.shared_trunk
         self.actor = layers(network.actor_trunk)
@@ -82,8 +84,8 @@ class NumpyActorCritic:
     @staticmethod
     def _trunk(layers: list[_Layer], x: np.ndarray, cache: list | None) -> np.ndarray:
         for layer in layers:
-            z = x @ layer.weight.T
-            z += layer.bias
+            z = x @ np.swapaxes(layer.weight, -1, -2)
+            z += layer.bias[..., None, :]
             if layer.activation == "tanh":
                 h = np.tanh(z)
             elif layer.activation == "relu":
@@ -98,8 +100,7 @@ class NumpyActorCritic:
     def head(self, obs: np.ndarray) -> np.ndarray:
         """The policy head alone (logits or Gaussian mean [B, A]): greedy acting needs no
         critic."""
-        features = self._trunk(self.actor, obs, None)
-        return features @ self.policy_head.weight.T + self.policy_head.bias
+        return _linear(self._trunk(self.actor, obs, None), self.policy_head)
 
     def head_and_value(
         self, obs: np.ndarray, cache: dict | None = None
@@ -107,13 +108,13 @@ class NumpyActorCritic:
         """(logits or Gaussian mean [B, A], values [B, value_dim]) for float32 ``obs``."""
         actor_cache = None if cache is None else []
         features = self._trunk(self.actor, obs, actor_cache)
-        head = features @ self.policy_head.weight.T + self.policy_head.bias
+        head = _linear(features, self.policy_head)
         if self.shared_trunk:
             critic_features, critic_cache = features, None
         else:
             critic_cache = None if cache is None else []
             critic_features = self._trunk(self.critic, obs, critic_cache)
-        value = critic_features @ self.value_head.weight.T + self.value_head.bias
+        value = _linear(critic_features, self.value_head)
         if cache is not None:
             cache.update(
                 actor=actor_cache,
@@ -138,11 +139,11 @@ class NumpyActorCritic:
             else:  # h > 0 exactly where z > 0, the slope being positive
                 grad_z = np.where(h > 0.0, grad_h, _LEAKY * grad_h)
             if accumulate:
-                layer.grad_weight += grad_z.T @ x
-                layer.grad_bias += grad_z.sum(axis=0)
+                layer.grad_weight += np.swapaxes(grad_z, -1, -2) @ x
+                layer.grad_bias += grad_z.sum(axis=-2)
             else:
-                np.matmul(grad_z.T, x, out=layer.grad_weight)
-                layer.grad_bias[...] = grad_z.sum(axis=0)
+                np.matmul(np.swapaxes(grad_z, -1, -2), x, out=layer.grad_weight)
+                layer.grad_bias[...] = grad_z.sum(axis=-2)
             if i > 0:
                 grad_h = grad_z @ layer.weight
 
@@ -154,13 +155,14 @@ class NumpyActorCritic:
         grad_log_std: np.ndarray | None,
     ) -> None:
         """Write d loss / d parameters into the flat gradient, given d loss / d head [B, A],
-        d loss / d values [B, value_dim] and, for a Gaussian, d loss / d log_std [A]."""
+        d loss / d values [B, value_dim] and, for a Gaussian, d loss / d log_std [A] (each with
+        the parameters' leading member axis, if any)."""
         features, critic_features = cache["actor_features"], cache["critic_features"]
         head, value = self.policy_head, self.value_head
-        np.matmul(grad_head.T, features, out=head.grad_weight)
-        head.grad_bias[...] = grad_head.sum(axis=0)
-        np.matmul(grad_value.T, critic_features, out=value.grad_weight)
-        value.grad_bias[...] = grad_value.sum(axis=0)
+        np.matmul(np.swapaxes(grad_head, -1, -2), features, out=head.grad_weight)
+        head.grad_bias[...] = grad_head.sum(axis=-2)
+        np.matmul(np.swapaxes(grad_value, -1, -2), critic_features, out=value.grad_weight)
+        value.grad_bias[...] = grad_value.sum(axis=-2)
         grad_actor = grad_head @ head.weight
         grad_critic = grad_value @ value.weight
         if self.shared_trunk:
@@ -170,6 +172,11 @@ class NumpyActorCritic:
             self._backward_trunk(self.critic, cache["critic"], grad_critic, False)
         if self.log_std is not None:
             self.log_std[1][...] = grad_log_std
+
+
+def _linear(x: np.ndarray, layer: _Layer) -> np.ndarray:
+    """A head's affine map, for any leading member axis."""
+    return x @ np.swapaxes(layer.weight, -1, -2) + layer.bias[..., None, :]
 
 
 @dataclass
@@ -189,45 +196,49 @@ class LossTerms:
     entropy_coef: float
 
 
-def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str, float]:
+def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str, np.ndarray]:
     """Fill the flat gradient with d loss / d parameters of the actor-critic loss
     ``policy_loss + value_coef * value_loss - entropy_coef * entropy`` (the same arithmetic as
-    ``OnPolicyLearner``'s torch step) and return the loss's parts."""
+    ``OnPolicyLearner``'s torch step) and return the loss's parts: 0-d arrays, or one value per
+    member ([K]) for stacked parameters and minibatches ([K, B, ...])."""
     f32 = np.float32
     cache: dict = {}
     head, values = math_.head_and_value(terms.obs, cache)
-    batch = head.shape[0]
+    batch = head.shape[-2]
     if math_.discrete:
-        shifted = head - head.max(axis=1, keepdims=True)
+        shifted = head - head.max(axis=-1, keepdims=True)
         exp = np.exp(shifted)
-        total = exp.sum(axis=1, keepdims=True)
+        total = exp.sum(axis=-1, keepdims=True)
         probs = exp / total
         log_probs_all = shifted - np.log(total)
-        rows = np.arange(batch)
-        log_probs = log_probs_all[rows, terms.actions]
-        entropies = -(probs * log_probs_all).sum(axis=1)
+        taken = terms.actions[..., None]
+        log_probs = np.take_along_axis(log_probs_all, taken, axis=-1)[..., 0]
+        entropies = -(probs * log_probs_all).sum(axis=-1)
     else:
         log_std = math_.log_std[0]
-        inv_std = np.exp(-log_std)
+        inv_std = np.exp(-log_std)[..., None, :]
         z = (terms.actions - head) * inv_std
-        log_probs = (-0.5 * z * z - log_std - _HALF_LOG_2PI).sum(axis=1)
-        entropies = np.full(batch, (f32(0.5) + _HALF_LOG_2PI + log_std).sum(), dtype=np.float32)
-    entropy = entropies.mean()
+        log_probs = (-0.5 * z * z - log_std[..., None, :] - _HALF_LOG_2PI).sum(axis=-1)
+        entropy_each = (f32(0.5) + _HALF_LOG_2PI + log_std).sum(axis=-1)
+        entropies = np.repeat(entropy_each[..., None], batch, axis=-1).astype(np.float32)
+    entropy = entropies.mean(axis=-1)
 
     advantages = terms.advantages
     if terms.normalize_advantage and batch > 1:
         # torch's std is the unbiased one.
-        advantages = (advantages - advantages.mean()) / (advantages.std(ddof=1) + f32(1e-8))
+        mean = advantages.mean(axis=-1, keepdims=True)
+        std = advantages.std(axis=-1, ddof=1, keepdims=True)
+        advantages = (advantages - mean) / (std + f32(1e-8))
     log_ratio = log_probs - terms.old_log_probs
     ratio = np.exp(log_ratio)
     if terms.clip_range is None:
-        policy_loss = -(advantages * log_probs).mean()
+        policy_loss = -(advantages * log_probs).mean(axis=-1)
         grad_log_probs = -advantages / f32(batch)
     else:
         low, high = f32(1.0 - terms.clip_range), f32(1.0 + terms.clip_range)
         unclipped = ratio * advantages
         clipped = np.clip(ratio, low, high) * advantages
-        policy_loss = -np.minimum(unclipped, clipped).mean()
+        policy_loss = -np.minimum(unclipped, clipped).mean(axis=-1)
         inside = ((ratio >= low) & (ratio <= high)).astype(np.float32)
         # torch's minimum splits the gradient evenly between equal arguments.
         grad_ratio = np.where(
@@ -237,7 +248,7 @@ def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str
         )
         grad_log_probs = -grad_ratio * ratio / f32(batch)
 
-    value_dim = values.shape[1]
+    value_dim = values.shape[-1]
     predicted, value_mask = values, None
     if terms.clip_range_value is not None:
         delta = values - terms.old_values
@@ -245,7 +256,7 @@ def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str
         predicted = terms.old_values + np.clip(delta, -limit, limit)
         value_mask = ((delta >= -limit) & (delta <= limit)).astype(np.float32)
     error = predicted - terms.returns
-    value_loss = (error * error).mean()
+    value_loss = (error * error).mean(axis=(-2, -1))
     grad_value = f32(2.0 * terms.value_coef / (batch * value_dim)) * error
     if value_mask is not None:
         grad_value *= value_mask
@@ -255,27 +266,26 @@ def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str
     grad_log_std = None
     if math_.discrete:
         one_hot = np.zeros_like(probs)
-        one_hot[rows, terms.actions] = 1.0
-        grad_head = grad_log_probs[:, None] * (one_hot - probs)
+        np.put_along_axis(one_hot, taken, 1.0, axis=-1)
+        grad_head = grad_log_probs[..., None] * (one_hot - probs)
         # d(-c * mean H)/d logits = (c / B) * p * (log p + H).
-        grad_head += entropy_scale * probs * (log_probs_all + entropies[:, None])
+        grad_head += entropy_scale * probs * (log_probs_all + entropies[..., None])
     else:
-        grad_head = grad_log_probs[:, None] * z * inv_std
-        grad_log_std = (grad_log_probs[:, None] * (z * z - 1.0)).sum(axis=0) - f32(
+        grad_head = grad_log_probs[..., None] * z * inv_std
+        grad_log_std = (grad_log_probs[..., None] * (z * z - 1.0)).sum(axis=-2) - f32(
             terms.entropy_coef
         )
     math_.backward(cache, grad_head.astype(np.float32), grad_value.astype(np.float32), grad_log_std)
-    approx_kl = ((ratio - 1.0) - log_ratio).mean()
-    clip_fraction = (
-        float((np.abs(ratio - 1.0) > terms.clip_range).mean())
-        if terms.clip_range is not None
-        else 0.0
-    )
+    approx_kl = ((ratio - 1.0) - log_ratio).mean(axis=-1)
+    if terms.clip_range is not None:
+        clip_fraction = (np.abs(ratio - 1.0) > terms.clip_range).mean(axis=-1)
+    else:
+        clip_fraction = np.zeros_like(approx_kl, dtype=np.float64)
     return {
-        "loss": float(loss),
-        "policy_loss": float(policy_loss),
-        "value_loss": float(value_loss),
-        "entropy": float(entropy),
-        "approx_kl": float(approx_kl),
+        "loss": loss,
+        "policy_loss": policy_loss,
+        "value_loss": value_loss,
+        "entropy": entropy,
+        "approx_kl": approx_kl,
         "clip_fraction": clip_fraction,
     }

@@ -52,7 +52,7 @@ from morl.agents.replay import (
 from morl.agents.update_metrics import UpdateMetrics
 
 if TYPE_CHECKING:
-    from morl.agents.dqn.population_math import StackedParameters
+    from morl.agents.stacked import StackedParameters
 
 
 def epsilon_at(config: DQNConfig, step: int, episodes: int = 0) -> float:
@@ -228,21 +228,15 @@ class DQNLearner:
         """Keep this learner's numpy parameters, their gradients and Adam's moments in row
         ``row`` of a population's stacked arrays (``online``, ``target``, and the two moment
         rows), so that its own kernels and the population's read and write one copy."""
-        shapes = range(len(online.shapes))
         flat = self.online_flat
-        flat.values, flat.grads = online.values[row], online.grads[row]
-        flat.value_views = [online.row_view(online.values, row, i) for i in shapes]
-        flat.grad_views = [online.row_view(online.grads, row, i) for i in shapes]
+        flat.use_row(online, row)
         self.online_math = QNetworkMath(self.online, flat)
         self.numpy_q = NumpyQ(self.online)  # acting reads the parameters' new home
         self.optimizer.flat = flat
         self.optimizer.exp_avg, self.optimizer.exp_avg_sq = exp_avg, exp_avg_sq
         if target is not None:
-            target_flat = self.target_flat
-            target_flat.values, target_flat.grads = target.values[row], target.grads[row]
-            target_flat.value_views = [target.row_view(target.values, row, i) for i in shapes]
-            target_flat.grad_views = [target.row_view(target.grads, row, i) for i in shapes]
-            self.target_math = QNetworkMath(self.target, target_flat)
+            self.target_flat.use_row(target, row)
+            self.target_math = QNetworkMath(self.target, self.target_flat)
 
     def network_input_dim(self) -> int:
         """Width of the Q-network's input: the flat observation."""

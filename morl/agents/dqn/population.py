@@ -4,7 +4,7 @@ Each member is a full ``DQNLearner`` (numpy backend): its own replay, n-step win
 random stream, counters, ``act``, ``policy`` and ``state_dict``, so each writes the checkpoint
 of the solo run it stands for. What the population changes is where the members' parameters,
 gradients, Adam moments and sampled batches live: rows of stacked [K, ...] arrays
-(``morl.agents.dqn.population_math``), so that one batched forward, backward and Adam step updates
+(``morl.agents.stacked``), so that one batched forward, backward and Adam step updates
 all K members at once. The members step in lockstep (same config, same number of envs), so their
 gradient steps fall due together.
 
@@ -31,7 +31,7 @@ import torch.nn.functional as F
 from morl import torch_scalarize
 from morl.agents.dqn.learner import DQNLearner, epsilon_at
 from morl.agents.dqn.networks import QNetwork
-from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+from morl.agents.stacked import StackedAdam, StackedParameters
 from morl.agents.dqn.prioritized import StackedPrioritizedReplay
 from morl.agents.dqn.q_network_math import QNetworkMath
 from morl.agents.dqn.td_loss import td_step

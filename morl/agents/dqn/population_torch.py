@@ -1,6 +1,6 @@
 """K Q-networks of one layout as stacked torch tensors: population training on the torch path.
 
-The numpy kernels (``morl.agents.dqn.population_math``) are the CPU default; these are for the
+The numpy kernels (``morl.agents.stacked``) are the CPU default; these are for the
 torch backend, on any device. Each parameter of the K members becomes one leaf tensor
 [K, *shape], and each member's own module parameters become views of its slice, so that a
 member's ``state_dict`` (and checkpoint) reads its current weights. The forward pass is batched

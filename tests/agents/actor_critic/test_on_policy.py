@@ -392,7 +392,7 @@ def test_numpy_forward_and_gradient_match_torch_autograd(
         init=init,
     )
     flat = FlatParameters(network)
-    fast = NumpyActorCritic(network, flat)
+    fast = NumpyActorCritic(network, flat.views())
     rng = np.random.default_rng(seed)
     # Larger weights than the initialisation's, so that ratios leave the clip range.
     flat.values += rng.normal(scale=0.3, size=flat.values.shape).astype(np.float32)
@@ -469,7 +469,7 @@ def test_numpy_acting_refuses_a_layout_it_does_not_implement():
     network = ActorCriticNetwork(4, num_actions=2)
     network.actor_trunk[1] = torch.nn.GELU()
     with pytest.raises(ValueError, match="not Linear \\+ GELU"):
-        NumpyActorCritic(network, FlatParameters(network))
+        NumpyActorCritic(network, FlatParameters(network).views())
 
 
 @pytest.mark.parametrize("discrete", [True, False])

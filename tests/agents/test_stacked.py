@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from morl.agents.dqn.networks import QNetwork
-from morl.agents.dqn.population_math import StackedAdam, StackedParameters
+from morl.agents.stacked import StackedAdam, StackedParameters
 from morl.agents.dqn.q_network_math import QNetworkMath
 from morl.agents.numpy_optim import FlatParameters, NumpyAdam
 

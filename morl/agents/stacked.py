@@ -1,13 +1,15 @@
-"""K Q-networks of one layout as stacked arrays, stepped together: the kernels of population
-training.
+"""K networks of one layout as stacked arrays, stepped together: what every family's
+population training shares.
 
 K members of a weight sweep share the architecture and every hyperparameter, so their
 parameters stack into one [K, P] float32 array. ``StackedParameters`` makes each member's torch
-parameters views of its row (so each member's ``state_dict`` and checkpoint are a solo run's);
-the solo kernel ``morl.agents.dqn.q_network_math.QNetworkMath`` runs the forward and backward pass of all
-K ``QNetwork``s on its ``views`` with batched matmuls, and ``StackedAdam`` is ``NumpyAdam`` on
-the [K, P] arrays. Every member's result is bit-identical to its solo run's (a test holds them
-to it): it gets the same arithmetic on its own slice.
+parameters views of its row (so each member's ``state_dict`` and checkpoint are a solo run's),
+and ``FlatParameters.use_row`` moves a member's flat parameters there too. Each family's solo
+kernel (the DQN family's ``QNetworkMath``, the actor-critic's ``NumpyActorCritic``) runs the
+forward and backward pass of all K networks on ``views`` with batched matmuls, and the numpy
+optimisers run on the [K, P] arrays as they are (``StackedAdam`` adds the per-member state
+dicts). Every member's result is bit-identical to its solo run's (tests hold them to it): it
+gets the same arithmetic on its own slice.
 """
 
 from __future__ import annotations
