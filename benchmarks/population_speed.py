@@ -96,8 +96,8 @@ def population_speed(size: int, steps: int) -> float:
 def profile(size: int, steps: int, quiet: bool = False) -> dict[str, float]:
     """Where a population of ``size`` spends its time, per member-step (us by part); printed
     unless ``quiet``."""
-    from morl.agents.dqn import population as population_module
     from morl.agents import stacked
+    from morl.agents.dqn import population as population_module
     from morl.agents.dqn import q_network_math
     from morl.agents.dqn.prioritized import StackedPrioritizedReplay
     from morl.env_batch import EnvBatch
@@ -165,9 +165,9 @@ def learning_arithmetic(size: int) -> tuple[float, float]:
     import numpy as np
 
     from morl.agents.dqn.networks import QNetwork
-    from morl.agents.stacked import StackedAdam, StackedParameters
     from morl.agents.dqn.q_network_math import QNetworkMath
     from morl.agents.registry import make_config
+    from morl.agents.stacked import StackedAdam, StackedParameters
 
     config = make_config("dqn")
     obs_dim, actions, batch = 8, 4, config.batch_size

@@ -8,9 +8,9 @@ import pytest
 import torch
 
 from morl.agents.dqn.networks import QNetwork
-from morl.agents.stacked import StackedAdam, StackedParameters
 from morl.agents.dqn.q_network_math import QNetworkMath
 from morl.agents.numpy_optim import FlatParameters, NumpyAdam
+from morl.agents.stacked import StackedAdam, StackedParameters
 
 
 def _networks(count, reward_dim, seed0=0, hidden=(64, 64, 32)):

@@ -31,7 +31,6 @@ import torch.nn.functional as F
 from morl import torch_scalarize
 from morl.agents.dqn.learner import DQNLearner, epsilon_at
 from morl.agents.dqn.networks import QNetwork
-from morl.agents.stacked import StackedAdam, StackedParameters
 from morl.agents.dqn.prioritized import StackedPrioritizedReplay
 from morl.agents.dqn.q_network_math import QNetworkMath
 from morl.agents.dqn.td_loss import td_step
@@ -39,6 +38,7 @@ from morl.agents.dqn.td_targets import bootstrapped_targets
 from morl.agents.numpy_optim import linearly_decayed, set_learning_rate
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
+from morl.agents.stacked import StackedAdam, StackedParameters
 
 
 class _StepDetails(NamedTuple):
