@@ -56,6 +56,8 @@ WEIGHTS = (
 
 
 AGENT = "dqn"  # --agent: the preset every run trains
+NUM_ENVS: int | None = None  # --zoo: rl-baselines3-zoo's env count for the preset
+OVERRIDES: dict = {}  # --zoo: rl-baselines3-zoo's lander settings for the preset
 
 
 def member(index: int, steps: int) -> TrainConfig:
@@ -67,6 +69,8 @@ def member(index: int, steps: int) -> TrainConfig:
         scalarizer={"name": "linear", "params": {"weights": weights}},
         seed=index,
         steps=steps,
+        num_envs=NUM_ENVS,
+        overrides=OVERRIDES,
         eval_every=0,
         eval_episodes=1,
     )
@@ -242,13 +246,26 @@ def main() -> None:
     parser.add_argument("--sizes", default="1,2,4,8,16,32", help="population sizes K")
     parser.add_argument("--solo-runs", type=int, default=3, help="solo runs to time")
     parser.add_argument("--agent", default="dqn", help="the preset of every run (dqn, pdqn, ...)")
+    parser.add_argument(
+        "--zoo",
+        action="store_true",
+        help="rl-baselines3-zoo's lander settings for --agent ppo (16 envs) or a2c (8 envs)",
+    )
     parser.add_argument("--profile", type=int, default=None, metavar="K", help="profile K")
     parser.add_argument(
         "--ceiling", type=int, default=None, metavar="K", help="the speed-up bound at K"
     )
     args = parser.parse_args()
-    global AGENT
+    global AGENT, NUM_ENVS, OVERRIDES
     AGENT = args.agent
+    if args.zoo:
+        # The learning benchmark's rl-zoo settings (benchmarks/learning.py).
+        from learning import ZOO_A2C_LANDER, ZOO_PPO_LANDER
+
+        zoo = {"ppo": (16, ZOO_PPO_LANDER), "a2c": (8, ZOO_A2C_LANDER)}
+        if AGENT not in zoo:
+            parser.error(f"--zoo has settings for --agent {' or '.join(zoo)}, not {AGENT!r}")
+        NUM_ENVS, OVERRIDES = zoo[AGENT]
     torch.set_num_threads(1)
     train(member(0, 500), progress=False)  # imports and first-call costs, untimed
     if args.profile is not None:

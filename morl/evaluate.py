@@ -98,12 +98,15 @@ def evaluate_episodes_together(
     """``evaluate_episodes`` for K policies at once, one per seed in ``seeds``, with the
     episodes (and results) each would get alone.
 
-    ``greedy`` maps the K policies' observations [K, *obs_shape] (float32) to their discrete
-    actions [K], so that K small networks act in one batched call. Each policy plays its own episodes one after
+    ``greedy`` maps the K policies' observations [K, *obs_shape] (float32) to their actions
+    ([K] discrete or [K, action_dim] continuous), so that K small networks act in one batched
+    call. Each policy plays its own episodes one after
     the other on its own env; a policy whose episode ended starts its next at once, and one
     that has played all of its episodes waits (its row of observations is still passed, its
     action ignored).
     """
+    from gymnasium import spaces
+
     from morl.envs.adapters import make_env
     from morl.seeding import EVALUATION, derive_seeds
 
@@ -126,11 +129,13 @@ def evaluate_episodes_together(
         firsts = [env.reset(seed=own[0])[0] for env, own in zip(envs, episode_seeds, strict=True)]
         obs = np.stack(firsts).astype(np.float32)
         playing = list(range(count))
+        discrete = isinstance(envs[0].action_space, spaces.Discrete)
         while playing:
             actions = greedy(obs)
             still = []
             for k in playing:
-                new_obs, reward, terminated, truncated, info = envs[k].step(int(actions[k]))
+                action = int(actions[k]) if discrete else actions[k]
+                new_obs, reward, terminated, truncated, info = envs[k].step(action)
                 e = episode[k]
                 returns[k, e] += reward
                 lengths[k, e] += 1

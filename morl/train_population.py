@@ -3,7 +3,7 @@
 The runs must differ only in their scalarizer and seed (``population_problem`` says why a set
 of runs cannot share a population). Each member is set up exactly as its solo run
 (``morl.train.open_run``: its own envs, seeds, agent, callbacks and logs); a
-``PopulationLearner`` then moves the members' parameters into stacked arrays, so that acting and
+population of their family (``morl.agents.make_population``) then moves the members' parameters into stacked arrays, so that acting and
 every gradient step are one batched call for all of them. The members' envs step one after the
 other, each member's episodes, evaluations and metrics go through its own callbacks, and each
 member ends with its own ``RunResult``, the one its solo run would return.
@@ -45,11 +45,13 @@ def population_key(config: TrainConfig) -> str:
 def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     """Why these runs cannot train as one population, or None when they can.
 
-    They must share every setting but scalarizer and seed, and be DQN-family runs with a
-    plain (not dueling) Q-network and plain Q-learning targets (no action_gap).
+    They must share every setting but scalarizer and seed, and be of a family that trains in
+    populations, with settings its population implements (``morl.agents.population_problem``:
+    the DQN family with a plain Q-network and targets, the actor-critic family on the numpy
+    path with updates at fixed steps).
     """
     from morl.agents import make_config
-    from morl.agents.dqn.config import DQNConfig
+    from morl.agents import population_problem as agent_population_problem
 
     if not configs:
         return "a population needs at least one run"
@@ -66,29 +68,7 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
             "the members of a population step together, but an episode budget (max_episodes) "
             "ends each member at its own step"
         )
-    agent_config = make_config(first.agent, first.overrides)
-    if not isinstance(agent_config, DQNConfig):
-        return f"agent {first.agent!r} is not of the DQN family; populations batch that family"
-    if agent_config.dueling:
-        return "the population kernels do not implement the dueling head"
-    if agent_config.epsilon_schedule == "per_episode":
-        return (
-            "the members of a population share one exploration rate, by steps; the per_episode "
-            "schedule differs per member"
-        )
-    if agent_config.weight_conditioned:
-        return (
-            f"the population kernels do not implement {agent_config.multi_policy_method}'s "
-            "weight-conditioned network"
-        )
-    if agent_config.bootstrap_gradient and agent_config.backend == "torch":
-        return (
-            "the population's torch kernels do not implement bootstrap_gradient's residual "
-            "gradient (its numpy kernels do: backend numpy or auto)"
-        )
-    if agent_config.action_gap:
-        return "the population kernels do not implement advantage learning (action_gap)"
-    return None
+    return agent_population_problem(make_config(first.agent, first.overrides), first.device)
 
 
 def train_population(
@@ -102,8 +82,7 @@ def train_population(
     population of one trains there as ``train`` does, so it is bit-identical too). Nothing is
     written to disk: the caller (the study driver) writes each result.
     """
-    from morl.agents import make_config
-    from morl.agents.dqn.population import PopulationLearner
+    from morl.agents import make_config, make_population
 
     problem = population_problem(configs)
     if problem is not None:
@@ -120,7 +99,7 @@ def train_population(
     try:
         for config in configs:
             sessions.append(open_run(config, progress=False, command=command))
-        population = PopulationLearner([session.run.agent for session in sessions])
+        population = make_population([session.run.agent for session in sessions])
         for session in sessions:
             session.start()
         _collect_population(sessions, population, progress)

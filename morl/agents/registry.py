@@ -16,6 +16,7 @@ from gymnasium import spaces
 
 from morl.agents.actor_critic import config as on_policy_config
 from morl.agents.actor_critic.config import OnPolicyConfig
+from morl.agents.actor_critic import population as on_policy_population
 from morl.agents.actor_critic.learner import OnPolicyLearner
 from morl.agents.ddpg import config as ddpg_config
 from morl.agents.ddpg.config import DDPGConfig
@@ -24,6 +25,7 @@ from morl.agents.dqn import presets
 from morl.agents.dqn.config import DQNConfig
 from morl.agents.dqn.envelope import EnvelopeLearner
 from morl.agents.dqn.gpi_ls import GPILSLearner
+from morl.agents.dqn import population as dqn_population
 from morl.agents.dqn.learner import DQNLearner
 from morl.agents.hyperparameters import Hyperparameters
 from morl.agents.protocol import RunSettings
@@ -50,6 +52,10 @@ class Algorithm:
     build: Callable[..., Any]  # (config, action_space, RunSettings) -> Agent
     # The class a config builds, where one algorithm has several (Envelope within the DQN core).
     class_for: Callable[[Any], type] | None = None
+    # The family's population (K learners stepped as one) and why a config cannot train in
+    # one, (config, device) -> reason or None; None where the family has no population.
+    population_class: type | None = None
+    population_problem: Callable[[Any, str], str | None] | None = None
 
     def agent_class_for(self, config: Any) -> type:
         """The agent class that ``config`` builds (``agent_class`` unless a variant has its own)."""
@@ -111,6 +117,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         state_keys=("config", "obs_shape", "num_actions", "reward_dim", "scalarizer", "online"),
         build=_build_dqn,
         class_for=_dqn_class,
+        population_class=dqn_population.PopulationLearner,
+        population_problem=dqn_population.population_problem,
     ),
     "actor_critic": Algorithm(
         name="actor_critic",
@@ -121,6 +129,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         agent_class=OnPolicyLearner,
         state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "network"),
         build=_build_on_policy,
+        population_class=on_policy_population.OnPolicyPopulation,
+        population_problem=on_policy_population.population_problem,
     ),
     "ddpg_family": Algorithm(
         name="ddpg_family",
@@ -142,6 +152,28 @@ def algorithm_of_agent(agent: Any) -> Algorithm:
         if isinstance(agent, algorithm.agent_class):
             return algorithm
     raise ValueError(f"{type(agent).__name__} is the agent of no registered algorithm")
+
+
+def population_problem(config: Any, device: str = "cpu") -> str | None:
+    """Why runs of ``config`` (any family's) on ``device`` cannot train as one population, or
+    None when they can."""
+    algorithm = next(a for a in ALGORITHMS.values() if isinstance(config, a.config_class))
+    if algorithm.population_problem is None:
+        families = [a.name for a in ALGORITHMS.values() if a.population_class is not None]
+        return (
+            f"{algorithm.name} runs do not train in populations (allowed: the "
+            f"{' and '.join(families)} presets)"
+        )
+    return algorithm.population_problem(config, device)
+
+
+def make_population(agents: list[Any]) -> Any:
+    """The population of ``agents`` (fresh learners of one family and config): its
+    ``act``, ``observe`` and ``greedy_actions`` step them all at once."""
+    algorithm = algorithm_of_agent(agents[0])
+    if algorithm.population_class is None:
+        raise ValueError(population_problem(agents[0].config))
+    return algorithm.population_class(agents)
 
 
 def preset_names() -> tuple[str, ...]:

@@ -123,7 +123,15 @@ def test_which_runs_can_share_a_population():
     gap = dataclasses.replace(base, overrides={**base.overrides, "action_gap": 0.5})
     assert "advantage learning" in population_problem([gap])
     a2c = dataclasses.replace(base, agent="a2c", overrides={})
-    assert "not of the DQN family" in population_problem([a2c])
+    assert population_problem([a2c]) is None  # the actor-critic family trains in populations
+    full_return = dataclasses.replace(base, agent="ac_full_return", overrides={})
+    assert "full-return updates" in population_problem([full_return])
+    kl = dataclasses.replace(base, agent="ppo", overrides={"target_kl": 0.02})
+    assert "target_kl" in population_problem([kl])
+    td3 = dataclasses.replace(
+        base, env_id="morl/MOLunarLanderContinuous-v0", agent="td3", overrides={}
+    )
+    assert "ddpg_family runs do not train in populations" in population_problem([td3])
     torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})
     assert population_problem([torch_backend, torch_backend]) is None
     assert "differs from run 0" in population_problem([base, torch_backend])
@@ -184,6 +192,61 @@ def test_a_nan_member_of_a_batched_population_fails_alone():
         dataclasses.replace(
             _config(1, _linear(1, 0, 3e38, 1)), num_envs=num_envs, steps=BATCH_PAYS_FROM * 100
         ),
+    ]
+    healthy, sick = train_population(configs)
+    assert isinstance(sick, NonFiniteLossError)
+    _assert_same_run(train(configs[0], progress=False), healthy)
+
+
+def _on_policy_config(seed: int, scalarizer: dict, agent: str, env_id: str = LANDER, **overrides):
+    return TrainConfig(
+        env_id=env_id,
+        agent=agent,
+        scalarizer=scalarizer,
+        seed=seed,
+        steps=2400,
+        num_envs=4,
+        overrides=overrides,
+        eval_every=1200,
+        eval_episodes=2,
+    )
+
+
+ON_POLICY_CASES = {
+    # PPO: 4 epochs of 4 shuffled minibatches, clipping, annealed Adam.
+    "ppo": ("ppo", LANDER, {"n_steps": 64, "anneal_learning_rate": True}),
+    # A2C: one full-batch step per rollout, RMSprop, gradient clipping.
+    "a2c": ("a2c", LANDER, {}),
+    # The course report's n-step returns, and vector mode (a value head per objective).
+    "n_step_vector": ("ac_n_step", LANDER, {"vector_mode": True}),
+    # Gaussian actions on the continuous lander, with value clipping.
+    "ppo_continuous": (
+        "ppo",
+        "morl/MOLunarLanderContinuous-v0",
+        {"n_steps": 64, "clip_range_value": 0.2},
+    ),
+}
+
+
+@pytest.mark.parametrize("agent,env_id,overrides", ON_POLICY_CASES.values(), ids=ON_POLICY_CASES)
+def test_on_policy_members_equal_their_solo_runs_bit_for_bit(agent, env_id, overrides):
+    scalarizers = [_linear(1, 0, 1, 1), _linear(5, 50, 1, 1), _linear(0, 100, 1, 1)]
+    configs = [
+        _on_policy_config(seed, scalarizer, agent, env_id, **overrides)
+        for seed, scalarizer in enumerate(scalarizers)
+    ]
+    members = train_population(configs)
+    assert all(len(m.episodes) > 3 for m in members)
+    for config, member in zip(configs, members, strict=True):
+        _assert_same_run(train(config, progress=False), member)
+    (alone,) = train_population(configs[:1])  # a population of one
+    _assert_same_run(train(configs[0], progress=False), alone)
+
+
+def test_one_on_policy_members_nan_loss_fails_that_member_alone():
+    configs = [
+        _on_policy_config(0, _linear(1, 0, 1, 1), "ppo", n_steps=64),
+        _on_policy_config(1, _linear(1, 0, 3e38, 1), "ppo", n_steps=64),
     ]
     healthy, sick = train_population(configs)
     assert isinstance(sick, NonFiniteLossError)

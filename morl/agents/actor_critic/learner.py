@@ -148,15 +148,7 @@ class OnPolicyLearner:
             self._numpy = NumpyActorCritic(self.network, self._flat.views())
         self.optimizer: Any
         if backend == "numpy":
-            if config.optimizer == "adam":
-                self.optimizer = NumpyAdam(self._flat, config.learning_rate, eps=config.adam_eps)
-            else:
-                self.optimizer = NumpyRMSprop(
-                    self._flat,
-                    config.learning_rate,
-                    alpha=config.rmsprop_alpha,
-                    eps=config.rmsprop_eps,
-                )
+            self.optimizer = numpy_optimizer(config, self._flat)
         elif config.optimizer == "adam":
             # The fused kernel updates every parameter in one call, a fraction of the cost of
             # the per-tensor loop for networks this small.
@@ -237,16 +229,23 @@ class OnPolicyLearner:
                 obs_t = self._tensor(obs)
                 head32 = self.network.policy_head(self.network.actor_trunk(obs_t)).cpu().numpy()
                 values = self.network.value(obs_t).cpu().numpy()
+        return self.sample(head32, values)
+
+    def sample(self, head32: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """Draw actions from the policy head's output for n observations ([n, A] logits or
+        Gaussian means, and their values [n, value_dim]), and keep what ``observe`` stores.
+        A population calls it with each member's rows of its stacked forward pass."""
         head = head32.astype(np.float64)
+        count = head.shape[0]
         if self.discrete:
             logits = head - head.max(axis=1, keepdims=True)
             probs = np.exp(logits)
             total = probs.sum(axis=1, keepdims=True)
             probs /= total
-            draws = self.rng.random((obs.shape[0], 1))
+            draws = self.rng.random((count, 1))
             # Inverse-CDF sampling; the clip guards against a cumulative sum just below 1.
             raw = (probs.cumsum(axis=1) < draws).sum(axis=1).clip(max=probs.shape[1] - 1)
-            log_probs = logits[np.arange(obs.shape[0]), raw] - np.log(total[:, 0])
+            log_probs = logits[np.arange(count), raw] - np.log(total[:, 0])
             env_actions = raw
         else:
             log_std = self.network.log_std.detach().cpu().numpy().astype(np.float64)
@@ -273,6 +272,15 @@ class OnPolicyLearner:
         ``step.next_obs`` must be each episode's true last observation where it ended. Returns
         the update's metrics, or an empty dict when no update was due.
         """
+        self.store(step)
+        if self.update_due():
+            metrics = self.update()
+            self.record_update(metrics)
+            return metrics
+        return {}
+
+    def store(self, step: VectorStep) -> None:
+        """Add the vector step that the last ``act`` produced to the rollout."""
         if self._pending is None:
             raise RuntimeError("observe() needs the act() call whose actions made this step")
         raw, log_probs, values = self._pending
@@ -296,12 +304,11 @@ class OnPolicyLearner:
         self._truncated[t] = step.truncated
         self._length += 1
         self.steps += self.num_envs
-        if self._update_due():
-            metrics = self.update()
-            self._metrics.add_all(metrics)
-            self._last_metrics = metrics
-            return metrics
-        return {}
+
+    def record_update(self, metrics: dict[str, float]) -> None:
+        """Count an update's metrics into the means ``take_metrics`` reports."""
+        self._metrics.add_all(metrics)
+        self._last_metrics = metrics
 
     def take_metrics(self) -> dict[str, float]:
         """The mean of each update metric since the previous call (which resets them), with
@@ -312,7 +319,9 @@ class OnPolicyLearner:
         """For a progress bar: the policy's entropy at the last update."""
         return {"entropy": self._last_metrics.get("entropy", float("nan"))}
 
-    def _update_due(self) -> bool:
+    def update_due(self) -> bool:
+        """Whether the rollout is complete: ``n_steps`` steps, or (full returns) the first
+        env's episode over."""
         if self.config.advantage != "full_return":
             return self._length == self.config.n_steps
         t = self._length - 1
@@ -339,20 +348,8 @@ class OnPolicyLearner:
     def update(self) -> dict[str, float]:
         """Learn from the stored rollout and start a new one; returns the update's metrics."""
         config = self.config
-        advantages, returns = self._advantages()
-        length = self._length
-        batch = length * self.num_envs
-        scalar_advantages = (
-            advantages @ self.weights if self.vector_mode else advantages[..., 0]
-        ).reshape(batch)
-        arrays = {
-            "obs": self._obs[:length].reshape(batch, *self.obs_shape),
-            "actions": self._actions[:length].reshape(batch, *self._action_shape),
-            "log_probs": self._log_probs[:length].reshape(batch),
-            "values": self._values[:length].reshape(batch, -1),
-            "advantages": scalar_advantages.astype(np.float32),
-            "returns": returns.reshape(batch, -1).astype(np.float32),
-        }
+        arrays = self.rollout_arrays()
+        batch = arrays["obs"].shape[0]
         if self.backend == "numpy":
             step: Callable[[dict], dict[str, float]] = self._numpy_gradient_step
             data: dict[str, Any] = arrays
@@ -364,17 +361,10 @@ class OnPolicyLearner:
                 )
                 for key, value in arrays.items()
             }
-        if config.anneal_learning_rate:
-            if config.advantage == "full_return":
-                # An update per episode, of any length: from the steps before this episode's.
-                rate = linearly_decayed(config.learning_rate, self.steps - batch, self.total_steps)
-            else:
-                updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
-                rate = linearly_decayed(config.learning_rate, self.updates, updates_in_run)
+        rate = self.annealed_learning_rate(batch)
+        if rate is not None:
             set_learning_rate(self.optimizer, rate)
-        # Whole-episode rollouts can be shorter than minibatches: then one sample each.
-        minibatches = min(config.minibatches, batch)
-        size = max(1, batch // minibatches)
+        minibatches, size = minibatch_layout(config, batch)
         totals: dict[str, float] = {}
         count = 0
         for _ in range(config.epochs):
@@ -393,10 +383,44 @@ class OnPolicyLearner:
                 count += 1
             if config.target_kl is not None and metrics["approx_kl"] > config.target_kl:
                 break
+        return self.end_update(totals, count)
+
+    def rollout_arrays(self) -> dict[str, np.ndarray]:
+        """The stored rollout as one batch of [n_steps * num_envs, ...] numpy arrays: obs,
+        actions, log_probs, values, scalar advantages and critic targets."""
+        advantages, returns = self._advantages()
+        length = self._length
+        batch = length * self.num_envs
+        scalar_advantages = (
+            advantages @ self.weights if self.vector_mode else advantages[..., 0]
+        ).reshape(batch)
+        return {
+            "obs": self._obs[:length].reshape(batch, *self.obs_shape),
+            "actions": self._actions[:length].reshape(batch, *self._action_shape),
+            "log_probs": self._log_probs[:length].reshape(batch),
+            "values": self._values[:length].reshape(batch, -1),
+            "advantages": scalar_advantages.astype(np.float32),
+            "returns": returns.reshape(batch, -1).astype(np.float32),
+        }
+
+    def annealed_learning_rate(self, batch: int) -> float | None:
+        """This update's learning rate with ``anneal_learning_rate``, else None."""
+        config = self.config
+        if not config.anneal_learning_rate:
+            return None
+        if config.advantage == "full_return":
+            # An update per episode, of any length: from the steps before this episode's.
+            return linearly_decayed(config.learning_rate, self.steps - batch, self.total_steps)
+        updates_in_run = max(1, self.total_steps // (config.n_steps * self.num_envs))
+        return linearly_decayed(config.learning_rate, self.updates, updates_in_run)
+
+    def end_update(self, totals: dict[str, float], count: int) -> dict[str, float]:
+        """Close an update of ``count`` gradient steps whose metrics summed to ``totals``:
+        count it, empty the rollout, and return the metrics' means."""
         self.updates += 1
         self._length = 0
-        if self._capacity != config.n_steps:
-            self._allocate(config.n_steps)
+        if self._capacity != self.config.n_steps:
+            self._allocate(self.config.n_steps)
         out = {key: value / count for key, value in totals.items()}
         out["learning_rate"] = self._learning_rate()
         return out
@@ -507,6 +531,23 @@ class OnPolicyLearner:
             for name in self._rollout_fields():
                 getattr(self, name)[:length] = rollout[name].numpy()
             self._length = length
+
+
+def numpy_optimizer(config: OnPolicyConfig, flat: Any) -> NumpyAdam | NumpyRMSprop:
+    """The config's optimiser (Adam or RMSprop) in numpy, on ``flat``'s parameters: a
+    learner's ``FlatParameters``, or a population's ``StackedParameters``."""
+    if config.optimizer == "adam":
+        return NumpyAdam(flat, config.learning_rate, eps=config.adam_eps)
+    return NumpyRMSprop(
+        flat, config.learning_rate, alpha=config.rmsprop_alpha, eps=config.rmsprop_eps
+    )
+
+
+def minibatch_layout(config: OnPolicyConfig, batch: int) -> tuple[int, int]:
+    """(minibatches, minibatch size) of an update over ``batch`` samples: whole-episode
+    rollouts can be shorter than ``minibatches``, and then take one sample each."""
+    minibatches = min(config.minibatches, batch)
+    return minibatches, max(1, batch // minibatches)
 
 
 def loss_terms(mb: dict[str, np.ndarray], config: OnPolicyConfig) -> LossTerms:

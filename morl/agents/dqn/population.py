@@ -60,6 +60,32 @@ _SHARED_SETTINGS = (
 )
 
 
+def population_problem(config: Any, device: str) -> str | None:
+    """Why runs of the DQN-family ``config`` cannot train as one population, or None: the
+    population kernels implement the plain Q-network and Q-learning targets, one exploration
+    rate by steps, and BasicDQN's residual gradient on the numpy path only."""
+    if config.dueling:
+        return "the population kernels do not implement the dueling head"
+    if config.epsilon_schedule == "per_episode":
+        return (
+            "the members of a population share one exploration rate, by steps; the per_episode "
+            "schedule differs per member"
+        )
+    if config.weight_conditioned:
+        return (
+            f"the population kernels do not implement {config.multi_policy_method}'s "
+            "weight-conditioned network"
+        )
+    if config.bootstrap_gradient and config.backend == "torch":
+        return (
+            "the population's torch kernels do not implement bootstrap_gradient's residual "
+            "gradient (its numpy kernels do: backend numpy or auto)"
+        )
+    if config.action_gap:
+        return "the population kernels do not implement advantage learning (action_gap)"
+    return None
+
+
 class PopulationLearner:
     """K ``DQNLearner``s of one config (numpy or torch backend) whose acting and
     gradient steps run batched."""
