@@ -15,17 +15,17 @@ from typing import Any
 from gymnasium import spaces
 
 from morl.agents.actor_critic import config as on_policy_config
-from morl.agents.actor_critic.config import OnPolicyConfig
 from morl.agents.actor_critic import population as on_policy_population
+from morl.agents.actor_critic.config import OnPolicyConfig
 from morl.agents.actor_critic.learner import OnPolicyLearner
 from morl.agents.ddpg import config as ddpg_config
 from morl.agents.ddpg.config import DDPGConfig
 from morl.agents.ddpg.learner import DDPGLearner
+from morl.agents.dqn import population as dqn_population
 from morl.agents.dqn import presets
 from morl.agents.dqn.config import DQNConfig
 from morl.agents.dqn.envelope import EnvelopeLearner
 from morl.agents.dqn.gpi_ls import GPILSLearner
-from morl.agents.dqn import population as dqn_population
 from morl.agents.dqn.learner import DQNLearner
 from morl.agents.hyperparameters import Hyperparameters
 from morl.agents.protocol import RunSettings
