@@ -53,8 +53,8 @@ def test_runs_that_differ_only_in_scalarizer_and_seed_share_a_population(tmp_pat
     tasks = plan_tasks(runs, 4, workers=2)
     assert sorted(run.run_id for task in tasks for run in task) == sorted(r.run_id for r in runs)
     populations = [task for task in tasks if len(task) > 1]
-    # Per env and DQN agent (not dueling): 9 runs in 3 populations of 3.
-    assert sorted(len(task) for task in populations) == [3] * 12
+    # Per env and agent (not dueling): 9 runs in 3 populations of 3.
+    assert sorted(len(task) for task in populations) == [3] * 18
     for task in populations:
         assert len({_key(run) for run in task}) == 1
         assert len({population_key(_config(run)) for run in task}) == 1
@@ -63,12 +63,12 @@ def test_runs_that_differ_only_in_scalarizer_and_seed_share_a_population(tmp_pat
     assert grouped == {
         (env, agent)
         for env in ("morl/MOLunarLander-v0", "low-gravity")
-        for agent in ("dqn", "dqn-small-batch")
+        for agent in ("dqn", "dqn-small-batch", "a2c")
     }
-    # The dueling head and the actor-critic family train alone.
+    # The dueling head trains alone.
     alone = [task[0] for task in tasks if len(task) == 1]
-    assert {run.agent for run in alone} == {"dueling_dqn", "a2c"}
-    assert len(alone) == 2 * 2 * 9
+    assert {run.agent for run in alone} == {"dueling_dqn"}
+    assert len(alone) == 2 * 9
 
 
 def _config(run):

@@ -205,10 +205,12 @@ class DDPGLearner:
                 for module in (self.actor, self.critic, self.actor_target, self.critic_target)
             ]
             actor_flat, critic_flat, actor_target_flat, critic_target_flat = self._flats
-            self._actor_math = NumpyActorMath(self.actor, actor_flat)
-            self._critic_math = NumpyCriticMath(self.critic, critic_flat)
-            self._actor_target_math = NumpyActorMath(self.actor_target, actor_target_flat)
-            self._critic_target_math = NumpyCriticMath(self.critic_target, critic_target_flat)
+            self._actor_math = NumpyActorMath(self.actor, actor_flat.views())
+            self._critic_math = NumpyCriticMath(self.critic, critic_flat.views())
+            self._actor_target_math = NumpyActorMath(self.actor_target, actor_target_flat.views())
+            self._critic_target_math = NumpyCriticMath(
+                self.critic_target, critic_target_flat.views()
+            )
             self.actor_optimizer = NumpyAdam(
                 actor_flat, config.actor_learning_rate, eps=config.adam_eps
             )

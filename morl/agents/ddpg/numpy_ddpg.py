@@ -8,6 +8,12 @@ them, so ``state_dict``, checkpoints and torch forwards keep working); ``NumpyAc
 ``NumpyCriticMath`` run the forward and backward passes of ``DeterministicActor`` and
 ``CriticEnsemble`` by hand. Tests hold them to torch autograd over many layouts; a module of
 another layout is refused.
+
+The same code steps a population: given parameters with a leading member axis (the rows of
+``morl.agents.stacked.StackedParameters``), observations, actions and values get that axis too
+([K, B, ...], the critics' [K, E, B, ...]), each matmul is a batched one with the solo call per
+member, and each reduction runs over the same axis of the same values, so that a member's
+result is its solo step's, bit for bit.
 """
 
 from __future__ import annotations
@@ -15,25 +21,23 @@ from __future__ import annotations
 import numpy as np
 
 from morl.agents.ddpg.networks import CriticEnsemble, DeterministicActor
-from morl.agents.numpy_optim import FlatParameters
 
 
-def _views(module, flat: FlatParameters) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    return {
-        id(p): (value, grad)
-        for p, value, grad in zip(
-            module.parameters(), flat.value_views, flat.grad_views, strict=True
-        )
-    }
+def _views(module, views: list[tuple[np.ndarray, np.ndarray]]) -> dict[int, tuple]:
+    return {id(p): view for p, view in zip(module.parameters(), views, strict=True)}
 
 
 class NumpyActorMath:
-    """``DeterministicActor``'s forward and backward pass on the parameters of ``flat``."""
+    """``DeterministicActor``'s forward and backward pass on the parameters ``views`` (each
+    parameter's (values, gradient) arrays in the module's order: ``FlatParameters.views``, or
+    ``StackedParameters.views`` with a leading member axis)."""
 
-    def __init__(self, actor: DeterministicActor, flat: FlatParameters) -> None:
+    def __init__(
+        self, actor: DeterministicActor, views: list[tuple[np.ndarray, np.ndarray]]
+    ) -> None:
         if type(actor) is not DeterministicActor:
             raise ValueError(f"the numpy DDPG step implements DeterministicActor, not {actor}")
-        views = _views(actor, flat)
+        views = _views(actor, views)
         # (weight [out, in], bias, grad weight, grad bias), views of the flat arrays.
         self.layers = []
         for module in actor.layers:
@@ -45,8 +49,8 @@ class NumpyActorMath:
         h = obs
         last = len(self.layers) - 1
         for index, (weight, bias, _, _) in enumerate(self.layers):
-            z = h @ weight.T
-            z += bias
+            z = h @ np.swapaxes(weight, -1, -2)
+            z += bias[..., None, :]
             if index == last:
                 np.tanh(z, out=z)
             else:
@@ -63,20 +67,21 @@ class NumpyActorMath:
         for index in range(len(self.layers) - 1, -1, -1):
             weight, _, grad_weight, grad_bias = self.layers[index]
             h_in, _ = cache[index]
-            np.matmul(grad.T, h_in, out=grad_weight)
-            grad_bias[...] = grad.sum(axis=0)
+            np.matmul(np.swapaxes(grad, -1, -2), h_in, out=grad_weight)
+            grad_bias[...] = grad.sum(axis=-2)
             if index > 0:
                 grad = grad @ weight
                 grad *= cache[index - 1][1] > 0.0
 
 
 class NumpyCriticMath:
-    """``CriticEnsemble``'s forward and backward pass on the parameters of ``flat``."""
+    """``CriticEnsemble``'s forward and backward pass on the parameters ``views`` (as
+    ``NumpyActorMath``'s; the critics' axis E follows any member axis)."""
 
-    def __init__(self, critic: CriticEnsemble, flat: FlatParameters) -> None:
+    def __init__(self, critic: CriticEnsemble, views: list[tuple[np.ndarray, np.ndarray]]) -> None:
         if type(critic) is not CriticEnsemble:
             raise ValueError(f"the numpy DDPG step implements CriticEnsemble, not {critic}")
-        views = _views(critic, flat)
+        views = _views(critic, views)
         self.layers = []
         for weight, bias in zip(critic.weights, critic.biases, strict=True):
             (w, gw), (b, gb) = views[id(weight)], views[id(bias)]
@@ -94,17 +99,23 @@ class NumpyCriticMath:
     ) -> np.ndarray:
         """Q-values [E, B, value_dim] (E = 1 with ``first_only``); fills ``cache``."""
         members = 1 if first_only else self.members
-        h = obs  # [B, in] until the first layer broadcasts it over the members
+        h = obs  # [B, in] until the first layer broadcasts it over the critics
         last = len(self.layers) - 1
         for index, (weight, bias, _, _) in enumerate(self.layers):
             if index == self.action_layer:
-                if h.ndim == 2:
-                    h = np.concatenate((h, actions), axis=1)
+                if index == 0:
+                    h = np.concatenate((h, actions), axis=-1)
                 else:
-                    tiled = np.broadcast_to(actions, (h.shape[0], *actions.shape))
-                    h = np.concatenate((h, tiled), axis=2)
-            z = np.matmul(h, weight[:members])
-            z += bias[:members]
+                    tiled = np.broadcast_to(
+                        actions[..., None, :, :], (*h.shape[:-1], actions.shape[-1])
+                    )
+                    h = np.concatenate((h, tiled), axis=-1)
+            if index == 0:
+                h_critics = h[..., None, :, :]  # the same input for every critic
+            else:
+                h_critics = h
+            z = np.matmul(h_critics, weight[..., :members, :, :])
+            z += bias[..., :members, :, :]
             if index != last:
                 np.maximum(z, 0.0, out=z)
             if cache is not None:
@@ -119,20 +130,22 @@ class NumpyCriticMath:
         gradient (``weight_grads``; returns None), or else return d loss / d actions
         [B, action_dim] (summed over the members), going no deeper than the action's layer."""
         grad = grad_q
-        members = grad_q.shape[0]
+        members = grad_q.shape[-3]
         for index in range(len(self.layers) - 1, -1, -1):
             weight, _, grad_weight, grad_bias = self.layers[index]
             h_in, _ = cache[index]
             if weight_grads:
-                inputs_t = h_in.T if h_in.ndim == 2 else h_in.transpose(0, 2, 1)
-                np.matmul(inputs_t, grad, out=grad_weight[:members])
-                grad_bias[:members] = grad.sum(axis=1, keepdims=True)
+                inputs_t = np.swapaxes(h_in, -1, -2)
+                if index == 0:  # the input without the critics' axis
+                    inputs_t = inputs_t[..., None, :, :]
+                np.matmul(inputs_t, grad, out=grad_weight[..., :members, :, :])
+                grad_bias[..., :members, :, :] = grad.sum(axis=-2, keepdims=True)
                 if index == 0:
                     return None
-            grad_in = np.matmul(grad, weight[:members].transpose(0, 2, 1))
+            grad_in = np.matmul(grad, np.swapaxes(weight[..., :members, :, :], -1, -2))
             if index == self.action_layer:
                 if not weight_grads:
-                    return grad_in[..., -self.action_dim :].sum(axis=0)
+                    return grad_in[..., -self.action_dim :].sum(axis=-3)
                 grad_in = grad_in[..., : -self.action_dim]
             grad = grad_in * (cache[index - 1][1] > 0.0)
         return None
@@ -145,14 +158,15 @@ def numpy_critic_targets(
     weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """``morl.agents.ddpg.learner.critic_targets`` on numpy arrays: rewards [B, d] + discounts [B] times
-    the next value of the one critic, or of the critic with the smallest (w .) Q' per row."""
-    if next_q.shape[0] == 1:
-        chosen = next_q[0]
-    elif next_q.shape[2] == 1:
-        chosen = next_q.min(axis=0)
+    the next value of the one critic, or of the critic with the smallest (w .) Q' per row
+    (with any leading member axis; ``weights`` [d], or [K, d] per member)."""
+    if next_q.shape[-3] == 1:
+        chosen = next_q[..., 0, :, :]
+    elif next_q.shape[-1] == 1:
+        chosen = next_q.min(axis=-3)
     else:
         if weights is None:
             raise ValueError("several vector-valued critics need the scalarizer's weights")
-        lowest = (next_q @ weights).argmin(axis=0)
-        chosen = next_q[lowest, np.arange(next_q.shape[1])]
-    return rewards + discounts[:, None] * chosen
+        lowest = (next_q @ weights[..., None, :, None])[..., 0].argmin(axis=-2)
+        chosen = np.take_along_axis(next_q, lowest[..., None, :, None], axis=-3)[..., 0, :, :]
+    return rewards + discounts[..., None] * chosen

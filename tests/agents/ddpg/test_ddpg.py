@@ -271,9 +271,9 @@ def test_numpy_networks_match_autograd(
     critic = CriticEnsemble(
         members, 4, action_dim, value_dim, tuple(hidden), action_layer, generator=generator
     )
-    actor_math = NumpyActorMath(actor, FlatParameters(actor))
+    actor_math = NumpyActorMath(actor, FlatParameters(actor).views())
     critic_flat = FlatParameters(critic)
-    critic_math = NumpyCriticMath(critic, critic_flat)
+    critic_math = NumpyCriticMath(critic, critic_flat.views())
     rng = np.random.default_rng(seed)
     obs = rng.standard_normal((batch, 4)).astype(np.float32)
     grad_q = rng.standard_normal((members, batch, value_dim)).astype(np.float32)
@@ -329,9 +329,9 @@ def test_numpy_and_torch_backends_take_the_same_steps(options):
 def test_the_numpy_step_refuses_a_network_it_does_not_implement():
     module = torch.nn.Sequential(torch.nn.Linear(3, 2))
     with pytest.raises(ValueError, match="implements DeterministicActor"):
-        NumpyActorMath(module, FlatParameters(module))
+        NumpyActorMath(module, FlatParameters(module).views())
     with pytest.raises(ValueError, match="implements CriticEnsemble"):
-        NumpyCriticMath(module, FlatParameters(module))
+        NumpyCriticMath(module, FlatParameters(module).views())
 
 
 # ------------------------------------------------------------------------------ reproducibility
