@@ -19,6 +19,7 @@ from morl.agents.actor_critic import population as on_policy_population
 from morl.agents.actor_critic.config import OnPolicyConfig
 from morl.agents.actor_critic.learner import OnPolicyLearner
 from morl.agents.ddpg import config as ddpg_config
+from morl.agents.ddpg import population as ddpg_population
 from morl.agents.ddpg.config import DDPGConfig
 from morl.agents.ddpg.learner import DDPGLearner
 from morl.agents.dqn import population as dqn_population
@@ -142,6 +143,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         agent_class=DDPGLearner,
         state_keys=("config", "obs_shape", "action_space", "reward_dim", "scalarizer", "actor"),
         build=_build_ddpg,
+        population_class=ddpg_population.DDPGPopulation,
+        population_problem=ddpg_population.population_problem,
     ),
 }
 

@@ -131,7 +131,8 @@ def test_which_runs_can_share_a_population():
     td3 = dataclasses.replace(
         base, env_id="morl/MOLunarLanderContinuous-v0", agent="td3", overrides={}
     )
-    assert "ddpg_family runs do not train in populations" in population_problem([td3])
+    assert "numpy kernels" in population_problem([td3])  # 256 wide: auto takes torch
+    assert population_problem([dataclasses.replace(td3, agent="td3_lander")]) is None
     torch_backend = dataclasses.replace(base, overrides={**base.overrides, "backend": "torch"})
     assert population_problem([torch_backend, torch_backend]) is None
     assert "differs from run 0" in population_problem([base, torch_backend])
@@ -247,6 +248,89 @@ def test_one_on_policy_members_nan_loss_fails_that_member_alone():
     configs = [
         _on_policy_config(0, _linear(1, 0, 1, 1), "ppo", n_steps=64),
         _on_policy_config(1, _linear(1, 0, 3e38, 1), "ppo", n_steps=64),
+    ]
+    healthy, sick = train_population(configs)
+    assert isinstance(sick, NonFiniteLossError)
+    _assert_same_run(train(configs[0], progress=False), healthy)
+
+
+DDPG_CASES = {
+    # TD3 for the lander: twin critics, target smoothing, delayed actor updates (narrower nets
+    # than its 128-128, for the test's time).
+    "td3_lander": (
+        "td3_lander",
+        {
+            "learning_starts": 400,
+            "batch_size": 64,
+            "actor_hidden_sizes": [32, 32],
+            "critic_hidden_sizes": [32, 32],
+        },
+    ),
+    # One critic, vector mode (a value per objective), 3-step returns, gradient clipping, an
+    # annealed learning rate, the target actor as the greedy policy.
+    "ddpg_vector": (
+        "ddpg_lander_nstep",
+        {
+            "learning_starts": 400,
+            "batch_size": 64,
+            "vector_mode": True,
+            "max_grad_norm": 1.0,
+            "anneal_learning_rate": True,
+            "actor_hidden_sizes": [32, 32],
+            "critic_hidden_sizes": [32, 32],
+        },
+    ),
+    # Ornstein-Uhlenbeck noise and critic weight decay (Lillicrap et al.'s DDPG), small nets.
+    "ddpg_lillicrap": (
+        "ddpg_lillicrap",
+        {
+            "learning_starts": 400,
+            "actor_hidden_sizes": [32, 32],
+            "critic_hidden_sizes": [32, 32],
+        },
+    ),
+}
+
+
+def _ddpg_config(seed: int, scalarizer: dict, agent: str, **overrides) -> TrainConfig:
+    return TrainConfig(
+        env_id="morl/MOLunarLanderContinuous-v0",
+        agent=agent,
+        scalarizer=scalarizer,
+        seed=seed,
+        steps=1200,
+        num_envs=2,
+        overrides=overrides,
+        eval_every=600,
+        eval_episodes=2,
+    )
+
+
+@pytest.mark.parametrize("agent,overrides", DDPG_CASES.values(), ids=DDPG_CASES)
+def test_ddpg_members_equal_their_solo_runs_bit_for_bit(agent, overrides):
+    scalarizers = [_linear(1, 0, 1, 1), _linear(5, 50, 1, 1), _linear(0, 100, 1, 1)]
+    configs = [
+        _ddpg_config(seed, scalarizer, agent, **overrides)
+        for seed, scalarizer in enumerate(scalarizers)
+    ]
+    members = train_population(configs)
+    assert all(len(m.episodes) > 3 for m in members)
+    for config, member in zip(configs, members, strict=True):
+        _assert_same_run(train(config, progress=False), member)
+    (alone,) = train_population(configs[:1])  # a population of one
+    _assert_same_run(train(configs[0], progress=False), alone)
+
+
+def test_one_ddpg_members_nan_loss_fails_that_member_alone():
+    overrides = {
+        "learning_starts": 400,
+        "batch_size": 64,
+        "actor_hidden_sizes": [32, 32],
+        "critic_hidden_sizes": [32, 32],
+    }
+    configs = [
+        _ddpg_config(0, _linear(1, 0, 1, 1), "td3_lander", **overrides),
+        _ddpg_config(1, _linear(1, 0, 3e38, 1), "td3_lander", **overrides),
     ]
     healthy, sick = train_population(configs)
     assert isinstance(sick, NonFiniteLossError)

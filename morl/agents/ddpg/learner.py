@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -81,6 +81,84 @@ def smoothed_target_actions(actions: Any, draws: Any, std: float, clip: float) -
     """TD3's target policy smoothing: clip(actions + clip(std * draws, -clip, clip), -1, 1),
     for numpy arrays or tensors; ``draws`` are standard normal."""
     return (actions + (draws * std).clip(-clip, clip)).clip(-1.0, 1.0)
+
+
+class NumpyMaths(NamedTuple):
+    """The numpy passes of a learner's four networks (or a population's stacked ones)."""
+
+    actor: NumpyActorMath
+    critic: NumpyCriticMath
+    actor_target: NumpyActorMath
+    critic_target: NumpyCriticMath
+
+
+def critic_gradient(
+    maths: NumpyMaths,
+    batch: Any,
+    weights: np.ndarray,
+    draws: np.ndarray | None,
+    config: DDPGConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fill the critics' flat gradient with d loss / d parameters of their summed squared
+    errors on a replayed ``batch`` (obs, actions, rewards, next_obs, discounts), the targets
+    from the target actor (smoothed with ``draws``, TD3) and target critics; returns the loss
+    and the Q-values [E, B, value_dim]. With a leading member axis on the parameters and the
+    batch (``weights`` [K, d], ``draws`` [K, B, A]), one loss per member [K]."""
+    if config.vector_mode:
+        rewards = batch.rewards
+    else:
+        rewards = (batch.rewards @ weights[..., :, None])[..., 0][..., None]
+    next_actions = maths.actor_target.forward(batch.next_obs)
+    if draws is not None:
+        next_actions = smoothed_target_actions(
+            next_actions,
+            draws,
+            np.float32(config.target_policy_noise),
+            np.float32(config.target_noise_clip),
+        )
+    next_q = maths.critic_target.forward(batch.next_obs, next_actions)
+    targets = numpy_critic_targets(rewards, batch.discounts, next_q, weights)
+    cache: list = []
+    q = maths.critic.forward(batch.obs, batch.actions, cache=cache)
+    diff = q - targets[..., None, :, :]  # the same targets for every critic
+    loss = np.square(diff).mean(axis=(-2, -1)).sum(axis=-1)
+    diff *= np.float32(2.0 / (diff.shape[-2] * diff.shape[-1]))
+    maths.critic.backward(cache, diff)
+    return loss, q
+
+
+def actor_gradient(
+    maths: NumpyMaths, obs: np.ndarray, weights: np.ndarray, vector_mode: bool
+) -> np.ndarray:
+    """Fill the actor's flat gradient with d loss / d parameters of -mean Q1(s, mu(s)), or of
+    -mean w . Q1 in ``vector_mode`` (the critic's weights get none); returns the loss (one
+    per member with a member axis, ``weights`` [K, d])."""
+    actor_cache: list = []
+    actions = maths.actor.forward(obs, actor_cache)
+    critic_cache: list = []
+    q1 = maths.critic.forward(obs, actions, first_only=True, cache=critic_cache)[..., 0, :, :]
+    if vector_mode:
+        scalar_q = (q1 @ weights[..., :, None])[..., 0]
+        per_sample = weights
+    else:
+        scalar_q = q1[..., 0]
+        per_sample = np.ones((*weights.shape[:-1], 1), dtype=np.float32)
+    loss = -scalar_q.mean(axis=-1)
+    batch = obs.shape[-2]
+    grad_q = np.broadcast_to(
+        (-per_sample / np.float32(batch))[..., None, None, :], (*q1.shape[:-2], 1, *q1.shape[-2:])
+    )
+    grad_actions = maths.critic.backward(critic_cache, grad_q, weight_grads=False)
+    maths.actor.backward(actor_cache, grad_actions)
+    return loss
+
+
+def polyak_step(flats: list[Any], tau: np.float32) -> None:
+    """Move the target actor and critics (``flats[2]``, ``flats[3]``) towards the online ones
+    (``flats[0]``, ``flats[1]``) by ``tau``: flat parameters, or a population's stacked ones."""
+    for target, online in ((2, 0), (3, 1)):
+        target_values, online_values = flats[target].values, flats[online].values
+        target_values += tau * (online_values - target_values)
 
 
 @torch.no_grad()
@@ -290,10 +368,18 @@ class DDPGLearner:
         n = np.asarray(obs).shape[0]
         if not explore:
             return self.to_env_actions(self.actor_actions(obs, greedy=True))
-        if self.steps < self.config.learning_starts:
+        warming_up = self.steps < self.config.learning_starts
+        return self.explore(None if warming_up else self.actor_actions(obs), n)
+
+    def explore(self, actor_actions: np.ndarray | None, n: int) -> np.ndarray:
+        """The env actions of ``n`` exploring steps: the actor's actions ([n, action_dim] in
+        [-1, 1]) plus exploration noise, or uniformly random ones where ``actor_actions`` is
+        None (before ``learning_starts``); keeps what ``observe`` stores. A population calls
+        it with each member's rows of its stacked forward pass."""
+        if actor_actions is None:
             normalised = self.rng.uniform(-1.0, 1.0, size=(n, self.action_dim))
         else:
-            normalised = self.actor_actions(obs) + self.noise.sample(self.rng, n)
+            normalised = actor_actions + self.noise.sample(self.rng, n)
         normalised = np.clip(normalised, -1.0, 1.0).astype(np.float32)
         self._pending = normalised
         return self.to_env_actions(normalised)
@@ -314,6 +400,20 @@ class DDPGLearner:
         The actions stored are the normalised ones of the last ``act``; a step that no ``act``
         produced (e.g. logged data) has its env actions mapped back to [-1, 1].
         """
+        before = self.steps
+        self.store(step)
+        due = self.due_gradient_steps(before)
+        if not due:
+            return {}
+        if self.config.anneal_learning_rate:
+            self._anneal_learning_rates()
+        total = 0.0
+        for _ in range(due):
+            total += self.train_step()
+        return {"critic_loss": total / due}
+
+    def store(self, step: VectorStep) -> None:
+        """Add one vector step's transitions to the replay (through the n-step windows)."""
         actions = self._pending
         self._pending = None
         if actions is None or actions.shape[0] != step.obs.shape[0]:
@@ -332,20 +432,15 @@ class DDPGLearner:
                 bool(truncated[i]),
             )
         self.noise.reset(terminated | truncated)
-        before = self.steps
-        self.steps = after = before + step.obs.shape[0]
-        config = self.config
+        self.steps += step.obs.shape[0]
+
+    def due_gradient_steps(self, before: int) -> int:
+        """How many gradient steps are due now that the step count went from ``before`` to
+        ``steps``: none during the warm-up or while the replay holds less than a batch."""
+        config, after = self.config, self.steps
         if after < config.learning_starts or len(self.replay) < config.batch_size:
-            return {}
-        due = (after // config.train_every - before // config.train_every) * config.gradient_steps
-        if not due:
-            return {}
-        if config.anneal_learning_rate:
-            self._anneal_learning_rates()
-        total = 0.0
-        for _ in range(due):
-            total += self.train_step()
-        return {"critic_loss": total / due}
+            return 0
+        return (after // config.train_every - before // config.train_every) * config.gradient_steps
 
     def _anneal_learning_rates(self) -> None:
         config, steps, total = self.config, self.steps, self.total_steps
@@ -402,64 +497,58 @@ class DDPGLearner:
         return value
 
     def _numpy_train_step(self) -> float:
-        """``train_step``'s arithmetic in numpy (``morl.agents.ddpg.numpy_ddpg``)."""
+        """``train_step``'s arithmetic in numpy (``morl.agents.ddpg.numpy_ddpg``), through
+        the kernels a population shares (``critic_gradient``, ``actor_gradient``)."""
         config = self.config
-        batch = self.replay.batch
-        obs, weights = batch.obs, self._weights32
-        rewards = batch.rewards if self.vector_mode else (batch.rewards @ weights)[:, None]
-        next_actions = self._actor_target_math.forward(batch.next_obs)
-        if config.target_policy_noise > 0:
-            drawn = self.rng.standard_normal(next_actions.shape, dtype=np.float32)
-            next_actions = smoothed_target_actions(
-                next_actions,
-                drawn,
-                np.float32(config.target_policy_noise),
-                np.float32(config.target_noise_clip),
-            )
-        next_q = self._critic_target_math.forward(batch.next_obs, next_actions)
-        targets = numpy_critic_targets(rewards, batch.discounts, next_q, weights)
-        cache: list = []
-        q = self._critic_math.forward(obs, batch.actions, cache=cache)
-        diff = q - targets
-        value = float(np.square(diff).mean(axis=(1, 2)).sum())
+        draws = self.target_noise_draws()
+        batch, weights = self.replay.batch, self._weights32
+        values, q = critic_gradient(self.numpy_maths(), batch, weights, draws, config)
+        value = float(values)
         if not np.isfinite(value):
             raise NonFiniteLossError(self.steps, self.updates, value)
-        diff *= np.float32(2.0 / (diff.shape[1] * diff.shape[2]))
-        self._critic_math.backward(cache, diff)
         if config.max_grad_norm is not None:
             self.critic_optimizer.clip_grad_norm(config.max_grad_norm)
         self.critic_optimizer.step()
+        self.record_critic_step(value, q)
+        if self.updates % config.policy_delay == 0:
+            loss = actor_gradient(self.numpy_maths(), batch.obs, weights, self.vector_mode)
+            actor_value = float(loss)
+            if not np.isfinite(actor_value):
+                raise NonFiniteLossError(self.steps, self.updates, actor_value)
+            if config.max_grad_norm is not None:
+                self.actor_optimizer.clip_grad_norm(config.max_grad_norm)
+            self.actor_optimizer.step()
+            self.record_actor_step(actor_value)
+            polyak_step(self._flats, np.float32(config.tau))
+        return value
+
+    def numpy_maths(self) -> NumpyMaths:
+        """The numpy forward and backward passes of the four networks."""
+        return NumpyMaths(
+            self._actor_math, self._critic_math, self._actor_target_math, self._critic_target_math
+        )
+
+    def target_noise_draws(self) -> np.ndarray | None:
+        """This step's standard normal draws for TD3's target smoothing, [batch, action_dim]
+        from the learner's generator, or None without it."""
+        if self.config.target_policy_noise <= 0:
+            return None
+        shape = (self.replay.batch.obs.shape[0], self.action_dim)
+        return self.rng.standard_normal(shape, dtype=np.float32)
+
+    def record_critic_step(self, value: float, q: np.ndarray) -> None:
+        """Count a critic gradient step of loss ``value`` whose Q-values were ``q``
+        [E, B, value_dim] into the updates and metrics."""
         self.updates += 1
         self._last_critic_loss = value
         self._metrics.add("critic_loss", value)
         if self._metrics.count("q_mean") == 0:
             self._metrics.add("q_mean", float(q[0].mean()))
-        if self.updates % config.policy_delay == 0:
-            actor_cache: list = []
-            actions = self._actor_math.forward(obs, actor_cache)
-            critic_cache: list = []
-            q1 = self._critic_math.forward(obs, actions, first_only=True, cache=critic_cache)[0]
-            scalar_q = q1 @ weights if self.vector_mode else q1[:, 0]
-            actor_value = -float(scalar_q.mean())
-            if not np.isfinite(actor_value):
-                raise NonFiniteLossError(self.steps, self.updates, actor_value)
-            per_sample = weights if self.vector_mode else np.ones(1, dtype=np.float32)
-            grad_q = np.broadcast_to(-per_sample / np.float32(obs.shape[0]), (1, *q1.shape))
-            grad_actions = self._critic_math.backward(critic_cache, grad_q, weight_grads=False)
-            self._actor_math.backward(actor_cache, grad_actions)
-            if config.max_grad_norm is not None:
-                self.actor_optimizer.clip_grad_norm(config.max_grad_norm)
-            self.actor_optimizer.step()
-            self.actor_updates += 1
-            self._metrics.add("actor_loss", actor_value)
-            tau = np.float32(config.tau)
-            for target, online in ((2, 0), (3, 1)):
-                target_values, online_values = (
-                    self._flats[target].values,
-                    self._flats[online].values,
-                )
-                target_values += tau * (online_values - target_values)
-        return value
+
+    def record_actor_step(self, value: float) -> None:
+        """Count an actor gradient step of loss ``value``."""
+        self.actor_updates += 1
+        self._metrics.add("actor_loss", value)
 
     def _actor_step(self, obs: torch.Tensor) -> None:
         # The critic's weights get no gradient from the actor's loss: switching them off skips
