@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import os
 import statistics
 import time
@@ -41,6 +42,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import torch  # noqa: E402
 
+from morl.agents import algorithm_of  # noqa: E402
 from morl.train import TrainConfig, train  # noqa: E402
 from morl.train_population import train_population  # noqa: E402
 
@@ -56,6 +58,7 @@ WEIGHTS = (
 
 
 AGENT = "dqn"  # --agent: the preset every run trains
+ENV_ID = "morl/MOLunarLander-v0"  # the continuous lander for a DDPG-family --agent
 NUM_ENVS: int | None = None  # --zoo: rl-baselines3-zoo's env count for the preset
 OVERRIDES: dict = {}  # --zoo: rl-baselines3-zoo's lander settings for the preset
 
@@ -64,7 +67,7 @@ def member(index: int, steps: int) -> TrainConfig:
     """Member ``index``: the sweep's weights in turn, seed ``index``."""
     weights = WEIGHTS[index % len(WEIGHTS)]
     return TrainConfig(
-        env_id="morl/MOLunarLander-v0",
+        env_id=ENV_ID,
         agent=AGENT,
         scalarizer={"name": "linear", "params": {"weights": weights}},
         seed=index,
@@ -251,13 +254,21 @@ def main() -> None:
         action="store_true",
         help="rl-baselines3-zoo's lander settings for --agent ppo (16 envs) or a2c (8 envs)",
     )
+    parser.add_argument(
+        "--overrides",
+        type=json.loads,
+        default={},
+        help="hyperparameters of every run, as JSON (e.g. '{\"batch_size\": 64}')",
+    )
     parser.add_argument("--profile", type=int, default=None, metavar="K", help="profile K")
     parser.add_argument(
         "--ceiling", type=int, default=None, metavar="K", help="the speed-up bound at K"
     )
     args = parser.parse_args()
-    global AGENT, NUM_ENVS, OVERRIDES
+    global AGENT, ENV_ID, NUM_ENVS, OVERRIDES
     AGENT = args.agent
+    if algorithm_of(AGENT).name == "ddpg_family":
+        ENV_ID = "morl/MOLunarLanderContinuous-v0"
     if args.zoo:
         # The learning benchmark's rl-zoo settings (benchmarks/learning.py).
         from learning import ZOO_A2C_LANDER, ZOO_PPO_LANDER
@@ -266,6 +277,7 @@ def main() -> None:
         if AGENT not in zoo:
             parser.error(f"--zoo has settings for --agent {' or '.join(zoo)}, not {AGENT!r}")
         NUM_ENVS, OVERRIDES = zoo[AGENT]
+    OVERRIDES = {**OVERRIDES, **args.overrides}
     torch.set_num_threads(1)
     train(member(0, 500), progress=False)  # imports and first-call costs, untimed
     if args.profile is not None:

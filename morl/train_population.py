@@ -42,6 +42,14 @@ def population_key(config: TrainConfig) -> str:
     return json.dumps(shared, sort_keys=True, default=str)
 
 
+def joins_auto_populations(config: TrainConfig) -> bool:
+    """Whether ``--population auto`` puts this run in a population (where its family's
+    populations were measured to pay; an explicit size groups any family that has them)."""
+    from morl.agents import forms_auto_populations, make_config
+
+    return forms_auto_populations(make_config(config.agent, config.overrides))
+
+
 def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     """Why these runs cannot train as one population, or None when they can.
 

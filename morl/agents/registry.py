@@ -57,6 +57,10 @@ class Algorithm:
     # one, (config, device) -> reason or None; None where the family has no population.
     population_class: type | None = None
     population_problem: Callable[[Any, str], str | None] | None = None
+    # Whether ``--population auto`` forms the family's populations: only where they were
+    # measured to pay (benchmarks/RESULTS.md, "Population training"); an explicit size
+    # forms them for any family that has one.
+    auto_population: bool = False
 
     def agent_class_for(self, config: Any) -> type:
         """The agent class that ``config`` builds (``agent_class`` unless a variant has its own)."""
@@ -120,6 +124,7 @@ ALGORITHMS: dict[str, Algorithm] = {
         class_for=_dqn_class,
         population_class=dqn_population.PopulationLearner,
         population_problem=dqn_population.population_problem,
+        auto_population=True,
     ),
     "actor_critic": Algorithm(
         name="actor_critic",
@@ -132,6 +137,7 @@ ALGORITHMS: dict[str, Algorithm] = {
         build=_build_on_policy,
         population_class=on_policy_population.OnPolicyPopulation,
         population_problem=on_policy_population.population_problem,
+        auto_population=True,
     ),
     "ddpg_family": Algorithm(
         name="ddpg_family",
@@ -145,6 +151,9 @@ ALGORITHMS: dict[str, Algorithm] = {
         build=_build_ddpg,
         population_class=ddpg_population.DDPGPopulation,
         population_problem=ddpg_population.population_problem,
+        # A population of 8 td3_lander runs (128-128, batch 128) was 0.93x their solo runs:
+        # the gradient steps are large matmuls, which stacking does not speed up.
+        auto_population=False,
     ),
 }
 
@@ -168,6 +177,13 @@ def population_problem(config: Any, device: str = "cpu") -> str | None:
             f"{' and '.join(families)} presets)"
         )
     return algorithm.population_problem(config, device)
+
+
+def forms_auto_populations(config: Any) -> bool:
+    """Whether ``--population auto`` trains runs of ``config``'s family in populations."""
+    return next(
+        a for a in ALGORITHMS.values() if isinstance(config, a.config_class)
+    ).auto_population
 
 
 def make_population(agents: list[Any]) -> Any:

@@ -51,13 +51,19 @@ def plan_tasks(runs: Sequence[RunSpec], population: str | int, workers: int) -> 
     population in groups of up to K (``population``: auto, off, or K), every other run alone."""
     if population == "off" or population == 1:
         return [[run] for run in runs]
-    from morl.train_population import population_key, population_problem  # lazy: torch
+    from morl.train_population import (  # lazy: torch
+        joins_auto_populations,
+        population_key,
+        population_problem,
+    )
 
     groups: dict[str, list[RunSpec]] = {}
     alone: list[list[RunSpec]] = []
     for run in runs:
         config = training_config(run.config, run.hyperparameters)
-        if population_problem([config]) is not None:
+        if population_problem([config]) is not None or (
+            population == "auto" and not joins_auto_populations(config)
+        ):
             alone.append([run])
         else:
             groups.setdefault(population_key(config), []).append(run)

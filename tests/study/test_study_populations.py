@@ -191,3 +191,29 @@ def test_dry_run_shows_the_planned_populations(tmp_path, capsys):
     assert main(["study", str(path), "--dry-run", "--population", "off"]) == 0
     assert "--population" not in capsys.readouterr().out
     assert not (tmp_path / "results").exists()
+
+
+TD3_STUDY = """\
+name: td3-sweep
+output: {output}
+envs:
+  - id: morl/MOLunarLanderContinuous-v0
+agents:
+  - preset: td3_lander
+scalarizers:
+  - name: gymnasium
+  - name: thesis
+seeds: [0, 1, 2]
+steps: 3000
+evaluation: {every: 0, episodes: 2}
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+
+def test_ddpg_runs_form_populations_only_when_asked_for_a_size(tmp_path):
+    runs = expand(load_study_text(TD3_STUDY.replace("{output}", str(tmp_path / "results"))))
+    # auto leaves them alone: a TD3 population was measured slower than its solo runs.
+    assert plan_tasks(runs, "auto", workers=1) == [[run] for run in runs]
+    tasks = plan_tasks(runs, 3, workers=1)
+    assert sorted(len(task) for task in tasks) == [3, 3]
