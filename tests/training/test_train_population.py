@@ -6,6 +6,7 @@ import dataclasses
 import json
 
 import pytest
+import torch
 
 from morl.agents import NonFiniteLossError
 from morl.train import TrainConfig, train
@@ -335,3 +336,22 @@ def test_one_ddpg_members_nan_loss_fails_that_member_alone():
     healthy, sick = train_population(configs)
     assert isinstance(sick, NonFiniteLossError)
     _assert_same_run(train(configs[0], progress=False), healthy)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_a_population_trains_on_cuda_and_its_checkpoints_load_on_the_cpu():
+    from morl.agents.checkpoint import load_agent
+
+    # The torch kernels (population_torch) on the device, 8 members: the GPU path.
+    configs = [
+        dataclasses.replace(_config(seed, _linear(1, 0, 1, seed)), device="cuda")
+        for seed in range(8)
+    ]
+    members = train_population(configs)
+    assert not [m for m in members if isinstance(m, Exception)]
+    for member in members:
+        assert len(member.episodes) > 3
+        agent, _ = load_agent(member.checkpoint, device="cpu")
+        assert agent.updates > 0
+        parameters = torch.cat([p.detach().flatten() for p in agent.online.parameters()])
+        assert torch.isfinite(parameters).all()
