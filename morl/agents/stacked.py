@@ -112,3 +112,49 @@ class StackedAdam(NumpyAdam):
 
         moments = {"exp_avg": self.exp_avg[member], "exp_avg_sq": self.exp_avg_sq[member]}
         return _torch_layout(_Row, self.step_count, moments, self.torch_group())
+
+
+class Population:
+    """What every family's population shares: K fresh learners of one config that step in
+    lockstep, the members that failed, and the checks that they can step together.
+
+    ``shared_settings`` names the learner attributes every member must have equal (the
+    config is always compared); a family's population sets it and builds its stacks on top.
+    """
+
+    shared_settings: tuple[str, ...] = ()
+
+    def __init__(self, members: list[Any]) -> None:
+        if not members:
+            raise ValueError("a population needs at least one member")
+        first = members[0]
+        for index, member in enumerate(members):
+            if member.backend != first.backend or member.device != first.device:
+                raise ValueError(
+                    f"population member {index} runs on backend {member.backend!r} "
+                    f"({member.device}), member 0 on {first.backend!r} ({first.device})"
+                )
+            if member.config != first.config:
+                raise ValueError(
+                    f"population member {index} has another config than member 0: "
+                    "members share every hyperparameter"
+                )
+            for name in self.shared_settings:
+                if getattr(member, name) != getattr(first, name):
+                    raise ValueError(f"population member {index} differs from member 0 in {name}")
+            if member.steps or member.updates:
+                raise ValueError("population members must be fresh learners (no steps taken)")
+        self.members = members
+        self.config = first.config
+        self.steps = 0  # environment transitions of each member (they step in lockstep)
+        # Members that stopped (a NaN loss, or an error of their run): frozen from then on.
+        self.failed: dict[int, Exception] = {}
+
+    @property
+    def active(self) -> list[int]:
+        """The members still training (not failed)."""
+        return [k for k in range(len(self.members)) if k not in self.failed]
+
+    def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
+        """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
+        return [member.state_dict(include_replay) for member in self.members]

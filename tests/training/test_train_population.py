@@ -38,6 +38,16 @@ def _same(a, b) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
+def _assert_members_are_solo_runs(configs: list[TrainConfig]) -> None:
+    """A population of ``configs`` and one of its first alone: every member is its solo run."""
+    members = train_population(configs)
+    assert all(len(m.episodes) > 3 for m in members)
+    for config, member in zip(configs, members, strict=True):
+        _assert_same_run(train(config, progress=False), member)
+    (alone,) = train_population(configs[:1])
+    _assert_same_run(train(configs[0], progress=False), alone)
+
+
 def _assert_same_run(solo, member) -> None:
     assert _same(member.episodes, solo.episodes)
     assert _same(member.evaluations, solo.evaluations)
@@ -237,12 +247,7 @@ def test_on_policy_members_equal_their_solo_runs_bit_for_bit(agent, env_id, over
         _on_policy_config(seed, scalarizer, agent, env_id, **overrides)
         for seed, scalarizer in enumerate(scalarizers)
     ]
-    members = train_population(configs)
-    assert all(len(m.episodes) > 3 for m in members)
-    for config, member in zip(configs, members, strict=True):
-        _assert_same_run(train(config, progress=False), member)
-    (alone,) = train_population(configs[:1])  # a population of one
-    _assert_same_run(train(configs[0], progress=False), alone)
+    _assert_members_are_solo_runs(configs)
 
 
 def test_one_on_policy_members_nan_loss_fails_that_member_alone():
@@ -314,12 +319,7 @@ def test_ddpg_members_equal_their_solo_runs_bit_for_bit(agent, overrides):
         _ddpg_config(seed, scalarizer, agent, **overrides)
         for seed, scalarizer in enumerate(scalarizers)
     ]
-    members = train_population(configs)
-    assert all(len(m.episodes) > 3 for m in members)
-    for config, member in zip(configs, members, strict=True):
-        _assert_same_run(train(config, progress=False), member)
-    (alone,) = train_population(configs[:1])  # a population of one
-    _assert_same_run(train(configs[0], progress=False), alone)
+    _assert_members_are_solo_runs(configs)
 
 
 def test_one_ddpg_members_nan_loss_fails_that_member_alone():

@@ -33,7 +33,7 @@ from morl.agents.actor_critic.learner import (
 from morl.agents.actor_critic.numpy_policy import NumpyActorCritic, actor_critic_gradient
 from morl.agents.numpy_optim import set_learning_rate
 from morl.agents.protocol import NonFiniteLossError, VectorStep
-from morl.agents.stacked import StackedParameters
+from morl.agents.stacked import Population, StackedParameters
 
 # Settings that must be equal across members for them to step together.
 _SHARED_SETTINGS = ("obs_shape", "reward_dim", "num_envs", "total_steps", "vector_mode", "discrete")
@@ -59,32 +59,17 @@ def population_problem(config: Any, device: str) -> str | None:
     return None
 
 
-class OnPolicyPopulation:
+class OnPolicyPopulation(Population):
     """K ``OnPolicyLearner``s of one config whose acting and gradient steps run batched."""
 
+    shared_settings = _SHARED_SETTINGS
+
     def __init__(self, members: list[OnPolicyLearner]) -> None:
-        if not members:
-            raise ValueError("a population needs at least one member")
+        super().__init__(members)
         first = members[0]
-        for index, member in enumerate(members):
-            if member.config != first.config:
-                raise ValueError(
-                    f"population member {index} has another config than member 0: "
-                    "members share every hyperparameter"
-                )
-            for name in _SHARED_SETTINGS:
-                if getattr(member, name) != getattr(first, name):
-                    raise ValueError(f"population member {index} differs from member 0 in {name}")
-            if member.steps or member.updates:
-                raise ValueError("population members must be fresh learners (no steps taken)")
         problem = population_problem(first.config, str(first.device))
         if problem is not None:
             raise ValueError(f"these learners cannot train as one population: {problem}")
-        self.members = members
-        self.config = first.config
-        self.steps = 0  # environment transitions of each member (they step in lockstep)
-        # Members that stopped (a NaN loss, or an error of their run): frozen from then on.
-        self.failed: dict[int, Exception] = {}
         self.parameters = StackedParameters([member.network for member in members])
         self.math = NumpyActorCritic(first.network, self.parameters.views())
         self.optimizer = numpy_optimizer(self.config, self.parameters)
@@ -95,11 +80,6 @@ class OnPolicyPopulation:
             member.optimizer.flat = member._flat
             for name in self.optimizer.moments:
                 setattr(member.optimizer, name, getattr(self.optimizer, name)[k])
-
-    @property
-    def active(self) -> list[int]:
-        """The members still training (not failed)."""
-        return [k for k in range(len(self.members)) if k not in self.failed]
 
     # ----------------------------------------------------------------------------- acting
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -223,8 +203,3 @@ class OnPolicyPopulation:
             k: {**{key: float(value[k]) for key, value in parts.items()}, "grad_norm": norms[k]}
             for k in active
         }
-
-    # ----------------------------------------------------------------------------- state
-    def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
-        """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
-        return [member.state_dict(include_replay) for member in self.members]

@@ -282,13 +282,8 @@ class DDPGLearner:
                 FlatParameters(module)
                 for module in (self.actor, self.critic, self.actor_target, self.critic_target)
             ]
-            actor_flat, critic_flat, actor_target_flat, critic_target_flat = self._flats
-            self._actor_math = NumpyActorMath(self.actor, actor_flat.views())
-            self._critic_math = NumpyCriticMath(self.critic, critic_flat.views())
-            self._actor_target_math = NumpyActorMath(self.actor_target, actor_target_flat.views())
-            self._critic_target_math = NumpyCriticMath(
-                self.critic_target, critic_target_flat.views()
-            )
+            self.bind_numpy_maths()
+            actor_flat, critic_flat = self._flats[:2]
             self.actor_optimizer = NumpyAdam(
                 actor_flat, config.actor_learning_rate, eps=config.adam_eps
             )
@@ -314,6 +309,15 @@ class DDPGLearner:
                 weight_decay=config.critic_weight_decay,
                 fused=fused,
             )
+
+    def bind_numpy_maths(self) -> None:
+        """The numpy passes of the four networks, on their flat parameters (wherever those
+        live: a population moves them into its stacks)."""
+        actor_flat, critic_flat, actor_target_flat, critic_target_flat = self._flats
+        self._actor_math = NumpyActorMath(self.actor, actor_flat.views())
+        self._critic_math = NumpyCriticMath(self.critic, critic_flat.views())
+        self._actor_target_math = NumpyActorMath(self.actor_target, actor_target_flat.views())
+        self._critic_target_math = NumpyCriticMath(self.critic_target, critic_target_flat.views())
 
     def _bind_actors(self, config: DDPGConfig) -> None:
         """The parameter lists the updates step, and the numpy actors that act on the CPU."""

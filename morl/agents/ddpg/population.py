@@ -36,7 +36,7 @@ from morl.agents.ddpg.numpy_ddpg import NumpyActorMath, NumpyCriticMath
 from morl.agents.numpy_optim import NumpyAdam, set_learning_rate
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch
-from morl.agents.stacked import StackedParameters
+from morl.agents.stacked import Population, StackedParameters
 
 # Settings that must be equal across members for them to step together.
 _SHARED_SETTINGS = (
@@ -61,34 +61,20 @@ def population_problem(config: Any, device: str) -> str | None:
     return None
 
 
-class DDPGPopulation:
+class DDPGPopulation(Population):
     """K ``DDPGLearner``s of one config whose acting and gradient steps run batched."""
 
+    shared_settings = _SHARED_SETTINGS
+
     def __init__(self, members: list[DDPGLearner]) -> None:
-        if not members:
-            raise ValueError("a population needs at least one member")
+        super().__init__(members)
         first = members[0]
-        for index, member in enumerate(members):
-            if member.config != first.config:
-                raise ValueError(
-                    f"population member {index} has another config than member 0: "
-                    "members share every hyperparameter"
-                )
-            for name in _SHARED_SETTINGS:
-                if getattr(member, name) != getattr(first, name):
-                    raise ValueError(f"population member {index} differs from member 0 in {name}")
-            if member.steps or member.updates:
-                raise ValueError("population members must be fresh learners (no steps taken)")
-            if member.backend != "numpy":
-                raise ValueError(
-                    "these learners cannot train as one population: "
-                    + str(population_problem(member.config, str(member.device)))
-                )
-        self.members = members
-        self.config = config = first.config
-        self.steps = 0  # environment transitions of each member (they step in lockstep)
-        # Members that stopped (a NaN loss, or an error of their run): frozen from then on.
-        self.failed: dict[int, Exception] = {}
+        if first.backend != "numpy":
+            raise ValueError(
+                "these learners cannot train as one population: "
+                + str(population_problem(first.config, str(first.device)))
+            )
+        config = self.config
         # The actors, critics and their targets of every member, in DDPGLearner._flats' order.
         self.stacks = [
             StackedParameters([m.actor for m in members]),
@@ -136,14 +122,9 @@ class DDPGPopulation:
         so that its own acting and checkpoints read the population's values."""
         for flat, stack in zip(member._flats, self.stacks, strict=True):
             flat.use_row(stack, k)
-        actor_flat, critic_flat, actor_target_flat, critic_target_flat = member._flats
-        member._actor_math = NumpyActorMath(member.actor, actor_flat.views())
-        member._critic_math = NumpyCriticMath(member.critic, critic_flat.views())
-        member._actor_target_math = NumpyActorMath(member.actor_target, actor_target_flat.views())
-        member._critic_target_math = NumpyCriticMath(
-            member.critic_target, critic_target_flat.views()
-        )
+        member.bind_numpy_maths()
         member._bind_actors(member.config)  # the numpy actors view the moved parameters
+        actor_flat, critic_flat = member._flats[:2]
         for own, stacked, flat in (
             (member.actor_optimizer, self.actor_optimizer, actor_flat),
             (member.critic_optimizer, self.critic_optimizer, critic_flat),
@@ -151,11 +132,6 @@ class DDPGPopulation:
             own.flat = flat
             for name in stacked.moments:
                 setattr(own, name, getattr(stacked, name)[k])
-
-    @property
-    def active(self) -> list[int]:
-        """The members still training (not failed)."""
-        return [k for k in range(len(self.members)) if k not in self.failed]
 
     # ----------------------------------------------------------------------------- acting
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -275,8 +251,3 @@ class DDPGPopulation:
         for k, kept in self._frozen.items():
             for array, row in zip(self._state_arrays(), kept, strict=True):
                 array[k] = row
-
-    # ----------------------------------------------------------------------------- state
-    def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
-        """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
-        return [member.state_dict(include_replay) for member in self.members]

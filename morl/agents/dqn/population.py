@@ -38,7 +38,7 @@ from morl.agents.dqn.td_targets import bootstrapped_targets
 from morl.agents.numpy_optim import linearly_decayed, set_learning_rate
 from morl.agents.protocol import NonFiniteLossError, VectorStep
 from morl.agents.replay import Batch, BatchTensors
-from morl.agents.stacked import StackedAdam, StackedParameters
+from morl.agents.stacked import Population, StackedAdam, StackedParameters
 
 
 class _StepDetails(NamedTuple):
@@ -86,30 +86,15 @@ def population_problem(config: Any, device: str) -> str | None:
     return None
 
 
-class PopulationLearner:
+class PopulationLearner(Population):
     """K ``DQNLearner``s of one config (numpy or torch backend) whose acting and
     gradient steps run batched."""
 
+    shared_settings = _SHARED_SETTINGS
+
     def __init__(self, members: list[DQNLearner]) -> None:
-        if not members:
-            raise ValueError("a population needs at least one member")
+        super().__init__(members)
         first = members[0]
-        for index, member in enumerate(members):
-            if member.backend != first.backend or member.device != first.device:
-                raise ValueError(
-                    f"population member {index} runs on backend {member.backend!r} "
-                    f"({member.device}), member 0 on {first.backend!r} ({first.device})"
-                )
-            if member.config != first.config:
-                raise ValueError(
-                    f"population member {index} has another config than member 0: "
-                    "members share every hyperparameter"
-                )
-            for name in _SHARED_SETTINGS:
-                if getattr(member, name) != getattr(first, name):
-                    raise ValueError(f"population member {index} differs from member 0 in {name}")
-            if member.steps or member.updates:
-                raise ValueError("population members must be fresh learners (no steps taken)")
         if type(first.online) is not QNetwork or first.online.value_head is not None:
             # The stacked torch kernel (population_torch) has no dueling head.
             raise ValueError(
@@ -121,12 +106,7 @@ class PopulationLearner:
                 "the population's torch kernels do not implement bootstrap_gradient's residual "
                 "gradient (allowed: backend numpy or auto on the CPU)"
             )
-        self.members = members
-        self.config = first.config
-        self.steps = 0  # environment transitions of each member (they step in lockstep)
         self.num_actions = first.num_actions
-        # Members that stopped (a NaN loss, or an error of their run): frozen from then on.
-        self.failed: dict[int, Exception] = {}
         self.backend = first.backend
         self.vector_mode = first.vector_mode
         count = len(members)
@@ -189,11 +169,6 @@ class PopulationLearner:
             fused=members[0].device.type in ("cpu", "cuda"),
         )
         self._members_bound = False
-
-    @property
-    def active(self) -> list[int]:
-        """The members still training (not failed)."""
-        return [k for k in range(len(self.members)) if k not in self.failed]
 
     # ----------------------------------------------------------------------------- acting
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -532,8 +507,3 @@ class PopulationLearner:
 
     def _scalarized(self, rewards: np.ndarray) -> np.ndarray:
         return np.stack([rewards[k] @ m.weights for k, m in enumerate(self.members)])
-
-    # ----------------------------------------------------------------------------- state
-    def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
-        """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
-        return [member.state_dict(include_replay) for member in self.members]
