@@ -191,6 +191,8 @@ class LanderBatch:
         self._feature_shift = np.zeros((n, 6))
         self._feature_shift[:, 0] = L._OBS_X_SCALE
         self._started = np.zeros(n, dtype=bool)
+        # Gymnasium's scalar reward of each lander's last step (info["gymnasium_reward"]).
+        self.gymnasium_rewards = np.zeros(n)
 
     # ------------------------------------------------------------------ episodes
     def reset(self, seeds: Iterable[int | None] | None = None) -> np.ndarray:
@@ -201,10 +203,13 @@ class LanderBatch:
             raise ValueError(f"{len(seeds)} seeds for {self.num_landers} landers")
         return self._reset(range(self.num_landers), seeds)
 
-    def reset_landers(self, indices: Sequence[int] | np.ndarray) -> np.ndarray:
+    def reset_landers(
+        self, indices: Sequence[int] | np.ndarray, seeds: Sequence[int | None] | None = None
+    ) -> np.ndarray:
         """Start a new episode on the landers ``indices``, each drawing from its own generator
-        (as an ended episode's reset does); return their first observations."""
-        return self._reset(indices, [None] * len(indices))
+        (as an ended episode's reset does) or reseeded with ``seeds`` (one per index); return
+        their first observations."""
+        return self._reset(indices, [None] * len(indices) if seeds is None else list(seeds))
 
     def _reset(self, indices: Iterable[int], seeds: Sequence[int | None]) -> np.ndarray:
         observations = []
@@ -490,6 +495,8 @@ class LanderBatch:
         terminated = crashed | off_screen | at_rest
         # Gymnasium lets "at rest" win over a crash.
         landing = np.where(at_rest, 100.0, np.where(terminated, -100.0, 0.0))
+        # Gymnasium's scalar reward, the single lander's info["gymnasium_reward"].
+        self.gymnasium_rewards = np.where(terminated, landing, shaping + fuel)
         if not self._keep_terminal and terminated.any():
             shaping = np.where(terminated, 0.0, shaping)
             fuel = np.where(terminated, 0.0, fuel)

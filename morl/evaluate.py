@@ -108,6 +108,7 @@ def evaluate_episodes_together(
     from gymnasium import spaces
 
     from morl.envs.adapters import make_env
+    from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
     from morl.seeding import EVALUATION, derive_seeds
 
     if episodes < 1:
@@ -130,12 +131,22 @@ def evaluate_episodes_together(
         obs = np.stack(firsts).astype(np.float32)
         playing = list(range(count))
         discrete = isinstance(envs[0].action_space, spaces.Discrete)
+        # Many landers step as one batch, on the same episodes (a lander that has played all
+        # of its episodes steps on, unread).
+        landers = LanderBatch.adopt(envs) if count >= BATCH_PAYS_FROM else None
         while playing:
             actions = greedy(obs)
+            if landers is not None:
+                stepped = landers.step(actions)
             still = []
             for k in playing:
-                action = int(actions[k]) if discrete else actions[k]
-                new_obs, reward, terminated, truncated, info = envs[k].step(action)
+                if landers is None:
+                    action = int(actions[k]) if discrete else actions[k]
+                    new_obs, reward, terminated, truncated, info = envs[k].step(action)
+                else:
+                    new_obs, reward = stepped[0][k], stepped[1][k]
+                    terminated, truncated = bool(stepped[2][k]), bool(stepped[3][k])
+                    info = {"gymnasium_reward": float(landers.gymnasium_rewards[k])}
                 e = episode[k]
                 returns[k, e] += reward
                 lengths[k, e] += 1
@@ -153,7 +164,11 @@ def evaluate_episodes_together(
                     factors[k] = 1.0
                     if episode[k] == episodes:
                         continue
-                    obs[k], _ = envs[k].reset(seed=episode_seeds[k][episode[k]])
+                    seed = episode_seeds[k][episode[k]]
+                    if landers is None:
+                        obs[k], _ = envs[k].reset(seed=seed)
+                    else:
+                        obs[k] = landers.reset_landers([k], [seed])[0]
                 still.append(k)
             playing = still
         return [

@@ -68,10 +68,11 @@ def test_a_batch_steps_its_landers_as_the_single_lander_does(kwargs):
         obs, rewards, terminated, truncated = batch.step(actions)
         for i, env in enumerate(singles):
             action = actions[i] if batch.continuous else int(actions[i])
-            single_obs, reward, single_terminated, single_truncated, _ = env.step(action)
+            single_obs, reward, single_terminated, single_truncated, info = env.step(action)
             # Bit for bit: the same float32 bytes, not merely close values.
             assert obs[i].tobytes() == single_obs.tobytes()
             assert rewards[i].tobytes() == reward.tobytes()
+            assert batch.gymnasium_rewards[i] == info["gymnasium_reward"]
             assert (terminated[i], truncated[i]) == (single_terminated, single_truncated)
         landings += int((rewards[:, 0] == 100.0).sum())
         crashes += int((rewards[:, 0] == -100.0).sum())
