@@ -8,6 +8,7 @@ from repo_paths import STUDIES
 from morl.cli import main
 from morl.study.expand import expand
 from morl.study.populations import best_population_size, parse_population, plan_tasks
+from morl.study.runner import run_study
 from morl.study.validate import load_study, load_study_text
 from morl.train_population import population_key
 
@@ -217,3 +218,43 @@ def test_ddpg_runs_form_populations_only_when_asked_for_a_size(tmp_path):
     assert plan_tasks(runs, "auto", workers=1) == [[run] for run in runs]
     tasks = plan_tasks(runs, 3, workers=1)
     assert sorted(len(task) for task in tasks) == [3, 3]
+
+
+SWEEP_STUDY = """\
+name: sweep
+output: {output}
+envs:
+  - id: morl/MOLunarLander-v0
+agents:
+  - preset: ppo
+    overrides: {n_steps: 32}
+scalarizers:
+  - name: gymnasium
+  - name: thesis
+seeds: [0, 1]
+steps: 1600
+evaluation: {every: 800, episodes: 2}
+pareto:
+  reference: [-200, -2, -200, -100]
+"""
+
+
+def test_a_ppo_sweep_in_populations_writes_the_runs_it_writes_alone(tmp_path, capsys):
+    results = {}
+    for population in ("off", "auto"):
+        study = tmp_path / f"{population}.yaml"
+        study.write_text(SWEEP_STUDY.replace("{output}", str(tmp_path / population)))
+        status = run_study(study, workers=1, population=population, progress=False, analyse=False)
+        assert status == 0
+        runs = tmp_path / population / "sweep" / "runs"
+        results[population] = {
+            run.name: tuple(
+                (run / name).read_bytes()
+                for name in ("final_evaluation.json", "episodes.csv", "evaluations.csv")
+            )
+            for run in runs.iterdir()
+            if (run / "done.json").is_file()
+        }
+    assert "1 population of 4 runs" in capsys.readouterr().out
+    assert len(results["off"]) == 4
+    assert results["auto"] == results["off"]
