@@ -131,11 +131,17 @@ def _memory_limit(groups: dict[str, list[RunSpec]], workers: int) -> int:
 
 
 def _member_bytes(run: RunSpec) -> int:
-    """A generous estimate of one member's memory: its replay buffer (float32 observations
-    twice, rewards, and the small fields) plus a fixed part for its envs and network."""
+    """A generous estimate of one member's memory: its replay buffer, or an on-policy run's
+    rollout (float32 observations twice, rewards, and the small fields), plus a fixed part for
+    its envs and network."""
     hyperparameters = run.hyperparameters or {}
     steps = int(run.config.get("steps", 0))
-    capacity = hyperparameters.get("buffer_size") or steps
+    capacity = hyperparameters.get("buffer_size")
+    if capacity is None and "n_steps" in hyperparameters:
+        # An on-policy run holds one rollout of n_steps per env (16 envs: the most a preset
+        # recommends, where the study leaves num_envs to the preset).
+        capacity = int(hyperparameters["n_steps"]) * int(run.config.get("num_envs") or 16)
+    capacity = capacity or steps
     observation, reward = 8, 8  # the lander's sizes; other envs are of this order or smaller
     transition = 4 * (2 * observation + reward + 4)
     return int(min(capacity, max(steps, 1)) * transition + 64 * 2**20)

@@ -7,7 +7,12 @@ from repo_paths import STUDIES
 
 from morl.cli import main
 from morl.study.expand import expand
-from morl.study.populations import best_population_size, parse_population, plan_tasks
+from morl.study.populations import (
+    _member_bytes,
+    best_population_size,
+    parse_population,
+    plan_tasks,
+)
 from morl.study.runner import run_study
 from morl.study.validate import load_study, load_study_text
 from morl.train_population import population_key
@@ -258,3 +263,12 @@ def test_a_ppo_sweep_in_populations_writes_the_runs_it_writes_alone(tmp_path, ca
     assert "1 population of 4 runs" in capsys.readouterr().out
     assert len(results["off"]) == 4
     assert results["auto"] == results["off"]
+
+
+def test_an_on_policy_members_memory_is_its_rollout_not_a_replay_of_every_step(tmp_path):
+    text = SWEEP_STUDY.replace("{output}", str(tmp_path)).replace("steps: 1600", "steps: 1000000")
+    ppo_run = expand(load_study_text(text))[0]
+    dqn_text = text.replace("preset: ppo\n    overrides: {n_steps: 32}", "preset: dqn")
+    dqn_run = expand(load_study_text(dqn_text))[0]
+    # PPO keeps 32 steps x 16 envs; DQN's replay holds up to its buffer_size transitions.
+    assert _member_bytes(ppo_run) < 65 * 2**20 < _member_bytes(dqn_run)
