@@ -121,8 +121,8 @@ class LanderBatch:
             lander = wrapper
             if type(lander) is not L.MOLunarLander or lander._renderer is not None:
                 return None
-            if limit is None or lander._world is None:
-                return None
+            if limit is None or lander._world is None or lander._prev_potential is None:
+                return None  # no episode yet, or one placed by hand (place_lander)
             landers.append(lander)
             limits.add(limit)
         if not landers or len(limits) != 1:
@@ -200,7 +200,10 @@ class LanderBatch:
         first observations, shape ``(num_landers, obs_dim)``."""
         seeds = [None] * self.num_landers if seeds is None else list(seeds)
         if len(seeds) != self.num_landers:
-            raise ValueError(f"{len(seeds)} seeds for {self.num_landers} landers")
+            raise ValueError(
+                f"{len(seeds)} seeds for {self.num_landers} landers (allowed: one seed or None "
+                "per lander, or seeds=None)"
+            )
         return self._reset(range(self.num_landers), seeds)
 
     def reset_landers(
@@ -209,7 +212,13 @@ class LanderBatch:
         """Start a new episode on the landers ``indices``, each drawing from its own generator
         (as an ended episode's reset does) or reseeded with ``seeds`` (one per index); return
         their first observations."""
-        return self._reset(indices, [None] * len(indices) if seeds is None else list(seeds))
+        seeds = [None] * len(indices) if seeds is None else list(seeds)
+        if len(seeds) != len(indices):
+            raise ValueError(
+                f"{len(seeds)} seeds for {len(indices)} landers to reset (allowed: one seed or "
+                "None per index, or seeds=None)"
+            )
+        return self._reset(indices, seeds)
 
     def _reset(self, indices: Iterable[int], seeds: Sequence[int | None]) -> np.ndarray:
         observations = []
@@ -252,7 +261,8 @@ class LanderBatch:
     # ----------------------------------------------------------------------- step
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Step every lander with its action; return (observations, reward vectors,
-        terminated, truncated). An ended episode stays ended until ``reset_landers``."""
+        terminated, truncated). A lander whose episode ended goes on being simulated, its
+        results meaningless, until ``reset_landers`` starts its next episode."""
         if not self._started.all():
             raise RuntimeError(
                 "LanderBatch.step() was called before reset(); call batch.reset() first"
@@ -311,14 +321,17 @@ class LanderBatch:
             throttles[:, 2] = np.where(right, 1.0, np.where(left, -1.0, 0.0))
             return throttles
         chosen = np.asarray(actions)
-        if (
-            chosen.shape != (n,)
-            or chosen.dtype.kind not in "iu"
-            or not (chosen.min() >= 0 and chosen.max() <= 3)
-        ):
+        allowed = "integers 0 (noop), 1 (left engine), 2 (main engine) or 3 (right engine)"
+        if chosen.shape != (n,) or chosen.dtype.kind not in "iu":
             raise L.InvalidActionError(
-                f"actions {chosen.tolist()!r} are not {n} actions of {self.action_space}: "
-                "expected integers 0 (noop), 1 (left engine), 2 (main engine) or 3 (right engine)"
+                f"actions of shape {chosen.shape} and dtype {chosen.dtype} for {n} landers; "
+                f"expected ({n},) {allowed}"
+            )
+        if not (chosen.min() >= 0 and chosen.max() <= 3):
+            bad = int(np.flatnonzero((chosen < 0) | (chosen > 3))[0])
+            raise L.InvalidActionError(
+                f"lander {bad}'s action {int(chosen[bad])} is not in the action space "
+                f"{self.action_space}: expected {allowed}"
             )
         return _DISCRETE[chosen]
 

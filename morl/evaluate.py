@@ -103,7 +103,7 @@ def evaluate_episodes_together(
     call. Each policy plays its own episodes one after
     the other on its own env; a policy whose episode ended starts its next at once, and one
     that has played all of its episodes waits (its row of observations is still passed, its
-    action ignored).
+    action ignored; where the landers step as one batch, its lander idles with no-ops).
     """
     from gymnasium import spaces
 
@@ -137,6 +137,11 @@ def evaluate_episodes_together(
         while playing:
             actions = greedy(obs)
             if landers is not None:
+                # A policy that has played all of its episodes acts no more: its lander idles.
+                finished = np.ones(count, dtype=bool)
+                finished[playing] = False
+                actions = np.asarray(actions).copy()
+                actions[finished] = 0
                 stepped = landers.step(actions)
             still = []
             for k in playing:

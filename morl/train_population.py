@@ -56,7 +56,8 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
     They must share every setting but scalarizer and seed, and be of a family that trains in
     populations, with settings its population implements (``morl.agents.population_problem``:
     the DQN family with a plain Q-network and targets, the actor-critic family on the numpy
-    path with updates at fixed steps).
+    path with updates at fixed steps, the DDPG family on the numpy path), and a warm-up that
+    lets n-step replays fill together.
     """
     from morl.agents import make_config
     from morl.agents import population_problem as agent_population_problem
@@ -76,7 +77,35 @@ def population_problem(configs: Sequence[TrainConfig]) -> str | None:
             "the members of a population step together, but an episode budget (max_episodes) "
             "ends each member at its own step"
         )
-    return agent_population_problem(make_config(first.agent, first.overrides), first.device)
+    agent_config = make_config(first.agent, first.overrides)
+    problem = agent_population_problem(agent_config, first.device)
+    if problem is None:
+        problem = _replay_filling_problem(agent_config, first)
+    return problem
+
+
+def _replay_filling_problem(agent_config: Any, config: TrainConfig) -> str | None:
+    """Why the members' gradient steps might fall due at different steps, or None.
+
+    With n-step returns a replay grows by each episode's end at its own pace (the last n - 1
+    transitions of an episode arrive together), so members' replays can differ by up to
+    num_envs * (n - 1) transitions. Their gradient steps start together only if the warm-up
+    leaves every replay a full batch by then.
+    """
+    from morl.agents import recommended_num_envs
+
+    n_step = getattr(agent_config, "n_step", 1)
+    if n_step <= 1:
+        return None
+    num_envs = config.num_envs or recommended_num_envs(config.agent)
+    least = agent_config.batch_size + num_envs * (n_step - 1)
+    if agent_config.learning_starts < least:
+        return (
+            f"with n_step={n_step} and {num_envs} envs the members' replays fill at their own "
+            f"pace, and their first gradient steps could fall at different steps (allowed: "
+            f"learning_starts >= batch_size + num_envs * (n_step - 1) = {least})"
+        )
+    return None
 
 
 def train_population(

@@ -174,7 +174,7 @@ def population_problem(config: Any, device: str = "cpu") -> str | None:
         families = [a.name for a in ALGORITHMS.values() if a.population_class is not None]
         return (
             f"{algorithm.name} runs do not train in populations (allowed: the "
-            f"{' and '.join(families)} presets)"
+            f"{', '.join(families)} presets)"
         )
     return algorithm.population_problem(config, device)
 

@@ -160,6 +160,9 @@ def test_adopt_declines_envs_it_cannot_step_together():
     assert LanderBatch.adopt([started(), started(max_episode_steps=50)]) is None
     assert LanderBatch.adopt([started(action_repeat=3)]) is None
     assert LanderBatch.adopt([make_env(DISCRETE_ID)]) is None  # no episode yet
+    placed = started()
+    placed.unwrapped.place_lander(10.0, 8.0)
+    assert LanderBatch.adopt([placed]) is None  # placed by hand: its next step has no shaping
     assert LanderBatch.adopt([started(), started()]) is not None
 
 
@@ -168,12 +171,19 @@ def test_bad_actions_and_misuse_get_one_line_errors():
     with pytest.raises(RuntimeError, match="before reset"):
         batch.step(np.zeros(3, dtype=np.int64))
     batch.reset(seeds=[0, 1, 2])
-    for actions in (np.array([0, 4, 1]), np.array([0, -1, 1]), np.zeros(2, dtype=np.int64)):
-        with pytest.raises(InvalidActionError, match="expected integers 0") as error:
+    for actions, where in (
+        (np.array([0, 4, 1]), "lander 1's action 4"),
+        (np.array([0, 1, -1]), "lander 2's action -1"),
+        (np.zeros(2, dtype=np.int64), "shape \\(2,\\)"),
+        (np.zeros(3), "dtype float64"),  # floats are not discrete actions
+    ):
+        with pytest.raises(InvalidActionError, match=where) as error:
             batch.step(actions)
-        assert "\n" not in str(error.value)
-    with pytest.raises(InvalidActionError, match="expected integers 0"):
-        batch.step(np.zeros(3))  # floats are not discrete actions
+        assert "integers 0 (noop)" in str(error.value) and "\n" not in str(error.value)
+    with pytest.raises(ValueError, match="2 seeds for 1 landers to reset \\(allowed: one seed"):
+        batch.reset_landers([0], seeds=[1, 2])
+    with pytest.raises(ValueError, match="2 seeds for 3 landers \\(allowed"):
+        batch.reset(seeds=[1, 2])
     continuous = LanderBatch(2, continuous=True)
     continuous.reset(seeds=[0, 1])
     with pytest.raises(InvalidActionError, match="lander 1's action .* contains NaN"):

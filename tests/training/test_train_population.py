@@ -137,6 +137,15 @@ def test_which_runs_can_share_a_population():
     assert population_problem([a2c]) is None  # the actor-critic family trains in populations
     full_return = dataclasses.replace(base, agent="ac_full_return", overrides={})
     assert "full-return updates" in population_problem([full_return])
+    # 3-step returns: the replays of 1 env differ by up to 2 transitions until the warm-up ends.
+    nstep = dataclasses.replace(
+        base, overrides={**base.overrides, "n_step": 3, "learning_starts": 60, "batch_size": 64}
+    )
+    assert "learning_starts >= batch_size + num_envs * (n_step - 1) = 66" in population_problem(
+        [nstep]
+    )
+    enough = dataclasses.replace(nstep, overrides={**nstep.overrides, "learning_starts": 66})
+    assert population_problem([enough]) is None
     kl = dataclasses.replace(base, agent="ppo", overrides={"target_kl": 0.02})
     assert "target_kl" in population_problem([kl])
     td3 = dataclasses.replace(

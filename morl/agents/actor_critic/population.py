@@ -41,7 +41,11 @@ _SHARED_SETTINGS = ("obs_shape", "reward_dim", "num_envs", "total_steps", "vecto
 
 def population_problem(config: Any, device: str) -> str | None:
     """Why runs of the on-policy ``config`` cannot train as one population, or None."""
-    if config.resolved_backend(torch.device(device)) != "numpy":
+    try:
+        backend = config.resolved_backend(torch.device(device))
+    except ValueError as error:  # a numpy backend asked for on a device numpy cannot run on
+        return str(error)
+    if backend != "numpy":
         return (
             "the actor-critic population steps the numpy kernels (allowed: backend numpy or "
             "auto, on the CPU)"
@@ -139,8 +143,8 @@ class OnPolicyPopulation(Population):
         rate = members[active[0]].annealed_learning_rate(batch)
         if rate is not None:
             set_learning_rate(self.optimizer, rate)
-            for member in members:
-                set_learning_rate(member.optimizer, rate)
+            for k in active:
+                set_learning_rate(members[k].optimizer, rate)
         minibatches, size = minibatch_layout(config, batch)
         rows = np.arange(len(members))[:, None]
         index = np.zeros((len(members), size), dtype=np.int64)

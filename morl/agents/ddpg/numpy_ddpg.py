@@ -128,7 +128,7 @@ class NumpyCriticMath:
     ) -> np.ndarray | None:
         """Given d loss / d Q [E, B, value_dim]: write the weights' gradient into the flat
         gradient (``weight_grads``; returns None), or else return d loss / d actions
-        [B, action_dim] (summed over the members), going no deeper than the action's layer."""
+        [B, action_dim] (summed over the critics), going no deeper than the action's layer."""
         grad = grad_q
         members = grad_q.shape[-3]
         for index in range(len(self.layers) - 1, -1, -1):

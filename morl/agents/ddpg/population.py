@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from morl.agents.ddpg.config import NUMPY_AUTO_MAX_WIDTH
 from morl.agents.ddpg.learner import (
     DDPGLearner,
     NumpyMaths,
@@ -52,11 +53,15 @@ _BATCH_FIELDS = ("indices", "obs", "actions", "rewards", "next_obs", "discounts"
 
 def population_problem(config: Any, device: str) -> str | None:
     """Why runs of the DDPG-family ``config`` cannot train as one population, or None."""
-    if config.resolved_backend(torch.device(device)) != "numpy":
+    try:
+        backend = config.resolved_backend(torch.device(device))
+    except ValueError as error:  # a numpy backend asked for on a device numpy cannot run on
+        return str(error)
+    if backend != "numpy":
         return (
             "the DDPG population steps the numpy kernels, which the config's backend does not "
-            "take here (allowed: backend numpy, or auto with networks of at most 128 units, "
-            "on the CPU)"
+            f"take here (allowed: backend numpy, or auto with networks of at most "
+            f"{NUMPY_AUTO_MAX_WIDTH} units, on the CPU)"
         )
     return None
 
@@ -110,6 +115,7 @@ class DDPGPopulation(Population):
                 for name in _BATCH_FIELDS
             }
         )
+        self.batch.weights[...] = 1.0  # uniform replay: every importance weight 1
         for k, member in enumerate(members):
             self._share_rows(member, k)
             member.replay.batch = Batch(
