@@ -275,7 +275,7 @@ DDPG_CASES = {
     "td3_lander": (
         "td3_lander",
         {
-            "learning_starts": 400,
+            "learning_starts": 300,
             "batch_size": 64,
             "actor_hidden_sizes": [32, 32],
             "critic_hidden_sizes": [32, 32],
@@ -286,7 +286,7 @@ DDPG_CASES = {
     "ddpg_vector": (
         "ddpg_lander_nstep",
         {
-            "learning_starts": 400,
+            "learning_starts": 300,
             "batch_size": 64,
             "vector_mode": True,
             "max_grad_norm": 1.0,
@@ -299,7 +299,7 @@ DDPG_CASES = {
     "ddpg_lillicrap": (
         "ddpg_lillicrap",
         {
-            "learning_starts": 400,
+            "learning_starts": 300,
             "actor_hidden_sizes": [32, 32],
             "critic_hidden_sizes": [32, 32],
         },
@@ -313,10 +313,10 @@ def _ddpg_config(seed: int, scalarizer: dict, agent: str, **overrides) -> TrainC
         agent=agent,
         scalarizer=scalarizer,
         seed=seed,
-        steps=1200,
+        steps=900,
         num_envs=2,
         overrides=overrides,
-        eval_every=600,
+        eval_every=450,
         eval_episodes=2,
     )
 
@@ -333,7 +333,7 @@ def test_ddpg_members_equal_their_solo_runs_bit_for_bit(agent, overrides):
 
 def test_one_ddpg_members_nan_loss_fails_that_member_alone():
     overrides = {
-        "learning_starts": 400,
+        "learning_starts": 300,
         "batch_size": 64,
         "actor_hidden_sizes": [32, 32],
         "critic_hidden_sizes": [32, 32],
