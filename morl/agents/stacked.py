@@ -124,6 +124,12 @@ class Population:
 
     shared_settings: tuple[str, ...] = ()
 
+    @staticmethod
+    def config_problem(config: Any, device: str) -> str | None:
+        """Why learners of ``config`` on ``device`` cannot step as this population, or None
+        (a family's population names its own rules here)."""
+        return None
+
     def __init__(self, members: list[Any]) -> None:
         if not members:
             raise ValueError("a population needs at least one member")
@@ -144,6 +150,9 @@ class Population:
                     raise ValueError(f"population member {index} differs from member 0 in {name}")
             if member.steps or member.updates:
                 raise ValueError("population members must be fresh learners (no steps taken)")
+        problem = self.config_problem(first.config, str(first.device))
+        if problem is not None:
+            raise ValueError(f"these learners cannot train as one population: {problem}")
         self.members = members
         self.config = first.config
         self.steps = 0  # environment transitions of each member (they step in lockstep)

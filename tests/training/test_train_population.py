@@ -8,7 +8,11 @@ import json
 import pytest
 import torch
 
-from morl.agents import NonFiniteLossError
+from morl import scalarizers
+from morl.agents import NonFiniteLossError, make_agent, make_population
+from morl.agents.checkpoint import load_agent
+from morl.envs.adapters import make_env
+from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
 from morl.train import TrainConfig, train
 from morl.train_population import population_problem, train_population
 
@@ -176,7 +180,6 @@ def test_the_torch_path_trains_a_population_and_a_population_of_one_is_the_solo_
 
 
 def test_members_whose_landers_step_as_one_batch_equal_their_solo_runs(monkeypatch):
-    from morl.envs.lander_batch import BATCH_PAYS_FROM, LanderBatch
 
     # 2 members of BATCH_PAYS_FROM / 2 envs: their landers step as one LanderBatch, while
     # each solo run, with half as many, steps its landers one by one.
@@ -203,7 +206,6 @@ def test_members_whose_landers_step_as_one_batch_equal_their_solo_runs(monkeypat
 
 
 def test_a_nan_member_of_a_batched_population_fails_alone():
-    from morl.envs.lander_batch import BATCH_PAYS_FROM
 
     num_envs = BATCH_PAYS_FROM // 2
     configs = [
@@ -349,7 +351,6 @@ def test_one_ddpg_members_nan_loss_fails_that_member_alone():
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 def test_a_population_trains_on_cuda_and_its_checkpoints_load_on_the_cpu():
-    from morl.agents.checkpoint import load_agent
 
     # The torch kernels (population_torch) on the device, 8 members: the GPU path.
     configs = [
@@ -364,3 +365,32 @@ def test_a_population_trains_on_cuda_and_its_checkpoints_load_on_the_cpu():
         assert agent.updates > 0
         parameters = torch.cat([p.detach().flatten() for p in agent.online.parameters()])
         assert torch.isfinite(parameters).all()
+
+
+@pytest.mark.parametrize(
+    "preset,env_id,overrides,reason",
+    [
+        ("ppo", LANDER, {"backend": "torch"}, "the actor-critic population steps the numpy"),
+        ("ppo", LANDER, {"target_kl": 0.01}, "target_kl ends each member's epochs"),
+        ("td3", "morl/MOLunarLanderContinuous-v0", {}, "the DDPG population steps the numpy"),
+    ],
+)
+def test_a_population_refuses_learners_its_kernels_cannot_step(preset, env_id, overrides, reason):
+
+    env = make_env(env_id)
+    members = [
+        make_agent(
+            preset,
+            overrides,
+            env.observation_space,
+            env.action_space,
+            env.reward_dim,
+            scalarizers.get("linear", weights=[1.0, 0.0, 1.0, 1.0]),
+            total_steps=1000,
+            seed=seed,
+        )
+        for seed in (0, 1)
+    ]
+    with pytest.raises(ValueError, match=f"cannot train as one population: {reason}") as error:
+        make_population(members)
+    assert "\n" not in str(error.value) and "allowed" in str(error.value)

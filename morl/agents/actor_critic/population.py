@@ -67,13 +67,11 @@ class OnPolicyPopulation(Population):
     """K ``OnPolicyLearner``s of one config whose acting and gradient steps run batched."""
 
     shared_settings = _SHARED_SETTINGS
+    config_problem = staticmethod(population_problem)
 
     def __init__(self, members: list[OnPolicyLearner]) -> None:
         super().__init__(members)
         first = members[0]
-        problem = population_problem(first.config, str(first.device))
-        if problem is not None:
-            raise ValueError(f"these learners cannot train as one population: {problem}")
         self.parameters = StackedParameters([member.network for member in members])
         self.math = NumpyActorCritic(first.network, self.parameters.views())
         self.optimizer = numpy_optimizer(self.config, self.parameters)

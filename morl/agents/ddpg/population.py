@@ -70,15 +70,11 @@ class DDPGPopulation(Population):
     """K ``DDPGLearner``s of one config whose acting and gradient steps run batched."""
 
     shared_settings = _SHARED_SETTINGS
+    config_problem = staticmethod(population_problem)
 
     def __init__(self, members: list[DDPGLearner]) -> None:
         super().__init__(members)
         first = members[0]
-        if first.backend != "numpy":
-            raise ValueError(
-                "these learners cannot train as one population: "
-                + str(population_problem(first.config, str(first.device)))
-            )
         config = self.config
         # The actors, critics and their targets of every member, in DDPGLearner._flats' order.
         self.stacks = [
