@@ -38,6 +38,12 @@ class _Layer:
     grad_bias: np.ndarray
     activation: str  # "tanh", "relu" or "leaky_relu" (slope LEAKY_SLOPE); heads: "identity"
 
+    def __post_init__(self) -> None:
+        # The forward pass's operands, as views made once: the weight as [in, out] and the bias
+        # as a row (with any leading member axis); they see every in-place update.
+        self.weight_t = np.swapaxes(self.weight, -1, -2)
+        self.bias_row = self.bias[..., None, :]
+
 
 class NumpyActorCritic:
     """``ActorCriticNetwork``'s arithmetic in numpy, on the parameters ``views``: each
@@ -84,8 +90,8 @@ class NumpyActorCritic:
     @staticmethod
     def _trunk(layers: list[_Layer], x: np.ndarray, cache: list | None) -> np.ndarray:
         for layer in layers:
-            z = x @ np.swapaxes(layer.weight, -1, -2)
-            z += layer.bias[..., None, :]
+            z = x @ layer.weight_t
+            z += layer.bias_row
             if layer.activation == "tanh":
                 h = np.tanh(z)
             elif layer.activation == "relu":
@@ -176,7 +182,7 @@ class NumpyActorCritic:
 
 def _linear(x: np.ndarray, layer: _Layer) -> np.ndarray:
     """A head's affine map, for any leading member axis."""
-    return x @ np.swapaxes(layer.weight, -1, -2) + layer.bias[..., None, :]
+    return x @ layer.weight_t + layer.bias_row
 
 
 @dataclass
@@ -211,8 +217,10 @@ def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str
         total = exp.sum(axis=-1, keepdims=True)
         probs = exp / total
         log_probs_all = shifted - np.log(total)
-        taken = terms.actions[..., None]
-        log_probs = np.take_along_axis(log_probs_all, taken, axis=-1)[..., 0]
+        one_hot = (terms.actions[..., None] == np.arange(head.shape[-1])).astype(np.float32)
+        # The taken action's log-probability: the other terms of the sum are zeros, which
+        # leave it exact.
+        log_probs = (log_probs_all * one_hot).sum(axis=-1)
         entropies = -(probs * log_probs_all).sum(axis=-1)
     else:
         log_std = math_.log_std[0]
@@ -265,8 +273,6 @@ def actor_critic_gradient(math_: NumpyActorCritic, terms: LossTerms) -> dict[str
     entropy_scale = f32(terms.entropy_coef / batch)
     grad_log_std = None
     if math_.discrete:
-        one_hot = np.zeros_like(probs)
-        np.put_along_axis(one_hot, taken, 1.0, axis=-1)
         grad_head = grad_log_probs[..., None] * (one_hot - probs)
         # d(-c * mean H)/d logits = (c / B) * p * (log p + H).
         grad_head += entropy_scale * probs * (log_probs_all + entropies[..., None])

@@ -43,14 +43,17 @@ class NumpyActorMath:
         for module in actor.layers:
             (w, gw), (b, gb) = views[id(module.weight)], views[id(module.bias)]
             self.layers.append((w, b, gw, gb))
+        # The forward pass's operands, as views made once: each weight as [in, out] and each
+        # bias as a row (with any leading member axis); they see every in-place update.
+        self._operands = [(np.swapaxes(w, -1, -2), b[..., None, :]) for w, b, _, _ in self.layers]
 
     def forward(self, obs: np.ndarray, cache: list | None = None) -> np.ndarray:
         """Actions in [-1, 1] [B, action_dim]; fills ``cache`` for ``backward``."""
         h = obs
         last = len(self.layers) - 1
-        for index, (weight, bias, _, _) in enumerate(self.layers):
-            z = h @ np.swapaxes(weight, -1, -2)
-            z += bias[..., None, :]
+        for index, (weight_t, bias_row) in enumerate(self._operands):
+            z = h @ weight_t
+            z += bias_row
             if index == last:
                 np.tanh(z, out=z)
             else:
