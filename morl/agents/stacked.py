@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from morl.agents.numpy_optim import NumpyAdam, _torch_layout
+from morl.agents.protocol import NonFiniteLossError
 
 
 def _layout(module: torch.nn.Module) -> list[tuple[str, tuple[int, ...]]]:
@@ -164,6 +165,34 @@ class Population:
         """The members still training (not failed)."""
         return [k for k in range(len(self.members)) if k not in self.failed]
 
+    def mark_non_finite(self, losses: np.ndarray) -> list[int]:
+        """Fail the active members whose loss ([K]) is not finite, each with the
+        ``NonFiniteLossError`` its solo run would raise; returns the members failed now."""
+        failed_now = []
+        for k in self.active:
+            if not np.isfinite(losses[k]):
+                member = self.members[k]
+                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(losses[k]))
+                failed_now.append(k)
+        return failed_now
+
+    def greedy_actions(self, obs: np.ndarray, members: list[int]) -> np.ndarray:
+        """The greedy actions of ``members`` for one observation each ([len(members),
+        *obs_shape]), as each member's own ``policy`` chooses them."""
+        return np.stack(
+            [self.members[k].act(obs[i : i + 1], explore=False)[0] for i, k in enumerate(members)]
+        )
+
     def state_dicts(self, include_replay: bool = False) -> list[dict[str, Any]]:
         """Each member's solo ``state_dict`` (its checkpoint as a solo run)."""
         return [member.state_dict(include_replay) for member in self.members]
+
+
+def numpy_backend_problem(config: Any, device: str, refusal: str) -> str | None:
+    """None where ``config`` on ``device`` steps the numpy kernels a population runs, else
+    ``refusal`` (or why the config's numpy backend cannot run on ``device``)."""
+    try:
+        backend = config.resolved_backend(torch.device(device))
+    except ValueError as error:  # a numpy backend asked for on a device numpy cannot run on
+        return str(error)
+    return None if backend == "numpy" else refusal

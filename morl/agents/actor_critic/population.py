@@ -22,7 +22,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import torch
 
 from morl.agents.actor_critic.learner import (
     OnPolicyLearner,
@@ -32,8 +31,8 @@ from morl.agents.actor_critic.learner import (
 )
 from morl.agents.actor_critic.numpy_policy import NumpyActorCritic, actor_critic_gradient
 from morl.agents.numpy_optim import set_learning_rate
-from morl.agents.protocol import NonFiniteLossError, VectorStep
-from morl.agents.stacked import Population, StackedParameters
+from morl.agents.protocol import VectorStep
+from morl.agents.stacked import Population, StackedParameters, numpy_backend_problem
 
 # Settings that must be equal across members for them to step together.
 _SHARED_SETTINGS = ("obs_shape", "reward_dim", "num_envs", "total_steps", "vector_mode", "discrete")
@@ -41,15 +40,14 @@ _SHARED_SETTINGS = ("obs_shape", "reward_dim", "num_envs", "total_steps", "vecto
 
 def population_problem(config: Any, device: str) -> str | None:
     """Why runs of the on-policy ``config`` cannot train as one population, or None."""
-    try:
-        backend = config.resolved_backend(torch.device(device))
-    except ValueError as error:  # a numpy backend asked for on a device numpy cannot run on
-        return str(error)
-    if backend != "numpy":
-        return (
-            "the actor-critic population steps the numpy kernels (allowed: backend numpy or "
-            "auto, on the CPU)"
-        )
+    problem = numpy_backend_problem(
+        config,
+        device,
+        "the actor-critic population steps the numpy kernels (allowed: backend numpy or "
+        "auto, on the CPU)",
+    )
+    if problem is not None:
+        return problem
     if config.advantage == "full_return":
         return (
             "full-return updates fall due at the end of each member's own episodes; the members "
@@ -100,13 +98,6 @@ class OnPolicyPopulation(Population):
         for k in self.active:
             actions[k] = self.members[k].sample(heads[k], values[k])
         return actions
-
-    def greedy_actions(self, obs: np.ndarray, members: list[int]) -> np.ndarray:
-        """The greedy actions of ``members`` for one observation each ([len(members),
-        *obs_shape]), as each member's own ``policy`` chooses them."""
-        return np.stack(
-            [self.members[k].act(obs[i : i + 1], explore=False)[0] for i, k in enumerate(members)]
-        )
 
     # ----------------------------------------------------------------------------- learning
     def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
@@ -175,11 +166,7 @@ class OnPolicyPopulation(Population):
         # A member's NaN is its own failure, reported once as such below.
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             parts = actor_critic_gradient(self.math, loss_terms(minibatch, config))
-        losses = parts["loss"]
-        for k in self.active:
-            if not np.isfinite(losses[k]):
-                member = members[k]
-                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(losses[k]))
+        self.mark_non_finite(parts["loss"])
         active = self.active
         norms = {}
         for k in active:  # the norms before clipping, as the solo learner records them

@@ -23,7 +23,6 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-import torch
 
 from morl.agents.ddpg.config import NUMPY_AUTO_MAX_WIDTH
 from morl.agents.ddpg.learner import (
@@ -35,9 +34,9 @@ from morl.agents.ddpg.learner import (
 )
 from morl.agents.ddpg.numpy_ddpg import NumpyActorMath, NumpyCriticMath
 from morl.agents.numpy_optim import NumpyAdam, set_learning_rate
-from morl.agents.protocol import NonFiniteLossError, VectorStep
+from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch
-from morl.agents.stacked import Population, StackedParameters
+from morl.agents.stacked import Population, StackedParameters, numpy_backend_problem
 
 # Settings that must be equal across members for them to step together.
 _SHARED_SETTINGS = (
@@ -53,17 +52,13 @@ _BATCH_FIELDS = ("indices", "obs", "actions", "rewards", "next_obs", "discounts"
 
 def population_problem(config: Any, device: str) -> str | None:
     """Why runs of the DDPG-family ``config`` cannot train as one population, or None."""
-    try:
-        backend = config.resolved_backend(torch.device(device))
-    except ValueError as error:  # a numpy backend asked for on a device numpy cannot run on
-        return str(error)
-    if backend != "numpy":
-        return (
-            "the DDPG population steps the numpy kernels, which the config's backend does not "
-            f"take here (allowed: backend numpy, or auto with networks of at most "
-            f"{NUMPY_AUTO_MAX_WIDTH} units, on the CPU)"
-        )
-    return None
+    return numpy_backend_problem(
+        config,
+        device,
+        "the DDPG population steps the numpy kernels, which the config's backend does not "
+        f"take here (allowed: backend numpy, or auto with networks of at most "
+        f"{NUMPY_AUTO_MAX_WIDTH} units, on the CPU)",
+    )
 
 
 class DDPGPopulation(Population):
@@ -153,13 +148,6 @@ class DDPGPopulation(Population):
             actions[k] = members[k].explore(None if warming_up else actor_actions[k], n)
         return actions
 
-    def greedy_actions(self, obs: np.ndarray, members: list[int]) -> np.ndarray:
-        """The greedy actions of ``members`` for one observation each ([len(members),
-        obs_dim]), as each member's own ``policy`` chooses them."""
-        return np.stack(
-            [self.members[k].act(obs[i : i + 1], explore=False)[0] for i, k in enumerate(members)]
-        )
-
     # ----------------------------------------------------------------------------- learning
     def observe(self, steps: list[VectorStep]) -> list[dict[str, float]]:
         """Store each member's vector step and take the gradient steps due, batched; returns
@@ -225,11 +213,8 @@ class DDPGPopulation(Population):
 
     def _fail_non_finite(self, losses: np.ndarray) -> None:
         """Mark the active members whose loss is not finite as failed, keeping their values."""
-        for k in self.active:
-            if not np.isfinite(losses[k]):
-                member = self.members[k]
-                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(losses[k]))
-                self._frozen[k] = [array[k].copy() for array in self._state_arrays()]
+        for k in self.mark_non_finite(losses):
+            self._frozen[k] = [array[k].copy() for array in self._state_arrays()]
 
     def _step(self, optimizer: NumpyAdam, own: list[NumpyAdam]) -> None:
         """Clip each active member's gradient (its own optimiser's rule, on its row), step

@@ -36,7 +36,7 @@ from morl.agents.dqn.q_network_math import QNetworkMath
 from morl.agents.dqn.td_loss import td_step
 from morl.agents.dqn.td_targets import bootstrapped_targets
 from morl.agents.numpy_optim import linearly_decayed, set_learning_rate
-from morl.agents.protocol import NonFiniteLossError, VectorStep
+from morl.agents.protocol import VectorStep
 from morl.agents.replay import Batch, BatchTensors
 from morl.agents.stacked import Population, StackedAdam, StackedParameters
 
@@ -307,12 +307,6 @@ class PopulationLearner(Population):
         values[list(self.failed)] = 0.0
         return values
 
-    def _mark_failures(self, values: np.ndarray) -> None:
-        for k in self.active:
-            if not np.isfinite(values[k]):
-                member = self.members[k]
-                self.failed[k] = NonFiniteLossError(member.steps, member.updates, float(values[k]))
-
     def _numpy_gradient_step(self) -> tuple[np.ndarray, _StepDetails]:
         config = self.config
         members = self.members
@@ -329,7 +323,7 @@ class PopulationLearner(Population):
             config.bootstrap_gradient,
         )
         values, q_taken, diff, targets = step.losses, step.q_taken, step.diff, step.targets
-        self._mark_failures(values)
+        self.mark_non_finite(values)
         active = self.active
         grad[list(self.failed)] = 0.0
         self.online_math.backward(cache, grad)
@@ -381,7 +375,7 @@ class PopulationLearner(Population):
             elementwise = b["weights"] * elementwise
         losses = elementwise.reshape(count, -1).mean(dim=1)
         values = losses.detach().cpu().numpy().astype(np.float64)
-        self._mark_failures(values)
+        self.mark_non_finite(values)
         active = self.active
         params = self.torch_online.params
         for parameter in params:
